@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Installs what Kiln's tests need on a fresh Debian/Ubuntu machine, then runs every test.
+# GPU tests run on whatever adapter wgpu finds; on a machine without a GPU that is Mesa's
+# software Vulkan driver (lavapipe), which this script installs when it is missing.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+need=()
+[ -e /usr/share/vulkan/icd.d/lvp_icd.x86_64.json ] || [ -e /usr/share/vulkan/icd.d/lvp_icd.json ] || need+=(mesa-vulkan-drivers)
+command -v Xvfb >/dev/null 2>&1 || need+=(xvfb)
+if [ ${#need[@]} -gt 0 ]; then
+  echo "installing: ${need[*]}"
+  SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${need[@]}" >/dev/null
+fi
+
+# Mesa prints a warning without a runtime dir, and its shader cache must not leak between runs.
+if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR}" ]; then
+  export XDG_RUNTIME_DIR="$(mktemp -d)"
+  chmod 700 "$XDG_RUNTIME_DIR"
+fi
+export MESA_SHADER_CACHE_DISABLE=true
+# Without a real GPU, pin the software Vulkan driver so no other ICD answers.
+if [ -z "${VK_DRIVER_FILES:-}" ] && ! ls /dev/dri/renderD* >/dev/null 2>&1 && ! command -v nvidia-smi >/dev/null 2>&1; then
+  for icd in /usr/share/vulkan/icd.d/lvp_icd.x86_64.json /usr/share/vulkan/icd.d/lvp_icd.json; do
+    [ -e "$icd" ] && export VK_DRIVER_FILES="$icd" && break
+  done
+fi
+
+cargo test --locked "$@"

@@ -1,0 +1,176 @@
+// brdf.wgsl: the Cook-Torrance microfacet BRDF and point-light evaluation. Import-only.
+//
+// Standard model (BRDF_STANDARD), as in Filament's documentation and glTF 2.0 Appendix B:
+//   f = D·V·F + (1 − F)(1 − metallic)·albedo/π
+//   D  GGX / Trowbridge-Reitz NDF (Walter et al. 2007), α = roughness² (Burley 2012 via Karis 2013)
+//   V  height-correlated Smith visibility, V = G/(4·NoV·NoL) (Heitz 2014; Filament V_SmithGGXCorrelated)
+//   F  Schlick, F0 = mix(0.04, albedo, metallic)
+// Alternatives kept for comparison:
+//   BRDF_UE4   Schlick-GGX with k = (r+1)²/8 (Karis 2013, analytic lights; learnopengl)
+//   BRDF_FAST  Hammon 2017 approximate height-correlated V (Filament V_SmithGGXCorrelated_Fast)
+//   BRDF_SEED  the seed report's forms: D without the square in its denominator, α = k = roughness.
+//              It is not normalised (∫D·cos = 0.046 at α = 0.1) and is here only to show why.
+//
+// Stability guards (accuracy.md §2): perceptual roughness clamped to ≥ 0.045 so α² stays a normal
+// f32; NoV clamped to ≥ 1e-4; a light with NoL ≤ 0 is skipped before any division; the half
+// vector falls back to n when v ≈ −l; 1 − VoH is clamped before the fifth power, so pow() never
+// sees a negative base; the light distance² is clamped to ≥ 1e-4 (1 cm); non-finite material
+// inputs are replaced before use.
+#import "numeric.wgsl"
+
+const PI: f32 = 3.141592653589793;
+const INV_PI: f32 = 0.3183098861837907;
+const MIN_PERCEPTUAL_ROUGHNESS: f32 = 0.045;
+const MIN_N_DOT_V: f32 = 1e-4;
+const MIN_LIGHT_DISTANCE_SQ: f32 = 1e-4;
+
+const BRDF_STANDARD: u32 = 0u;
+const BRDF_UE4: u32 = 1u;
+const BRDF_FAST: u32 = 2u;
+const BRDF_SEED: u32 = 3u;
+
+// The material inputs of one shading point, as the material gives them (perceptual roughness).
+struct Surface {
+    albedo: vec3f,
+    perceptual_roughness: f32,
+    metallic: f32,
+}
+
+// Clamps out-of-range inputs and replaces non-finite ones, so the BRDF is finite for any input.
+fn sanitize_surface(s: Surface) -> Surface {
+    var out: Surface;
+    out.albedo = clamp(finite_or3(s.albedo, 0.0), vec3f(0.0), vec3f(1.0));
+    out.perceptual_roughness = clamp(finite_or(s.perceptual_roughness, 1.0), MIN_PERCEPTUAL_ROUGHNESS, 1.0);
+    out.metallic = clamp(finite_or(s.metallic, 0.0), 0.0, 1.0);
+    return out;
+}
+
+// GGX NDF, D = α² / (π((n·h)²(α²−1)+1)²), written as in Filament with the Lagrange identity
+// 1 − (n·h)² = |n×h|², which keeps its precision near the peak where 1 − (n·h)² cancels.
+fn d_ggx(n_dot_h: f32, n_cross_h: vec3f, alpha: f32) -> f32 {
+    let a = n_dot_h * alpha;
+    let k = alpha / (dot(n_cross_h, n_cross_h) + a * a);
+    return k * k * INV_PI;
+}
+
+// The seed report's D: the same expression without the square in its denominator.
+fn d_seed(n_dot_h: f32, alpha: f32) -> f32 {
+    let a2 = alpha * alpha;
+    return a2 / (PI * (n_dot_h * n_dot_h * (a2 - 1.0) + 1.0));
+}
+
+// Exact Smith masking for GGX, G1 = 2·NoV / (NoV + √(α² + (1−α²)·NoV²)) (Walter 2007; Heitz 2014).
+fn smith_g1_ggx(n_dot_v: f32, alpha: f32) -> f32 {
+    let a2 = alpha * alpha;
+    return 2.0 * n_dot_v / (n_dot_v + sqrt(a2 + (1.0 - a2) * n_dot_v * n_dot_v));
+}
+
+// Height-correlated Smith visibility (Heitz 2014), Filament's V_SmithGGXCorrelated.
+fn v_smith_ggx_correlated(n_dot_v: f32, n_dot_l: f32, alpha: f32) -> f32 {
+    let a2 = alpha * alpha;
+    let ggx_v = n_dot_l * sqrt(n_dot_v * n_dot_v * (1.0 - a2) + a2);
+    let ggx_l = n_dot_v * sqrt(n_dot_l * n_dot_l * (1.0 - a2) + a2);
+    return 0.5 / (ggx_v + ggx_l);
+}
+
+// Hammon 2017's approximation of the height-correlated V (UE4 Vis_SmithJointApprox).
+fn v_smith_ggx_correlated_fast(n_dot_v: f32, n_dot_l: f32, alpha: f32) -> f32 {
+    return 0.5 / mix(2.0 * n_dot_l * n_dot_v, n_dot_l + n_dot_v, alpha);
+}
+
+// Separable Schlick-GGX, V = G1(v)·G1(l) / (4·NoV·NoL) with G1 = x / (x(1−k) + k), simplified.
+fn v_schlick_ggx(n_dot_v: f32, n_dot_l: f32, k: f32) -> f32 {
+    return 0.25 / ((n_dot_v * (1.0 - k) + k) * (n_dot_l * (1.0 - k) + k));
+}
+
+fn f_schlick(f0: vec3f, v_dot_h: f32) -> vec3f {
+    let fc = pow5(clamp(1.0 - v_dot_h, 0.0, 1.0));
+    return f0 + (vec3f(1.0) - f0) * fc;
+}
+
+// The specular lobe D·V for `model`, given the clamped dot products.
+fn specular_dv(model: u32, n_dot_v: f32, n_dot_l: f32, n_dot_h: f32, n_cross_h: vec3f, r: f32) -> f32 {
+    switch model {
+        case BRDF_UE4: {
+            let k = (r + 1.0) * (r + 1.0) / 8.0;
+            return d_ggx(n_dot_h, n_cross_h, r * r) * v_schlick_ggx(n_dot_v, n_dot_l, k);
+        }
+        case BRDF_FAST: {
+            let alpha = r * r;
+            return d_ggx(n_dot_h, n_cross_h, alpha) * v_smith_ggx_correlated_fast(n_dot_v, n_dot_l, alpha);
+        }
+        case BRDF_SEED: {
+            return d_seed(n_dot_h, r) * v_schlick_ggx(n_dot_v, n_dot_l, r);
+        }
+        default: {
+            let alpha = r * r;
+            return d_ggx(n_dot_h, n_cross_h, alpha) * v_smith_ggx_correlated(n_dot_v, n_dot_l, alpha);
+        }
+    }
+}
+
+// f(v, l) for unit vectors n, v, l (not multiplied by NoL). Zero when l is below the surface.
+fn brdf_eval(model: u32, n: vec3f, v: vec3f, l: vec3f, surface: Surface) -> vec3f {
+    let s = sanitize_surface(surface);
+    let n_dot_l = min(dot(n, l), 1.0);
+    if !(n_dot_l > 0.0) {
+        return vec3f(0.0);
+    }
+    let n_dot_v = clamp(dot(n, v), MIN_N_DOT_V, 1.0);
+    let h_sum = v + l;
+    let h_len_sq = dot(h_sum, h_sum);
+    let h = select(n, h_sum * inverseSqrt(h_len_sq), h_len_sq > 1e-12);
+    let n_dot_h = clamp(dot(n, h), 0.0, 1.0);
+    let v_dot_h = clamp(dot(v, h), 0.0, 1.0);
+    let f0 = mix(vec3f(0.04), s.albedo, s.metallic);
+    let fresnel = f_schlick(f0, v_dot_h);
+    let specular = fresnel * specular_dv(model, n_dot_v, n_dot_l, n_dot_h, cross(n, h), s.perceptual_roughness);
+    let diffuse = (vec3f(1.0) - fresnel) * ((1.0 - s.metallic) * INV_PI) * s.albedo;
+    return specular + diffuse;
+}
+
+// Reflected radiance from one point light of radiant intensity `intensity` (W/sr, per channel).
+// Falloff 1/max(d², 1e-4), with the Frostbite/Filament window saturate(1 − (d/range)⁴)² when range > 0.
+fn point_light_radiance(model: u32, n: vec3f, v: vec3f, position: vec3f, surface: Surface,
+                        light_position: vec3f, intensity: vec3f, range: f32) -> vec3f {
+    let to_light = light_position - position;
+    let d2 = dot(to_light, to_light);
+    // A light at the shading point has no direction: take the normal rather than normalize(0).
+    let l = select(n, to_light * inverseSqrt(d2), d2 > 1e-20);
+    let n_dot_l = dot(n, l);
+    if !(n_dot_l > 0.0) {
+        return vec3f(0.0);
+    }
+    var attenuation = 1.0 / max(d2, MIN_LIGHT_DISTANCE_SQ);
+    if range > 0.0 {
+        let x = d2 / (range * range);
+        let window = clamp(1.0 - x * x, 0.0, 1.0);
+        attenuation *= window * window;
+    }
+    if !(attenuation > 0.0) {
+        return vec3f(0.0);
+    }
+    return brdf_eval(model, n, v, l, surface) * intensity * (min(n_dot_l, 1.0) * attenuation);
+}
+
+// Directional albedo of the specular lobe under uniform lighting, split-sum style
+// F0·A + B, from Karis 2014 ("Physically Based Shading on Mobile", EnvBRDFApprox). Used only for
+// the constant ambient term, where an exact integral per pixel is not worth its cost.
+fn env_brdf_approx(f0: vec3f, perceptual_roughness: f32, n_dot_v: f32) -> vec3f {
+    let c0 = vec4f(-1.0, -0.0275, -0.572, 0.022);
+    let c1 = vec4f(1.0, 0.0425, 1.04, -0.04);
+    let r = perceptual_roughness * c0 + c1;
+    let a004 = min(r.x * r.x, exp2(-9.28 * n_dot_v)) * r.x + r.y;
+    let ab = vec2f(-1.04, 1.04) * a004 + r.zw;
+    return f0 * ab.x + ab.y;
+}
+
+// Reflected radiance under constant ambient radiance `ambient`.
+fn ambient_radiance(n: vec3f, v: vec3f, surface: Surface, ambient: vec3f) -> vec3f {
+    let s = sanitize_surface(surface);
+    let n_dot_v = clamp(dot(n, v), MIN_N_DOT_V, 1.0);
+    let f0 = mix(vec3f(0.04), s.albedo, s.metallic);
+    let specular = env_brdf_approx(f0, s.perceptual_roughness, n_dot_v);
+    let diffuse = (1.0 - s.metallic) * s.albedo;
+    return ambient * (specular + diffuse);
+}

@@ -1,0 +1,152 @@
+// pbr_forward.wgsl: forward lighting of opaque meshes into the HDR target.
+//
+// Reads: the frame uniforms (camera, lights, ambient, exposure) in group 0; one object's
+// transform and material in group 1, plus only the maps that material has (ALBEDO_MAP,
+// ROUGHNESS_MAP, METALLIC_MAP, NORMAL_MAP, EMISSIVE_MAP are shader defines, so a material without
+// maps binds and samples no texture at all).
+// Writes: scene_hdr (Rgba16Float), pre-exposed linear radiance: L·2^EV, clamped to the largest
+// finite f16 (65504) so no Inf is ever stored (Filament's pre-exposure, Unity's SafeHDR).
+// Alpha is coverage (1 on geometry, 0 where the clear colour remains).
+#import "brdf.wgsl"
+
+// The BRDF model; the renderer specialises the pipeline with it (see BrdfModel).
+override BRDF_MODEL: u32 = 0u;
+
+const MAX_LIGHTS: u32 = 32u;
+const F16_MAX: f32 = 65504.0;
+
+// Keep in sync with `FrameUniforms` in src/render/passes/pbr_forward.rs.
+struct PointLight {
+    position: vec3f,
+    range: f32,
+    intensity: vec3f,
+    _pad: f32,
+}
+
+// Keep in sync with `FrameUniforms` in src/render/passes/pbr_forward.rs.
+struct FrameUniforms {
+    clip_from_world: mat4x4f,
+    camera_position: vec3f,
+    exposure: f32,
+    ambient: vec3f,
+    light_count: u32,
+    output_max: f32,
+    _pad0: f32,
+    _pad1: f32,
+    _pad2: f32,
+    lights: array<PointLight, MAX_LIGHTS>,
+}
+
+// Keep in sync with `ObjectUniforms` in src/render/passes/pbr_forward.rs.
+struct ObjectUniforms {
+    world_from_local: mat4x4f,
+    // Inverse transpose of the upper 3×3, in the columns of a 4×4 for alignment.
+    normal_from_local: mat4x4f,
+    albedo: vec3f,
+    roughness: f32,
+    emissive: vec3f,
+    metallic: f32,
+    normal_scale: f32,
+    _pad0: f32,
+    _pad1: f32,
+    _pad2: f32,
+}
+
+@group(0) @binding(0) var<uniform> frame: FrameUniforms;
+@group(1) @binding(0) var<uniform> object: ObjectUniforms;
+#ifdef ANY_MAP
+@group(1) @binding(1) var material_sampler: sampler;
+#endif
+#ifdef ALBEDO_MAP
+@group(1) @binding(2) var albedo_map: texture_2d<f32>;
+#endif
+#ifdef ROUGHNESS_MAP
+@group(1) @binding(3) var roughness_map: texture_2d<f32>;
+#endif
+#ifdef METALLIC_MAP
+@group(1) @binding(4) var metallic_map: texture_2d<f32>;
+#endif
+#ifdef NORMAL_MAP
+@group(1) @binding(5) var normal_map: texture_2d<f32>;
+#endif
+#ifdef EMISSIVE_MAP
+@group(1) @binding(6) var emissive_map: texture_2d<f32>;
+#endif
+
+struct VertexIn {
+    @location(0) position: vec3f,
+    @location(1) normal: vec3f,
+    @location(2) tangent: vec4f,
+    @location(3) uv: vec2f,
+}
+
+struct VertexOut {
+    @builtin(position) clip_position: vec4f,
+    @location(0) world_position: vec3f,
+    @location(1) world_normal: vec3f,
+    @location(2) world_tangent: vec4f,
+    @location(3) uv: vec2f,
+}
+
+@vertex
+fn vs_main(in: VertexIn) -> VertexOut {
+    var out: VertexOut;
+    let world = object.world_from_local * vec4f(in.position, 1.0);
+    out.world_position = world.xyz;
+    out.clip_position = frame.clip_from_world * world;
+    out.world_normal = (object.normal_from_local * vec4f(in.normal, 0.0)).xyz;
+    out.world_tangent = vec4f((object.world_from_local * vec4f(in.tangent.xyz, 0.0)).xyz, in.tangent.w);
+    out.uv = in.uv;
+    return out;
+}
+
+fn safe_normalize(v: vec3f, fallback: vec3f) -> vec3f {
+    let len_sq = dot(v, v);
+    return select(fallback, v * inverseSqrt(len_sq), len_sq > 1e-20);
+}
+
+@fragment
+fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @location(0) vec4f {
+    let v = safe_normalize(frame.camera_position - in.world_position, vec3f(0.0, 0.0, 1.0));
+    var n = safe_normalize(in.world_normal, v);
+    // Double-sided: a back face is shaded with its own side's normal.
+    if !front_facing {
+        n = -n;
+    }
+
+    var surface: Surface;
+    surface.albedo = object.albedo;
+    surface.perceptual_roughness = object.roughness;
+    surface.metallic = object.metallic;
+    var emissive = object.emissive;
+#ifdef ALBEDO_MAP
+    surface.albedo *= textureSample(albedo_map, material_sampler, in.uv).rgb;
+#endif
+#ifdef ROUGHNESS_MAP
+    surface.perceptual_roughness *= textureSample(roughness_map, material_sampler, in.uv).r;
+#endif
+#ifdef METALLIC_MAP
+    surface.metallic *= textureSample(metallic_map, material_sampler, in.uv).r;
+#endif
+#ifdef EMISSIVE_MAP
+    emissive *= textureSample(emissive_map, material_sampler, in.uv).rgb;
+#endif
+#ifdef NORMAL_MAP
+    let tangent_space = textureSample(normal_map, material_sampler, in.uv).xyz * 2.0 - 1.0;
+    let t = safe_normalize(in.world_tangent.xyz - n * dot(n, in.world_tangent.xyz), vec3f(1.0, 0.0, 0.0));
+    let b = cross(n, t) * select(-1.0, 1.0, in.world_tangent.w >= 0.0);
+    let perturbed = vec3f(tangent_space.xy * object.normal_scale, max(tangent_space.z, 1e-3));
+    n = safe_normalize(t * perturbed.x + b * perturbed.y + n * perturbed.z, n);
+#endif
+
+    var radiance = emissive + ambient_radiance(n, v, surface, frame.ambient);
+    let count = min(frame.light_count, MAX_LIGHTS);
+    for (var i = 0u; i < count; i++) {
+        let light = frame.lights[i];
+        radiance += point_light_radiance(BRDF_MODEL, n, v, in.world_position, surface,
+                                         light.position, light.intensity, light.range);
+    }
+    // Pre-expose, then keep the stored value finite and within f16 whatever the inputs did.
+    let exposed = finite_or3(radiance * frame.exposure, 0.0);
+    return vec4f(clamp(exposed, vec3f(0.0), vec3f(frame.output_max)), 1.0);
+}

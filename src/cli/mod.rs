@@ -1,0 +1,128 @@
+//! The command line: `kiln` opens the workbench, `kiln render` renders headless.
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+
+use crate::render::{GpuContext, Renderer};
+use crate::scene::Scene;
+use crate::shaders::ShaderLibrary;
+use crate::toml_doc::Override;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "kiln",
+    version,
+    about = "A workbench for real-time PBR materials and WGSL shaders"
+)]
+pub struct Cli {
+    /// Read shaders from this folder instead of ./shaders or the embedded copies.
+    #[arg(long, global = true)]
+    pub shaders: Option<PathBuf>,
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    /// Scene to open in the workbench (default: the built-in default scene).
+    pub scene: Option<PathBuf>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render a scene without a window and write the reference-render bundle.
+    Render(RenderArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct RenderArgs {
+    /// Scene file (default: the built-in default scene).
+    pub scene: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long, short)]
+    pub out: PathBuf,
+    /// Output size in pixels, WxH (default: the scene's [render] width and height).
+    #[arg(long, value_parser = parse_size)]
+    pub size: Option<(u32, u32)>,
+    /// Also write every intermediate target as buffers/<name>.exr.
+    #[arg(long)]
+    pub buffers: bool,
+    /// Override any scene key, e.g. --set post.exposure_ev=1.5 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<Override>,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("`{s}` is not WxH"))?;
+    let w: u32 = w
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{w}` is not a width in pixels"))?;
+    let h: u32 = h
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{h}` is not a height in pixels"))?;
+    if w == 0 || h == 0 || w > 16384 || h > 16384 {
+        return Err(format!("{w}x{h} is outside 1..=16384 pixels"));
+    }
+    Ok((w, h))
+}
+
+pub fn shader_library(dir: Option<&PathBuf>) -> ShaderLibrary {
+    match dir {
+        Some(d) => ShaderLibrary::with_root(d),
+        None => ShaderLibrary::from_working_dir(),
+    }
+}
+
+/// `kiln render`.
+pub fn render(args: &RenderArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> {
+    let mut overrides = args.set.clone();
+    if let Some((w, h)) = args.size {
+        overrides.push(Override {
+            key: "render.width".into(),
+            value: (w as i64).into(),
+        });
+        overrides.push(Override {
+            key: "render.height".into(),
+            value: (h as i64).into(),
+        });
+    }
+    let scene = Scene::load(args.scene.as_deref(), &overrides)?;
+    let ctx = GpuContext::new_headless()?;
+    let mut renderer = Renderer::new(ctx, shader_library(shaders))?;
+    let (w, h) = (scene.desc.render.width, scene.desc.render.height);
+    let frame = renderer.render(&scene, w, h)?;
+    let summary = crate::export::export_frame(&renderer, &scene, &frame, &args.out, args.buffers)?;
+    let bad: Vec<_> = summary
+        .report
+        .targets
+        .iter()
+        .filter(|t| t.nonfinite_texels.unwrap_or(0) > 0)
+        .collect();
+    println!(
+        "rendered {} at {w}x{h} on {}",
+        scene.source.display_path().display(),
+        summary.report.adapter
+    );
+    for p in &summary.report.passes {
+        let gpu = p
+            .gpu_ms
+            .map(|g| format!("{g:.2} ms GPU, "))
+            .unwrap_or_default();
+        println!("  {:<12} {gpu}{:.2} ms CPU", p.name, p.cpu_ms);
+    }
+    println!(
+        "  targets: {:.1} MiB; wrote {} files to {}",
+        summary.report.total_target_bytes as f64 / 1048576.0,
+        summary.files.len(),
+        args.out.display()
+    );
+    for t in bad {
+        eprintln!(
+            "warning: {} has {} non-finite texels",
+            t.name,
+            t.nonfinite_texels.unwrap_or(0)
+        );
+    }
+    Ok(())
+}

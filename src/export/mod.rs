@@ -1,0 +1,182 @@
+//! Writing a frame to disk: the reference-render bundle of `kiln render`.
+//!
+//! `final.png` (8-bit sRGB, display-referred), `final.exr` (linear, after exposure, before tone
+//! mapping), `scene.exr` (linear radiance in scene units, alpha = coverage), optionally every
+//! target as `buffers/<name>.exr`, plus `settings.toml` (the resolved scene, which renders the same
+//! image again) and `report.json`. The workbench's export uses this same code.
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::render::{Frame, FrameReport, ImageF32, RenderError, Renderer};
+use crate::scene::Scene;
+
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    #[error("{path}: {message}")]
+    Write { path: PathBuf, message: String },
+    #[error(transparent)]
+    Render(#[from] RenderError),
+}
+
+fn write_err(path: &Path, e: impl std::fmt::Display) -> ExportError {
+    ExportError::Write {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// Writes an f32 RGBA EXR.
+pub fn write_exr(path: &Path, img: &ImageF32) -> Result<(), ExportError> {
+    let w = img.width as usize;
+    exr::prelude::write_rgba_file(path, w, img.height as usize, |x, y| {
+        let t = img.texels[y * w + x];
+        (t[0], t[1], t[2], t[3])
+    })
+    .map_err(|e| write_err(path, e))
+}
+
+/// Reads the first RGBA layer of an EXR as f32.
+pub fn read_exr(path: &Path) -> Result<ImageF32, String> {
+    let image = exr::prelude::read_first_rgba_layer_from_file(
+        path,
+        |res, _| ImageF32 {
+            width: res.width() as u32,
+            height: res.height() as u32,
+            texels: vec![[0.0; 4]; res.width() * res.height()],
+        },
+        |img, pos, (r, g, b, a): (f32, f32, f32, f32)| {
+            let w = img.width as usize;
+            img.texels[pos.y() * w + pos.x()] = [r, g, b, a];
+        },
+    )
+    .map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(image.layer_data.channel_data.pixels)
+}
+
+/// Writes an image already holding display-encoded values in [0, 1] as 8-bit RGBA PNG.
+pub fn write_png(path: &Path, img: &ImageF32) -> Result<(), ExportError> {
+    let bytes: Vec<u8> = img
+        .texels
+        .iter()
+        .flat_map(|t| t.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8))
+        .collect();
+    image::RgbaImage::from_raw(img.width, img.height, bytes)
+        .expect("size matches")
+        .save(path)
+        .map_err(|e| write_err(path, e))
+}
+
+/// What `kiln render` wrote, and the report it wrote.
+#[derive(Debug, Clone, Serialize)]
+pub struct ExportSummary {
+    pub files: Vec<PathBuf>,
+    pub report: FrameReport,
+}
+
+/// Renders nothing; writes the bundle for an already rendered `frame`.
+pub fn export_frame(
+    renderer: &Renderer,
+    scene: &Scene,
+    frame: &Frame,
+    dir: &Path,
+    all_buffers: bool,
+) -> Result<ExportSummary, ExportError> {
+    std::fs::create_dir_all(dir).map_err(|e| write_err(dir, e))?;
+    let mut files = Vec::new();
+    let mut report = frame.report.clone();
+    let hdr_target = frame
+        .target("scene_hdr")
+        .expect("every frame has scene_hdr");
+    let final_target = frame.target("final").expect("every frame has final");
+    let hdr = renderer
+        .read_target(hdr_target)
+        .map_err(RenderError::from)?;
+    let ldr = renderer
+        .read_target(final_target)
+        .map_err(RenderError::from)?;
+
+    let path = dir.join("final.png");
+    write_png(&path, &ldr)?;
+    files.push(path);
+    let path = dir.join("final.exr");
+    let mut exposed = hdr.clone();
+    for t in &mut exposed.texels {
+        t[3] = 1.0;
+    }
+    write_exr(&path, &exposed)?;
+    files.push(path);
+    // scene_hdr is pre-exposed; dividing the exposure back out gives scene units.
+    let inv = 1.0 / frame.exposure;
+    let scene_img = ImageF32 {
+        width: hdr.width,
+        height: hdr.height,
+        texels: hdr
+            .texels
+            .iter()
+            .map(|t| [t[0] * inv, t[1] * inv, t[2] * inv, t[3]])
+            .collect(),
+    };
+    let path = dir.join("scene.exr");
+    write_exr(&path, &scene_img)?;
+    files.push(path);
+
+    let buffers_dir = dir.join("buffers");
+    if all_buffers {
+        std::fs::create_dir_all(&buffers_dir).map_err(|e| write_err(&buffers_dir, e))?;
+    }
+    for (t, r) in frame.targets.iter().zip(report.targets.iter_mut()) {
+        if !t.readable {
+            continue;
+        }
+        let img = match t.name {
+            "scene_hdr" => hdr.clone(),
+            "final" => ldr.clone(),
+            _ => renderer.read_target(t).map_err(RenderError::from)?,
+        };
+        r.nonfinite_texels = Some(img.nonfinite_texels());
+        if all_buffers {
+            let path = buffers_dir.join(format!("{}.exr", t.name));
+            write_exr(&path, &img)?;
+            files.push(path);
+        }
+    }
+
+    let path = dir.join("settings.toml");
+    let mut desc = scene.resolved_desc(dir);
+    desc.render.width = frame.report.width;
+    desc.render.height = frame.report.height;
+    let mut provenance = toml::Table::new();
+    provenance.insert("kiln_version".into(), env!("CARGO_PKG_VERSION").into());
+    provenance.insert(
+        "adapter".into(),
+        renderer.context().adapter_description().into(),
+    );
+    provenance.insert(
+        "source".into(),
+        scene.source.display_path().display().to_string().into(),
+    );
+    let mut hashes = toml::Table::new();
+    for (name, h) in renderer.shaders().hashes() {
+        hashes.insert(name, format!("{h:016x}").into());
+    }
+    provenance.insert("shader_fnv1a64".into(), hashes.into());
+    desc.provenance = Some(provenance);
+    let text = format!(
+        "# Written by `kiln render`: the fully resolved scene and settings of this render.\n\
+         # `kiln render settings.toml --out DIR` renders the same image again.\n{}",
+        toml::to_string(&desc).map_err(|e| write_err(&path, e))?
+    );
+    std::fs::write(&path, text).map_err(|e| write_err(&path, e))?;
+    files.push(path);
+
+    let path = dir.join("report.json");
+    std::fs::write(
+        &path,
+        serde_json::to_string_pretty(&report).expect("report serialises"),
+    )
+    .map_err(|e| write_err(&path, e))?;
+    files.push(path);
+    Ok(ExportSummary { files, report })
+}

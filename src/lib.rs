@@ -1,0 +1,35 @@
+//! Kiln: a workbench for real-time PBR materials and WGSL shaders.
+//!
+//! # Data flow
+//!
+//! ```text
+//!  scene.toml, materials/*.toml, maps ──► scene::Scene (plain data, checked) ─┐
+//!  shaders/*.wgsl ──► shaders::ShaderLibrary (#import, defines, naga) ───────┤
+//!                                                                            ▼
+//!                                     render::Renderer (wgpu) ──► Frame { named targets, report }
+//!                                                                            │
+//!                               app (egui workbench) ◄───────────────────────┤
+//!                               export / cli (`kiln render`) ◄───────────────┘
+//! ```
+//!
+//! Dependencies point one way: `shaders` knows naga but not wgpu; `render` knows wgpu but not
+//! egui; `app` and `cli` read what the renderer returns and never reach into it.
+//!
+//! # Frame model
+//!
+//! The lighting pass writes pre-exposed linear radiance (radiance × 2^EV, clamped to the largest
+//! finite f16) into an Rgba16Float target; the tone-map pass turns that into sRGB-encoded 8-bit
+//! colour. `scene.exr` divides the exposure back out, so it holds scene units.
+
+pub mod app;
+pub mod assets;
+pub mod cli;
+pub mod export;
+pub mod gltf_import;
+pub mod material;
+pub mod mesh;
+pub mod reference;
+pub mod render;
+pub mod scene;
+pub mod shaders;
+pub mod toml_doc;

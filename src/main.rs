@@ -1,0 +1,23 @@
+use std::process::ExitCode;
+
+use clap::Parser;
+use kiln::cli::{Cli, Command};
+
+fn main() -> ExitCode {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Some(Command::Render(args)) => kiln::cli::render(args, cli.shaders.as_ref()),
+        None => kiln::app::run(cli.scene.clone(), cli.shaders.clone()),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            for cause in e.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,263 @@
+//! Material files: the PBR parameters of one surface, as constants or maps.
+//!
+//! A material is a small TOML file in `materials/` (or an inline `[objects.material]` table in a
+//! scene). Every parameter is either a constant or a map; when both are given, the constant
+//! multiplies the map, as glTF's factors do. Map paths resolve against the file that names them.
+//! No `wgpu` here: the renderer turns a [`Material`] into GPU resources.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::assets::{AssetError, AssetPath};
+use crate::toml_doc::{DocError, TomlDoc};
+
+/// Default base colour when neither `albedo` nor `albedo_map` is given (linear RGB).
+pub const DEFAULT_ALBEDO: [f32; 3] = [0.8, 0.8, 0.8];
+/// Default perceptual roughness when neither `roughness` nor `roughness_map` is used.
+pub const DEFAULT_ROUGHNESS: f32 = 0.5;
+
+/// A material as written in a file. Field names are the file's keys.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MaterialDesc {
+    /// Display name (default: the file stem).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// Base colour, linear RGB in [0, 1] (default: 0.8 grey, or 1 as a factor on `albedo_map`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub albedo: Option<[f32; 3]>,
+    /// Base colour map, sRGB-encoded image.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub albedo_map: Option<String>,
+    /// Perceptual roughness in [0, 1]; α = roughness² (default: 0.5, or 1 as a factor on the map).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub roughness: Option<f32>,
+    /// Perceptual roughness map, linear, red channel.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub roughness_map: Option<String>,
+    /// Metalness in [0, 1] (default: 0, or 1 as a factor on the map).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub metallic: Option<f32>,
+    /// Metalness map, linear, red channel.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub metallic_map: Option<String>,
+    /// Tangent-space normal map, linear, OpenGL convention (+Y up).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub normal_map: Option<String>,
+    /// Scale of the normal map's XY perturbation (default: 1). Valid range: [0, 10].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub normal_scale: Option<f32>,
+    /// Emitted radiance, linear RGB, W/(sr·m²) in scene units (default: 0, or 1 as a factor on the map).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub emissive: Option<[f32; 3]>,
+    /// Emission map, sRGB-encoded image.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub emissive_map: Option<String>,
+    /// Sample `roughness_map` (default: true). Off uses the constant: the seed's key 3.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub use_roughness_map: Option<bool>,
+    /// Sample `metallic_map` (default: true). Off uses the constant: the seed's key 4.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub use_metallic_map: Option<bool>,
+}
+
+/// The maps a material can have; also the bits of a pipeline variant key.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum MapSlot {
+    Albedo,
+    Roughness,
+    Metallic,
+    Normal,
+    Emissive,
+}
+
+impl MapSlot {
+    pub const ALL: [MapSlot; 5] = [
+        MapSlot::Albedo,
+        MapSlot::Roughness,
+        MapSlot::Metallic,
+        MapSlot::Normal,
+        MapSlot::Emissive,
+    ];
+
+    /// Colour maps are sRGB-encoded; data maps are linear.
+    pub fn is_srgb(self) -> bool {
+        matches!(self, MapSlot::Albedo | MapSlot::Emissive)
+    }
+
+    pub fn key(self) -> &'static str {
+        match self {
+            MapSlot::Albedo => "albedo_map",
+            MapSlot::Roughness => "roughness_map",
+            MapSlot::Metallic => "metallic_map",
+            MapSlot::Normal => "normal_map",
+            MapSlot::Emissive => "emissive_map",
+        }
+    }
+
+    /// The shader define that enables sampling this map.
+    pub fn define(self) -> &'static str {
+        match self {
+            MapSlot::Albedo => "ALBEDO_MAP",
+            MapSlot::Roughness => "ROUGHNESS_MAP",
+            MapSlot::Metallic => "METALLIC_MAP",
+            MapSlot::Normal => "NORMAL_MAP",
+            MapSlot::Emissive => "EMISSIVE_MAP",
+        }
+    }
+}
+
+/// A material with defaults applied and map paths resolved. This is what the renderer reads.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Material {
+    pub name: String,
+    pub albedo: [f32; 3],
+    pub roughness: f32,
+    pub metallic: f32,
+    pub normal_scale: f32,
+    pub emissive: [f32; 3],
+    /// Maps that will be sampled (absent, or switched off by `use_*_map`, means not sampled).
+    pub maps: Vec<(MapSlot, AssetPath)>,
+    /// The description it came from, with map paths as written.
+    pub desc: MaterialDesc,
+    /// The folder the map paths resolve against.
+    pub base: AssetPath,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum MaterialError {
+    #[error(transparent)]
+    Doc(#[from] DocError),
+    #[error(transparent)]
+    Asset(#[from] AssetError),
+}
+
+impl Material {
+    /// The map in `slot`, if it is sampled.
+    pub fn map(&self, slot: MapSlot) -> Option<&AssetPath> {
+        self.maps.iter().find(|(s, _)| *s == slot).map(|(_, p)| p)
+    }
+
+    /// Bit set of sampled maps, in [`MapSlot::ALL`] order.
+    pub fn map_mask(&self) -> u32 {
+        MapSlot::ALL
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| self.map(**s).is_some())
+            .map(|(i, _)| 1 << i)
+            .sum()
+    }
+}
+
+impl MaterialDesc {
+    fn map_path(&self, slot: MapSlot) -> Option<&String> {
+        match slot {
+            MapSlot::Albedo => self.albedo_map.as_ref(),
+            MapSlot::Roughness => self
+                .roughness_map
+                .as_ref()
+                .filter(|_| self.use_roughness_map.unwrap_or(true)),
+            MapSlot::Metallic => self
+                .metallic_map
+                .as_ref()
+                .filter(|_| self.use_metallic_map.unwrap_or(true)),
+            MapSlot::Normal => self.normal_map.as_ref(),
+            MapSlot::Emissive => self.emissive_map.as_ref(),
+        }
+    }
+
+    /// Range checks, as (key, message) pairs; keys are relative to the material.
+    pub fn problems(&self) -> Vec<(String, String)> {
+        let mut out = Vec::new();
+        let mut unit = |key: &str, v: f32| {
+            if !v.is_finite() {
+                out.push((key.to_string(), format!("must be a finite number, got {v}")));
+            } else if !(0.0..=1.0).contains(&v) {
+                out.push((key.to_string(), format!("must be in [0, 1], got {v}")));
+            }
+        };
+        if let Some(a) = self.albedo {
+            for (i, c) in a.iter().enumerate() {
+                unit(&format!("albedo[{i}]"), *c);
+            }
+        }
+        if let Some(r) = self.roughness {
+            unit("roughness", r);
+        }
+        if let Some(m) = self.metallic {
+            unit("metallic", m);
+        }
+        if let Some(s) = self.normal_scale {
+            if !s.is_finite() || !(0.0..=10.0).contains(&s) {
+                out.push((
+                    "normal_scale".into(),
+                    format!("must be in [0, 10], got {s}"),
+                ));
+            }
+        }
+        if let Some(e) = self.emissive {
+            for (i, c) in e.iter().enumerate() {
+                if !c.is_finite() || *c < 0.0 {
+                    out.push((
+                        format!("emissive[{i}]"),
+                        format!("must be a finite number ≥ 0, got {c}"),
+                    ));
+                }
+            }
+        }
+        out
+    }
+
+    /// Applies defaults and resolves map paths against `base`.
+    pub fn resolve(&self, fallback_name: &str, base: &AssetPath) -> Result<Material, AssetError> {
+        let mut maps = Vec::new();
+        for slot in MapSlot::ALL {
+            if let Some(p) = self.map_path(slot) {
+                maps.push((slot, base.join(p)?));
+            }
+        }
+        let has = |slot: MapSlot| maps.iter().any(|(s, _)| *s == slot);
+        let factor_or = |v: Option<f32>, mapped: bool, default: f32| {
+            v.unwrap_or(if mapped { 1.0 } else { default })
+        };
+        Ok(Material {
+            name: self
+                .name
+                .clone()
+                .unwrap_or_else(|| fallback_name.to_string()),
+            albedo: self.albedo.unwrap_or(if has(MapSlot::Albedo) {
+                [1.0; 3]
+            } else {
+                DEFAULT_ALBEDO
+            }),
+            roughness: factor_or(self.roughness, has(MapSlot::Roughness), DEFAULT_ROUGHNESS),
+            metallic: factor_or(self.metallic, has(MapSlot::Metallic), 0.0),
+            normal_scale: self.normal_scale.unwrap_or(1.0),
+            emissive: self.emissive.unwrap_or(if has(MapSlot::Emissive) {
+                [1.0; 3]
+            } else {
+                [0.0; 3]
+            }),
+            maps,
+            desc: self.clone(),
+            base: base.clone(),
+        })
+    }
+}
+
+/// Parses and checks a material file.
+pub fn load_material(path: &AssetPath) -> Result<Material, MaterialError> {
+    let text = path.read_to_string()?;
+    let display = path.display_path();
+    let doc = TomlDoc::parse(&display, &text)?;
+    let desc: MaterialDesc = doc.deserialize()?;
+    if let Some((key, msg)) = desc.problems().into_iter().next() {
+        return Err(doc.error(Some(&key), msg).into());
+    }
+    let stem = Path::new(&display)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    Ok(desc.resolve(&stem, &path.parent())?)
+}

@@ -1,0 +1,1 @@
+//! f64 reference renderer (in progress).

@@ -1,0 +1,116 @@
+//! The GPU device: headless creation, adapter choice and capabilities.
+
+use std::sync::Arc;
+
+/// A device and queue, with what the adapter can do.
+#[derive(Clone)]
+pub struct GpuContext {
+    pub adapter: Arc<wgpu::Adapter>,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub adapter_info: wgpu::AdapterInfo,
+    /// Timestamp queries are available, so passes can be timed on the GPU.
+    pub timestamps: bool,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ContextError {
+    #[error(
+        "no GPU adapter found{filter}. Kiln needs a Vulkan, Metal, DX12 or GL driver. On a Linux machine without a GPU, \
+         install Mesa's software Vulkan driver (lavapipe): `apt-get install mesa-vulkan-drivers`. \
+         WGPU_BACKEND chooses the API and WGPU_ADAPTER_NAME an adapter by name ({source})"
+    )]
+    NoAdapter {
+        filter: String,
+        source: wgpu::RequestAdapterError,
+    },
+    #[error("the adapter `{adapter}` refused to create a device: {source}")]
+    Device {
+        adapter: String,
+        source: wgpu::RequestDeviceError,
+    },
+}
+
+/// Features Kiln uses when the adapter has them.
+pub fn optional_features() -> wgpu::Features {
+    wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::FLOAT32_FILTERABLE
+}
+
+impl GpuContext {
+    /// A device with no window. `WGPU_BACKEND` and `WGPU_ADAPTER_NAME` choose the adapter.
+    pub fn new_headless() -> Result<Self, ContextError> {
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let adapter = pollster::block_on(wgpu::util::initialize_adapter_from_env_or_default(
+            &instance, None,
+        ))
+        .map_err(|source| {
+            let mut filter = Vec::new();
+            for var in ["WGPU_BACKEND", "WGPU_ADAPTER_NAME"] {
+                if let Ok(v) = std::env::var(var) {
+                    filter.push(format!("{var}={v}"));
+                }
+            }
+            let filter = if filter.is_empty() {
+                String::new()
+            } else {
+                format!(" matching {}", filter.join(", "))
+            };
+            ContextError::NoAdapter { filter, source }
+        })?;
+        Self::from_adapter(adapter)
+    }
+
+    pub fn from_adapter(adapter: wgpu::Adapter) -> Result<Self, ContextError> {
+        let adapter_info = adapter.get_info();
+        let features = adapter.features() & optional_features();
+        let desc = wgpu::DeviceDescriptor {
+            label: Some("kiln"),
+            required_features: features,
+            required_limits: wgpu::Limits {
+                max_texture_dimension_2d: 16384,
+                ..wgpu::Limits::downlevel_defaults()
+            }
+            .using_resolution(adapter.limits()),
+            ..Default::default()
+        };
+        let (device, queue) =
+            pollster::block_on(adapter.request_device(&desc)).map_err(|source| {
+                ContextError::Device {
+                    adapter: adapter_info.name.clone(),
+                    source,
+                }
+            })?;
+        Ok(Self::from_parts(Arc::new(adapter), device, queue))
+    }
+
+    /// Wraps a device made elsewhere (eframe's), so the workbench renders on the window's device.
+    pub fn from_parts(
+        adapter: Arc<wgpu::Adapter>,
+        device: wgpu::Device,
+        queue: wgpu::Queue,
+    ) -> Self {
+        // A wgpu error without an error scope panics by default; Kiln reports errors instead.
+        device.on_uncaptured_error(Arc::new(|e| log::error!("wgpu: {e}")));
+        let adapter_info = adapter.get_info();
+        let timestamps = device.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+        GpuContext {
+            adapter,
+            device,
+            queue,
+            adapter_info,
+            timestamps,
+        }
+    }
+
+    /// "name (backend, device type)" for reports.
+    pub fn adapter_description(&self) -> String {
+        let i = &self.adapter_info;
+        format!("{} ({:?}, {:?})", i.name, i.backend, i.device_type)
+    }
+
+    /// Blocks until all submitted work is done.
+    pub fn wait_idle(&self) {
+        let _ = self.device.poll(wgpu::PollType::wait_indefinitely());
+    }
+}

@@ -1,0 +1,793 @@
+//! The renderer: plain scene data in, named GPU targets and a report out. `wgpu` only, no egui.
+//!
+//! A frame is a fixed chain of passes, each in `passes/` with its WGSL file of the same stem:
+//!
+//! ```text
+//!  scene ──► pbr_forward ──► scene_hdr (Rgba16Float, pre-exposed) ──► tonemap ──► final (Rgba8, sRGB)
+//! ```
+//!
+//! Each pass declares the targets it writes; only those of enabled passes are allocated, and the
+//! report lists every target with its bytes. The same [`Renderer`] serves the CLI (headless
+//! device) and the workbench (eframe's device).
+
+pub mod brdf_probe;
+pub mod context;
+pub mod passes;
+pub mod readback;
+pub mod textures;
+
+use std::collections::HashMap;
+use std::time::Instant;
+
+use glam::{Mat3, Mat4, Vec3};
+use serde::Serialize;
+use wgpu::util::DeviceExt;
+
+use crate::assets::AssetPath;
+use crate::material::MapSlot;
+use crate::mesh::Mesh;
+use crate::scene::{BuiltinMesh, MeshRef, Scene};
+use crate::shaders::{ShaderError, ShaderLibrary};
+pub use context::{ContextError, GpuContext};
+use passes::pbr_forward::{self, PbrForwardPass, VariantKey, gpu_data as fwd};
+use passes::tonemap::{self, TonemapPass};
+pub use readback::{ImageF32, ReadbackError};
+use textures::{TextureCache, TextureError};
+
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error(transparent)]
+    Shader(#[from] ShaderError),
+    #[error(transparent)]
+    Texture(#[from] TextureError),
+    #[error(transparent)]
+    Mesh(#[from] crate::gltf_import::GltfError),
+    #[error(transparent)]
+    Readback(#[from] ReadbackError),
+    #[error("the scene has {0} lights; the lighting pass takes at most {max}", max = pbr_forward::MAX_LIGHTS)]
+    TooManyLights(usize),
+    #[error("GPU error during {stage}: {message}")]
+    Gpu {
+        stage: &'static str,
+        message: String,
+    },
+}
+
+/// One pass of the frame, as reported.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct PassReport {
+    pub name: String,
+    pub enabled: bool,
+    /// Why a disabled pass did not run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    /// GPU time from timestamp queries, where the adapter has them.
+    pub gpu_ms: Option<f64>,
+    /// CPU wall time to record, submit and complete the pass.
+    pub cpu_ms: f64,
+}
+
+/// One allocated target, as reported.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct TargetReport {
+    pub name: String,
+    pub format: String,
+    pub width: u32,
+    pub height: u32,
+    pub samples: u32,
+    pub bytes: u64,
+    /// Texels with a NaN or Inf channel; filled in by whoever reads the target back.
+    pub nonfinite_texels: Option<u64>,
+}
+
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct FrameReport {
+    pub adapter: String,
+    pub width: u32,
+    pub height: u32,
+    /// `gpu_timestamps` or `cpu_wall`: where `gpu_ms` comes from.
+    pub timing: String,
+    pub passes: Vec<PassReport>,
+    pub targets: Vec<TargetReport>,
+    pub total_target_bytes: u64,
+}
+
+/// A named target of the last frame.
+#[derive(Clone)]
+pub struct FrameTarget {
+    pub name: &'static str,
+    pub texture: wgpu::Texture,
+    /// Can be read back (single-sampled colour).
+    pub readable: bool,
+}
+
+/// What a frame produced.
+pub struct Frame {
+    pub targets: Vec<FrameTarget>,
+    pub report: FrameReport,
+    /// Exposure multiplier (2^EV) that `scene_hdr` was scaled by.
+    pub exposure: f32,
+}
+
+impl Frame {
+    pub fn target(&self, name: &str) -> Option<&FrameTarget> {
+        self.targets.iter().find(|t| t.name == name)
+    }
+}
+
+fn bytes_per_texel(format: wgpu::TextureFormat) -> u64 {
+    format
+        .block_copy_size(Some(wgpu::TextureAspect::All))
+        .or_else(|| format.block_copy_size(Some(wgpu::TextureAspect::DepthOnly)))
+        .unwrap_or(4) as u64
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+struct TargetKey {
+    name: &'static str,
+    format: wgpu::TextureFormat,
+    width: u32,
+    height: u32,
+    samples: u32,
+}
+
+struct GpuMesh {
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    index_count: u32,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+enum MeshKey {
+    Builtin(BuiltinMesh, u32),
+    Gltf(AssetPath),
+}
+
+/// GPU timestamps for a fixed number of passes.
+struct Timestamps {
+    set: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    capacity: u32,
+}
+
+pub struct Renderer {
+    ctx: GpuContext,
+    shaders: ShaderLibrary,
+    forward: PbrForwardPass,
+    tonemap: TonemapPass,
+    frame_uniforms: wgpu::Buffer,
+    object_uniforms: Vec<wgpu::Buffer>,
+    meshes: HashMap<MeshKey, GpuMesh>,
+    textures: TextureCache,
+    targets: HashMap<&'static str, (TargetKey, wgpu::Texture)>,
+    timestamps: Option<Timestamps>,
+}
+
+/// One thing to draw this frame.
+struct DrawItem {
+    mesh: MeshKey,
+    world_from_local: Mat4,
+    uniforms: fwd::ObjectUniforms,
+    maps: Vec<(MapSlot, AssetPath)>,
+}
+
+const PASSES: [&str; 2] = ["pbr_forward", "tonemap"];
+
+impl Renderer {
+    pub fn new(ctx: GpuContext, shaders: ShaderLibrary) -> Result<Self, RenderError> {
+        let device = &ctx.device;
+        let forward = PbrForwardPass::new(device);
+        let tonemap = TonemapPass::new(device, &shaders)?;
+        let frame_uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("pbr_forward::frame"),
+            size: std::mem::size_of::<fwd::FrameUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let timestamps = ctx.timestamps.then(|| {
+            let capacity = 2 * PASSES.len() as u32;
+            Timestamps {
+                set: device.create_query_set(&wgpu::QuerySetDescriptor {
+                    label: Some("timestamps"),
+                    ty: wgpu::QueryType::Timestamp,
+                    count: capacity,
+                }),
+                resolve: device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("timestamps::resolve"),
+                    size: 8 * capacity as u64,
+                    usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                    mapped_at_creation: false,
+                }),
+                readback: device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("timestamps::readback"),
+                    size: 8 * capacity as u64,
+                    usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                    mapped_at_creation: false,
+                }),
+                capacity,
+            }
+        });
+        Ok(Renderer {
+            ctx,
+            shaders,
+            forward,
+            tonemap,
+            frame_uniforms,
+            object_uniforms: Vec::new(),
+            meshes: HashMap::new(),
+            textures: TextureCache::default(),
+            targets: HashMap::new(),
+            timestamps,
+        })
+    }
+
+    pub fn context(&self) -> &GpuContext {
+        &self.ctx
+    }
+
+    pub fn shaders(&self) -> &ShaderLibrary {
+        &self.shaders
+    }
+
+    /// Pipeline variants of the lighting pass built so far.
+    pub fn forward_variant_count(&self) -> usize {
+        self.forward.variant_count()
+    }
+
+    /// Reads back a target of the last frame as f32 RGBA.
+    pub fn read_target(&self, target: &FrameTarget) -> Result<ImageF32, ReadbackError> {
+        readback::read_texture(&self.ctx, &target.texture)
+    }
+
+    fn target(&mut self, key: TargetKey, usage: wgpu::TextureUsages) -> wgpu::Texture {
+        if let Some((k, t)) = self.targets.get(key.name) {
+            if *k == key {
+                return t.clone();
+            }
+        }
+        let texture = self.ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some(key.name),
+            size: wgpu::Extent3d {
+                width: key.width,
+                height: key.height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: key.samples,
+            dimension: wgpu::TextureDimension::D2,
+            format: key.format,
+            usage,
+            view_formats: &[],
+        });
+        self.targets.insert(key.name, (key, texture.clone()));
+        texture
+    }
+
+    fn mesh(&mut self, key: &MeshKey) -> Result<&GpuMesh, RenderError> {
+        if !self.meshes.contains_key(key) {
+            let mesh = match key {
+                MeshKey::Builtin(BuiltinMesh::Sphere, seg) => Mesh::sphere(*seg),
+                MeshKey::Builtin(BuiltinMesh::Torus, seg) => Mesh::torus(*seg),
+                MeshKey::Builtin(BuiltinMesh::Cube, _) => Mesh::cube(),
+                MeshKey::Builtin(BuiltinMesh::Plane, _) => Mesh::plane(),
+                MeshKey::Gltf(path) => crate::gltf_import::load_mesh(path)?,
+            };
+            let device = &self.ctx.device;
+            let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("mesh::vertices"),
+                contents: bytemuck::cast_slice(&mesh.vertices),
+                usage: wgpu::BufferUsages::VERTEX,
+            });
+            let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("mesh::indices"),
+                contents: bytemuck::cast_slice(&mesh.indices),
+                usage: wgpu::BufferUsages::INDEX,
+            });
+            self.meshes.insert(
+                key.clone(),
+                GpuMesh {
+                    vertices,
+                    indices,
+                    index_count: mesh.indices.len() as u32,
+                },
+            );
+        }
+        Ok(&self.meshes[key])
+    }
+
+    fn draw_items(scene: &Scene) -> Vec<DrawItem> {
+        let segments = scene.desc.render.forward.sphere_segments;
+        let mut items = Vec::new();
+        for o in &scene.objects {
+            let m = &o.material;
+            let normal_from_local =
+                Mat4::from_mat3(Mat3::from_mat4(o.world_from_local).inverse().transpose());
+            items.push(DrawItem {
+                mesh: match &o.mesh {
+                    MeshRef::Builtin(b) => MeshKey::Builtin(*b, segments),
+                    MeshRef::Gltf(p) => MeshKey::Gltf(p.clone()),
+                },
+                world_from_local: o.world_from_local,
+                uniforms: fwd::ObjectUniforms {
+                    world_from_local: o.world_from_local.to_cols_array_2d(),
+                    normal_from_local: normal_from_local.to_cols_array_2d(),
+                    albedo: m.albedo,
+                    roughness: m.roughness,
+                    emissive: m.emissive,
+                    metallic: m.metallic,
+                    normal_scale: m.normal_scale,
+                    _pad: [0.0; 3],
+                },
+                maps: m.maps.clone(),
+            });
+        }
+        // Emitter lights are drawn as spheres whose radiance gives the light's intensity:
+        // a uniformly bright sphere of radius r has intensity L·πr².
+        for l in scene.desc.lights.iter().filter(|l| l.emitter) {
+            let r = l.emitter_radius;
+            let world = Mat4::from_scale_rotation_translation(
+                Vec3::splat(r),
+                glam::Quat::IDENTITY,
+                Vec3::from(l.position),
+            );
+            let radiance =
+                (Vec3::from(l.color) * l.intensity / (std::f32::consts::PI * r * r)).to_array();
+            items.push(DrawItem {
+                mesh: MeshKey::Builtin(BuiltinMesh::Sphere, segments.min(64)),
+                world_from_local: world,
+                uniforms: fwd::ObjectUniforms {
+                    world_from_local: world.to_cols_array_2d(),
+                    normal_from_local: Mat4::from_mat3(
+                        Mat3::from_mat4(world).inverse().transpose(),
+                    )
+                    .to_cols_array_2d(),
+                    albedo: [0.0; 3],
+                    roughness: 1.0,
+                    emissive: radiance,
+                    metallic: 0.0,
+                    normal_scale: 1.0,
+                    _pad: [0.0; 3],
+                },
+                maps: Vec::new(),
+            });
+        }
+        items
+    }
+
+    fn frame_uniforms(scene: &Scene, aspect: f32) -> Result<fwd::FrameUniforms, RenderError> {
+        let d = &scene.desc;
+        if d.lights.len() > pbr_forward::MAX_LIGHTS {
+            return Err(RenderError::TooManyLights(d.lights.len()));
+        }
+        let mut lights = [fwd::PointLight {
+            position: [0.0; 3],
+            range: 0.0,
+            intensity: [0.0; 3],
+            _pad: 0.0,
+        }; pbr_forward::MAX_LIGHTS];
+        for (dst, l) in lights.iter_mut().zip(&d.lights) {
+            dst.position = l.position;
+            dst.range = l.range;
+            dst.intensity = (Vec3::from(l.color) * l.intensity).to_array();
+        }
+        let clip_from_world = d.camera.clip_from_view(aspect) * d.camera.view_from_world();
+        Ok(fwd::FrameUniforms {
+            clip_from_world: clip_from_world.to_cols_array_2d(),
+            camera_position: d.camera.position,
+            exposure: exposure_multiplier(d.post.exposure_ev),
+            ambient: d.environment.ambient,
+            light_count: d.lights.len() as u32,
+            output_max: pbr_forward::F16_MAX,
+            _pad: [0.0; 3],
+            lights,
+        })
+    }
+
+    /// Renders `scene` at `width`×`height` pixels. Each pass is submitted and completed on its
+    /// own so that its CPU wall time can be reported; GPU timestamps are reported where available.
+    pub fn render(&mut self, scene: &Scene, width: u32, height: u32) -> Result<Frame, RenderError> {
+        let scope = self
+            .ctx
+            .device
+            .push_error_scope(wgpu::ErrorFilter::Validation);
+        let result = self.render_inner(scene, width, height);
+        let gpu_error = pollster::block_on(scope.pop());
+        let frame = result?;
+        if let Some(e) = gpu_error {
+            return Err(RenderError::Gpu {
+                stage: "rendering",
+                message: e.to_string(),
+            });
+        }
+        Ok(frame)
+    }
+
+    fn render_inner(
+        &mut self,
+        scene: &Scene,
+        width: u32,
+        height: u32,
+    ) -> Result<Frame, RenderError> {
+        let settings = scene.desc.render.forward.clone();
+        let msaa = settings.msaa;
+        let exposure = exposure_multiplier(scene.desc.post.exposure_ev);
+        let frame_data = Self::frame_uniforms(scene, width as f32 / height as f32)?;
+        let items = Self::draw_items(scene);
+
+        // Resources first: meshes, maps and pipeline variants, so that a failure allocates nothing.
+        let mut keys = Vec::with_capacity(items.len());
+        for item in &items {
+            self.mesh(&item.mesh)?;
+            for (slot, path) in &item.maps {
+                self.textures.get_or_load(
+                    &self.ctx.device,
+                    &self.ctx.queue,
+                    path,
+                    slot.is_srgb(),
+                )?;
+            }
+            let map_mask = MapSlot::ALL
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| item.maps.iter().any(|(m, _)| m == *s))
+                .map(|(i, _)| 1u32 << i)
+                .sum();
+            let key = VariantKey {
+                map_mask,
+                brdf: settings.brdf,
+                msaa,
+            };
+            self.forward.variant(&self.ctx.device, &self.shaders, key)?;
+            keys.push(key);
+        }
+
+        // Targets of the enabled passes.
+        let attach = wgpu::TextureUsages::RENDER_ATTACHMENT;
+        let sampled_copy = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC;
+        let hdr_key = TargetKey {
+            name: "scene_hdr",
+            format: pbr_forward::HDR_FORMAT,
+            width,
+            height,
+            samples: 1,
+        };
+        let hdr = self.target(hdr_key, attach | sampled_copy);
+        let msaa_key = TargetKey {
+            name: "scene_hdr_msaa",
+            format: pbr_forward::HDR_FORMAT,
+            width,
+            height,
+            samples: msaa,
+        };
+        let hdr_msaa = (msaa > 1).then(|| self.target(msaa_key, attach));
+        if msaa == 1 {
+            self.targets.remove("scene_hdr_msaa");
+        }
+        let depth_key = TargetKey {
+            name: "depth",
+            format: pbr_forward::DEPTH_FORMAT,
+            width,
+            height,
+            samples: msaa,
+        };
+        let depth = self.target(depth_key, attach);
+        let final_key = TargetKey {
+            name: "final",
+            format: tonemap::OUTPUT_FORMAT,
+            width,
+            height,
+            samples: 1,
+        };
+        let final_tex = self.target(final_key, attach | sampled_copy);
+
+        // Uniforms.
+        self.ctx
+            .queue
+            .write_buffer(&self.frame_uniforms, 0, bytemuck::bytes_of(&frame_data));
+        while self.object_uniforms.len() < items.len() {
+            self.object_uniforms
+                .push(self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("pbr_forward::object"),
+                    size: std::mem::size_of::<fwd::ObjectUniforms>() as u64,
+                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                }));
+        }
+        for (item, buf) in items.iter().zip(&self.object_uniforms) {
+            self.ctx
+                .queue
+                .write_buffer(buf, 0, bytemuck::bytes_of(&item.uniforms));
+        }
+        let frame_bind = self
+            .ctx
+            .device
+            .create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("pbr_forward::frame"),
+                layout: &self.forward.frame_layout,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: self.frame_uniforms.as_entire_binding(),
+                }],
+            });
+        let mut object_binds = Vec::with_capacity(items.len());
+        for ((item, key), buf) in items.iter().zip(&keys).zip(&self.object_uniforms) {
+            let views: Vec<(MapSlot, wgpu::TextureView)> = item
+                .maps
+                .iter()
+                .map(|(slot, path)| {
+                    let t = self
+                        .textures
+                        .get_or_load(&self.ctx.device, &self.ctx.queue, path, slot.is_srgb())
+                        .expect("loaded above");
+                    (*slot, t.view.clone())
+                })
+                .collect();
+            let refs: Vec<(MapSlot, &wgpu::TextureView)> =
+                views.iter().map(|(s, v)| (*s, v)).collect();
+            let variant = self
+                .forward
+                .variant(&self.ctx.device, &self.shaders, *key)?;
+            let layout = variant.object_layout.clone();
+            object_binds.push(self.forward.object_bind_group(
+                &self.ctx.device,
+                *key,
+                &layout,
+                buf,
+                &refs,
+            ));
+        }
+
+        let mut pass_reports = Vec::new();
+        fn ts(i: u32, t: &Option<Timestamps>) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
+            t.as_ref().map(|t| wgpu::RenderPassTimestampWrites {
+                query_set: &t.set,
+                beginning_of_pass_write_index: Some(2 * i),
+                end_of_pass_write_index: Some(2 * i + 1),
+            })
+        }
+
+        // pbr_forward
+        let start = Instant::now();
+        let hdr_view = hdr.create_view(&Default::default());
+        let msaa_view = hdr_msaa
+            .as_ref()
+            .map(|t| t.create_view(&Default::default()));
+        let depth_view = depth.create_view(&Default::default());
+        let bg = Vec3::from(scene.desc.environment.background) * exposure;
+        let clear = wgpu::Color {
+            r: bg.x as f64,
+            g: bg.y as f64,
+            b: bg.z as f64,
+            a: 0.0,
+        };
+        let mut encoder = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("pbr_forward"),
+            });
+        {
+            let (view, resolve_target) = match &msaa_view {
+                Some(m) => (m, Some(&hdr_view)),
+                None => (&hdr_view, None),
+            };
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("pbr_forward"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(clear),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: ts(0, &self.timestamps),
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_bind_group(0, &frame_bind, &[]);
+            for ((item, key), bind) in items.iter().zip(&keys).zip(&object_binds) {
+                let pipeline = &self
+                    .forward
+                    .variant(&self.ctx.device, &self.shaders, *key)?
+                    .pipeline;
+                let mesh = &self.meshes[&item.mesh];
+                pass.set_pipeline(pipeline);
+                pass.set_bind_group(1, bind, &[]);
+                pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+                pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..mesh.index_count, 0, 0..1);
+                let _ = item.world_from_local;
+            }
+        }
+        self.ctx.queue.submit([encoder.finish()]);
+        self.ctx.wait_idle();
+        pass_reports.push(PassReport {
+            name: "pbr_forward".into(),
+            enabled: true,
+            reason: None,
+            gpu_ms: None,
+            cpu_ms: ms_since(start),
+        });
+
+        // tonemap
+        let start = Instant::now();
+        self.ctx.queue.write_buffer(
+            &self.tonemap.uniforms,
+            0,
+            bytemuck::bytes_of(&tonemap::uniforms(
+                &scene.desc.post.tonemap,
+                scene.desc.post.hdr,
+            )),
+        );
+        let tm_bind = self
+            .ctx
+            .device
+            .create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("tonemap"),
+                layout: &self.tonemap.layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: self.tonemap.uniforms.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::TextureView(&hdr_view),
+                    },
+                ],
+            });
+        let final_view = final_tex.create_view(&Default::default());
+        let mut encoder = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("tonemap"),
+            });
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("tonemap"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &final_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: ts(1, &self.timestamps),
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&self.tonemap.pipeline);
+            pass.set_bind_group(0, &tm_bind, &[]);
+            pass.draw(0..3, 0..1);
+        }
+        self.ctx.queue.submit([encoder.finish()]);
+        self.ctx.wait_idle();
+        pass_reports.push(PassReport {
+            name: "tonemap".into(),
+            enabled: true,
+            reason: None,
+            gpu_ms: None,
+            cpu_ms: ms_since(start),
+        });
+
+        if let Some(gpu) = self.read_timestamps(PASSES.len() as u32) {
+            for (r, ms) in pass_reports.iter_mut().zip(gpu) {
+                r.gpu_ms = Some(ms);
+            }
+        }
+
+        let mut targets = vec![
+            FrameTarget {
+                name: "scene_hdr",
+                texture: hdr,
+                readable: true,
+            },
+            FrameTarget {
+                name: "final",
+                texture: final_tex,
+                readable: true,
+            },
+            FrameTarget {
+                name: "depth",
+                texture: depth,
+                readable: false,
+            },
+        ];
+        if let Some(t) = hdr_msaa {
+            targets.push(FrameTarget {
+                name: "scene_hdr_msaa",
+                texture: t,
+                readable: false,
+            });
+        }
+        let target_reports: Vec<TargetReport> = targets
+            .iter()
+            .map(|t| {
+                let tex = &t.texture;
+                TargetReport {
+                    name: t.name.to_string(),
+                    format: format!("{:?}", tex.format()),
+                    width: tex.width(),
+                    height: tex.height(),
+                    samples: tex.sample_count(),
+                    bytes: tex.width() as u64
+                        * tex.height() as u64
+                        * tex.sample_count() as u64
+                        * bytes_per_texel(tex.format()),
+                    nonfinite_texels: None,
+                }
+            })
+            .collect();
+        let total_target_bytes = target_reports.iter().map(|t| t.bytes).sum();
+        let report = FrameReport {
+            adapter: self.ctx.adapter_description(),
+            width,
+            height,
+            timing: if self.timestamps.is_some() {
+                "gpu_timestamps".into()
+            } else {
+                "cpu_wall".into()
+            },
+            passes: pass_reports,
+            targets: target_reports,
+            total_target_bytes,
+        };
+        Ok(Frame {
+            targets,
+            report,
+            exposure,
+        })
+    }
+
+    /// Per-pass GPU milliseconds of the last frame.
+    fn read_timestamps(&self, passes: u32) -> Option<Vec<f64>> {
+        let t = self.timestamps.as_ref()?;
+        let count = (2 * passes).min(t.capacity);
+        let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
+        encoder.resolve_query_set(&t.set, 0..count, &t.resolve, 0);
+        encoder.copy_buffer_to_buffer(&t.resolve, 0, &t.readback, 0, 8 * count as u64);
+        self.ctx.queue.submit([encoder.finish()]);
+        let slice = t.readback.slice(..8 * count as u64);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.ctx.wait_idle();
+        rx.recv().ok()?.ok()?;
+        let period = self.ctx.queue.get_timestamp_period() as f64;
+        let ms = {
+            let data = slice.get_mapped_range().ok()?;
+            let ticks: &[u64] = bytemuck::cast_slice(&data);
+            ticks
+                .chunks_exact(2)
+                .map(|p| p[1].saturating_sub(p[0]) as f64 * period / 1e6)
+                .collect()
+        };
+        t.readback.unmap();
+        Some(ms)
+    }
+}
+
+/// 2^EV.
+pub fn exposure_multiplier(exposure_ev: f32) -> f32 {
+    exposure_ev.exp2()
+}
+
+fn ms_since(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}

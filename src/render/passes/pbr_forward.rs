@@ -1,0 +1,375 @@
+//! PBR forward pass: lights opaque meshes with Cook-Torrance GGX into the HDR target.
+//!
+//! Reads: the scene's objects, materials, point lights and ambient term.
+//! Writes: `scene_hdr` (Rgba16Float, pre-exposed linear radiance, alpha = coverage), and with
+//! MSAA the multisampled `scene_hdr_msaa` and `depth` targets that resolve into it.
+//! The BRDF lives in `shaders/brdf.wgsl`; see its header for the model and its sources. The model
+//! and the material's maps are pipeline variants (an override constant and shader defines), so a
+//! material without maps binds and samples no textures.
+
+use std::collections::HashMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::material::MapSlot;
+use crate::shaders::{ShaderError, ShaderLibrary};
+
+/// The microfacet model of the lighting pass.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BrdfModel {
+    /// GGX D, height-correlated Smith V, Schlick F, α = roughness² (Filament, glTF).
+    #[default]
+    Standard,
+    /// Separable Schlick-GGX with k = (roughness + 1)²/8 (Karis 2013, learnopengl).
+    Ue4,
+    /// Hammon 2017's approximate height-correlated V.
+    Fast,
+    /// The seed report's forms (D without its squared denominator, α = k = roughness). For comparison only.
+    Seed,
+}
+
+impl BrdfModel {
+    pub const ALL: [BrdfModel; 4] = [
+        BrdfModel::Standard,
+        BrdfModel::Ue4,
+        BrdfModel::Fast,
+        BrdfModel::Seed,
+    ];
+
+    /// The value of the `BRDF_MODEL` override constant (brdf.wgsl `BRDF_*`).
+    pub fn shader_id(self) -> u32 {
+        match self {
+            BrdfModel::Standard => 0,
+            BrdfModel::Ue4 => 1,
+            BrdfModel::Fast => 2,
+            BrdfModel::Seed => 3,
+        }
+    }
+}
+
+/// Settings of the lighting pass (`[render]` in a scene file).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PbrForwardSettings {
+    /// The BRDF model (default: `standard`). Valid: standard, ue4, fast, seed.
+    pub brdf: BrdfModel,
+    /// Samples per pixel for multisample anti-aliasing (default: 1). Valid: 1 or 4.
+    pub msaa: u32,
+    /// Segments around a built-in sphere or torus (default: 128). Valid range: [8, 1024].
+    pub sphere_segments: u32,
+}
+
+impl PbrForwardSettings {
+    pub const DEFAULT: PbrForwardSettings = PbrForwardSettings {
+        brdf: BrdfModel::Standard,
+        msaa: 1,
+        sphere_segments: crate::mesh::DEFAULT_SPHERE_SEGMENTS,
+    };
+
+    pub fn problems(&self) -> Vec<(String, String)> {
+        let mut out = Vec::new();
+        if !matches!(self.msaa, 1 | 4) {
+            out.push(("msaa".into(), format!("must be 1 or 4, got {}", self.msaa)));
+        }
+        if !(8..=1024).contains(&self.sphere_segments) {
+            out.push((
+                "sphere_segments".into(),
+                format!("must be in [8, 1024], got {}", self.sphere_segments),
+            ));
+        }
+        out
+    }
+}
+
+impl Default for PbrForwardSettings {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+pub const MAX_LIGHTS: usize = 32;
+pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// The largest finite f16; lighting is clamped to it before it is stored.
+pub const F16_MAX: f32 = 65504.0;
+
+pub mod gpu_data {
+    use bytemuck::{Pod, Zeroable};
+
+    /// Keep in sync with `PointLight` in shaders/pbr_forward.wgsl.
+    #[repr(C)]
+    #[derive(Debug, Clone, Copy, Pod, Zeroable)]
+    pub struct PointLight {
+        pub position: [f32; 3],
+        pub range: f32,
+        pub intensity: [f32; 3],
+        pub _pad: f32,
+    }
+
+    /// Keep in sync with `FrameUniforms` in shaders/pbr_forward.wgsl.
+    #[repr(C)]
+    #[derive(Debug, Clone, Copy, Pod, Zeroable)]
+    pub struct FrameUniforms {
+        pub clip_from_world: [[f32; 4]; 4],
+        pub camera_position: [f32; 3],
+        pub exposure: f32,
+        pub ambient: [f32; 3],
+        pub light_count: u32,
+        pub output_max: f32,
+        pub _pad: [f32; 3],
+        pub lights: [PointLight; super::MAX_LIGHTS],
+    }
+
+    /// Keep in sync with `ObjectUniforms` in shaders/pbr_forward.wgsl.
+    #[repr(C)]
+    #[derive(Debug, Clone, Copy, Pod, Zeroable)]
+    pub struct ObjectUniforms {
+        pub world_from_local: [[f32; 4]; 4],
+        pub normal_from_local: [[f32; 4]; 4],
+        pub albedo: [f32; 3],
+        pub roughness: f32,
+        pub emissive: [f32; 3],
+        pub metallic: f32,
+        pub normal_scale: f32,
+        pub _pad: [f32; 3],
+    }
+}
+
+/// Binding index of each map in group 1 (see pbr_forward.wgsl).
+fn map_binding(slot: MapSlot) -> u32 {
+    match slot {
+        MapSlot::Albedo => 2,
+        MapSlot::Roughness => 3,
+        MapSlot::Metallic => 4,
+        MapSlot::Normal => 5,
+        MapSlot::Emissive => 6,
+    }
+}
+
+/// A pipeline variant: which maps, which model, how many samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct VariantKey {
+    pub map_mask: u32,
+    pub brdf: BrdfModel,
+    pub msaa: u32,
+}
+
+impl VariantKey {
+    pub fn slots(&self) -> impl Iterator<Item = MapSlot> + '_ {
+        MapSlot::ALL
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| self.map_mask & (1 << i) != 0)
+            .map(|(_, s)| s)
+    }
+}
+
+pub struct Variant {
+    pub pipeline: wgpu::RenderPipeline,
+    pub object_layout: wgpu::BindGroupLayout,
+}
+
+/// Long-lived: the frame layout and every pipeline variant built so far.
+pub struct PbrForwardPass {
+    pub frame_layout: wgpu::BindGroupLayout,
+    pub sampler: wgpu::Sampler,
+    variants: HashMap<VariantKey, Variant>,
+}
+
+impl PbrForwardPass {
+    pub fn new(device: &wgpu::Device) -> Self {
+        let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("pbr_forward::frame"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<
+                        gpu_data::FrameUniforms,
+                    >() as u64),
+                },
+                count: None,
+            }],
+        });
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("pbr_forward::material_sampler"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
+            anisotropy_clamp: 8,
+            ..Default::default()
+        });
+        PbrForwardPass {
+            frame_layout,
+            sampler,
+            variants: HashMap::new(),
+        }
+    }
+
+    /// Number of pipeline variants built so far.
+    pub fn variant_count(&self) -> usize {
+        self.variants.len()
+    }
+
+    /// The variant for `key`, built on first use.
+    pub fn variant(
+        &mut self,
+        device: &wgpu::Device,
+        shaders: &ShaderLibrary,
+        key: VariantKey,
+    ) -> Result<&Variant, ShaderError> {
+        if !self.variants.contains_key(&key) {
+            let v = self.build_variant(device, shaders, key)?;
+            self.variants.insert(key, v);
+        }
+        Ok(&self.variants[&key])
+    }
+
+    fn build_variant(
+        &self,
+        device: &wgpu::Device,
+        shaders: &ShaderLibrary,
+        key: VariantKey,
+    ) -> Result<Variant, ShaderError> {
+        let mut defines: Vec<&str> = key.slots().map(MapSlot::define).collect();
+        if key.map_mask != 0 {
+            defines.push("ANY_MAP");
+        }
+        let shader = shaders.load("pbr_forward.wgsl", &defines)?;
+        let mut entries = vec![wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: wgpu::BufferSize::new(
+                    std::mem::size_of::<gpu_data::ObjectUniforms>() as u64,
+                ),
+            },
+            count: None,
+        }];
+        if key.map_mask != 0 {
+            entries.push(wgpu::BindGroupLayoutEntry {
+                binding: 1,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            });
+        }
+        for slot in key.slots() {
+            entries.push(wgpu::BindGroupLayoutEntry {
+                binding: map_binding(slot),
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            });
+        }
+        let object_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("pbr_forward::object"),
+            entries: &entries,
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("pbr_forward"),
+            bind_group_layouts: &[Some(&self.frame_layout), Some(&object_layout)],
+            immediate_size: 0,
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("pbr_forward.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(shader.composed.text.clone().into()),
+        });
+        let constants = [("BRDF_MODEL", key.brdf.shader_id() as f64)];
+        let vertex_attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x2];
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("pbr_forward"),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &constants,
+                    ..Default::default()
+                },
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<crate::mesh::Vertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &vertex_attributes,
+                })],
+            },
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_main"),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &constants,
+                    ..Default::default()
+                },
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: HDR_FORMAT,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            primitive: wgpu::PrimitiveState {
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: wgpu::MultisampleState {
+                count: key.msaa,
+                ..Default::default()
+            },
+            multiview_mask: None,
+            cache: None,
+        });
+        Ok(Variant {
+            pipeline,
+            object_layout,
+        })
+    }
+
+    /// The bind group for one object of variant `key`: its uniforms and exactly its maps.
+    pub fn object_bind_group(
+        &self,
+        device: &wgpu::Device,
+        key: VariantKey,
+        layout: &wgpu::BindGroupLayout,
+        uniforms: &wgpu::Buffer,
+        maps: &[(MapSlot, &wgpu::TextureView)],
+    ) -> wgpu::BindGroup {
+        let mut entries = vec![wgpu::BindGroupEntry {
+            binding: 0,
+            resource: uniforms.as_entire_binding(),
+        }];
+        if key.map_mask != 0 {
+            entries.push(wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::Sampler(&self.sampler),
+            });
+        }
+        for (slot, view) in maps {
+            entries.push(wgpu::BindGroupEntry {
+                binding: map_binding(*slot),
+                resource: wgpu::BindingResource::TextureView(view),
+            });
+        }
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("pbr_forward::object"),
+            layout,
+            entries: &entries,
+        })
+    }
+}

@@ -1,0 +1,172 @@
+//! Tone-map pass: the display transform of the pre-exposed HDR image.
+//!
+//! Reads: `scene_hdr`. Writes: `final` (Rgba8Unorm holding sRGB-encoded values, the format egui
+//! and 8-bit PNG both expect). Exposure was already applied in the lighting pass (pre-exposure);
+//! this pass sanitises non-finite input, optionally emulates an LDR pipeline, maps, and encodes.
+//! Formulas and sources are in the header of `shaders/tonemap.wgsl`.
+
+use serde::{Deserialize, Serialize};
+
+use crate::shaders::{ShaderError, ShaderLibrary};
+
+/// Tone-mapping operators.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Tonemapper {
+    /// Clamp to [0, 1].
+    None,
+    /// c / (1 + c) per channel (Reinhard et al. 2002).
+    Reinhard,
+    /// Narkowicz 2016's fit of the ACES curve (brightens: 0.18 → 0.27).
+    #[default]
+    Aces,
+    /// Stephen Hill's fit of ACES RRT+ODT, with its colour matrices.
+    AcesHill,
+    /// Khronos PBR Neutral: base colours stay true up to 0.76.
+    Neutral,
+    /// AgX (Sobotka), minimal fit.
+    Agx,
+}
+
+impl Tonemapper {
+    pub const ALL: [Tonemapper; 6] = [
+        Tonemapper::None,
+        Tonemapper::Reinhard,
+        Tonemapper::Aces,
+        Tonemapper::AcesHill,
+        Tonemapper::Neutral,
+        Tonemapper::Agx,
+    ];
+
+    /// `TONEMAP_*` in tonemap.wgsl.
+    pub fn shader_id(self) -> u32 {
+        match self {
+            Tonemapper::None => 0,
+            Tonemapper::Reinhard => 1,
+            Tonemapper::Aces => 2,
+            Tonemapper::AcesHill => 3,
+            Tonemapper::Neutral => 4,
+            Tonemapper::Agx => 5,
+        }
+    }
+}
+
+/// Settings of the tone-map pass (in `[post]`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default)]
+pub struct TonemapSettings {
+    /// The operator (default: `aces`). Valid: none, reinhard, aces, aces_hill, neutral, agx.
+    pub tonemap: Tonemapper,
+}
+
+impl TonemapSettings {
+    pub fn problems(&self) -> Vec<(String, String)> {
+        Vec::new()
+    }
+}
+
+pub const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+
+pub mod gpu_data {
+    use bytemuck::{Pod, Zeroable};
+
+    /// Keep in sync with `TonemapUniforms` in shaders/tonemap.wgsl.
+    #[repr(C)]
+    #[derive(Debug, Clone, Copy, Pod, Zeroable)]
+    pub struct TonemapUniforms {
+        pub tonemapper: u32,
+        pub hdr: u32,
+        pub _pad: [u32; 2],
+    }
+}
+
+pub fn uniforms(settings: &TonemapSettings, hdr: bool) -> gpu_data::TonemapUniforms {
+    let TonemapSettings { tonemap } = settings;
+    gpu_data::TonemapUniforms {
+        tonemapper: tonemap.shader_id(),
+        hdr: hdr as u32,
+        _pad: [0; 2],
+    }
+}
+
+pub struct TonemapPass {
+    pub pipeline: wgpu::RenderPipeline,
+    pub layout: wgpu::BindGroupLayout,
+    pub uniforms: wgpu::Buffer,
+}
+
+impl TonemapPass {
+    pub fn new(device: &wgpu::Device, shaders: &ShaderLibrary) -> Result<Self, ShaderError> {
+        let shader = shaders.load("tonemap.wgsl", &[])?;
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("tonemap"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("tonemap"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("tonemap.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(shader.composed.text.into()),
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("tonemap"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_fullscreen"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: OUTPUT_FORMAT,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            primitive: Default::default(),
+            depth_stencil: None,
+            multisample: Default::default(),
+            multiview_mask: None,
+            cache: None,
+        });
+        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("tonemap::uniforms"),
+            size: std::mem::size_of::<gpu_data::TonemapUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Ok(TonemapPass {
+            pipeline,
+            layout,
+            uniforms,
+        })
+    }
+}

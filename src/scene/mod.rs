@@ -1,0 +1,554 @@
+//! Scene files: camera, environment, point lights, objects and the frame's settings.
+//!
+//! The TOML format is a public interface (see README.md, "Scene format"). Loading applies
+//! `--set` overrides, checks every number, resolves paths and loads materials, and reports the
+//! first problem with the file, line and key. The result is plain data: the renderer reads a
+//! [`Scene`] and never the TOML.
+
+use std::path::Path;
+
+use glam::{EulerRot, Mat4, Quat, Vec3};
+use serde::{Deserialize, Serialize};
+
+use crate::assets::{AssetError, AssetPath, DEFAULT_SCENE};
+use crate::material::{Material, MaterialDesc, MaterialError, load_material};
+use crate::render::passes::pbr_forward::{BrdfModel, PbrForwardSettings};
+use crate::render::passes::tonemap::TonemapSettings;
+use crate::toml_doc::{DocError, Override, TomlDoc};
+
+/// `[camera]`: a pinhole camera looking from `position` at `target`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CameraDesc {
+    /// World-space position, metres (default: [0, 0, 4]).
+    pub position: [f32; 3],
+    /// World-space point the camera looks at (default: origin).
+    pub target: [f32; 3],
+    /// World-space up direction (default: +Y). Must not be parallel to the view direction.
+    pub up: [f32; 3],
+    /// Vertical field of view, degrees (default: 30). Valid range: (0, 180).
+    pub fov_y_deg: f32,
+    /// Near clip distance, metres (default: 0.05). Must be > 0.
+    pub near: f32,
+    /// Far clip distance, metres (default: 100). Must be > near.
+    pub far: f32,
+}
+
+impl Default for CameraDesc {
+    fn default() -> Self {
+        CameraDesc {
+            position: [0.0, 0.0, 4.0],
+            target: [0.0; 3],
+            up: [0.0, 1.0, 0.0],
+            fov_y_deg: 30.0,
+            near: 0.05,
+            far: 100.0,
+        }
+    }
+}
+
+impl CameraDesc {
+    /// Right-handed view matrix: the camera looks down −Z of view space, +X is image right.
+    pub fn view_from_world(&self) -> Mat4 {
+        glam::camera::rh::view::look_at_mat4(
+            Vec3::from(self.position),
+            Vec3::from(self.target),
+            Vec3::from(self.up),
+        )
+    }
+
+    /// Perspective projection to wgpu clip space (depth in [0, 1]).
+    pub fn clip_from_view(&self, aspect: f32) -> Mat4 {
+        glam::camera::rh::proj::directx::perspective(
+            self.fov_y_deg.to_radians(),
+            aspect,
+            self.near,
+            self.far,
+        )
+    }
+}
+
+/// `[environment]`: what surrounds the scene.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EnvironmentDesc {
+    /// Constant ambient radiance arriving from every direction, linear RGB (default: 0).
+    pub ambient: [f32; 3],
+    /// Radiance of the background where no object is hit, linear RGB (default: 0).
+    pub background: [f32; 3],
+}
+
+/// `[[lights]]`: an isotropic point light.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LightDesc {
+    /// World-space position, metres.
+    pub position: [f32; 3],
+    /// Linear RGB tint, multiplies `intensity` (default: white).
+    pub color: [f32; 3],
+    /// Radiant intensity, W/sr; irradiance falls off as intensity / d² (default: 10).
+    pub intensity: f32,
+    /// Range, metres: 0 is unbounded, otherwise a smooth window reaching 0 at `range` (default: 0).
+    pub range: f32,
+    /// Draw the light as a small glowing sphere whose radiance matches its intensity (default: false).
+    pub emitter: bool,
+    /// Radius of the emitter sphere, metres (default: 0.05).
+    pub emitter_radius: f32,
+}
+
+impl Default for LightDesc {
+    fn default() -> Self {
+        LightDesc {
+            position: [0.0; 3],
+            color: [1.0; 3],
+            intensity: 10.0,
+            range: 0.0,
+            emitter: false,
+            emitter_radius: 0.05,
+        }
+    }
+}
+
+/// A material named by path, or written inline.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum MaterialRef {
+    Path(String),
+    Inline(MaterialDesc),
+}
+
+impl Default for MaterialRef {
+    fn default() -> Self {
+        MaterialRef::Inline(MaterialDesc::default())
+    }
+}
+
+/// Uniform or per-axis scale.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Scale {
+    Uniform(f32),
+    Axes([f32; 3]),
+}
+
+impl Default for Scale {
+    fn default() -> Self {
+        Scale::Uniform(1.0)
+    }
+}
+
+impl Scale {
+    pub fn as_vec3(self) -> Vec3 {
+        match self {
+            Scale::Uniform(s) => Vec3::splat(s),
+            Scale::Axes(a) => Vec3::from(a),
+        }
+    }
+}
+
+/// `[[objects]]`: a mesh with a material and a placement.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ObjectDesc {
+    /// Display name (default: the mesh name and index).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// `sphere` (radius 1), `cube` (edge 2), `plane` (2×2 in XZ, facing +Y), `torus` (radii 1 and 0.35), or a `.gltf`/`.glb` path.
+    pub mesh: String,
+    /// Material file path, or an inline table.
+    pub material: MaterialRef,
+    /// World-space translation, metres.
+    pub translation: [f32; 3],
+    /// Rotation, degrees about X, then Y, then Z.
+    pub rotation_deg: [f32; 3],
+    /// Scale, uniform or per axis (default: 1).
+    pub scale: Scale,
+    /// Counts as a light source for effects that need one, such as sun shafts (default: false).
+    pub emitter: bool,
+}
+
+impl Default for ObjectDesc {
+    fn default() -> Self {
+        ObjectDesc {
+            name: None,
+            mesh: "sphere".into(),
+            material: MaterialRef::default(),
+            translation: [0.0; 3],
+            rotation_deg: [0.0; 3],
+            scale: Scale::default(),
+            emitter: false,
+        }
+    }
+}
+
+impl ObjectDesc {
+    pub fn world_from_local(&self) -> Mat4 {
+        let [rx, ry, rz] = self.rotation_deg.map(f32::to_radians);
+        Mat4::from_scale_rotation_translation(
+            self.scale.as_vec3(),
+            Quat::from_euler(EulerRot::XYZ, rx, ry, rz),
+            Vec3::from(self.translation),
+        )
+    }
+}
+
+/// `[post]`: what happens after lighting.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PostDesc {
+    /// HDR rendering (default: true). Off is the classic LDR path: colour is clamped to [0, 1]
+    /// and quantised to 8 bits before tone mapping, as without a float target (the seed's key 1).
+    pub hdr: bool,
+    /// Exposure, stops: radiance is multiplied by 2^exposure_ev before tone mapping (default: 0).
+    /// Valid range: [−20, 20].
+    pub exposure_ev: f32,
+    #[serde(flatten)]
+    pub tonemap: TonemapSettings,
+}
+
+impl Default for PostDesc {
+    fn default() -> Self {
+        PostDesc {
+            hdr: true,
+            exposure_ev: 0.0,
+            tonemap: TonemapSettings::default(),
+        }
+    }
+}
+
+/// `[render]`: output size and the lighting pass's options.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RenderDesc {
+    /// Output width, pixels (default: 1280). `kiln render --size` overrides it.
+    pub width: u32,
+    /// Output height, pixels (default: 720).
+    pub height: u32,
+    #[serde(flatten)]
+    pub forward: PbrForwardSettings,
+}
+
+impl Default for RenderDesc {
+    fn default() -> Self {
+        RenderDesc {
+            width: 1280,
+            height: 720,
+            forward: PbrForwardSettings::default(),
+        }
+    }
+}
+
+/// A whole scene file.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SceneDesc {
+    pub camera: CameraDesc,
+    pub environment: EnvironmentDesc,
+    pub lights: Vec<LightDesc>,
+    pub objects: Vec<ObjectDesc>,
+    pub post: PostDesc,
+    pub render: RenderDesc,
+    /// Written by `kiln render` into settings.toml (shader hashes, adapter); ignored when read.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<toml::Table>,
+}
+
+/// The built-in meshes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum BuiltinMesh {
+    Sphere,
+    Cube,
+    Plane,
+    Torus,
+}
+
+impl BuiltinMesh {
+    pub fn from_name(name: &str) -> Option<Self> {
+        Some(match name {
+            "sphere" => BuiltinMesh::Sphere,
+            "cube" => BuiltinMesh::Cube,
+            "plane" => BuiltinMesh::Plane,
+            "torus" => BuiltinMesh::Torus,
+            _ => return None,
+        })
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum MeshRef {
+    Builtin(BuiltinMesh),
+    Gltf(AssetPath),
+}
+
+/// An object ready to draw.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Object {
+    pub name: String,
+    pub mesh: MeshRef,
+    pub material: Material,
+    pub world_from_local: Mat4,
+    pub emitter: bool,
+}
+
+/// A loaded, checked scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    /// The file it came from.
+    pub source: AssetPath,
+    /// The description after `--set` overrides, as read.
+    pub desc: SceneDesc,
+    pub objects: Vec<Object>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    #[error(transparent)]
+    Doc(#[from] DocError),
+    #[error(transparent)]
+    Asset(#[from] AssetError),
+    #[error("{scene}: key `{key}`: {source}")]
+    Material {
+        scene: String,
+        key: String,
+        source: MaterialError,
+    },
+}
+
+fn check_finite(out: &mut Vec<(String, String)>, key: &str, values: &[f32]) {
+    for (i, v) in values.iter().enumerate() {
+        if !v.is_finite() {
+            let k = if values.len() > 1 {
+                format!("{key}[{i}]")
+            } else {
+                key.to_string()
+            };
+            out.push((k, format!("must be a finite number, got {v}")));
+        }
+    }
+}
+
+fn check_non_negative(out: &mut Vec<(String, String)>, key: &str, values: &[f32]) {
+    for (i, v) in values.iter().enumerate() {
+        if *v < 0.0 {
+            let k = if values.len() > 1 {
+                format!("{key}[{i}]")
+            } else {
+                key.to_string()
+            };
+            out.push((k, format!("must be ≥ 0, got {v}")));
+        }
+    }
+}
+
+impl SceneDesc {
+    /// Every problem as (key, message); empty when the scene is valid.
+    pub fn problems(&self) -> Vec<(String, String)> {
+        let mut out = Vec::new();
+        let c = &self.camera;
+        check_finite(&mut out, "camera.position", &c.position);
+        check_finite(&mut out, "camera.target", &c.target);
+        check_finite(&mut out, "camera.up", &c.up);
+        check_finite(&mut out, "camera.fov_y_deg", &[c.fov_y_deg]);
+        if !(c.fov_y_deg > 0.0 && c.fov_y_deg < 180.0) {
+            out.push((
+                "camera.fov_y_deg".into(),
+                format!("must be in (0, 180) degrees, got {}", c.fov_y_deg),
+            ));
+        }
+        if !(c.near > 0.0) {
+            out.push(("camera.near".into(), format!("must be > 0, got {}", c.near)));
+        }
+        if !(c.far > c.near) || !c.far.is_finite() {
+            out.push((
+                "camera.far".into(),
+                format!("must be finite and > near ({}), got {}", c.near, c.far),
+            ));
+        }
+        let dir = Vec3::from(c.target) - Vec3::from(c.position);
+        if dir.length_squared() < 1e-12 {
+            out.push((
+                "camera.target".into(),
+                "must differ from camera.position".into(),
+            ));
+        } else if dir.normalize().cross(Vec3::from(c.up)).length_squared() < 1e-12 {
+            out.push((
+                "camera.up".into(),
+                "must not be parallel to the view direction".into(),
+            ));
+        }
+        let e = &self.environment;
+        check_finite(&mut out, "environment.ambient", &e.ambient);
+        check_non_negative(&mut out, "environment.ambient", &e.ambient);
+        check_finite(&mut out, "environment.background", &e.background);
+        check_non_negative(&mut out, "environment.background", &e.background);
+        for (i, l) in self.lights.iter().enumerate() {
+            let k = |f: &str| format!("lights[{i}].{f}");
+            check_finite(&mut out, &k("position"), &l.position);
+            check_finite(&mut out, &k("color"), &l.color);
+            check_non_negative(&mut out, &k("color"), &l.color);
+            check_finite(&mut out, &k("intensity"), &[l.intensity]);
+            check_non_negative(&mut out, &k("intensity"), &[l.intensity]);
+            check_finite(&mut out, &k("range"), &[l.range]);
+            check_non_negative(&mut out, &k("range"), &[l.range]);
+            if !(l.emitter_radius > 0.0 && l.emitter_radius.is_finite()) {
+                out.push((
+                    k("emitter_radius"),
+                    format!("must be a finite number > 0, got {}", l.emitter_radius),
+                ));
+            }
+        }
+        for (i, o) in self.objects.iter().enumerate() {
+            let k = |f: &str| format!("objects[{i}].{f}");
+            check_finite(&mut out, &k("translation"), &o.translation);
+            check_finite(&mut out, &k("rotation_deg"), &o.rotation_deg);
+            let s = o.scale.as_vec3();
+            if !s.is_finite() || s.abs().min_element() < 1e-12 {
+                out.push((
+                    k("scale"),
+                    format!("must be finite and non-zero, got {:?}", s.to_array()),
+                ));
+            }
+            if BuiltinMesh::from_name(&o.mesh).is_none() {
+                let lower = o.mesh.to_ascii_lowercase();
+                if !(lower.ends_with(".gltf") || lower.ends_with(".glb")) {
+                    out.push((k("mesh"), format!("`{}` is neither a built-in mesh (sphere, cube, plane, torus) nor a .gltf/.glb path", o.mesh)));
+                }
+            }
+            if let MaterialRef::Inline(m) = &o.material {
+                for (mk, msg) in m.problems() {
+                    out.push((format!("objects[{i}].material.{mk}"), msg));
+                }
+            }
+        }
+        let p = &self.post;
+        check_finite(&mut out, "post.exposure_ev", &[p.exposure_ev]);
+        if p.exposure_ev.abs() > 20.0 {
+            out.push((
+                "post.exposure_ev".into(),
+                format!("must be in [-20, 20] stops, got {}", p.exposure_ev),
+            ));
+        }
+        out.extend(
+            p.tonemap
+                .problems()
+                .into_iter()
+                .map(|(k, m)| (format!("post.{k}"), m)),
+        );
+        let r = &self.render;
+        for (name, v) in [("render.width", r.width), ("render.height", r.height)] {
+            if !(1..=16384).contains(&v) {
+                out.push((
+                    name.into(),
+                    format!("must be in [1, 16384] pixels, got {v}"),
+                ));
+            }
+        }
+        out.extend(
+            r.forward
+                .problems()
+                .into_iter()
+                .map(|(k, m)| (format!("render.{k}"), m)),
+        );
+        out
+    }
+}
+
+impl Scene {
+    /// Loads a scene file, or the embedded default scene when `path` is `None`.
+    pub fn load(path: Option<&Path>, overrides: &[Override]) -> Result<Scene, SceneError> {
+        let source = match path {
+            Some(p) => AssetPath::File(p.to_path_buf()),
+            None => AssetPath::Builtin(DEFAULT_SCENE.to_string()),
+        };
+        let text = source.read_to_string()?;
+        Self::from_text(source, &text, overrides)
+    }
+
+    /// Parses scene text that came from `source` (used for paths and messages).
+    pub fn from_text(
+        source: AssetPath,
+        text: &str,
+        overrides: &[Override],
+    ) -> Result<Scene, SceneError> {
+        let mut doc = TomlDoc::parse(&source.display_path(), text)?;
+        for ov in overrides {
+            doc.apply_override(ov)?;
+        }
+        let desc: SceneDesc = doc.deserialize()?;
+        if let Some((key, msg)) = desc.problems().into_iter().next() {
+            return Err(doc.error(Some(&key), msg).into());
+        }
+        Self::from_desc(source, desc)
+    }
+
+    /// Resolves a checked description: loads materials and resolves mesh paths.
+    pub fn from_desc(source: AssetPath, desc: SceneDesc) -> Result<Scene, SceneError> {
+        let base = source.parent();
+        let scene_name = source.display_path().display().to_string();
+        let mut objects = Vec::with_capacity(desc.objects.len());
+        for (i, o) in desc.objects.iter().enumerate() {
+            let key = format!("objects[{i}].material");
+            let wrap = |e: MaterialError| SceneError::Material {
+                scene: scene_name.clone(),
+                key: key.clone(),
+                source: e,
+            };
+            let material = match &o.material {
+                MaterialRef::Path(p) => load_material(&base.join(p)?).map_err(wrap)?,
+                MaterialRef::Inline(m) => m
+                    .resolve(&format!("objects[{i}]"), &base)
+                    .map_err(|e| wrap(e.into()))?,
+            };
+            let mesh = match BuiltinMesh::from_name(&o.mesh) {
+                Some(b) => MeshRef::Builtin(b),
+                None => MeshRef::Gltf(base.join(&o.mesh)?),
+            };
+            objects.push(Object {
+                name: o.name.clone().unwrap_or_else(|| format!("{}#{i}", o.mesh)),
+                mesh,
+                material,
+                world_from_local: o.world_from_local(),
+                emitter: o.emitter,
+            });
+        }
+        Ok(Scene {
+            source,
+            desc,
+            objects,
+        })
+    }
+
+    /// The fully resolved description for a settings file written into `dir`: materials inlined,
+    /// every path rewritten so it resolves from `dir`.
+    pub fn resolved_desc(&self, dir: &Path) -> SceneDesc {
+        let mut desc = self.desc.clone();
+        desc.provenance = None;
+        for (o, obj) in desc.objects.iter_mut().zip(&self.objects) {
+            let m = &obj.material;
+            let mut inline = m.desc.clone();
+            inline.name = Some(m.name.clone());
+            let rebase = |p: &Option<String>| -> Option<String> {
+                p.as_ref().map(|p| {
+                    m.base
+                        .join(p)
+                        .map(|a| a.relative_to(dir))
+                        .unwrap_or_else(|_| p.clone())
+                })
+            };
+            inline.albedo_map = rebase(&inline.albedo_map);
+            inline.roughness_map = rebase(&inline.roughness_map);
+            inline.metallic_map = rebase(&inline.metallic_map);
+            inline.normal_map = rebase(&inline.normal_map);
+            inline.emissive_map = rebase(&inline.emissive_map);
+            o.material = MaterialRef::Inline(inline);
+            if let MeshRef::Gltf(p) = &obj.mesh {
+                o.mesh = p.relative_to(dir);
+            }
+        }
+        desc
+    }
+
+    pub fn brdf(&self) -> BrdfModel {
+        self.desc.render.forward.brdf
+    }
+}

@@ -1,0 +1,105 @@
+//! Shared test helpers: one GPU context per test binary, scene loading, golden images.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use kiln::render::{GpuContext, ImageF32, Renderer};
+use kiln::scene::Scene;
+use kiln::shaders::ShaderLibrary;
+use kiln::toml_doc::Override;
+
+/// The test adapter. There is no skipping: without an adapter every GPU test fails, loudly.
+pub fn gpu() -> GpuContext {
+    static CTX: OnceLock<GpuContext> = OnceLock::new();
+    CTX.get_or_init(|| match GpuContext::new_headless() {
+        Ok(ctx) => ctx,
+        Err(e) => panic!("GPU test cannot run: {e}"),
+    })
+    .clone()
+}
+
+pub fn shaders() -> ShaderLibrary {
+    ShaderLibrary::with_root(repo().join("shaders"))
+}
+
+pub fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+pub fn renderer() -> Renderer {
+    Renderer::new(gpu(), shaders()).expect("renderer")
+}
+
+/// Parses scene text as if it were a file in the repository root.
+pub fn scene(text: &str) -> Scene {
+    scene_with(text, &[])
+}
+
+pub fn scene_with(text: &str, overrides: &[&str]) -> Scene {
+    let ov: Vec<Override> = overrides.iter().map(|s| s.parse().expect("override")).collect();
+    Scene::from_text(kiln::assets::AssetPath::File(repo().join("test_scene.toml")), text, &ov).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Renders and reads back `scene_hdr` (pre-exposed linear) and `final` (sRGB-encoded).
+pub fn render(renderer: &mut Renderer, scene: &Scene, w: u32, h: u32) -> (ImageF32, ImageF32, kiln::render::FrameReport) {
+    let frame = renderer.render(scene, w, h).unwrap_or_else(|e| panic!("render failed: {e}"));
+    let hdr = renderer.read_target(frame.target("scene_hdr").unwrap()).unwrap();
+    let ldr = renderer.read_target(frame.target("final").unwrap()).unwrap();
+    (hdr, ldr, frame.report)
+}
+
+pub fn to_rgba8(img: &ImageF32) -> image::RgbaImage {
+    let bytes = img.texels.iter().flat_map(|t| t.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8)).collect();
+    image::RgbaImage::from_raw(img.width, img.height, bytes).unwrap()
+}
+
+/// Mean FLIP error between two sRGB images (0 = identical, 1 = maximally different).
+pub fn flip_mean(reference: &image::RgbaImage, test: &image::RgbaImage) -> f32 {
+    assert_eq!(reference.dimensions(), test.dimensions(), "image sizes differ");
+    let (w, h) = reference.dimensions();
+    let rgb = |img: &image::RgbaImage| img.pixels().flat_map(|p| [p[0], p[1], p[2]]).collect::<Vec<u8>>();
+    let r = nv_flip::FlipImageRgb8::with_data(w, h, &rgb(reference));
+    let t = nv_flip::FlipImageRgb8::with_data(w, h, &rgb(test));
+    let err = nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+    nv_flip::FlipPool::from_image(&err).mean()
+}
+
+/// Compares `actual` with `tests/golden/<name>.png` by mean FLIP. `UPDATE_GOLDEN=1` rewrites the
+/// golden. On failure, writes `<name>.actual.png` and `<name>.diff.png` (FLIP error map) next to it.
+pub fn check_golden(name: &str, actual: &image::RgbaImage, max_flip_mean: f32) {
+    let dir = repo().join("tests/golden");
+    let golden = dir.join(format!("{name}.png"));
+    if std::env::var_os("UPDATE_GOLDEN").is_some() {
+        actual.save(&golden).unwrap();
+        eprintln!("updated {}", golden.display());
+        return;
+    }
+    let reference = image::open(&golden)
+        .unwrap_or_else(|e| panic!("{}: {e}; run with UPDATE_GOLDEN=1 to create it", golden.display()))
+        .to_rgba8();
+    let mean = flip_mean(&reference, actual);
+    if mean > max_flip_mean {
+        let actual_path = dir.join(format!("{name}.actual.png"));
+        let diff_path = dir.join(format!("{name}.diff.png"));
+        actual.save(&actual_path).unwrap();
+        write_flip_diff(&reference, actual, &diff_path);
+        panic!(
+            "{name}: mean FLIP {mean:.5} exceeds {max_flip_mean}; wrote {} and {}",
+            actual_path.display(),
+            diff_path.display()
+        );
+    }
+}
+
+fn write_flip_diff(reference: &image::RgbaImage, test: &image::RgbaImage, path: &Path) {
+    let (w, h) = reference.dimensions();
+    let rgb = |img: &image::RgbaImage| img.pixels().flat_map(|p| [p[0], p[1], p[2]]).collect::<Vec<u8>>();
+    let err = nv_flip::flip(
+        nv_flip::FlipImageRgb8::with_data(w, h, &rgb(reference)),
+        nv_flip::FlipImageRgb8::with_data(w, h, &rgb(test)),
+        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    );
+    let magma = err.apply_color_lut(&nv_flip::magma_lut());
+    image::RgbImage::from_raw(w, h, magma.to_vec()).unwrap().save(path).unwrap();
+}
