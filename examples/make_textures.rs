@@ -76,7 +76,7 @@ fn texel(x: u32, y: u32) -> Texel {
         };
     }
     let tint = hash(tx, ty, 3);
-    let base = [0.08 + 0.05 * tint, 0.22 + 0.06 * tint, 0.32 + 0.05 * tint];
+    let base = [0.50 + 0.08 * tint, 0.36 + 0.06 * tint, 0.24 + 0.04 * tint];
     let glaze_wear = (wear - 0.55).max(0.0) * 2.0;
     Texel {
         height,

@@ -48,8 +48,8 @@ struct ObjectUniforms {
     metallic: f32,
     normal_scale: f32,
     _pad0: f32,
-    _pad1: f32,
-    _pad2: f32,
+    // Multiplies the mesh UVs (tiling).
+    uv_scale: vec2f,
 }
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
@@ -96,7 +96,7 @@ fn vs_main(in: VertexIn) -> VertexOut {
     out.clip_position = frame.clip_from_world * world;
     out.world_normal = (object.normal_from_local * vec4f(in.normal, 0.0)).xyz;
     out.world_tangent = vec4f((object.world_from_local * vec4f(in.tangent.xyz, 0.0)).xyz, in.tangent.w);
-    out.uv = in.uv;
+    out.uv = in.uv * object.uv_scale;
     return out;
 }
 

@@ -9,54 +9,18 @@ use std::path::{Component, Path, PathBuf};
 
 /// Files compiled into the binary, by their path relative to the repository root.
 pub static BUILTIN: &[(&str, &[u8])] = &[
-    (
-        "assets/scenes/default.toml",
-        include_bytes!("../assets/scenes/default.toml"),
-    ),
-    (
-        "assets/scenes/hard_cases.toml",
-        include_bytes!("../assets/scenes/hard_cases.toml"),
-    ),
-    (
-        "materials/gold.toml",
-        include_bytes!("../materials/gold.toml"),
-    ),
-    (
-        "materials/copper.toml",
-        include_bytes!("../materials/copper.toml"),
-    ),
-    (
-        "materials/rough_plastic.toml",
-        include_bytes!("../materials/rough_plastic.toml"),
-    ),
-    (
-        "materials/polished_steel.toml",
-        include_bytes!("../materials/polished_steel.toml"),
-    ),
-    (
-        "materials/worn_tiles.toml",
-        include_bytes!("../materials/worn_tiles.toml"),
-    ),
-    (
-        "materials/white_clay.toml",
-        include_bytes!("../materials/white_clay.toml"),
-    ),
-    (
-        "assets/textures/tiles_albedo.png",
-        include_bytes!("../assets/textures/tiles_albedo.png"),
-    ),
-    (
-        "assets/textures/tiles_roughness.png",
-        include_bytes!("../assets/textures/tiles_roughness.png"),
-    ),
-    (
-        "assets/textures/tiles_metallic.png",
-        include_bytes!("../assets/textures/tiles_metallic.png"),
-    ),
-    (
-        "assets/textures/tiles_normal.png",
-        include_bytes!("../assets/textures/tiles_normal.png"),
-    ),
+    ("assets/scenes/default.toml", include_bytes!("../assets/scenes/default.toml")),
+    ("assets/scenes/hard_cases.toml", include_bytes!("../assets/scenes/hard_cases.toml")),
+    ("materials/gold.toml", include_bytes!("../materials/gold.toml")),
+    ("materials/copper.toml", include_bytes!("../materials/copper.toml")),
+    ("materials/rough_plastic.toml", include_bytes!("../materials/rough_plastic.toml")),
+    ("materials/polished_steel.toml", include_bytes!("../materials/polished_steel.toml")),
+    ("materials/worn_tiles.toml", include_bytes!("../materials/worn_tiles.toml")),
+    ("materials/white_clay.toml", include_bytes!("../materials/white_clay.toml")),
+    ("assets/textures/tiles_albedo.png", include_bytes!("../assets/textures/tiles_albedo.png")),
+    ("assets/textures/tiles_roughness.png", include_bytes!("../assets/textures/tiles_roughness.png")),
+    ("assets/textures/tiles_metallic.png", include_bytes!("../assets/textures/tiles_metallic.png")),
+    ("assets/textures/tiles_normal.png", include_bytes!("../assets/textures/tiles_normal.png")),
 ];
 
 /// The embedded default scene's name, as shown in messages.
@@ -66,8 +30,10 @@ pub const DEFAULT_SCENE: &str = "assets/scenes/default.toml";
 pub enum AssetError {
     #[error("{path}: cannot read: {message}")]
     Read { path: PathBuf, message: String },
-    #[error("{path}: not found (looked in the working directory and in Kiln's built-in assets)")]
+    #[error("{path}: not found")]
     NotFound { path: PathBuf },
+    #[error("{path}: not found in the working directory nor in Kiln's built-in assets")]
+    NotBuiltin { path: PathBuf },
     #[error("{path}: is not valid UTF-8 text")]
     NotText { path: PathBuf },
 }
@@ -110,26 +76,19 @@ impl AssetPath {
         }
         Ok(match self {
             AssetPath::File(dir) => AssetPath::File(normalize(&dir.join(p))),
-            AssetPath::Builtin(dir) => AssetPath::Builtin(
-                normalize(&Path::new(dir).join(p))
-                    .to_string_lossy()
-                    .replace('\\', "/"),
-            ),
+            AssetPath::Builtin(dir) => {
+                AssetPath::Builtin(normalize(&Path::new(dir).join(p)).to_string_lossy().replace('\\', "/"))
+            }
         })
     }
 
     /// The folder holding this file.
     pub fn parent(&self) -> AssetPath {
         match self {
-            AssetPath::File(p) => {
-                AssetPath::File(p.parent().map(Path::to_path_buf).unwrap_or_default())
+            AssetPath::File(p) => AssetPath::File(p.parent().map(Path::to_path_buf).unwrap_or_default()),
+            AssetPath::Builtin(p) => {
+                AssetPath::Builtin(Path::new(p).parent().map(|d| d.to_string_lossy().into_owned()).unwrap_or_default())
             }
-            AssetPath::Builtin(p) => AssetPath::Builtin(
-                Path::new(p)
-                    .parent()
-                    .map(|d| d.to_string_lossy().into_owned())
-                    .unwrap_or_default(),
-            ),
         }
     }
 
@@ -155,29 +114,20 @@ impl AssetPath {
                 if e.kind() == std::io::ErrorKind::NotFound {
                     AssetError::NotFound { path: p.clone() }
                 } else {
-                    AssetError::Read {
-                        path: p.clone(),
-                        message: e.to_string(),
-                    }
+                    AssetError::Read { path: p.clone(), message: e.to_string() }
                 }
             });
         }
         match self {
-            AssetPath::Builtin(name) => {
-                builtin_bytes(name)
-                    .map(<[u8]>::to_vec)
-                    .ok_or_else(|| AssetError::NotFound {
-                        path: PathBuf::from(name),
-                    })
-            }
+            AssetPath::Builtin(name) => builtin_bytes(name)
+                .map(<[u8]>::to_vec)
+                .ok_or_else(|| AssetError::NotBuiltin { path: PathBuf::from(name) }),
             AssetPath::File(p) => Err(AssetError::NotFound { path: p.clone() }),
         }
     }
 
     pub fn read_to_string(&self) -> Result<String, AssetError> {
-        String::from_utf8(self.read_bytes()?).map_err(|_| AssetError::NotText {
-            path: self.display_path(),
-        })
+        String::from_utf8(self.read_bytes()?).map_err(|_| AssetError::NotText { path: self.display_path() })
     }
 
     /// The path to write into a settings file in `dir`, so that it resolves to this asset again.
@@ -187,10 +137,7 @@ impl AssetPath {
             Some(p) => {
                 let abs = std::path::absolute(&p).unwrap_or(p);
                 let base = std::path::absolute(dir).unwrap_or_else(|_| dir.to_path_buf());
-                relative_path(&abs, &base)
-                    .unwrap_or(abs)
-                    .to_string_lossy()
-                    .replace('\\', "/")
+                relative_path(&abs, &base).unwrap_or(abs).to_string_lossy().replace('\\', "/")
             }
             None => self.display_path().to_string_lossy().into_owned(),
         }
@@ -227,19 +174,13 @@ mod tests {
             relative_path(Path::new("/a/b/c.png"), Path::new("/a/x/y")).unwrap(),
             PathBuf::from("../../b/c.png")
         );
-        assert_eq!(
-            relative_path(Path::new("/a/b/c.png"), Path::new("/a/b")).unwrap(),
-            PathBuf::from("c.png")
-        );
+        assert_eq!(relative_path(Path::new("/a/b/c.png"), Path::new("/a/b")).unwrap(), PathBuf::from("c.png"));
     }
 
     #[test]
     fn builtin_join_normalizes() {
         let base = AssetPath::Builtin("assets/scenes".into());
-        assert_eq!(
-            base.join("../../materials/gold.toml").unwrap(),
-            AssetPath::Builtin("materials/gold.toml".into())
-        );
+        assert_eq!(base.join("../../materials/gold.toml").unwrap(), AssetPath::Builtin("materials/gold.toml".into()));
     }
 
     #[test]

@@ -25,16 +25,11 @@ fn any_perpendicular(n: Vec3) -> Vec3 {
 /// Loads every triangle primitive of the default scene (or the first scene) of a glTF file.
 pub fn load_mesh(path: &AssetPath) -> Result<Mesh, GltfError> {
     let display = path.display_path().display().to_string();
-    let err = |message: String| GltfError {
-        path: display.clone(),
-        message,
-    };
+    let err = |message: String| GltfError { path: display.clone(), message };
     let file = path.disk_path().ok_or_else(|| err("not found".into()))?;
     let (doc, buffers, _images) = gltf::import(&file).map_err(|e| err(e.to_string()))?;
-    let scene = doc
-        .default_scene()
-        .or_else(|| doc.scenes().next())
-        .ok_or_else(|| err("the file has no scene".into()))?;
+    let scene =
+        doc.default_scene().or_else(|| doc.scenes().next()).ok_or_else(|| err("the file has no scene".into()))?;
     let mut mesh = Mesh::default();
     let mut stack: Vec<(gltf::Node, Mat4)> = scene.nodes().map(|n| (n, Mat4::IDENTITY)).collect();
     while let Some((node, parent)) = stack.pop() {
@@ -47,31 +42,23 @@ pub fn load_mesh(path: &AssetPath) -> Result<Mesh, GltfError> {
         for (pi, prim) in m.primitives().enumerate() {
             let what = format!("mesh `{}` primitive {pi}", m.name().unwrap_or("unnamed"));
             if prim.mode() != gltf::mesh::Mode::Triangles {
-                log::warn!(
-                    "{display}: {what}: mode {:?} skipped (only triangles are drawn)",
-                    prim.mode()
-                );
+                log::warn!("{display}: {what}: mode {:?} skipped (only triangles are drawn)", prim.mode());
                 continue;
             }
             let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
-            let positions: Vec<[f32; 3]> = reader
-                .read_positions()
-                .ok_or_else(|| err(format!("{what} has no POSITION attribute")))?
-                .collect();
+            let positions: Vec<[f32; 3]> =
+                reader.read_positions().ok_or_else(|| err(format!("{what} has no POSITION attribute")))?.collect();
             let count = positions.len();
             let indices: Vec<u32> = match reader.read_indices() {
                 Some(i) => i.into_u32().collect(),
                 None => (0..count as u32).collect(),
             };
             if let Some(bad) = indices.iter().find(|&&i| i as usize >= count) {
-                return Err(err(format!(
-                    "{what}: index {bad} is out of range ({count} vertices)"
-                )));
+                return Err(err(format!("{what}: index {bad} is out of range ({count} vertices)")));
             }
             let normals: Option<Vec<[f32; 3]>> = reader.read_normals().map(|n| n.collect());
             let tangents: Option<Vec<[f32; 4]>> = reader.read_tangents().map(|t| t.collect());
-            let uvs: Option<Vec<[f32; 2]>> =
-                reader.read_tex_coords(0).map(|t| t.into_f32().collect());
+            let uvs: Option<Vec<[f32; 2]>> = reader.read_tex_coords(0).map(|t| t.into_f32().collect());
             let to_vertex = |i: usize, face_normal: Option<Vec3>| {
                 let p = world.transform_point3(Vec3::from(positions[i]));
                 let n = match (&normals, face_normal) {
@@ -82,12 +69,7 @@ pub fn load_mesh(path: &AssetPath) -> Result<Mesh, GltfError> {
                 let t = match &tangents {
                     Some(ts) => {
                         let t = ts[i];
-                        (
-                            world
-                                .transform_vector3(Vec3::new(t[0], t[1], t[2]))
-                                .normalize_or_zero(),
-                            t[3],
-                        )
+                        (world.transform_vector3(Vec3::new(t[0], t[1], t[2])).normalize_or_zero(), t[3])
                     }
                     None => (any_perpendicular(n), 1.0),
                 };
@@ -107,8 +89,7 @@ pub fn load_mesh(path: &AssetPath) -> Result<Mesh, GltfError> {
                     if flip { tri[1] } else { tri[2] } as usize,
                 );
                 let face = if normals.is_none() {
-                    let [pa, pb, pc] =
-                        [a, b, c].map(|i| world.transform_point3(Vec3::from(positions[i])));
+                    let [pa, pb, pc] = [a, b, c].map(|i| world.transform_point3(Vec3::from(positions[i])));
                     Some((pb - pa).cross(pc - pa).normalize_or_zero())
                 } else {
                     None

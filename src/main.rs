@@ -8,7 +8,12 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Some(Command::Render(args)) => kiln::cli::render(args, cli.shaders.as_ref()),
-        None => kiln::app::run(cli.scene.clone(), cli.shaders.clone()),
+        None => kiln::app::run(kiln::app::Options {
+            scene: cli.scene.clone(),
+            shaders: cli.shaders.clone(),
+            smoke_frames: cli.smoke_frames,
+            screenshot: cli.screenshot.clone(),
+        }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -45,12 +45,7 @@ impl Mesh {
                 let n = [st * sp, ct, st * cp];
                 // dP/dφ, which is the tangent direction of increasing u.
                 let t = [cp, 0.0, -sp];
-                m.vertices.push(Vertex {
-                    position: n,
-                    normal: n,
-                    tangent: [t[0], t[1], t[2], 1.0],
-                    uv: [u, v],
-                });
+                m.vertices.push(Vertex { position: n, normal: n, tangent: [t[0], t[1], t[2], 1.0], uv: [u, v] });
             }
         }
         let row = seg + 1;
@@ -83,10 +78,7 @@ impl Mesh {
                 uv: [(x + 1.0) * 0.5, (z + 1.0) * 0.5],
             })
             .collect();
-        Mesh {
-            vertices,
-            indices: vec![0, 1, 2, 0, 2, 3],
-        }
+        Mesh { vertices, indices: vec![0, 1, 2, 0, 2, 3] }
     }
 
     /// A cube of edge 2 centred on the origin, with a flat normal and full UV square per face.
@@ -115,8 +107,7 @@ impl Mesh {
                     uv: [u, 1.0 - v],
                 });
             }
-            m.indices
-                .extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+            m.indices.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
         }
         m
     }
@@ -134,17 +125,8 @@ impl Mesh {
                 let v = j as f32 / tube as f32;
                 let (st, ct) = (v * TAU).sin_cos();
                 let n = [ct * sp, st, ct * cp];
-                let p = [
-                    (major + minor * ct) * sp,
-                    minor * st,
-                    (major + minor * ct) * cp,
-                ];
-                m.vertices.push(Vertex {
-                    position: p,
-                    normal: n,
-                    tangent: [cp, 0.0, -sp, 1.0],
-                    uv: [u, v],
-                });
+                let p = [(major + minor * ct) * sp, minor * st, (major + minor * ct) * cp];
+                m.vertices.push(Vertex { position: p, normal: n, tangent: [cp, 0.0, -sp, 1.0], uv: [u, v] });
             }
         }
         let row = tube + 1;
@@ -166,20 +148,13 @@ mod tests {
 
     fn check_winding_faces_outward(m: &Mesh) {
         for tri in m.indices.chunks(3) {
-            let [a, b, c] =
-                [tri[0], tri[1], tri[2]].map(|i| Vec3::from(m.vertices[i as usize].position));
+            let [a, b, c] = [tri[0], tri[1], tri[2]].map(|i| Vec3::from(m.vertices[i as usize].position));
             let face = (b - a).cross(c - a);
             if face.length() < 1e-9 {
                 continue;
             }
-            let n: Vec3 = tri
-                .iter()
-                .map(|&i| Vec3::from(m.vertices[i as usize].normal))
-                .sum();
-            assert!(
-                face.dot(n) > 0.0,
-                "triangle {tri:?} winds against its normals"
-            );
+            let n: Vec3 = tri.iter().map(|&i| Vec3::from(m.vertices[i as usize].normal)).sum();
+            assert!(face.dot(n) > 0.0, "triangle {tri:?} winds against its normals");
         }
     }
 
@@ -190,10 +165,7 @@ mod tests {
             let p = Vec3::from(v.position);
             assert!((p.length() - 1.0).abs() < 1e-6);
             assert!((Vec3::from(v.normal) - p).length() < 1e-6);
-            assert!(
-                Vec3::from_slice(&v.tangent[..3]).dot(p).abs() < 1e-6,
-                "tangent is not tangent"
-            );
+            assert!(Vec3::from_slice(&v.tangent[..3]).dot(p).abs() < 1e-6, "tangent is not tangent");
         }
         check_winding_faces_outward(&m);
     }

@@ -36,9 +36,7 @@ pub struct Override {
 impl std::str::FromStr for Override {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        let (key, raw) = s
-            .split_once('=')
-            .ok_or_else(|| format!("`{s}` is not of the form key=value"))?;
+        let (key, raw) = s.split_once('=').ok_or_else(|| format!("`{s}` is not of the form key=value"))?;
         let key = key.trim();
         if key.is_empty() {
             return Err(format!("`{s}` has an empty key"));
@@ -48,10 +46,7 @@ impl std::str::FromStr for Override {
             .ok()
             .and_then(|mut t| t.remove("v"))
             .unwrap_or_else(|| toml::Value::String(raw.to_string()));
-        Ok(Override {
-            key: key.to_string(),
-            value,
-        })
+        Ok(Override { key: key.to_string(), value })
     }
 }
 
@@ -95,11 +90,7 @@ impl TomlDoc {
     /// Parses `text`; a syntax error is reported with its line.
     pub fn parse(path: &Path, text: &str) -> Result<Self, DocError> {
         match toml::from_str::<toml::Table>(text) {
-            Ok(table) => Ok(TomlDoc {
-                path: path.to_path_buf(),
-                text: text.to_string(),
-                table,
-            }),
+            Ok(table) => Ok(TomlDoc { path: path.to_path_buf(), text: text.to_string(), table }),
             Err(e) => Err(DocError {
                 path: path.to_path_buf(),
                 line: e.span().map(|s| line_of_offset(text, s.start)),
@@ -115,14 +106,10 @@ impl TomlDoc {
 
     /// Sets `key` (a dotted path, `[i]` for array elements) to `value`, creating tables as needed.
     pub fn apply_override(&mut self, ov: &Override) -> Result<(), DocError> {
-        let bad = |message: String| DocError {
-            path: self.path.clone(),
-            line: None,
-            key: Some(ov.key.clone()),
-            message,
-        };
-        let steps = parse_key_path(&ov.key)
-            .ok_or_else(|| bad("is not a valid key path (use a.b.c or a[0].b)".into()))?;
+        let bad =
+            |message: String| DocError { path: self.path.clone(), line: None, key: Some(ov.key.clone()), message };
+        let steps =
+            parse_key_path(&ov.key).ok_or_else(|| bad("is not a valid key path (use a.b.c or a[0].b)".into()))?;
         // Work on a copy so that a failed override leaves the document untouched.
         let mut root = toml::Value::Table(self.table.clone());
         set_path(&mut root, &steps, ov.value.clone()).map_err(bad)?;
@@ -137,9 +124,17 @@ impl TomlDoc {
     pub fn deserialize<T: DeserializeOwned>(&self) -> Result<T, DocError> {
         let value = toml::Value::Table(self.table.clone());
         serde_path_to_error::deserialize::<_, T>(value).map_err(|e| {
-            let key = e.path().to_string();
+            let path = e.path().to_string();
             let message = e.inner().message().trim().to_string();
-            let key = (key != "." && !key.is_empty()).then_some(key);
+            let mut key = (path != "." && !path.is_empty()).then_some(path);
+            // `deny_unknown_fields` names the field in its message, not in the path.
+            if let Some(field) = message.strip_prefix("unknown field `").and_then(|m| m.split('`').next()) {
+                key = Some(match key {
+                    Some(k) if k == field || k.ends_with(&format!(".{field}")) => k,
+                    Some(k) => format!("{k}.{field}"),
+                    None => field.to_string(),
+                });
+            }
             self.error(key.as_deref(), message)
         })
     }
@@ -162,27 +157,20 @@ fn set_path(current: &mut toml::Value, steps: &[Step], value: toml::Value) -> Re
     };
     match step {
         Step::Key(k) => {
-            let table = current
-                .as_table_mut()
-                .ok_or_else(|| format!("`{k}` is inside a value that is not a table"))?;
+            let table = current.as_table_mut().ok_or_else(|| format!("`{k}` is inside a value that is not a table"))?;
             let next_is_index = matches!(rest.first(), Some(Step::Index(_)));
             let slot = table.entry(k.clone()).or_insert_with(|| {
-                if next_is_index {
-                    toml::Value::Array(Vec::new())
-                } else {
-                    toml::Value::Table(Default::default())
-                }
+                if next_is_index { toml::Value::Array(Vec::new()) } else { toml::Value::Table(Default::default()) }
             });
             set_path(slot, rest, value)
         }
         Step::Index(idx) => {
-            let array = current
-                .as_array_mut()
-                .ok_or_else(|| format!("[{idx}] indexes a value that is not an array"))?;
+            let array =
+                current.as_array_mut().ok_or_else(|| format!("[{idx}] indexes a value that is not an array"))?;
             let len = array.len();
-            let slot = array.get_mut(*idx).ok_or_else(|| {
-                format!("index {idx} is out of range (the array has {len} elements)")
-            })?;
+            let slot = array
+                .get_mut(*idx)
+                .ok_or_else(|| format!("index {idx} is out of range (the array has {len} elements)"))?;
             set_path(slot, rest, value)
         }
     }
@@ -190,11 +178,7 @@ fn set_path(current: &mut toml::Value, steps: &[Step], value: toml::Value) -> Re
 
 /// 1-based line of a byte offset.
 pub fn line_of_offset(text: &str, offset: usize) -> usize {
-    text[..offset.min(text.len())]
-        .bytes()
-        .filter(|&b| b == b'\n')
-        .count()
-        + 1
+    text[..offset.min(text.len())].bytes().filter(|&b| b == b'\n').count() + 1
 }
 
 /// The line on which `key` (a dotted path) is written in `text`, or the line of its nearest
@@ -206,13 +190,12 @@ pub fn line_of_key(text: &str, key: &str) -> Option<usize> {
     let mut current = DeValue::Table(root.into_inner());
     for step in steps {
         let next = match (&step, &current) {
-            (Step::Key(k), DeValue::Table(t)) => t
-                .iter()
-                .find(|(name, _)| name.get_ref().as_ref() == k.as_str())
-                .map(|(name, v)| {
+            (Step::Key(k), DeValue::Table(t)) => {
+                t.iter().find(|(name, _)| name.get_ref().as_ref() == k.as_str()).map(|(name, v)| {
                     best = Some(name.span().start);
                     v.clone()
-                }),
+                })
+            }
             (Step::Index(i), DeValue::Array(a)) => a.get(*i).map(|v| {
                 best = Some(v.span().start);
                 v.clone()
@@ -253,12 +236,9 @@ mod tests {
     #[test]
     fn override_into_array_element_and_failure_keeps_document() {
         let mut doc = TomlDoc::parse(Path::new("s.toml"), "[[lights]]\nintensity = 1.0\n").unwrap();
-        doc.apply_override(&"lights[0].intensity=3.0".parse().unwrap())
-            .unwrap();
+        doc.apply_override(&"lights[0].intensity=3.0".parse().unwrap()).unwrap();
         assert_eq!(doc.table["lights"][0]["intensity"].as_float(), Some(3.0));
-        let err = doc
-            .apply_override(&"lights[4].intensity=3.0".parse().unwrap())
-            .unwrap_err();
+        let err = doc.apply_override(&"lights[4].intensity=3.0".parse().unwrap()).unwrap_err();
         assert!(err.message.contains("out of range"), "{err}");
         assert_eq!(doc.table["lights"][0]["intensity"].as_float(), Some(3.0));
     }

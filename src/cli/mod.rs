@@ -10,11 +10,7 @@ use crate::shaders::ShaderLibrary;
 use crate::toml_doc::Override;
 
 #[derive(Debug, Parser)]
-#[command(
-    name = "kiln",
-    version,
-    about = "A workbench for real-time PBR materials and WGSL shaders"
-)]
+#[command(name = "kiln", version, about = "A workbench for real-time PBR materials and WGSL shaders")]
 pub struct Cli {
     /// Read shaders from this folder instead of ./shaders or the embedded copies.
     #[arg(long, global = true)]
@@ -23,6 +19,12 @@ pub struct Cli {
     pub command: Option<Command>,
     /// Scene to open in the workbench (default: the built-in default scene).
     pub scene: Option<PathBuf>,
+    /// Close the workbench after this many frames (for smoke tests).
+    #[arg(long, hide = true)]
+    pub smoke_frames: Option<u32>,
+    /// With --smoke-frames: save a screenshot of the window here before closing.
+    #[arg(long, hide = true)]
+    pub screenshot: Option<PathBuf>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -50,17 +52,9 @@ pub struct RenderArgs {
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s
-        .split_once(['x', 'X'])
-        .ok_or_else(|| format!("`{s}` is not WxH"))?;
-    let w: u32 = w
-        .trim()
-        .parse()
-        .map_err(|_| format!("`{w}` is not a width in pixels"))?;
-    let h: u32 = h
-        .trim()
-        .parse()
-        .map_err(|_| format!("`{h}` is not a height in pixels"))?;
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("`{s}` is not WxH"))?;
+    let w: u32 = w.trim().parse().map_err(|_| format!("`{w}` is not a width in pixels"))?;
+    let h: u32 = h.trim().parse().map_err(|_| format!("`{h}` is not a height in pixels"))?;
     if w == 0 || h == 0 || w > 16384 || h > 16384 {
         return Err(format!("{w}x{h} is outside 1..=16384 pixels"));
     }
@@ -78,14 +72,8 @@ pub fn shader_library(dir: Option<&PathBuf>) -> ShaderLibrary {
 pub fn render(args: &RenderArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> {
     let mut overrides = args.set.clone();
     if let Some((w, h)) = args.size {
-        overrides.push(Override {
-            key: "render.width".into(),
-            value: (w as i64).into(),
-        });
-        overrides.push(Override {
-            key: "render.height".into(),
-            value: (h as i64).into(),
-        });
+        overrides.push(Override { key: "render.width".into(), value: (w as i64).into() });
+        overrides.push(Override { key: "render.height".into(), value: (h as i64).into() });
     }
     let scene = Scene::load(args.scene.as_deref(), &overrides)?;
     let ctx = GpuContext::new_headless()?;
@@ -93,22 +81,10 @@ pub fn render(args: &RenderArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()
     let (w, h) = (scene.desc.render.width, scene.desc.render.height);
     let frame = renderer.render(&scene, w, h)?;
     let summary = crate::export::export_frame(&renderer, &scene, &frame, &args.out, args.buffers)?;
-    let bad: Vec<_> = summary
-        .report
-        .targets
-        .iter()
-        .filter(|t| t.nonfinite_texels.unwrap_or(0) > 0)
-        .collect();
-    println!(
-        "rendered {} at {w}x{h} on {}",
-        scene.source.display_path().display(),
-        summary.report.adapter
-    );
+    let bad: Vec<_> = summary.report.targets.iter().filter(|t| t.nonfinite_texels.unwrap_or(0) > 0).collect();
+    println!("rendered {} at {w}x{h} on {}", scene.source.display_path().display(), summary.report.adapter);
     for p in &summary.report.passes {
-        let gpu = p
-            .gpu_ms
-            .map(|g| format!("{g:.2} ms GPU, "))
-            .unwrap_or_default();
+        let gpu = p.gpu_ms.map(|g| format!("{g:.2} ms GPU, ")).unwrap_or_default();
         println!("  {:<12} {gpu}{:.2} ms CPU", p.name, p.cpu_ms);
     }
     println!(
@@ -118,11 +94,7 @@ pub fn render(args: &RenderArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()
         args.out.display()
     );
     for t in bad {
-        eprintln!(
-            "warning: {} has {} non-finite texels",
-            t.name,
-            t.nonfinite_texels.unwrap_or(0)
-        );
+        eprintln!("warning: {} has {} non-finite texels", t.name, t.nonfinite_texels.unwrap_or(0));
     }
     Ok(())
 }

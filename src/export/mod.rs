@@ -21,10 +21,7 @@ pub enum ExportError {
 }
 
 fn write_err(path: &Path, e: impl std::fmt::Display) -> ExportError {
-    ExportError::Write {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    }
+    ExportError::Write { path: path.to_path_buf(), message: e.to_string() }
 }
 
 /// Writes an f32 RGBA EXR.
@@ -57,11 +54,7 @@ pub fn read_exr(path: &Path) -> Result<ImageF32, String> {
 
 /// Writes an image already holding display-encoded values in [0, 1] as 8-bit RGBA PNG.
 pub fn write_png(path: &Path, img: &ImageF32) -> Result<(), ExportError> {
-    let bytes: Vec<u8> = img
-        .texels
-        .iter()
-        .flat_map(|t| t.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8))
-        .collect();
+    let bytes: Vec<u8> = img.texels.iter().flat_map(|t| t.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8)).collect();
     image::RgbaImage::from_raw(img.width, img.height, bytes)
         .expect("size matches")
         .save(path)
@@ -86,16 +79,10 @@ pub fn export_frame(
     std::fs::create_dir_all(dir).map_err(|e| write_err(dir, e))?;
     let mut files = Vec::new();
     let mut report = frame.report.clone();
-    let hdr_target = frame
-        .target("scene_hdr")
-        .expect("every frame has scene_hdr");
+    let hdr_target = frame.target("scene_hdr").expect("every frame has scene_hdr");
     let final_target = frame.target("final").expect("every frame has final");
-    let hdr = renderer
-        .read_target(hdr_target)
-        .map_err(RenderError::from)?;
-    let ldr = renderer
-        .read_target(final_target)
-        .map_err(RenderError::from)?;
+    let hdr = renderer.read_target(hdr_target).map_err(RenderError::from)?;
+    let ldr = renderer.read_target(final_target).map_err(RenderError::from)?;
 
     let path = dir.join("final.png");
     write_png(&path, &ldr)?;
@@ -112,11 +99,7 @@ pub fn export_frame(
     let scene_img = ImageF32 {
         width: hdr.width,
         height: hdr.height,
-        texels: hdr
-            .texels
-            .iter()
-            .map(|t| [t[0] * inv, t[1] * inv, t[2] * inv, t[3]])
-            .collect(),
+        texels: hdr.texels.iter().map(|t| [t[0] * inv, t[1] * inv, t[2] * inv, t[3]]).collect(),
     };
     let path = dir.join("scene.exr");
     write_exr(&path, &scene_img)?;
@@ -149,14 +132,8 @@ pub fn export_frame(
     desc.render.height = frame.report.height;
     let mut provenance = toml::Table::new();
     provenance.insert("kiln_version".into(), env!("CARGO_PKG_VERSION").into());
-    provenance.insert(
-        "adapter".into(),
-        renderer.context().adapter_description().into(),
-    );
-    provenance.insert(
-        "source".into(),
-        scene.source.display_path().display().to_string().into(),
-    );
+    provenance.insert("adapter".into(), renderer.context().adapter_description().into());
+    provenance.insert("source".into(), scene.source.display_path().display().to_string().into());
     let mut hashes = toml::Table::new();
     for (name, h) in renderer.shaders().hashes() {
         hashes.insert(name, format!("{h:016x}").into());
@@ -172,11 +149,8 @@ pub fn export_frame(
     files.push(path);
 
     let path = dir.join("report.json");
-    std::fs::write(
-        &path,
-        serde_json::to_string_pretty(&report).expect("report serialises"),
-    )
-    .map_err(|e| write_err(&path, e))?;
+    std::fs::write(&path, serde_json::to_string_pretty(&report).expect("report serialises"))
+        .map_err(|e| write_err(&path, e))?;
     files.push(path);
     Ok(ExportSummary { files, report })
 }

@@ -48,6 +48,9 @@ pub struct MaterialDesc {
     /// Scale of the normal map's XY perturbation (default: 1). Valid range: [0, 10].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub normal_scale: Option<f32>,
+    /// Multiplies the mesh's texture coordinates: [2, 2] repeats the maps twice (default: [1, 1]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub uv_scale: Option<[f32; 2]>,
     /// Emitted radiance, linear RGB, W/(sr·m²) in scene units (default: 0, or 1 as a factor on the map).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub emissive: Option<[f32; 3]>,
@@ -73,13 +76,8 @@ pub enum MapSlot {
 }
 
 impl MapSlot {
-    pub const ALL: [MapSlot; 5] = [
-        MapSlot::Albedo,
-        MapSlot::Roughness,
-        MapSlot::Metallic,
-        MapSlot::Normal,
-        MapSlot::Emissive,
-    ];
+    pub const ALL: [MapSlot; 5] =
+        [MapSlot::Albedo, MapSlot::Roughness, MapSlot::Metallic, MapSlot::Normal, MapSlot::Emissive];
 
     /// Colour maps are sRGB-encoded; data maps are linear.
     pub fn is_srgb(self) -> bool {
@@ -116,6 +114,7 @@ pub struct Material {
     pub roughness: f32,
     pub metallic: f32,
     pub normal_scale: f32,
+    pub uv_scale: [f32; 2],
     pub emissive: [f32; 3],
     /// Maps that will be sampled (absent, or switched off by `use_*_map`, means not sampled).
     pub maps: Vec<(MapSlot, AssetPath)>,
@@ -141,12 +140,7 @@ impl Material {
 
     /// Bit set of sampled maps, in [`MapSlot::ALL`] order.
     pub fn map_mask(&self) -> u32 {
-        MapSlot::ALL
-            .iter()
-            .enumerate()
-            .filter(|(_, s)| self.map(**s).is_some())
-            .map(|(i, _)| 1 << i)
-            .sum()
+        MapSlot::ALL.iter().enumerate().filter(|(_, s)| self.map(**s).is_some()).map(|(i, _)| 1 << i).sum()
     }
 }
 
@@ -154,14 +148,8 @@ impl MaterialDesc {
     fn map_path(&self, slot: MapSlot) -> Option<&String> {
         match slot {
             MapSlot::Albedo => self.albedo_map.as_ref(),
-            MapSlot::Roughness => self
-                .roughness_map
-                .as_ref()
-                .filter(|_| self.use_roughness_map.unwrap_or(true)),
-            MapSlot::Metallic => self
-                .metallic_map
-                .as_ref()
-                .filter(|_| self.use_metallic_map.unwrap_or(true)),
+            MapSlot::Roughness => self.roughness_map.as_ref().filter(|_| self.use_roughness_map.unwrap_or(true)),
+            MapSlot::Metallic => self.metallic_map.as_ref().filter(|_| self.use_metallic_map.unwrap_or(true)),
             MapSlot::Normal => self.normal_map.as_ref(),
             MapSlot::Emissive => self.emissive_map.as_ref(),
         }
@@ -190,19 +178,18 @@ impl MaterialDesc {
         }
         if let Some(s) = self.normal_scale {
             if !s.is_finite() || !(0.0..=10.0).contains(&s) {
-                out.push((
-                    "normal_scale".into(),
-                    format!("must be in [0, 10], got {s}"),
-                ));
+                out.push(("normal_scale".into(), format!("must be in [0, 10], got {s}")));
+            }
+        }
+        if let Some(uv) = self.uv_scale {
+            if uv.iter().any(|c| !c.is_finite() || *c == 0.0) {
+                out.push(("uv_scale".into(), format!("must be finite and non-zero, got {uv:?}")));
             }
         }
         if let Some(e) = self.emissive {
             for (i, c) in e.iter().enumerate() {
                 if !c.is_finite() || *c < 0.0 {
-                    out.push((
-                        format!("emissive[{i}]"),
-                        format!("must be a finite number ≥ 0, got {c}"),
-                    ));
+                    out.push((format!("emissive[{i}]"), format!("must be a finite number ≥ 0, got {c}")));
                 }
             }
         }
@@ -218,27 +205,15 @@ impl MaterialDesc {
             }
         }
         let has = |slot: MapSlot| maps.iter().any(|(s, _)| *s == slot);
-        let factor_or = |v: Option<f32>, mapped: bool, default: f32| {
-            v.unwrap_or(if mapped { 1.0 } else { default })
-        };
+        let factor_or = |v: Option<f32>, mapped: bool, default: f32| v.unwrap_or(if mapped { 1.0 } else { default });
         Ok(Material {
-            name: self
-                .name
-                .clone()
-                .unwrap_or_else(|| fallback_name.to_string()),
-            albedo: self.albedo.unwrap_or(if has(MapSlot::Albedo) {
-                [1.0; 3]
-            } else {
-                DEFAULT_ALBEDO
-            }),
+            name: self.name.clone().unwrap_or_else(|| fallback_name.to_string()),
+            albedo: self.albedo.unwrap_or(if has(MapSlot::Albedo) { [1.0; 3] } else { DEFAULT_ALBEDO }),
             roughness: factor_or(self.roughness, has(MapSlot::Roughness), DEFAULT_ROUGHNESS),
             metallic: factor_or(self.metallic, has(MapSlot::Metallic), 0.0),
             normal_scale: self.normal_scale.unwrap_or(1.0),
-            emissive: self.emissive.unwrap_or(if has(MapSlot::Emissive) {
-                [1.0; 3]
-            } else {
-                [0.0; 3]
-            }),
+            uv_scale: self.uv_scale.unwrap_or([1.0; 2]),
+            emissive: self.emissive.unwrap_or(if has(MapSlot::Emissive) { [1.0; 3] } else { [0.0; 3] }),
             maps,
             desc: self.clone(),
             base: base.clone(),
@@ -255,9 +230,6 @@ pub fn load_material(path: &AssetPath) -> Result<Material, MaterialError> {
     if let Some((key, msg)) = desc.problems().into_iter().next() {
         return Err(doc.error(Some(&key), msg).into());
     }
-    let stem = Path::new(&display)
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let stem = Path::new(&display).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     Ok(desc.resolve(&stem, &path.parent())?)
 }

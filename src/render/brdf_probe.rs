@@ -125,22 +125,11 @@ impl BrdfProbe {
             label: Some("brdf_probe"),
             layout: &self.layout,
             entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: input.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: output.as_entire_binding(),
-                },
+                wgpu::BindGroupEntry { binding: 0, resource: input.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: output.as_entire_binding() },
             ],
         });
-        let pipeline = &self
-            .pipelines
-            .iter()
-            .find(|(m, _)| *m == model)
-            .expect("one pipeline per model")
-            .1;
+        let pipeline = &self.pipelines.iter().find(|(m, _)| *m == model).expect("one pipeline per model").1;
         let mut encoder = device.create_command_encoder(&Default::default());
         {
             let mut pass = encoder.begin_compute_pass(&Default::default());
@@ -166,17 +155,10 @@ impl BrdfProbe {
             let _ = tx.send(r);
         });
         ctx.wait_idle();
-        let gpu = |m: String| RenderError::Gpu {
-            stage: "brdf_probe",
-            message: m,
-        };
-        rx.recv()
-            .map_err(|e| gpu(e.to_string()))?
-            .map_err(|e| gpu(e.to_string()))?;
-        let out = bytemuck::cast_slice::<u8, ProbeOutput>(
-            &slice.get_mapped_range().map_err(|e| gpu(e.to_string()))?,
-        )
-        .to_vec();
+        let gpu = |m: String| RenderError::Gpu { stage: "brdf_probe", message: m };
+        rx.recv().map_err(|e| gpu(e.to_string()))?.map_err(|e| gpu(e.to_string()))?;
+        let out = bytemuck::cast_slice::<u8, ProbeOutput>(&slice.get_mapped_range().map_err(|e| gpu(e.to_string()))?)
+            .to_vec();
         readback.unmap();
         Ok(out)
     }

@@ -20,15 +20,9 @@ pub enum ContextError {
          install Mesa's software Vulkan driver (lavapipe): `apt-get install mesa-vulkan-drivers`. \
          WGPU_BACKEND chooses the API and WGPU_ADAPTER_NAME an adapter by name ({source})"
     )]
-    NoAdapter {
-        filter: String,
-        source: wgpu::RequestAdapterError,
-    },
+    NoAdapter { filter: String, source: wgpu::RequestAdapterError },
     #[error("the adapter `{adapter}` refused to create a device: {source}")]
-    Device {
-        adapter: String,
-        source: wgpu::RequestDeviceError,
-    },
+    Device { adapter: String, source: wgpu::RequestDeviceError },
 }
 
 /// Features Kiln uses when the adapter has them.
@@ -39,26 +33,31 @@ pub fn optional_features() -> wgpu::Features {
 impl GpuContext {
     /// A device with no window. `WGPU_BACKEND` and `WGPU_ADAPTER_NAME` choose the adapter.
     pub fn new_headless() -> Result<Self, ContextError> {
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        let adapter = pollster::block_on(wgpu::util::initialize_adapter_from_env_or_default(
-            &instance, None,
-        ))
-        .map_err(|source| {
-            let mut filter = Vec::new();
-            for var in ["WGPU_BACKEND", "WGPU_ADAPTER_NAME"] {
-                if let Ok(v) = std::env::var(var) {
-                    filter.push(format!("{var}={v}"));
-                }
+        // Without WGPU_BACKEND, try the primary APIs first and GL only when none answers: probing
+        // GL on a machine without a GL driver prints loud but harmless EGL errors.
+        let explicit = wgpu::Backends::from_env();
+        let tries = match explicit {
+            Some(b) => vec![b],
+            None => vec![wgpu::Backends::PRIMARY, wgpu::Backends::all()],
+        };
+        let mut last_error = None;
+        for backends in tries {
+            let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+            desc.backends = backends;
+            let instance = wgpu::Instance::new(desc);
+            match pollster::block_on(wgpu::util::initialize_adapter_from_env_or_default(&instance, None)) {
+                Ok(adapter) => return Self::from_adapter(adapter),
+                Err(e) => last_error = Some(e),
             }
-            let filter = if filter.is_empty() {
-                String::new()
-            } else {
-                format!(" matching {}", filter.join(", "))
-            };
-            ContextError::NoAdapter { filter, source }
-        })?;
-        Self::from_adapter(adapter)
+        }
+        let mut filter = Vec::new();
+        for var in ["WGPU_BACKEND", "WGPU_ADAPTER_NAME"] {
+            if let Ok(v) = std::env::var(var) {
+                filter.push(format!("{var}={v}"));
+            }
+        }
+        let filter = if filter.is_empty() { String::new() } else { format!(" matching {}", filter.join(", ")) };
+        Err(ContextError::NoAdapter { filter, source: last_error.expect("at least one attempt") })
     }
 
     pub fn from_adapter(adapter: wgpu::Adapter) -> Result<Self, ContextError> {
@@ -67,40 +66,22 @@ impl GpuContext {
         let desc = wgpu::DeviceDescriptor {
             label: Some("kiln"),
             required_features: features,
-            required_limits: wgpu::Limits {
-                max_texture_dimension_2d: 16384,
-                ..wgpu::Limits::downlevel_defaults()
-            }
-            .using_resolution(adapter.limits()),
+            required_limits: wgpu::Limits { max_texture_dimension_2d: 16384, ..wgpu::Limits::downlevel_defaults() }
+                .using_resolution(adapter.limits()),
             ..Default::default()
         };
-        let (device, queue) =
-            pollster::block_on(adapter.request_device(&desc)).map_err(|source| {
-                ContextError::Device {
-                    adapter: adapter_info.name.clone(),
-                    source,
-                }
-            })?;
+        let (device, queue) = pollster::block_on(adapter.request_device(&desc))
+            .map_err(|source| ContextError::Device { adapter: adapter_info.name.clone(), source })?;
         Ok(Self::from_parts(Arc::new(adapter), device, queue))
     }
 
     /// Wraps a device made elsewhere (eframe's), so the workbench renders on the window's device.
-    pub fn from_parts(
-        adapter: Arc<wgpu::Adapter>,
-        device: wgpu::Device,
-        queue: wgpu::Queue,
-    ) -> Self {
+    pub fn from_parts(adapter: Arc<wgpu::Adapter>, device: wgpu::Device, queue: wgpu::Queue) -> Self {
         // A wgpu error without an error scope panics by default; Kiln reports errors instead.
         device.on_uncaptured_error(Arc::new(|e| log::error!("wgpu: {e}")));
         let adapter_info = adapter.get_info();
         let timestamps = device.features().contains(wgpu::Features::TIMESTAMP_QUERY);
-        GpuContext {
-            adapter,
-            device,
-            queue,
-            adapter_info,
-            timestamps,
-        }
+        GpuContext { adapter, device, queue, adapter_info, timestamps }
     }
 
     /// "name (backend, device type)" for reports.

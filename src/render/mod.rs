@@ -47,10 +47,7 @@ pub enum RenderError {
     #[error("the scene has {0} lights; the lighting pass takes at most {max}", max = pbr_forward::MAX_LIGHTS)]
     TooManyLights(usize),
     #[error("GPU error during {stage}: {message}")]
-    Gpu {
-        stage: &'static str,
-        message: String,
-    },
+    Gpu { stage: &'static str, message: String },
 }
 
 /// One pass of the frame, as reported.
@@ -248,11 +245,7 @@ impl Renderer {
         }
         let texture = self.ctx.device.create_texture(&wgpu::TextureDescriptor {
             label: Some(key.name),
-            size: wgpu::Extent3d {
-                width: key.width,
-                height: key.height,
-                depth_or_array_layers: 1,
-            },
+            size: wgpu::Extent3d { width: key.width, height: key.height, depth_or_array_layers: 1 },
             mip_level_count: 1,
             sample_count: key.samples,
             dimension: wgpu::TextureDimension::D2,
@@ -284,25 +277,17 @@ impl Renderer {
                 contents: bytemuck::cast_slice(&mesh.indices),
                 usage: wgpu::BufferUsages::INDEX,
             });
-            self.meshes.insert(
-                key.clone(),
-                GpuMesh {
-                    vertices,
-                    indices,
-                    index_count: mesh.indices.len() as u32,
-                },
-            );
+            self.meshes.insert(key.clone(), GpuMesh { vertices, indices, index_count: mesh.indices.len() as u32 });
         }
         Ok(&self.meshes[key])
     }
 
     fn draw_items(scene: &Scene) -> Vec<DrawItem> {
-        let segments = scene.desc.render.forward.sphere_segments;
+        let segments = scene.desc.render.sphere_segments;
         let mut items = Vec::new();
         for o in &scene.objects {
             let m = &o.material;
-            let normal_from_local =
-                Mat4::from_mat3(Mat3::from_mat4(o.world_from_local).inverse().transpose());
+            let normal_from_local = Mat4::from_mat3(Mat3::from_mat4(o.world_from_local).inverse().transpose());
             items.push(DrawItem {
                 mesh: match &o.mesh {
                     MeshRef::Builtin(b) => MeshKey::Builtin(*b, segments),
@@ -317,7 +302,8 @@ impl Renderer {
                     emissive: m.emissive,
                     metallic: m.metallic,
                     normal_scale: m.normal_scale,
-                    _pad: [0.0; 3],
+                    _pad: 0.0,
+                    uv_scale: m.uv_scale,
                 },
                 maps: m.maps.clone(),
             });
@@ -326,28 +312,22 @@ impl Renderer {
         // a uniformly bright sphere of radius r has intensity L·πr².
         for l in scene.desc.lights.iter().filter(|l| l.emitter) {
             let r = l.emitter_radius;
-            let world = Mat4::from_scale_rotation_translation(
-                Vec3::splat(r),
-                glam::Quat::IDENTITY,
-                Vec3::from(l.position),
-            );
-            let radiance =
-                (Vec3::from(l.color) * l.intensity / (std::f32::consts::PI * r * r)).to_array();
+            let world =
+                Mat4::from_scale_rotation_translation(Vec3::splat(r), glam::Quat::IDENTITY, Vec3::from(l.position));
+            let radiance = (Vec3::from(l.color) * l.intensity / (std::f32::consts::PI * r * r)).to_array();
             items.push(DrawItem {
                 mesh: MeshKey::Builtin(BuiltinMesh::Sphere, segments.min(64)),
                 world_from_local: world,
                 uniforms: fwd::ObjectUniforms {
                     world_from_local: world.to_cols_array_2d(),
-                    normal_from_local: Mat4::from_mat3(
-                        Mat3::from_mat4(world).inverse().transpose(),
-                    )
-                    .to_cols_array_2d(),
+                    normal_from_local: Mat4::from_mat3(Mat3::from_mat4(world).inverse().transpose()).to_cols_array_2d(),
                     albedo: [0.0; 3],
                     roughness: 1.0,
                     emissive: radiance,
                     metallic: 0.0,
                     normal_scale: 1.0,
-                    _pad: [0.0; 3],
+                    _pad: 0.0,
+                    uv_scale: [1.0; 2],
                 },
                 maps: Vec::new(),
             });
@@ -360,12 +340,8 @@ impl Renderer {
         if d.lights.len() > pbr_forward::MAX_LIGHTS {
             return Err(RenderError::TooManyLights(d.lights.len()));
         }
-        let mut lights = [fwd::PointLight {
-            position: [0.0; 3],
-            range: 0.0,
-            intensity: [0.0; 3],
-            _pad: 0.0,
-        }; pbr_forward::MAX_LIGHTS];
+        let mut lights = [fwd::PointLight { position: [0.0; 3], range: 0.0, intensity: [0.0; 3], _pad: 0.0 };
+            pbr_forward::MAX_LIGHTS];
         for (dst, l) in lights.iter_mut().zip(&d.lights) {
             dst.position = l.position;
             dst.range = l.range;
@@ -387,29 +363,18 @@ impl Renderer {
     /// Renders `scene` at `width`×`height` pixels. Each pass is submitted and completed on its
     /// own so that its CPU wall time can be reported; GPU timestamps are reported where available.
     pub fn render(&mut self, scene: &Scene, width: u32, height: u32) -> Result<Frame, RenderError> {
-        let scope = self
-            .ctx
-            .device
-            .push_error_scope(wgpu::ErrorFilter::Validation);
+        let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let result = self.render_inner(scene, width, height);
         let gpu_error = pollster::block_on(scope.pop());
         let frame = result?;
         if let Some(e) = gpu_error {
-            return Err(RenderError::Gpu {
-                stage: "rendering",
-                message: e.to_string(),
-            });
+            return Err(RenderError::Gpu { stage: "rendering", message: e.to_string() });
         }
         Ok(frame)
     }
 
-    fn render_inner(
-        &mut self,
-        scene: &Scene,
-        width: u32,
-        height: u32,
-    ) -> Result<Frame, RenderError> {
-        let settings = scene.desc.render.forward.clone();
+    fn render_inner(&mut self, scene: &Scene, width: u32, height: u32) -> Result<Frame, RenderError> {
+        let settings = scene.desc.render.forward_settings();
         let msaa = settings.msaa;
         let exposure = exposure_multiplier(scene.desc.post.exposure_ev);
         let frame_data = Self::frame_uniforms(scene, width as f32 / height as f32)?;
@@ -420,12 +385,7 @@ impl Renderer {
         for item in &items {
             self.mesh(&item.mesh)?;
             for (slot, path) in &item.maps {
-                self.textures.get_or_load(
-                    &self.ctx.device,
-                    &self.ctx.queue,
-                    path,
-                    slot.is_srgb(),
-                )?;
+                self.textures.get_or_load(&self.ctx.device, &self.ctx.queue, path, slot.is_srgb())?;
             }
             let map_mask = MapSlot::ALL
                 .iter()
@@ -433,11 +393,7 @@ impl Renderer {
                 .filter(|(_, s)| item.maps.iter().any(|(m, _)| m == *s))
                 .map(|(i, _)| 1u32 << i)
                 .sum();
-            let key = VariantKey {
-                map_mask,
-                brdf: settings.brdf,
-                msaa,
-            };
+            let key = VariantKey { map_mask, brdf: settings.brdf, msaa };
             self.forward.variant(&self.ctx.device, &self.shaders, key)?;
             keys.push(key);
         }
@@ -445,71 +401,37 @@ impl Renderer {
         // Targets of the enabled passes.
         let attach = wgpu::TextureUsages::RENDER_ATTACHMENT;
         let sampled_copy = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC;
-        let hdr_key = TargetKey {
-            name: "scene_hdr",
-            format: pbr_forward::HDR_FORMAT,
-            width,
-            height,
-            samples: 1,
-        };
+        let hdr_key = TargetKey { name: "scene_hdr", format: pbr_forward::HDR_FORMAT, width, height, samples: 1 };
         let hdr = self.target(hdr_key, attach | sampled_copy);
-        let msaa_key = TargetKey {
-            name: "scene_hdr_msaa",
-            format: pbr_forward::HDR_FORMAT,
-            width,
-            height,
-            samples: msaa,
-        };
+        let msaa_key =
+            TargetKey { name: "scene_hdr_msaa", format: pbr_forward::HDR_FORMAT, width, height, samples: msaa };
         let hdr_msaa = (msaa > 1).then(|| self.target(msaa_key, attach));
         if msaa == 1 {
             self.targets.remove("scene_hdr_msaa");
         }
-        let depth_key = TargetKey {
-            name: "depth",
-            format: pbr_forward::DEPTH_FORMAT,
-            width,
-            height,
-            samples: msaa,
-        };
+        let depth_key = TargetKey { name: "depth", format: pbr_forward::DEPTH_FORMAT, width, height, samples: msaa };
         let depth = self.target(depth_key, attach);
-        let final_key = TargetKey {
-            name: "final",
-            format: tonemap::OUTPUT_FORMAT,
-            width,
-            height,
-            samples: 1,
-        };
+        let final_key = TargetKey { name: "final", format: tonemap::OUTPUT_FORMAT, width, height, samples: 1 };
         let final_tex = self.target(final_key, attach | sampled_copy);
 
         // Uniforms.
-        self.ctx
-            .queue
-            .write_buffer(&self.frame_uniforms, 0, bytemuck::bytes_of(&frame_data));
+        self.ctx.queue.write_buffer(&self.frame_uniforms, 0, bytemuck::bytes_of(&frame_data));
         while self.object_uniforms.len() < items.len() {
-            self.object_uniforms
-                .push(self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("pbr_forward::object"),
-                    size: std::mem::size_of::<fwd::ObjectUniforms>() as u64,
-                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                }));
+            self.object_uniforms.push(self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("pbr_forward::object"),
+                size: std::mem::size_of::<fwd::ObjectUniforms>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }));
         }
         for (item, buf) in items.iter().zip(&self.object_uniforms) {
-            self.ctx
-                .queue
-                .write_buffer(buf, 0, bytemuck::bytes_of(&item.uniforms));
+            self.ctx.queue.write_buffer(buf, 0, bytemuck::bytes_of(&item.uniforms));
         }
-        let frame_bind = self
-            .ctx
-            .device
-            .create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("pbr_forward::frame"),
-                layout: &self.forward.frame_layout,
-                entries: &[wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: self.frame_uniforms.as_entire_binding(),
-                }],
-            });
+        let frame_bind = self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("pbr_forward::frame"),
+            layout: &self.forward.frame_layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: self.frame_uniforms.as_entire_binding() }],
+        });
         let mut object_binds = Vec::with_capacity(items.len());
         for ((item, key), buf) in items.iter().zip(&keys).zip(&self.object_uniforms) {
             let views: Vec<(MapSlot, wgpu::TextureView)> = item
@@ -523,19 +445,10 @@ impl Renderer {
                     (*slot, t.view.clone())
                 })
                 .collect();
-            let refs: Vec<(MapSlot, &wgpu::TextureView)> =
-                views.iter().map(|(s, v)| (*s, v)).collect();
-            let variant = self
-                .forward
-                .variant(&self.ctx.device, &self.shaders, *key)?;
+            let refs: Vec<(MapSlot, &wgpu::TextureView)> = views.iter().map(|(s, v)| (*s, v)).collect();
+            let variant = self.forward.variant(&self.ctx.device, &self.shaders, *key)?;
             let layout = variant.object_layout.clone();
-            object_binds.push(self.forward.object_bind_group(
-                &self.ctx.device,
-                *key,
-                &layout,
-                buf,
-                &refs,
-            ));
+            object_binds.push(self.forward.object_bind_group(&self.ctx.device, *key, &layout, buf, &refs));
         }
 
         let mut pass_reports = Vec::new();
@@ -550,23 +463,12 @@ impl Renderer {
         // pbr_forward
         let start = Instant::now();
         let hdr_view = hdr.create_view(&Default::default());
-        let msaa_view = hdr_msaa
-            .as_ref()
-            .map(|t| t.create_view(&Default::default()));
+        let msaa_view = hdr_msaa.as_ref().map(|t| t.create_view(&Default::default()));
         let depth_view = depth.create_view(&Default::default());
         let bg = Vec3::from(scene.desc.environment.background) * exposure;
-        let clear = wgpu::Color {
-            r: bg.x as f64,
-            g: bg.y as f64,
-            b: bg.z as f64,
-            a: 0.0,
-        };
-        let mut encoder = self
-            .ctx
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("pbr_forward"),
-            });
+        let clear = wgpu::Color { r: bg.x as f64, g: bg.y as f64, b: bg.z as f64, a: 0.0 };
+        let mut encoder =
+            self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("pbr_forward") });
         {
             let (view, resolve_target) = match &msaa_view {
                 Some(m) => (m, Some(&hdr_view)),
@@ -578,17 +480,11 @@ impl Renderer {
                     view,
                     depth_slice: None,
                     resolve_target,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(clear),
-                        store: wgpu::StoreOp::Store,
-                    },
+                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(clear), store: wgpu::StoreOp::Store },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
                     stencil_ops: None,
                 }),
                 timestamp_writes: ts(0, &self.timestamps),
@@ -597,10 +493,7 @@ impl Renderer {
             });
             pass.set_bind_group(0, &frame_bind, &[]);
             for ((item, key), bind) in items.iter().zip(&keys).zip(&object_binds) {
-                let pipeline = &self
-                    .forward
-                    .variant(&self.ctx.device, &self.shaders, *key)?
-                    .pipeline;
+                let pipeline = &self.forward.variant(&self.ctx.device, &self.shaders, *key)?.pipeline;
                 let mesh = &self.meshes[&item.mesh];
                 pass.set_pipeline(pipeline);
                 pass.set_bind_group(1, bind, &[]);
@@ -625,35 +518,19 @@ impl Renderer {
         self.ctx.queue.write_buffer(
             &self.tonemap.uniforms,
             0,
-            bytemuck::bytes_of(&tonemap::uniforms(
-                &scene.desc.post.tonemap,
-                scene.desc.post.hdr,
-            )),
+            bytemuck::bytes_of(&tonemap::uniforms(&scene.desc.post.tonemap_settings())),
         );
-        let tm_bind = self
-            .ctx
-            .device
-            .create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("tonemap"),
-                layout: &self.tonemap.layout,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: self.tonemap.uniforms.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: wgpu::BindingResource::TextureView(&hdr_view),
-                    },
-                ],
-            });
+        let tm_bind = self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("tonemap"),
+            layout: &self.tonemap.layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: self.tonemap.uniforms.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&hdr_view) },
+            ],
+        });
         let final_view = final_tex.create_view(&Default::default());
-        let mut encoder = self
-            .ctx
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("tonemap"),
-            });
+        let mut encoder =
+            self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("tonemap") });
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("tonemap"),
@@ -692,28 +569,12 @@ impl Renderer {
         }
 
         let mut targets = vec![
-            FrameTarget {
-                name: "scene_hdr",
-                texture: hdr,
-                readable: true,
-            },
-            FrameTarget {
-                name: "final",
-                texture: final_tex,
-                readable: true,
-            },
-            FrameTarget {
-                name: "depth",
-                texture: depth,
-                readable: false,
-            },
+            FrameTarget { name: "scene_hdr", texture: hdr, readable: true },
+            FrameTarget { name: "final", texture: final_tex, readable: true },
+            FrameTarget { name: "depth", texture: depth, readable: false },
         ];
         if let Some(t) = hdr_msaa {
-            targets.push(FrameTarget {
-                name: "scene_hdr_msaa",
-                texture: t,
-                readable: false,
-            });
+            targets.push(FrameTarget { name: "scene_hdr_msaa", texture: t, readable: false });
         }
         let target_reports: Vec<TargetReport> = targets
             .iter()
@@ -738,20 +599,12 @@ impl Renderer {
             adapter: self.ctx.adapter_description(),
             width,
             height,
-            timing: if self.timestamps.is_some() {
-                "gpu_timestamps".into()
-            } else {
-                "cpu_wall".into()
-            },
+            timing: if self.timestamps.is_some() { "gpu_timestamps".into() } else { "cpu_wall".into() },
             passes: pass_reports,
             targets: target_reports,
             total_target_bytes,
         };
-        Ok(Frame {
-            targets,
-            report,
-            exposure,
-        })
+        Ok(Frame { targets, report, exposure })
     }
 
     /// Per-pass GPU milliseconds of the last frame.
@@ -773,10 +626,7 @@ impl Renderer {
         let ms = {
             let data = slice.get_mapped_range().ok()?;
             let ticks: &[u64] = bytemuck::cast_slice(&data);
-            ticks
-                .chunks_exact(2)
-                .map(|p| p[1].saturating_sub(p[0]) as f64 * period / 1e6)
-                .collect()
+            ticks.chunks_exact(2).map(|p| p[1].saturating_sub(p[0]) as f64 * period / 1e6).collect()
         };
         t.readback.unmap();
         Some(ms)

@@ -25,10 +25,7 @@ impl ImageF32 {
 
     /// Texels with any non-finite channel.
     pub fn nonfinite_texels(&self) -> u64 {
-        self.texels
-            .iter()
-            .filter(|t| t.iter().any(|c| !c.is_finite()))
-            .count() as u64
+        self.texels.iter().filter(|t| t.iter().any(|c| !c.is_finite())).count() as u64
     }
 }
 
@@ -49,19 +46,14 @@ pub fn read_texture(ctx: &GpuContext, texture: &wgpu::Texture) -> Result<ImageF3
     let bpp = texel_size(format)?;
     let (width, height) = (texture.width(), texture.height());
     let unpadded = width * bpp;
-    let padded =
-        unpadded.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let padded = unpadded.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
     let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("readback"),
         size: padded as u64 * height as u64,
         usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
         mapped_at_creation: false,
     });
-    let mut encoder = ctx
-        .device
-        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("readback"),
-        });
+    let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
     encoder.copy_texture_to_buffer(
         texture.as_image_copy(),
         wgpu::TexelCopyBufferInfo {
@@ -72,11 +64,7 @@ pub fn read_texture(ctx: &GpuContext, texture: &wgpu::Texture) -> Result<ImageF3
                 rows_per_image: Some(height),
             },
         },
-        wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        },
+        wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
     );
     ctx.queue.submit([encoder.finish()]);
     let slice = buffer.slice(..);
@@ -85,12 +73,8 @@ pub fn read_texture(ctx: &GpuContext, texture: &wgpu::Texture) -> Result<ImageF3
         let _ = tx.send(r);
     });
     ctx.wait_idle();
-    rx.recv()
-        .map_err(|e| ReadbackError::Map(e.to_string()))?
-        .map_err(|e| ReadbackError::Map(e.to_string()))?;
-    let data = slice
-        .get_mapped_range()
-        .map_err(|e| ReadbackError::Map(e.to_string()))?;
+    rx.recv().map_err(|e| ReadbackError::Map(e.to_string()))?.map_err(|e| ReadbackError::Map(e.to_string()))?;
+    let data = slice.get_mapped_range().map_err(|e| ReadbackError::Map(e.to_string()))?;
     let mut texels = Vec::with_capacity((width * height) as usize);
     for row in 0..height {
         let start = (row * padded) as usize;
@@ -99,9 +83,7 @@ pub fn read_texture(ctx: &GpuContext, texture: &wgpu::Texture) -> Result<ImageF3
             wgpu::TextureFormat::Rgba16Float => {
                 let halves: &[half::f16] = bytemuck::cast_slice(bytes);
                 texels.extend(
-                    halves
-                        .chunks_exact(4)
-                        .map(|c| [c[0].to_f32(), c[1].to_f32(), c[2].to_f32(), c[3].to_f32()]),
+                    halves.chunks_exact(4).map(|c| [c[0].to_f32(), c[1].to_f32(), c[2].to_f32(), c[3].to_f32()]),
                 );
             }
             wgpu::TextureFormat::Rgba32Float => {
@@ -112,18 +94,10 @@ pub fn read_texture(ctx: &GpuContext, texture: &wgpu::Texture) -> Result<ImageF3
                 let f: &[f32] = bytemuck::cast_slice(bytes);
                 texels.extend(f.iter().map(|&v| [v, 0.0, 0.0, 1.0]));
             }
-            _ => texels.extend(
-                bytes
-                    .chunks_exact(4)
-                    .map(|c| [c[0], c[1], c[2], c[3]].map(|b| b as f32 / 255.0)),
-            ),
+            _ => texels.extend(bytes.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]].map(|b| b as f32 / 255.0))),
         }
     }
     drop(data);
     buffer.unmap();
-    Ok(ImageF32 {
-        width,
-        height,
-        texels,
-    })
+    Ok(ImageF32 { width, height, texels })
 }

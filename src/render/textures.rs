@@ -24,20 +24,12 @@ pub struct TextureCache {
 }
 
 fn linear_from_srgb(c: f32) -> f32 {
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
+    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
 }
 
 fn srgb_from_linear(c: f32) -> f32 {
     let c = c.clamp(0.0, 1.0);
-    if c <= 0.0031308 {
-        c * 12.92
-    } else {
-        1.055 * c.powf(1.0 / 2.4) - 0.055
-    }
+    if c <= 0.0031308 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
 }
 
 /// The mip chain as RGBA8, each level filtered from the full image in linear light.
@@ -55,21 +47,14 @@ fn mip_chain(img: &DynamicImage, srgb: bool) -> Vec<(u32, u32, Vec<u8>)> {
     let mut out = Vec::new();
     for level in 0..levels {
         let (w, h) = ((w0 >> level).max(1), (h0 >> level).max(1));
-        let scaled = if level == 0 {
-            linear.clone()
-        } else {
-            image::imageops::resize(&linear, w, h, FilterType::Triangle)
-        };
+        let scaled =
+            if level == 0 { linear.clone() } else { image::imageops::resize(&linear, w, h, FilterType::Triangle) };
         let bytes = scaled
             .pixels()
             .flat_map(|p| {
                 let [r, g, b, a] = p.0;
                 let enc = |c: f32| {
-                    if srgb {
-                        srgb_from_linear(c)
-                    } else {
-                        c.clamp(0.0, 1.0)
-                    }
+                    if srgb { srgb_from_linear(c) } else { c.clamp(0.0, 1.0) }
                 };
                 [enc(r), enc(g), enc(b), a.clamp(0.0, 1.0)].map(|c| (c * 255.0 + 0.5) as u8)
             })
@@ -98,26 +83,15 @@ impl TextureCache {
     ) -> Result<&GpuTexture, TextureError> {
         let key = (path.clone(), srgb);
         if !self.textures.contains_key(&key) {
-            let err = |message: String| TextureError {
-                path: path.display_path().display().to_string(),
-                message,
-            };
+            let err = |message: String| TextureError { path: path.display_path().display().to_string(), message };
             let bytes = path.read_bytes().map_err(|e| err(e.to_string()))?;
             let img = image::load_from_memory(&bytes).map_err(|e| err(e.to_string()))?;
             let mips = mip_chain(&img, srgb);
             let (w, h) = (mips[0].0, mips[0].1);
-            let format = if srgb {
-                wgpu::TextureFormat::Rgba8UnormSrgb
-            } else {
-                wgpu::TextureFormat::Rgba8Unorm
-            };
+            let format = if srgb { wgpu::TextureFormat::Rgba8UnormSrgb } else { wgpu::TextureFormat::Rgba8Unorm };
             let texture = device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(&format!("map:{}", path.display_path().display())),
-                size: wgpu::Extent3d {
-                    width: w,
-                    height: h,
-                    depth_or_array_layers: 1,
-                },
+                size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
                 mip_level_count: mips.len() as u32,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
@@ -134,21 +108,12 @@ impl TextureCache {
                         aspect: wgpu::TextureAspect::All,
                     },
                     data,
-                    wgpu::TexelCopyBufferLayout {
-                        offset: 0,
-                        bytes_per_row: Some(4 * lw),
-                        rows_per_image: Some(*lh),
-                    },
-                    wgpu::Extent3d {
-                        width: *lw,
-                        height: *lh,
-                        depth_or_array_layers: 1,
-                    },
+                    wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * lw), rows_per_image: Some(*lh) },
+                    wgpu::Extent3d { width: *lw, height: *lh, depth_or_array_layers: 1 },
                 );
             }
             let view = texture.create_view(&Default::default());
-            self.textures
-                .insert(key.clone(), GpuTexture { texture, view });
+            self.textures.insert(key.clone(), GpuTexture { texture, view });
         }
         Ok(&self.textures[&key])
     }

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::assets::{AssetError, AssetPath, DEFAULT_SCENE};
 use crate::material::{Material, MaterialDesc, MaterialError, load_material};
 use crate::render::passes::pbr_forward::{BrdfModel, PbrForwardSettings};
-use crate::render::passes::tonemap::TonemapSettings;
+use crate::render::passes::tonemap::{TonemapSettings, Tonemapper};
 use crate::toml_doc::{DocError, Override, TomlDoc};
 
 /// `[camera]`: a pinhole camera looking from `position` at `target`.
@@ -50,21 +50,12 @@ impl Default for CameraDesc {
 impl CameraDesc {
     /// Right-handed view matrix: the camera looks down −Z of view space, +X is image right.
     pub fn view_from_world(&self) -> Mat4 {
-        glam::camera::rh::view::look_at_mat4(
-            Vec3::from(self.position),
-            Vec3::from(self.target),
-            Vec3::from(self.up),
-        )
+        glam::camera::rh::view::look_at_mat4(Vec3::from(self.position), Vec3::from(self.target), Vec3::from(self.up))
     }
 
     /// Perspective projection to wgpu clip space (depth in [0, 1]).
     pub fn clip_from_view(&self, aspect: f32) -> Mat4 {
-        glam::camera::rh::proj::directx::perspective(
-            self.fov_y_deg.to_radians(),
-            aspect,
-            self.near,
-            self.far,
-        )
+        glam::camera::rh::proj::directx::perspective(self.fov_y_deg.to_radians(), aspect, self.near, self.far)
     }
 }
 
@@ -110,11 +101,32 @@ impl Default for LightDesc {
 }
 
 /// A material named by path, or written inline.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum MaterialRef {
     Path(String),
     Inline(MaterialDesc),
+}
+
+// By hand rather than `untagged`, so that a mistake inside an inline material is reported as
+// itself ("unknown field `rougness`") instead of "did not match any variant".
+impl<'de> Deserialize<'de> for MaterialRef {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct RefVisitor;
+        impl<'de> serde::de::Visitor<'de> for RefVisitor {
+            type Value = MaterialRef;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a material file path or an inline material table")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<MaterialRef, E> {
+                Ok(MaterialRef::Path(v.to_string()))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<MaterialRef, A::Error> {
+                MaterialDesc::deserialize(serde::de::value::MapAccessDeserializer::new(map)).map(MaterialRef::Inline)
+            }
+        }
+        d.deserialize_any(RefVisitor)
+    }
 }
 
 impl Default for MaterialRef {
@@ -202,17 +214,19 @@ pub struct PostDesc {
     /// Exposure, stops: radiance is multiplied by 2^exposure_ev before tone mapping (default: 0).
     /// Valid range: [−20, 20].
     pub exposure_ev: f32,
-    #[serde(flatten)]
-    pub tonemap: TonemapSettings,
+    /// Tone-mapping operator (default: `aces`). Valid: none, reinhard, aces, aces_hill, neutral, agx.
+    pub tonemap: Tonemapper,
 }
 
 impl Default for PostDesc {
     fn default() -> Self {
-        PostDesc {
-            hdr: true,
-            exposure_ev: 0.0,
-            tonemap: TonemapSettings::default(),
-        }
+        PostDesc { hdr: true, exposure_ev: 0.0, tonemap: Tonemapper::default() }
+    }
+}
+
+impl PostDesc {
+    pub fn tonemap_settings(&self) -> TonemapSettings {
+        TonemapSettings { tonemapper: self.tonemap, hdr: self.hdr }
     }
 }
 
@@ -224,17 +238,30 @@ pub struct RenderDesc {
     pub width: u32,
     /// Output height, pixels (default: 720).
     pub height: u32,
-    #[serde(flatten)]
-    pub forward: PbrForwardSettings,
+    /// The BRDF model (default: `standard`). Valid: standard, ue4, fast, seed.
+    pub brdf: BrdfModel,
+    /// Samples per pixel for multisample anti-aliasing (default: 1). Valid: 1 or 4.
+    pub msaa: u32,
+    /// Segments around a built-in sphere or torus (default: 128). Valid range: [8, 1024].
+    pub sphere_segments: u32,
 }
 
 impl Default for RenderDesc {
     fn default() -> Self {
+        let f = PbrForwardSettings::DEFAULT;
         RenderDesc {
             width: 1280,
             height: 720,
-            forward: PbrForwardSettings::default(),
+            brdf: f.brdf,
+            msaa: f.msaa,
+            sphere_segments: crate::mesh::DEFAULT_SPHERE_SEGMENTS,
         }
+    }
+}
+
+impl RenderDesc {
+    pub fn forward_settings(&self) -> PbrForwardSettings {
+        PbrForwardSettings { brdf: self.brdf, msaa: self.msaa }
     }
 }
 
@@ -306,22 +333,15 @@ pub enum SceneError {
     Doc(#[from] DocError),
     #[error(transparent)]
     Asset(#[from] AssetError),
-    #[error("{scene}: key `{key}`: {source}")]
-    Material {
-        scene: String,
-        key: String,
-        source: MaterialError,
-    },
+    /// A material failed to load. `at` is where the scene names it (file, line, key).
+    #[error("{}{}: key `{key}`: {inner}", at.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
+    Material { at: std::path::PathBuf, line: Option<usize>, key: String, inner: MaterialError },
 }
 
 fn check_finite(out: &mut Vec<(String, String)>, key: &str, values: &[f32]) {
     for (i, v) in values.iter().enumerate() {
         if !v.is_finite() {
-            let k = if values.len() > 1 {
-                format!("{key}[{i}]")
-            } else {
-                key.to_string()
-            };
+            let k = if values.len() > 1 { format!("{key}[{i}]") } else { key.to_string() };
             out.push((k, format!("must be a finite number, got {v}")));
         }
     }
@@ -330,11 +350,7 @@ fn check_finite(out: &mut Vec<(String, String)>, key: &str, values: &[f32]) {
 fn check_non_negative(out: &mut Vec<(String, String)>, key: &str, values: &[f32]) {
     for (i, v) in values.iter().enumerate() {
         if *v < 0.0 {
-            let k = if values.len() > 1 {
-                format!("{key}[{i}]")
-            } else {
-                key.to_string()
-            };
+            let k = if values.len() > 1 { format!("{key}[{i}]") } else { key.to_string() };
             out.push((k, format!("must be ≥ 0, got {v}")));
         }
     }
@@ -350,31 +366,19 @@ impl SceneDesc {
         check_finite(&mut out, "camera.up", &c.up);
         check_finite(&mut out, "camera.fov_y_deg", &[c.fov_y_deg]);
         if !(c.fov_y_deg > 0.0 && c.fov_y_deg < 180.0) {
-            out.push((
-                "camera.fov_y_deg".into(),
-                format!("must be in (0, 180) degrees, got {}", c.fov_y_deg),
-            ));
+            out.push(("camera.fov_y_deg".into(), format!("must be in (0, 180) degrees, got {}", c.fov_y_deg)));
         }
         if !(c.near > 0.0) {
             out.push(("camera.near".into(), format!("must be > 0, got {}", c.near)));
         }
         if !(c.far > c.near) || !c.far.is_finite() {
-            out.push((
-                "camera.far".into(),
-                format!("must be finite and > near ({}), got {}", c.near, c.far),
-            ));
+            out.push(("camera.far".into(), format!("must be finite and > near ({}), got {}", c.near, c.far)));
         }
         let dir = Vec3::from(c.target) - Vec3::from(c.position);
         if dir.length_squared() < 1e-12 {
-            out.push((
-                "camera.target".into(),
-                "must differ from camera.position".into(),
-            ));
+            out.push(("camera.target".into(), "must differ from camera.position".into()));
         } else if dir.normalize().cross(Vec3::from(c.up)).length_squared() < 1e-12 {
-            out.push((
-                "camera.up".into(),
-                "must not be parallel to the view direction".into(),
-            ));
+            out.push(("camera.up".into(), "must not be parallel to the view direction".into()));
         }
         let e = &self.environment;
         check_finite(&mut out, "environment.ambient", &e.ambient);
@@ -391,10 +395,7 @@ impl SceneDesc {
             check_finite(&mut out, &k("range"), &[l.range]);
             check_non_negative(&mut out, &k("range"), &[l.range]);
             if !(l.emitter_radius > 0.0 && l.emitter_radius.is_finite()) {
-                out.push((
-                    k("emitter_radius"),
-                    format!("must be a finite number > 0, got {}", l.emitter_radius),
-                ));
+                out.push((k("emitter_radius"), format!("must be a finite number > 0, got {}", l.emitter_radius)));
             }
         }
         for (i, o) in self.objects.iter().enumerate() {
@@ -403,15 +404,18 @@ impl SceneDesc {
             check_finite(&mut out, &k("rotation_deg"), &o.rotation_deg);
             let s = o.scale.as_vec3();
             if !s.is_finite() || s.abs().min_element() < 1e-12 {
-                out.push((
-                    k("scale"),
-                    format!("must be finite and non-zero, got {:?}", s.to_array()),
-                ));
+                out.push((k("scale"), format!("must be finite and non-zero, got {:?}", s.to_array())));
             }
             if BuiltinMesh::from_name(&o.mesh).is_none() {
                 let lower = o.mesh.to_ascii_lowercase();
                 if !(lower.ends_with(".gltf") || lower.ends_with(".glb")) {
-                    out.push((k("mesh"), format!("`{}` is neither a built-in mesh (sphere, cube, plane, torus) nor a .gltf/.glb path", o.mesh)));
+                    out.push((
+                        k("mesh"),
+                        format!(
+                            "`{}` is neither a built-in mesh (sphere, cube, plane, torus) nor a .gltf/.glb path",
+                            o.mesh
+                        ),
+                    ));
                 }
             }
             if let MaterialRef::Inline(m) = &o.material {
@@ -423,32 +427,18 @@ impl SceneDesc {
         let p = &self.post;
         check_finite(&mut out, "post.exposure_ev", &[p.exposure_ev]);
         if p.exposure_ev.abs() > 20.0 {
-            out.push((
-                "post.exposure_ev".into(),
-                format!("must be in [-20, 20] stops, got {}", p.exposure_ev),
-            ));
+            out.push(("post.exposure_ev".into(), format!("must be in [-20, 20] stops, got {}", p.exposure_ev)));
         }
-        out.extend(
-            p.tonemap
-                .problems()
-                .into_iter()
-                .map(|(k, m)| (format!("post.{k}"), m)),
-        );
         let r = &self.render;
         for (name, v) in [("render.width", r.width), ("render.height", r.height)] {
             if !(1..=16384).contains(&v) {
-                out.push((
-                    name.into(),
-                    format!("must be in [1, 16384] pixels, got {v}"),
-                ));
+                out.push((name.into(), format!("must be in [1, 16384] pixels, got {v}")));
             }
         }
-        out.extend(
-            r.forward
-                .problems()
-                .into_iter()
-                .map(|(k, m)| (format!("render.{k}"), m)),
-        );
+        out.extend(r.forward_settings().problems().into_iter().map(|(k, m)| (format!("render.{k}"), m)));
+        if !(8..=1024).contains(&r.sphere_segments) {
+            out.push(("render.sphere_segments".into(), format!("must be in [8, 1024], got {}", r.sphere_segments)));
+        }
         out
     }
 }
@@ -465,11 +455,7 @@ impl Scene {
     }
 
     /// Parses scene text that came from `source` (used for paths and messages).
-    pub fn from_text(
-        source: AssetPath,
-        text: &str,
-        overrides: &[Override],
-    ) -> Result<Scene, SceneError> {
+    pub fn from_text(source: AssetPath, text: &str, overrides: &[Override]) -> Result<Scene, SceneError> {
         let mut doc = TomlDoc::parse(&source.display_path(), text)?;
         for ov in overrides {
             doc.apply_override(ov)?;
@@ -478,26 +464,25 @@ impl Scene {
         if let Some((key, msg)) = desc.problems().into_iter().next() {
             return Err(doc.error(Some(&key), msg).into());
         }
-        Self::from_desc(source, desc)
+        Self::from_desc(source, desc).map_err(|e| match e {
+            SceneError::Material { at, key, inner, .. } => {
+                SceneError::Material { line: crate::toml_doc::line_of_key(text, &key), at, key, inner }
+            }
+            other => other,
+        })
     }
 
     /// Resolves a checked description: loads materials and resolves mesh paths.
     pub fn from_desc(source: AssetPath, desc: SceneDesc) -> Result<Scene, SceneError> {
         let base = source.parent();
-        let scene_name = source.display_path().display().to_string();
         let mut objects = Vec::with_capacity(desc.objects.len());
         for (i, o) in desc.objects.iter().enumerate() {
             let key = format!("objects[{i}].material");
-            let wrap = |e: MaterialError| SceneError::Material {
-                scene: scene_name.clone(),
-                key: key.clone(),
-                source: e,
-            };
+            let wrap =
+                |e: MaterialError| SceneError::Material { at: source.display_path(), line: None, key: key.clone(), inner: e };
             let material = match &o.material {
                 MaterialRef::Path(p) => load_material(&base.join(p)?).map_err(wrap)?,
-                MaterialRef::Inline(m) => m
-                    .resolve(&format!("objects[{i}]"), &base)
-                    .map_err(|e| wrap(e.into()))?,
+                MaterialRef::Inline(m) => m.resolve(&format!("objects[{i}]"), &base).map_err(|e| wrap(e.into()))?,
             };
             let mesh = match BuiltinMesh::from_name(&o.mesh) {
                 Some(b) => MeshRef::Builtin(b),
@@ -511,11 +496,7 @@ impl Scene {
                 emitter: o.emitter,
             });
         }
-        Ok(Scene {
-            source,
-            desc,
-            objects,
-        })
+        Ok(Scene { source, desc, objects })
     }
 
     /// The fully resolved description for a settings file written into `dir`: materials inlined,
@@ -528,12 +509,7 @@ impl Scene {
             let mut inline = m.desc.clone();
             inline.name = Some(m.name.clone());
             let rebase = |p: &Option<String>| -> Option<String> {
-                p.as_ref().map(|p| {
-                    m.base
-                        .join(p)
-                        .map(|a| a.relative_to(dir))
-                        .unwrap_or_else(|_| p.clone())
-                })
+                p.as_ref().map(|p| m.base.join(p).map(|a| a.relative_to(dir)).unwrap_or_else(|_| p.clone()))
             };
             inline.albedo_map = rebase(&inline.albedo_map);
             inline.roughness_map = rebase(&inline.roughness_map);
@@ -549,6 +525,6 @@ impl Scene {
     }
 
     pub fn brdf(&self) -> BrdfModel {
-        self.desc.render.forward.brdf
+        self.desc.render.brdf
     }
 }

@@ -14,20 +14,11 @@ pub use preprocess::{ComposedSource, SourceLine};
 /// Every shader file shipped with Kiln, by file name.
 pub static EMBEDDED: &[(&str, &str)] = &[
     ("brdf.wgsl", include_str!("../../shaders/brdf.wgsl")),
-    (
-        "brdf_probe.wgsl",
-        include_str!("../../shaders/brdf_probe.wgsl"),
-    ),
+    ("brdf_probe.wgsl", include_str!("../../shaders/brdf_probe.wgsl")),
     ("color.wgsl", include_str!("../../shaders/color.wgsl")),
-    (
-        "fullscreen.wgsl",
-        include_str!("../../shaders/fullscreen.wgsl"),
-    ),
+    ("fullscreen.wgsl", include_str!("../../shaders/fullscreen.wgsl")),
     ("numeric.wgsl", include_str!("../../shaders/numeric.wgsl")),
-    (
-        "pbr_forward.wgsl",
-        include_str!("../../shaders/pbr_forward.wgsl"),
-    ),
+    ("pbr_forward.wgsl", include_str!("../../shaders/pbr_forward.wgsl")),
     ("tonemap.wgsl", include_str!("../../shaders/tonemap.wgsl")),
 ];
 
@@ -106,9 +97,7 @@ pub struct ShaderLibrary {
 
 /// FNV-1a, 64-bit: a stable content hash for provenance records (not for security).
 pub fn content_hash(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ *b as u64).wrapping_mul(0x0000_0100_0000_01b3)
-    })
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ *b as u64).wrapping_mul(0x0000_0100_0000_01b3))
 }
 
 impl ShaderLibrary {
@@ -119,19 +108,13 @@ impl ShaderLibrary {
 
     /// Files in `dir` win over the embedded ones.
     pub fn with_root(dir: impl Into<PathBuf>) -> Self {
-        ShaderLibrary {
-            root: Some(dir.into()),
-        }
+        ShaderLibrary { root: Some(dir.into()) }
     }
 
     /// `shaders/` in the working directory when it exists, else the embedded shaders.
     pub fn from_working_dir() -> Self {
         let dir = Path::new("shaders");
-        if dir.join("pbr_forward.wgsl").is_file() {
-            Self::with_root(dir)
-        } else {
-            Self::embedded()
-        }
+        if dir.join("pbr_forward.wgsl").is_file() { Self::with_root(dir) } else { Self::embedded() }
     }
 
     pub fn root(&self) -> Option<&Path> {
@@ -146,27 +129,18 @@ impl ShaderLibrary {
                 Ok(t) => return Ok(t),
                 Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
                 Err(e) => {
-                    return Err(ShaderError::Read {
-                        path,
-                        message: e.to_string(),
-                    });
+                    return Err(ShaderError::Read { path, message: e.to_string() });
                 }
             }
             if EMBEDDED.iter().all(|(n, _)| *n != name) {
-                return Err(ShaderError::NotFound {
-                    name: name.into(),
-                    root: Some(root.clone()),
-                });
+                return Err(ShaderError::NotFound { name: name.into(), root: Some(root.clone()) });
             }
         }
         EMBEDDED
             .iter()
             .find(|(n, _)| *n == name)
             .map(|(_, t)| t.to_string())
-            .ok_or_else(|| ShaderError::NotFound {
-                name: name.into(),
-                root: None,
-            })
+            .ok_or_else(|| ShaderError::NotFound { name: name.into(), root: None })
     }
 
     /// Composes `name` with its imports under `defines`, then parses and validates it with naga.
@@ -174,15 +148,12 @@ impl ShaderLibrary {
         let composed = preprocess::compose(name, defines, &mut |n| self.read(n))?;
         let module = naga::front::wgsl::parse_str(&composed.text).map_err(|e| {
             let loc = e.location(&composed.text);
-            ShaderError::Diagnostic(composed.diagnostic(
-                loc.map(|l| (l.line_number, l.line_position)),
-                e.message().to_string(),
-            ))
+            ShaderError::Diagnostic(
+                composed.diagnostic(loc.map(|l| (l.line_number, l.line_position)), e.message().to_string()),
+            )
         })?;
-        let mut validator = naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
-            naga::valid::Capabilities::default(),
-        );
+        let mut validator =
+            naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default());
         let info = validator.validate(&module).map_err(|e| {
             let loc = e.location(&composed.text);
             let mut message = e.as_inner().to_string();
@@ -192,30 +163,16 @@ impl ShaderLibrary {
                 message.push_str(&s.to_string());
                 source = s.source();
             }
-            ShaderError::Diagnostic(
-                composed.diagnostic(loc.map(|l| (l.line_number, l.line_position)), message),
-            )
+            ShaderError::Diagnostic(composed.diagnostic(loc.map(|l| (l.line_number, l.line_position)), message))
         })?;
-        Ok(ValidatedShader {
-            name: name.into(),
-            composed,
-            module,
-            info,
-        })
+        Ok(ValidatedShader { name: name.into(), composed, module, info })
     }
 
     /// Content hashes of every shader file, for settings.toml provenance.
     pub fn hashes(&self) -> Vec<(String, u64)> {
         EMBEDDED
             .iter()
-            .map(|(n, _)| {
-                (
-                    n.to_string(),
-                    self.read(n)
-                        .map(|t| content_hash(t.as_bytes()))
-                        .unwrap_or(0),
-                )
-            })
+            .map(|(n, _)| (n.to_string(), self.read(n).map(|t| content_hash(t.as_bytes())).unwrap_or(0)))
             .collect()
     }
 }
@@ -229,20 +186,11 @@ mod tests {
         let lib = ShaderLibrary::embedded();
         for (name, _) in EMBEDDED {
             let text = lib.read(name).unwrap();
-            if !text.contains("@vertex")
-                && !text.contains("@fragment")
-                && !text.contains("@compute")
-            {
+            if !text.contains("@vertex") && !text.contains("@fragment") && !text.contains("@compute") {
                 continue;
             }
-            let all: Vec<&str> = vec![
-                "ANY_MAP",
-                "ALBEDO_MAP",
-                "ROUGHNESS_MAP",
-                "METALLIC_MAP",
-                "NORMAL_MAP",
-                "EMISSIVE_MAP",
-            ];
+            let all: Vec<&str> =
+                vec!["ANY_MAP", "ALBEDO_MAP", "ROUGHNESS_MAP", "METALLIC_MAP", "NORMAL_MAP", "EMISSIVE_MAP"];
             for defines in [vec![], all] {
                 if let Err(e) = lib.load(name, &defines) {
                     panic!("{name} with {defines:?} fails:\n{e}");
@@ -259,11 +207,8 @@ mod tests {
             "#import \"lib.wgsl\"\n@fragment fn fs() -> @location(0) vec4f { return f(); }\n",
         )
         .unwrap();
-        std::fs::write(
-            dir.path().join("lib.wgsl"),
-            "// helper\nfn f() -> vec4f {\n    return vec4f(1.0, 2.0);\n}\n",
-        )
-        .unwrap();
+        std::fs::write(dir.path().join("lib.wgsl"), "// helper\nfn f() -> vec4f {\n    return vec4f(1.0, 2.0);\n}\n")
+            .unwrap();
         let lib = ShaderLibrary::with_root(dir.path());
         let err = lib.load("main.wgsl", &[]).unwrap_err();
         let d = err.diagnostic().expect("a located diagnostic");

@@ -48,17 +48,10 @@ impl ComposedSource {
                 source_line: None,
             };
         };
-        let src_line = self.sources[origin.file]
-            .lines()
-            .nth(origin.line as usize - 1)
-            .unwrap_or("")
-            .to_string();
+        let src_line = self.sources[origin.file].lines().nth(origin.line as usize - 1).unwrap_or("").to_string();
         // naga reports byte columns; a person counts characters.
         let byte = (byte_col.saturating_sub(1) as usize).min(src_line.len());
-        let column = src_line
-            .get(..byte)
-            .map(|s| s.chars().count() as u32 + 1)
-            .unwrap_or(byte_col);
+        let column = src_line.get(..byte).map(|s| s.chars().count() as u32 + 1).unwrap_or(byte_col);
         ShaderDiagnostic {
             file: self.files[origin.file].clone(),
             line: Some(origin.line),
@@ -86,12 +79,7 @@ pub fn compose(
     defines: &[&str],
     read: &mut dyn FnMut(&str) -> Result<String, ShaderError>,
 ) -> Result<ComposedSource, ShaderError> {
-    let mut out = ComposedSource {
-        text: String::new(),
-        files: Vec::new(),
-        lines: Vec::new(),
-        sources: Vec::new(),
-    };
+    let mut out = ComposedSource { text: String::new(), files: Vec::new(), lines: Vec::new(), sources: Vec::new() };
     let mut stack = Vec::new();
     include(entry, defines, read, &mut out, &mut stack, None)?;
     Ok(out)
@@ -109,12 +97,7 @@ fn include(
         let mut cycle: Vec<&str> = stack[pos..].iter().map(String::as_str).collect();
         cycle.push(name);
         let (file, line, text) = from.expect("a cycle needs an importer");
-        return Err(directive_error(
-            file,
-            line,
-            text,
-            format!("import cycle: {}", cycle.join(" → ")),
-        ));
+        return Err(directive_error(file, line, text, format!("import cycle: {}", cycle.join(" → "))));
     }
     if out.files.iter().any(|f| f == name) {
         return Ok(()); // included once
@@ -152,49 +135,29 @@ fn include(
                     let target = arg
                         .and_then(|a| a.strip_prefix('"'))
                         .and_then(|a| a.strip_suffix('"'))
-                        .ok_or_else(|| {
-                            directive_error(
-                                name,
-                                line_no,
-                                raw,
-                                "expected #import \"file.wgsl\"".into(),
-                            )
-                        })?;
-                    include(
-                        target,
-                        defines,
-                        read,
-                        out,
-                        stack,
-                        Some((name, line_no, raw)),
-                    )?;
+                        .ok_or_else(|| directive_error(name, line_no, raw, "expected #import \"file.wgsl\"".into()))?;
+                    include(target, defines, read, out, stack, Some((name, line_no, raw)))?;
                 }
                 "ifdef" | "ifndef" => {
-                    let def = arg.ok_or_else(|| {
-                        directive_error(name, line_no, raw, format!("#{keyword} needs a name"))
-                    })?;
+                    let def =
+                        arg.ok_or_else(|| directive_error(name, line_no, raw, format!("#{keyword} needs a name")))?;
                     let is_set = defines.contains(&def);
                     let taken = if keyword == "ifdef" { is_set } else { !is_set };
                     conditions.push((taken, taken));
                 }
                 "else" => {
-                    let last = conditions.last_mut().ok_or_else(|| {
-                        directive_error(name, line_no, raw, "#else without #ifdef".into())
-                    })?;
+                    let last = conditions
+                        .last_mut()
+                        .ok_or_else(|| directive_error(name, line_no, raw, "#else without #ifdef".into()))?;
                     *last = (!last.1, true);
                 }
                 "endif" => {
-                    conditions.pop().ok_or_else(|| {
-                        directive_error(name, line_no, raw, "#endif without #ifdef".into())
-                    })?;
+                    conditions
+                        .pop()
+                        .ok_or_else(|| directive_error(name, line_no, raw, "#endif without #ifdef".into()))?;
                 }
                 _ => {
-                    return Err(directive_error(
-                        name,
-                        line_no,
-                        raw,
-                        format!("unknown directive #{keyword}"),
-                    ));
+                    return Err(directive_error(name, line_no, raw, format!("unknown directive #{keyword}")));
                 }
             }
             continue;
@@ -202,19 +165,11 @@ fn include(
         if active {
             out.text.push_str(raw);
             out.text.push('\n');
-            out.lines.push(SourceLine {
-                file: file_index,
-                line: line_no,
-            });
+            out.lines.push(SourceLine { file: file_index, line: line_no });
         }
     }
     if !conditions.is_empty() {
-        return Err(directive_error(
-            name,
-            text.lines().count() as u32,
-            "",
-            "#ifdef without #endif".into(),
-        ));
+        return Err(directive_error(name, text.lines().count() as u32, "", "#ifdef without #endif".into()));
     }
     stack.pop();
     Ok(())
@@ -226,32 +181,18 @@ mod tests {
     use std::collections::HashMap;
 
     fn files(pairs: &[(&str, &str)]) -> HashMap<String, String> {
-        pairs
-            .iter()
-            .map(|(a, b)| (a.to_string(), b.to_string()))
-            .collect()
+        pairs.iter().map(|(a, b)| (a.to_string(), b.to_string())).collect()
     }
 
-    fn run(
-        map: &HashMap<String, String>,
-        entry: &str,
-        defines: &[&str],
-    ) -> Result<ComposedSource, ShaderError> {
+    fn run(map: &HashMap<String, String>, entry: &str, defines: &[&str]) -> Result<ComposedSource, ShaderError> {
         compose(entry, defines, &mut |n| {
-            map.get(n).cloned().ok_or(ShaderError::NotFound {
-                name: n.into(),
-                root: None,
-            })
+            map.get(n).cloned().ok_or(ShaderError::NotFound { name: n.into(), root: None })
         })
     }
 
     #[test]
     fn imports_are_included_once_and_mapped() {
-        let m = files(&[
-            ("a", "#import \"b\"\n#import \"c\"\nA"),
-            ("b", "#import \"c\"\nB"),
-            ("c", "C"),
-        ]);
+        let m = files(&[("a", "#import \"b\"\n#import \"c\"\nA"), ("b", "#import \"c\"\nB"), ("c", "C")]);
         let c = run(&m, "a", &[]).unwrap();
         assert_eq!(c.text, "C\nB\nA\n");
         assert_eq!(c.lines[1], SourceLine { file: 1, line: 2 });
@@ -268,10 +209,7 @@ mod tests {
 
     #[test]
     fn defines_select_branches() {
-        let m = files(&[(
-            "a",
-            "#ifdef X\nx\n#else\nnot_x\n#endif\n#ifndef Y\nno_y\n#endif",
-        )]);
+        let m = files(&[("a", "#ifdef X\nx\n#else\nnot_x\n#endif\n#ifndef Y\nno_y\n#endif")]);
         assert_eq!(run(&m, "a", &["X"]).unwrap().text, "x\nno_y\n");
         assert_eq!(run(&m, "a", &["Y"]).unwrap().text, "not_x\n");
     }
@@ -280,9 +218,6 @@ mod tests {
     fn missing_import_names_the_importing_line() {
         let m = files(&[("a", "\n\n#import \"nope.wgsl\"")]);
         let e = run(&m, "a", &[]).unwrap_err().to_string();
-        assert!(
-            e.starts_with("a:3:1: error: imported file `nope.wgsl` not found"),
-            "{e}"
-        );
+        assert!(e.starts_with("a:3:1: error: imported file `nope.wgsl` not found"), "{e}");
     }
 }

@@ -30,12 +30,7 @@ pub enum BrdfModel {
 }
 
 impl BrdfModel {
-    pub const ALL: [BrdfModel; 4] = [
-        BrdfModel::Standard,
-        BrdfModel::Ue4,
-        BrdfModel::Fast,
-        BrdfModel::Seed,
-    ];
+    pub const ALL: [BrdfModel; 4] = [BrdfModel::Standard, BrdfModel::Ue4, BrdfModel::Fast, BrdfModel::Seed];
 
     /// The value of the `BRDF_MODEL` override constant (brdf.wgsl `BRDF_*`).
     pub fn shader_id(self) -> u32 {
@@ -48,35 +43,22 @@ impl BrdfModel {
     }
 }
 
-/// Settings of the lighting pass (`[render]` in a scene file).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+/// Settings of the lighting pass (set in a scene's `[render]` table).
+#[derive(Debug, Clone, PartialEq)]
 pub struct PbrForwardSettings {
-    /// The BRDF model (default: `standard`). Valid: standard, ue4, fast, seed.
+    /// The BRDF model (default: `standard`).
     pub brdf: BrdfModel,
     /// Samples per pixel for multisample anti-aliasing (default: 1). Valid: 1 or 4.
     pub msaa: u32,
-    /// Segments around a built-in sphere or torus (default: 128). Valid range: [8, 1024].
-    pub sphere_segments: u32,
 }
 
 impl PbrForwardSettings {
-    pub const DEFAULT: PbrForwardSettings = PbrForwardSettings {
-        brdf: BrdfModel::Standard,
-        msaa: 1,
-        sphere_segments: crate::mesh::DEFAULT_SPHERE_SEGMENTS,
-    };
+    pub const DEFAULT: PbrForwardSettings = PbrForwardSettings { brdf: BrdfModel::Standard, msaa: 1 };
 
     pub fn problems(&self) -> Vec<(String, String)> {
         let mut out = Vec::new();
         if !matches!(self.msaa, 1 | 4) {
             out.push(("msaa".into(), format!("must be 1 or 4, got {}", self.msaa)));
-        }
-        if !(8..=1024).contains(&self.sphere_segments) {
-            out.push((
-                "sphere_segments".into(),
-                format!("must be in [8, 1024], got {}", self.sphere_segments),
-            ));
         }
         out
     }
@@ -132,7 +114,8 @@ pub mod gpu_data {
         pub emissive: [f32; 3],
         pub metallic: f32,
         pub normal_scale: f32,
-        pub _pad: [f32; 3],
+        pub _pad: f32,
+        pub uv_scale: [f32; 2],
     }
 }
 
@@ -157,11 +140,7 @@ pub struct VariantKey {
 
 impl VariantKey {
     pub fn slots(&self) -> impl Iterator<Item = MapSlot> + '_ {
-        MapSlot::ALL
-            .into_iter()
-            .enumerate()
-            .filter(|(i, _)| self.map_mask & (1 << i) != 0)
-            .map(|(_, s)| s)
+        MapSlot::ALL.into_iter().enumerate().filter(|(i, _)| self.map_mask & (1 << i) != 0).map(|(_, s)| s)
     }
 }
 
@@ -187,9 +166,7 @@ impl PbrForwardPass {
                 ty: wgpu::BindingType::Buffer {
                     ty: wgpu::BufferBindingType::Uniform,
                     has_dynamic_offset: false,
-                    min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<
-                        gpu_data::FrameUniforms,
-                    >() as u64),
+                    min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<gpu_data::FrameUniforms>() as u64),
                 },
                 count: None,
             }],
@@ -204,11 +181,7 @@ impl PbrForwardPass {
             anisotropy_clamp: 8,
             ..Default::default()
         });
-        PbrForwardPass {
-            frame_layout,
-            sampler,
-            variants: HashMap::new(),
-        }
+        PbrForwardPass { frame_layout, sampler, variants: HashMap::new() }
     }
 
     /// Number of pipeline variants built so far.
@@ -247,9 +220,7 @@ impl PbrForwardPass {
             ty: wgpu::BindingType::Buffer {
                 ty: wgpu::BufferBindingType::Uniform,
                 has_dynamic_offset: false,
-                min_binding_size: wgpu::BufferSize::new(
-                    std::mem::size_of::<gpu_data::ObjectUniforms>() as u64,
-                ),
+                min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<gpu_data::ObjectUniforms>() as u64),
             },
             count: None,
         }];
@@ -287,17 +258,15 @@ impl PbrForwardPass {
             source: wgpu::ShaderSource::Wgsl(shader.composed.text.clone().into()),
         });
         let constants = [("BRDF_MODEL", key.brdf.shader_id() as f64)];
-        let vertex_attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x2];
+        let vertex_attributes =
+            wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x2];
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("pbr_forward"),
             layout: Some(&layout),
             vertex: wgpu::VertexState {
                 module: &module,
                 entry_point: Some("vs_main"),
-                compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &constants,
-                    ..Default::default()
-                },
+                compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
                 buffers: &[Some(wgpu::VertexBufferLayout {
                     array_stride: std::mem::size_of::<crate::mesh::Vertex>() as u64,
                     step_mode: wgpu::VertexStepMode::Vertex,
@@ -307,20 +276,14 @@ impl PbrForwardPass {
             fragment: Some(wgpu::FragmentState {
                 module: &module,
                 entry_point: Some("fs_main"),
-                compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &constants,
-                    ..Default::default()
-                },
+                compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
                 targets: &[Some(wgpu::ColorTargetState {
                     format: HDR_FORMAT,
                     blend: None,
                     write_mask: wgpu::ColorWrites::ALL,
                 })],
             }),
-            primitive: wgpu::PrimitiveState {
-                cull_mode: None,
-                ..Default::default()
-            },
+            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
             depth_stencil: Some(wgpu::DepthStencilState {
                 format: DEPTH_FORMAT,
                 depth_write_enabled: Some(true),
@@ -328,17 +291,11 @@ impl PbrForwardPass {
                 stencil: Default::default(),
                 bias: Default::default(),
             }),
-            multisample: wgpu::MultisampleState {
-                count: key.msaa,
-                ..Default::default()
-            },
+            multisample: wgpu::MultisampleState { count: key.msaa, ..Default::default() },
             multiview_mask: None,
             cache: None,
         });
-        Ok(Variant {
-            pipeline,
-            object_layout,
-        })
+        Ok(Variant { pipeline, object_layout })
     }
 
     /// The bind group for one object of variant `key`: its uniforms and exactly its maps.
@@ -350,15 +307,9 @@ impl PbrForwardPass {
         uniforms: &wgpu::Buffer,
         maps: &[(MapSlot, &wgpu::TextureView)],
     ) -> wgpu::BindGroup {
-        let mut entries = vec![wgpu::BindGroupEntry {
-            binding: 0,
-            resource: uniforms.as_entire_binding(),
-        }];
+        let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() }];
         if key.map_mask != 0 {
-            entries.push(wgpu::BindGroupEntry {
-                binding: 1,
-                resource: wgpu::BindingResource::Sampler(&self.sampler),
-            });
+            entries.push(wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&self.sampler) });
         }
         for (slot, view) in maps {
             entries.push(wgpu::BindGroupEntry {

@@ -51,17 +51,18 @@ impl Tonemapper {
     }
 }
 
-/// Settings of the tone-map pass (in `[post]`).
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-#[serde(default)]
+/// Settings of the tone-map pass (from a scene's `[post]` table).
+#[derive(Debug, Clone, PartialEq)]
 pub struct TonemapSettings {
-    /// The operator (default: `aces`). Valid: none, reinhard, aces, aces_hill, neutral, agx.
-    pub tonemap: Tonemapper,
+    /// The operator (default: `aces`).
+    pub tonemapper: Tonemapper,
+    /// false: emulate an LDR pipeline, clamping and quantising to 8 bits first (default: true).
+    pub hdr: bool,
 }
 
-impl TonemapSettings {
-    pub fn problems(&self) -> Vec<(String, String)> {
-        Vec::new()
+impl Default for TonemapSettings {
+    fn default() -> Self {
+        TonemapSettings { tonemapper: Tonemapper::default(), hdr: true }
     }
 }
 
@@ -80,13 +81,9 @@ pub mod gpu_data {
     }
 }
 
-pub fn uniforms(settings: &TonemapSettings, hdr: bool) -> gpu_data::TonemapUniforms {
-    let TonemapSettings { tonemap } = settings;
-    gpu_data::TonemapUniforms {
-        tonemapper: tonemap.shader_id(),
-        hdr: hdr as u32,
-        _pad: [0; 2],
-    }
+pub fn uniforms(settings: &TonemapSettings) -> gpu_data::TonemapUniforms {
+    let TonemapSettings { tonemapper, hdr } = settings;
+    gpu_data::TonemapUniforms { tonemapper: tonemapper.shader_id(), hdr: *hdr as u32, _pad: [0; 2] }
 }
 
 pub struct TonemapPass {
@@ -163,10 +160,6 @@ impl TonemapPass {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        Ok(TonemapPass {
-            pipeline,
-            layout,
-            uniforms,
-        })
+        Ok(TonemapPass { pipeline, layout, uniforms })
     }
 }

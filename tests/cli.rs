@@ -1,0 +1,186 @@
+//! `kiln render` end to end: the files it writes, reproducibility, and its errors on bad input.
+
+mod support;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use kiln::export::read_exr;
+
+fn kiln(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_kiln")).args(args).current_dir(cwd).output().expect("run kiln")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn report(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap()
+}
+
+/// Runs `kiln render` on scene text in a temp dir and expects a clean failure.
+fn render_fails(scene: &str, extra: &[&str]) -> (String, PathBuf) {
+    let dir = tempfile::tempdir().unwrap().keep();
+    let path = dir.join("broken.toml");
+    std::fs::write(&path, scene).unwrap();
+    let mut args = vec!["render", path.to_str().unwrap(), "--out", "out"];
+    args.extend_from_slice(extra);
+    let o = kiln(&args, &dir);
+    let err = stderr(&o);
+    assert!(!o.status.success(), "expected failure, got success; stderr: {err}");
+    assert_eq!(o.status.code(), Some(1), "exit code; stderr: {err}");
+    assert!(!err.contains("panicked"), "kiln panicked: {err}");
+    assert!(!dir.join("out").exists(), "a failed render must not write output");
+    (err, path)
+}
+
+#[test]
+fn render_writes_the_reference_bundle() {
+    let out = tempfile::tempdir().unwrap();
+    let o = kiln(&["render", "--out", out.path().to_str().unwrap(), "--size", "96x64", "--buffers", "--set", "post.exposure_ev=1.5"], &support::repo());
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in ["final.png", "final.exr", "scene.exr", "settings.toml", "report.json", "buffers/scene_hdr.exr", "buffers/final.exr"] {
+        assert!(out.path().join(f).is_file(), "{f} missing");
+    }
+    let png = image::open(out.path().join("final.png")).unwrap();
+    assert_eq!((png.width(), png.height()), (96, 64), "--size is exact pixels");
+
+    // scene.exr is in scene units: final.exr (after exposure) divided by 2^1.5.
+    let scene = read_exr(&out.path().join("scene.exr")).unwrap();
+    let exposed = read_exr(&out.path().join("final.exr")).unwrap();
+    let k = 2f32.powf(1.5);
+    let mut compared = 0;
+    for (s, e) in scene.texels.iter().zip(&exposed.texels) {
+        for c in 0..3 {
+            assert!((s[c] * k - e[c]).abs() <= 1e-3 * e[c].abs().max(1e-3), "scene {s:?} vs exposed {e:?}");
+            compared += (e[c] > 0.0) as usize;
+        }
+    }
+    assert!(compared > 96 * 64, "the image is mostly black");
+    // Alpha of scene.exr is coverage: the default scene has both background and geometry.
+    assert!(scene.texels.iter().any(|t| t[3] == 0.0) && scene.texels.iter().any(|t| t[3] == 1.0));
+
+    let r = report(out.path());
+    let targets = r["targets"].as_array().unwrap();
+    let sum: u64 = targets.iter().map(|t| t["bytes"].as_u64().unwrap()).sum();
+    assert_eq!(r["total_target_bytes"].as_u64().unwrap(), sum);
+    for t in targets {
+        let bytes = t["bytes"].as_u64().unwrap();
+        let texels = t["width"].as_u64().unwrap() * t["height"].as_u64().unwrap() * t["samples"].as_u64().unwrap();
+        assert!(bytes >= texels * 4, "{t}");
+        if let Some(n) = t["nonfinite_texels"].as_u64() {
+            assert_eq!(n, 0, "{t}");
+        }
+    }
+    let names: Vec<&str> = r["passes"].as_array().unwrap().iter().map(|p| p["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["pbr_forward", "tonemap"]);
+    for p in r["passes"].as_array().unwrap() {
+        assert!(p["cpu_ms"].as_f64().unwrap() > 0.0);
+    }
+}
+
+#[test]
+fn settings_toml_renders_the_same_image_again() {
+    let first = tempfile::tempdir().unwrap();
+    let o = kiln(&["render", "--out", first.path().to_str().unwrap(), "--size", "80x48", "--set", "post.tonemap=agx"], &support::repo());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let settings = first.path().join("settings.toml");
+    let text = std::fs::read_to_string(&settings).unwrap();
+    assert!(text.contains("tonemap = \"agx\"") && text.contains("[provenance"), "{text}");
+    // Render the settings from another working directory: its paths must resolve from its folder.
+    let second = tempfile::tempdir().unwrap();
+    let o = kiln(&["render", settings.to_str().unwrap(), "--out", second.path().to_str().unwrap()], Path::new("/"));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let a = read_exr(&first.path().join("scene.exr")).unwrap();
+    let b = read_exr(&second.path().join("scene.exr")).unwrap();
+    assert_eq!((a.width, a.height), (b.width, b.height), "the size is part of the settings");
+    let max_diff = a.texels.iter().zip(&b.texels).flat_map(|(x, y)| (0..4).map(move |c| (x[c] - y[c]).abs())).fold(0.0f32, f32::max);
+    // Same adapter, same inputs: the render is bit-exact.
+    assert_eq!(max_diff, 0.0);
+}
+
+#[test]
+fn hard_case_scene_has_no_nonfinite_texels() {
+    let out = tempfile::tempdir().unwrap();
+    let o = kiln(&["render", "assets/scenes/hard_cases.toml", "--out", out.path().to_str().unwrap(), "--size", "128x96", "--buffers"], &support::repo());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r = report(out.path());
+    let mut checked = 0;
+    for t in r["targets"].as_array().unwrap() {
+        if let Some(n) = t["nonfinite_texels"].as_u64() {
+            assert_eq!(n, 0, "{t}");
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 2, "scene_hdr and final are both read back and counted");
+    // The 1e7 W/sr light saturates the lighting pass: the clamp is reached, never Inf.
+    let hdr = read_exr(&out.path().join("buffers/scene_hdr.exr")).unwrap();
+    let max = hdr.texels.iter().flat_map(|t| t[..3].to_vec()).fold(0.0f32, f32::max);
+    assert_eq!(max, 65504.0, "the brightest texel is the f16 clamp");
+}
+
+#[test]
+fn malformed_toml_names_file_and_line() {
+    let (err, path) = render_fails("[camera]\nposition = [0.0, 0.0, 4.0\n", &[]);
+    assert!(err.contains(&format!("{}:2", path.display())) || err.contains(&format!("{}:3", path.display())), "{err}");
+}
+
+#[test]
+fn unknown_key_names_the_key_and_line() {
+    let (err, path) = render_fails("[camera]\nfov_y_deg = 30.0\n\n[post]\nexposur_ev = 1.0\n", &[]);
+    assert!(err.contains(&format!("{}:5", path.display())), "{err}");
+    assert!(err.contains("exposur_ev"), "{err}");
+}
+
+#[test]
+fn nan_parameter_names_the_key() {
+    let (err, path) = render_fails("[[lights]]\nposition = [0.0, 1.0, 0.0]\nintensity = nan\n", &[]);
+    assert!(err.contains(&format!("{}:3: key `lights[0].intensity`", path.display())), "{err}");
+    assert!(err.contains("finite"), "{err}");
+}
+
+#[test]
+fn negative_parameter_names_the_key() {
+    let (err, _) = render_fails("[[objects]]\nmesh = \"sphere\"\nmaterial = { roughness = -0.5 }\n", &[]);
+    assert!(err.contains("objects[0].material.roughness"), "{err}");
+    let (err, _) = render_fails("[[lights]]\nintensity = -3.0\n", &[]);
+    assert!(err.contains("lights[0].intensity") && err.contains("≥ 0"), "{err}");
+}
+
+#[test]
+fn wrong_type_names_the_key() {
+    let (err, path) = render_fails("[camera]\n\nfov_y_deg = \"wide\"\n", &[]);
+    assert!(err.contains(&format!("{}:3: key `camera.fov_y_deg`", path.display())), "{err}");
+}
+
+#[test]
+fn missing_material_file_names_it_and_the_object() {
+    let (err, _) = render_fails("[[objects]]\nmesh = \"sphere\"\nmaterial = \"materials/nope.toml\"\n", &[]);
+    assert!(err.contains("objects[0].material") && err.contains("nope.toml") && err.contains("not found"), "{err}");
+}
+
+#[test]
+fn broken_material_file_names_its_line() {
+    let dir = tempfile::tempdir().unwrap().keep();
+    std::fs::write(dir.join("m.toml"), "albedo = [1.0, 0.5, 0.2]\nmetallic = 1.5\n").unwrap();
+    std::fs::write(dir.join("s.toml"), "[[objects]]\nmaterial = \"m.toml\"\n").unwrap();
+    let o = kiln(&["render", "s.toml", "--out", "out"], &dir);
+    let err = stderr(&o);
+    assert!(!o.status.success());
+    assert!(err.contains("m.toml:2: key `metallic`: must be in [0, 1], got 1.5"), "{err}");
+}
+
+#[test]
+fn missing_texture_names_the_map() {
+    let (err, _) = render_fails("[[objects]]\nmaterial = { albedo_map = \"textures/missing.png\" }\n", &[]);
+    assert!(err.contains("missing.png"), "{err}");
+}
+
+#[test]
+fn bad_override_names_the_key() {
+    let (err, _) = render_fails("[[lights]]\n", &["--set", "lights[3].intensity=1.0"]);
+    assert!(err.contains("lights[3].intensity") && err.contains("out of range"), "{err}");
+    let (err, _) = render_fails("", &["--set", "post.exposure_ev=inf"]);
+    assert!(err.contains("post.exposure_ev"), "{err}");
+}

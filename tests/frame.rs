@@ -1,0 +1,212 @@
+//! The frame on the GPU: golden images, tone mapping, pipeline variants, MSAA and exposure.
+
+mod support;
+
+use kiln::material::MapSlot;
+use kiln::render::passes::tonemap::Tonemapper;
+use kiln::shaders::ShaderLibrary;
+
+/// Golden images are compared by mean FLIP. Kiln renders deterministically on one adapter (rerun
+/// differences are exactly 0), so the tolerance only has to absorb other rasterisers: 0.02 mean
+/// FLIP is well below a visible change of shading (a 1% exposure change on these scenes scores
+/// ~0.005, a 0.05 roughness change ~0.03) but above the anti-aliasing-edge noise between drivers.
+const GOLDEN_FLIP_TOLERANCE: f32 = 0.02;
+
+const SPHERES: &str = r#"
+[camera]
+position = [0.0, 0.0, 9.0]
+fov_y_deg = 28.0
+[environment]
+ambient = [0.02, 0.02, 0.02]
+[[lights]]
+position = [3.0, 3.0, 6.0]
+intensity = 60.0
+[[lights]]
+position = [-4.0, 1.0, 2.0]
+color = [0.4, 0.5, 1.0]
+intensity = 15.0
+[[objects]]
+material = "materials/gold.toml"
+translation = [-3.3, 0.0, 0.0]
+[[objects]]
+material = "materials/copper.toml"
+translation = [-1.1, 0.0, 0.0]
+[[objects]]
+material = "materials/rough_plastic.toml"
+translation = [1.1, 0.0, 0.0]
+[[objects]]
+material = "materials/polished_steel.toml"
+translation = [3.3, 0.0, 0.0]
+"#;
+
+/// An emissive plane filling the view: scene_hdr is exactly `emissive`·2^EV.
+fn emissive_wall(emissive: f32, tonemap: &str, extra: &[&str]) -> kiln::scene::Scene {
+    let text = format!(
+        "[[objects]]\nmesh = \"plane\"\nrotation_deg = [90.0, 0.0, 0.0]\nscale = 10.0\n\
+         material = {{ albedo = [0.0, 0.0, 0.0], roughness = 1.0, emissive = [{emissive}, {emissive}, {emissive}] }}\n\
+         [post]\ntonemap = \"{tonemap}\"\n"
+    );
+    support::scene_with(&text, extra)
+}
+
+fn srgb_encode(c: f32) -> f32 {
+    if c <= 0.0031308 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
+}
+
+#[test]
+fn material_spheres_match_golden() {
+    let mut r = support::renderer();
+    let (_, ldr, _) = support::render(&mut r, &support::scene(SPHERES), 256, 72);
+    support::check_golden("frame__material_spheres", &support::to_rgba8(&ldr), GOLDEN_FLIP_TOLERANCE);
+}
+
+#[test]
+fn default_scene_matches_golden() {
+    let mut r = support::renderer();
+    let scene = kiln::scene::Scene::load(Some(&support::repo().join("assets/scenes/default.toml")), &[]).unwrap();
+    let (_, ldr, _) = support::render(&mut r, &scene, 224, 126);
+    support::check_golden("frame__default_scene", &support::to_rgba8(&ldr), GOLDEN_FLIP_TOLERANCE);
+}
+
+#[test]
+fn golden_comparison_notices_a_small_change() {
+    // The tolerance must not hide a real change: one stop of exposure fails it.
+    let mut r = support::renderer();
+    let (_, a, _) = support::render(&mut r, &support::scene(SPHERES), 256, 72);
+    let (_, b, _) = support::render(&mut r, &support::scene_with(SPHERES, &["post.exposure_ev=1.0"]), 256, 72);
+    let flip = support::flip_mean(&support::to_rgba8(&a), &support::to_rgba8(&b));
+    assert!(flip > GOLDEN_FLIP_TOLERANCE, "one stop scores only {flip}");
+}
+
+#[test]
+fn tonemappers_match_published_values() {
+    // Linear outputs for a grey input, accuracy.md §6 (values recomputed from the formulas).
+    let table: [(Tonemapper, &str, [f32; 3]); 5] = [
+        (Tonemapper::Reinhard, "reinhard", [0.1525, 0.5000, 0.8000]),
+        (Tonemapper::Aces, "aces", [0.2669, 0.8038, 0.9734]),
+        (Tonemapper::AcesHill, "aces_hill", [0.1056, 0.6191, 0.9090]),
+        (Tonemapper::Neutral, "neutral", [0.1400, 0.8691, 0.9833]),
+        (Tonemapper::Agx, "agx", [0.2145, 0.5900, 0.8606]),
+    ];
+    let mut r = support::renderer();
+    for (op, name, expected) in table {
+        for (x, want) in [0.18f32, 1.0, 4.0].iter().zip(expected) {
+            let (_, ldr, _) = support::render(&mut r, &emissive_wall(*x, name, &[]), 8, 8);
+            let got = ldr.get(4, 4)[0];
+            // One 8-bit code plus the f16 rounding of the input.
+            let tolerance = 1.0 / 255.0 + 2e-3;
+            assert!((got - srgb_encode(want)).abs() <= tolerance, "{op:?}({x}) = sRGB {got}, expected sRGB {} (linear {want})", srgb_encode(want));
+        }
+    }
+}
+
+#[test]
+fn tonemappers_are_monotone_bounded_and_finite_over_40_stops() {
+    let mut r = support::renderer();
+    for op in Tonemapper::ALL {
+        let name = serde_json::to_value(op).unwrap().as_str().unwrap().to_string();
+        let mut previous = -1.0f32;
+        for ev in -20..=20 {
+            let (hdr, ldr, _) = support::render(&mut r, &emissive_wall(1.0, &name, &[&format!("post.exposure_ev={ev}")]), 4, 4);
+            assert_eq!(hdr.nonfinite_texels(), 0);
+            let v = ldr.get(2, 2)[0];
+            assert!((0.0..=1.0).contains(&v), "{op:?} at EV {ev}: {v}");
+            assert!(v >= previous, "{op:?} decreases at EV {ev}: {previous} → {v}");
+            previous = v;
+        }
+        assert!(previous > 0.95, "{op:?} at +20 EV reaches only {previous}");
+    }
+}
+
+#[test]
+fn ldr_path_clamps_before_tone_mapping() {
+    let mut r = support::renderer();
+    let (_, hdr_on, _) = support::render(&mut r, &emissive_wall(4.0, "reinhard", &[]), 4, 4);
+    let (_, hdr_off, _) = support::render(&mut r, &emissive_wall(4.0, "reinhard", &["post.hdr=false"]), 4, 4);
+    assert!((hdr_on.get(1, 1)[0] - srgb_encode(0.8)).abs() < 2.0 / 255.0);
+    // Clamped to 1 first: Reinhard(1) = 0.5.
+    assert!((hdr_off.get(1, 1)[0] - srgb_encode(0.5)).abs() < 2.0 / 255.0, "{}", hdr_off.get(1, 1)[0]);
+}
+
+#[test]
+fn exposure_is_applied_in_stops() {
+    let mut r = support::renderer();
+    for ev in [-3.0f32, 0.0, 2.5] {
+        let (hdr, _, _) = support::render(&mut r, &emissive_wall(0.5, "none", &[&format!("post.exposure_ev={ev}")]), 4, 4);
+        let want = 0.5 * ev.exp2();
+        assert!((hdr.get(1, 1)[0] - want).abs() <= want * 1e-3, "EV {ev}: {} vs {want}", hdr.get(1, 1)[0]);
+    }
+}
+
+fn bindings(lib: &ShaderLibrary, defines: &[&str]) -> (usize, usize) {
+    let s = lib.load("pbr_forward.wgsl", defines).unwrap();
+    let mut images = 0;
+    let mut samplers = 0;
+    for (_, g) in s.module.global_variables.iter() {
+        match s.module.types[g.ty].inner {
+            naga::TypeInner::Image { .. } => images += 1,
+            naga::TypeInner::Sampler { .. } => samplers += 1,
+            _ => {}
+        }
+    }
+    (images, samplers)
+}
+
+#[test]
+fn material_without_maps_binds_no_textures() {
+    let lib = support::shaders();
+    assert_eq!(bindings(&lib, &[]), (0, 0), "the constants-only variant declares textures");
+    let all: Vec<&str> = MapSlot::ALL.iter().map(|s| s.define()).chain(["ANY_MAP"]).collect();
+    assert_eq!(bindings(&lib, &all), (5, 1));
+    assert_eq!(bindings(&lib, &["ANY_MAP", "ROUGHNESS_MAP"]), (1, 1));
+}
+
+#[test]
+fn pipeline_variants_are_built_per_map_set_on_demand() {
+    let mut r = support::renderer();
+    let text = "[[objects]]\nmaterial = \"materials/gold.toml\"\n[[objects]]\nmaterial = \"materials/copper.toml\"\n";
+    support::render(&mut r, &support::scene(text), 16, 16);
+    assert_eq!(r.forward_variant_count(), 1, "two constant materials share one variant");
+    let text = format!("{text}[[objects]]\nmaterial = \"materials/worn_tiles.toml\"\n");
+    support::render(&mut r, &support::scene(&text), 16, 16);
+    assert_eq!(r.forward_variant_count(), 2);
+}
+
+#[test]
+fn msaa_resolves_to_fractional_coverage() {
+    let mut r = support::renderer();
+    let (hdr1, _, _) = support::render(&mut r, &support::scene(SPHERES), 96, 32);
+    assert!(hdr1.texels.iter().all(|t| t[3] == 0.0 || t[3] == 1.0), "without MSAA coverage is binary");
+    let (hdr4, _, report) = support::render(&mut r, &support::scene_with(SPHERES, &["render.msaa=4"]), 96, 32);
+    let partial = hdr4.texels.iter().filter(|t| t[3] > 0.0 && t[3] < 1.0).count();
+    assert!(partial > 50, "only {partial} edge texels have partial coverage");
+    let msaa = report.targets.iter().find(|t| t.name == "scene_hdr_msaa").expect("the MSAA target is reported");
+    assert_eq!((msaa.samples, msaa.bytes), (4, 96 * 32 * 4 * 8));
+    // Turning MSAA off frees its target.
+    let (_, _, report) = support::render(&mut r, &support::scene(SPHERES), 96, 32);
+    assert!(report.targets.iter().all(|t| t.name != "scene_hdr_msaa"));
+    assert_eq!(report.total_target_bytes, 96 * 32 * (8 + 4 + 4));
+}
+
+#[test]
+fn every_brdf_model_renders_finite_images() {
+    let mut r = support::renderer();
+    for model in ["standard", "ue4", "fast", "seed"] {
+        let (hdr, ldr, _) = support::render(&mut r, &support::scene_with(SPHERES, &[&format!("render.brdf={model}")]), 64, 24);
+        assert_eq!(hdr.nonfinite_texels() + ldr.nonfinite_texels(), 0, "{model}");
+        assert!(hdr.texels.iter().any(|t| t[0] > 0.05), "{model} renders black");
+    }
+}
+
+#[test]
+fn seed_model_highlights_do_not_sharpen() {
+    // The seed's D peaks at 1/π for every roughness, so the polished-steel highlight is dim;
+    // the standard model's GGX peak is 1/(πα²). Compare the brightest pixel of the steel sphere.
+    let mut r = support::renderer();
+    let mut peak = |model: &str| {
+        let (hdr, _, _) = support::render(&mut r, &support::scene_with(SPHERES, &[&format!("render.brdf={model}")]), 256, 72);
+        (150..215).flat_map(|x| (0..72).map(move |y| (x, y))).map(|(x, y)| hdr.get(x, y)[0]).fold(0.0f32, f32::max)
+    };
+    let (standard, seed) = (peak("standard"), peak("seed"));
+    assert!(standard > 10.0 * seed, "standard peak {standard}, seed peak {seed}");
+}
