@@ -22,11 +22,60 @@ fn any_perpendicular(n: Vec3) -> Vec3 {
     (helper - n * n.dot(helper)).normalize_or_zero()
 }
 
+/// Checks the cross-references the `gltf` crate's own validator indexes without bounds checks
+/// (it panics on an out-of-range accessor), so a malformed file becomes an error, not a crash.
+fn check_references(bytes: &[u8]) -> Result<(), String> {
+    let json: std::borrow::Cow<[u8]> =
+        if bytes.starts_with(b"glTF") { gltf::Glb::from_slice(bytes).map_err(|e| e.to_string())?.json } else { bytes.into() };
+    let root: gltf::json::Root = gltf::json::deserialize::from_slice(&json).map_err(|e| format!("invalid JSON: {e}"))?;
+    let check = |what: String, index: usize, len: usize| {
+        if index < len { Ok(()) } else { Err(format!("{what} refers to index {index}, but the file has {len}")) }
+    };
+    for (mi, mesh) in root.meshes.iter().enumerate() {
+        let name = mesh.name.clone().unwrap_or_else(|| format!("#{mi}"));
+        for (pi, p) in mesh.primitives.iter().enumerate() {
+            for (semantic, accessor) in &p.attributes {
+                check(format!("mesh `{name}` primitive {pi} attribute {semantic:?}"), accessor.value(), root.accessors.len())?;
+            }
+            if let Some(i) = &p.indices {
+                check(format!("mesh `{name}` primitive {pi} indices"), i.value(), root.accessors.len())?;
+            }
+            if let Some(m) = &p.material {
+                check(format!("mesh `{name}` primitive {pi} material"), m.value(), root.materials.len())?;
+            }
+        }
+    }
+    for (ai, a) in root.accessors.iter().enumerate() {
+        if let Some(v) = &a.buffer_view {
+            check(format!("accessor {ai} bufferView"), v.value(), root.buffer_views.len())?;
+        }
+    }
+    for (vi, v) in root.buffer_views.iter().enumerate() {
+        check(format!("bufferView {vi} buffer"), v.buffer.value(), root.buffers.len())?;
+    }
+    for (ni, n) in root.nodes.iter().enumerate() {
+        if let Some(m) = &n.mesh {
+            check(format!("node {ni} mesh"), m.value(), root.meshes.len())?;
+        }
+        for c in n.children.iter().flatten() {
+            check(format!("node {ni} child"), c.value(), root.nodes.len())?;
+        }
+    }
+    for (si, s) in root.scenes.iter().enumerate() {
+        for n in &s.nodes {
+            check(format!("scene {si} node"), n.value(), root.nodes.len())?;
+        }
+    }
+    Ok(())
+}
+
 /// Loads every triangle primitive of the default scene (or the first scene) of a glTF file.
 pub fn load_mesh(path: &AssetPath) -> Result<Mesh, GltfError> {
     let display = path.display_path().display().to_string();
     let err = |message: String| GltfError { path: display.clone(), message };
     let file = path.disk_path().ok_or_else(|| err("not found".into()))?;
+    let bytes = std::fs::read(&file).map_err(|e| err(e.to_string()))?;
+    check_references(&bytes).map_err(err)?;
     let (doc, buffers, _images) = gltf::import(&file).map_err(|e| err(e.to_string()))?;
     let scene =
         doc.default_scene().or_else(|| doc.scenes().next()).ok_or_else(|| err("the file has no scene".into()))?;

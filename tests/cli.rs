@@ -184,3 +184,19 @@ fn bad_override_names_the_key() {
     let (err, _) = render_fails("", &["--set", "post.exposure_ev=inf"]);
     assert!(err.contains("post.exposure_ev"), "{err}");
 }
+
+#[test]
+fn no_adapter_fails_with_install_advice() {
+    // No Metal adapter exists on Linux: the same path as a machine without any driver.
+    let out = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_kiln"))
+        .args(["render", "--out", out.path().to_str().unwrap(), "--size", "8x8"])
+        .env("WGPU_BACKEND", "metal")
+        .current_dir(support::repo())
+        .output()
+        .unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("no GPU adapter found") && err.contains("mesa-vulkan-drivers"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
