@@ -8,49 +8,10 @@
 // finite f16 (65504) so no Inf is ever stored (Filament's pre-exposure, Unity's SafeHDR).
 // Alpha is coverage (1 on geometry, 0 where the clear colour remains).
 #import "brdf.wgsl"
+#import "scene_types.wgsl"
 
 // The BRDF model; the renderer specialises the pipeline with it (see BrdfModel).
 override BRDF_MODEL: u32 = 0u;
-
-const MAX_LIGHTS: u32 = 32u;
-const F16_MAX: f32 = 65504.0;
-
-// Keep in sync with `FrameUniforms` in src/render/passes/pbr_forward.rs.
-struct PointLight {
-    position: vec3f,
-    range: f32,
-    intensity: vec3f,
-    _pad: f32,
-}
-
-// Keep in sync with `FrameUniforms` in src/render/passes/pbr_forward.rs.
-struct FrameUniforms {
-    clip_from_world: mat4x4f,
-    camera_position: vec3f,
-    exposure: f32,
-    ambient: vec3f,
-    light_count: u32,
-    output_max: f32,
-    _pad0: f32,
-    _pad1: f32,
-    _pad2: f32,
-    lights: array<PointLight, MAX_LIGHTS>,
-}
-
-// Keep in sync with `ObjectUniforms` in src/render/passes/pbr_forward.rs.
-struct ObjectUniforms {
-    world_from_local: mat4x4f,
-    // Inverse transpose of the upper 3×3, in the columns of a 4×4 for alignment.
-    normal_from_local: mat4x4f,
-    albedo: vec3f,
-    roughness: f32,
-    emissive: vec3f,
-    metallic: f32,
-    normal_scale: f32,
-    _pad0: f32,
-    // Multiplies the mesh UVs (tiling).
-    uv_scale: vec2f,
-}
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
 @group(1) @binding(0) var<uniform> object: ObjectUniforms;

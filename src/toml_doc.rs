@@ -120,6 +120,30 @@ impl TomlDoc {
         Ok(())
     }
 
+    /// Replaces `preset = "name"` in the table at `path` by the preset's keys, under the keys the
+    /// table gives itself: `[post.bloom] preset = "seed"` plus `intensity = 2` is the seed preset
+    /// with intensity 2.
+    pub fn expand_preset(&mut self, path: &[&str], preset: impl Fn(&str) -> Option<toml::Table>) -> Result<(), DocError> {
+        let mut table = &mut self.table;
+        for key in path {
+            match table.get_mut(*key) {
+                Some(toml::Value::Table(t)) => table = t,
+                _ => return Ok(()),
+            }
+        }
+        let Some(name) = table.remove("preset") else { return Ok(()) };
+        let key = format!("{}.preset", path.join("."));
+        let line = line_of_key(&self.text, &key);
+        let err = |message: String| DocError { path: self.path.clone(), line, key: Some(key.clone()), message };
+        let name = name.as_str().ok_or_else(|| err("must be a string".into()))?.to_string();
+        let mut expanded = preset(&name).ok_or_else(|| err(format!("unknown preset `{name}`")))?;
+        for (k, v) in std::mem::take(table) {
+            expanded.insert(k, v);
+        }
+        *table = expanded;
+        Ok(())
+    }
+
     /// Deserializes into `T`, reporting the key path and line of the first problem.
     pub fn deserialize<T: DeserializeOwned>(&self) -> Result<T, DocError> {
         let value = toml::Value::Table(self.table.clone());

@@ -46,17 +46,25 @@ fn render_writes_the_reference_bundle() {
     let png = image::open(out.path().join("final.png")).unwrap();
     assert_eq!((png.width(), png.height()), (96, 64), "--size is exact pixels");
 
-    // scene.exr is in scene units: final.exr (after exposure) divided by 2^1.5.
+    // scene.exr is in scene units: the pre-exposed lighting target divided by 2^1.5. final.exr is
+    // what the tone mapper saw: the lighting plus what bloom and shafts added, never less.
     let scene = read_exr(&out.path().join("scene.exr")).unwrap();
+    let lit = read_exr(&out.path().join("buffers/scene_hdr.exr")).unwrap();
     let exposed = read_exr(&out.path().join("final.exr")).unwrap();
+    let post = read_exr(&out.path().join("buffers/post_hdr.exr")).unwrap();
     let k = 2f32.powf(1.5);
     let mut compared = 0;
-    for (s, e) in scene.texels.iter().zip(&exposed.texels) {
+    let mut brighter = 0;
+    for (((s, l), e), p) in scene.texels.iter().zip(&lit.texels).zip(&exposed.texels).zip(&post.texels) {
         for c in 0..3 {
-            assert!((s[c] * k - e[c]).abs() <= 1e-3 * e[c].abs().max(1e-3), "scene {s:?} vs exposed {e:?}");
-            compared += (e[c] > 0.0) as usize;
+            assert!((s[c] * k - l[c]).abs() <= 1e-3 * l[c].abs().max(1e-3), "scene {s:?} vs lit {l:?}");
+            assert_eq!(e[c], p[c], "final.exr is post_hdr");
+            assert!(e[c] >= l[c], "post effects only add light: {e:?} < {l:?}");
+            compared += (l[c] > 0.0) as usize;
+            brighter += (e[c] > l[c] * 1.01 + 1e-4) as usize;
         }
     }
+    assert!(brighter > 0, "the default scene's bloom and shafts add nothing");
     assert!(compared > 96 * 64, "the image is mostly black");
     // Alpha of scene.exr is coverage: the default scene has both background and geometry.
     assert!(scene.texels.iter().any(|t| t[3] == 0.0) && scene.texels.iter().any(|t| t[3] == 1.0));
@@ -74,9 +82,11 @@ fn render_writes_the_reference_bundle() {
         }
     }
     let names: Vec<&str> = r["passes"].as_array().unwrap().iter().map(|p| p["name"].as_str().unwrap()).collect();
-    assert_eq!(names, ["pbr_forward", "tonemap"]);
+    assert_eq!(names, kiln::render::PASSES);
     for p in r["passes"].as_array().unwrap() {
-        assert!(p["cpu_ms"].as_f64().unwrap() > 0.0);
+        let enabled = p["enabled"].as_bool().unwrap();
+        assert_eq!(enabled, p["cpu_ms"].as_f64().unwrap() > 0.0, "{p}");
+        assert_eq!(enabled, p.get("reason").is_none(), "a pass that did not run says why: {p}");
     }
 }
 
@@ -113,7 +123,7 @@ fn hard_case_scene_has_no_nonfinite_texels() {
             checked += 1;
         }
     }
-    assert_eq!(checked, 2, "scene_hdr and final are both read back and counted");
+    assert!(checked >= 2, "scene_hdr and final are both read back and counted");
     // The 1e7 W/sr light saturates the lighting pass: the clamp is reached, never Inf.
     let hdr = read_exr(&out.path().join("buffers/scene_hdr.exr")).unwrap();
     let max = hdr.texels.iter().flat_map(|t| t[..3].to_vec()).fold(0.0f32, f32::max);
@@ -198,5 +208,30 @@ fn no_adapter_fails_with_install_advice() {
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains("no GPU adapter found") && err.contains("mesa-vulkan-drivers"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn broken_shader_names_file_line_and_column() {
+    let dir = tempfile::tempdir().unwrap();
+    for entry in std::fs::read_dir(support::repo().join("shaders")).unwrap() {
+        let p = entry.unwrap().path();
+        std::fs::copy(&p, dir.path().join(p.file_name().unwrap())).unwrap();
+    }
+    let brdf = dir.path().join("brdf.wgsl");
+    let text = std::fs::read_to_string(&brdf).unwrap();
+    let line = text.lines().position(|l| l.contains("fn pow5") || l.contains("fn d_ggx")).unwrap() + 1;
+    let broken: Vec<String> = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| if i + 1 == line + 2 { format!("    let oops = vec3f(1.0, 2.0) + {l}") } else { l.to_string() })
+        .collect();
+    std::fs::write(&brdf, broken.join("\n")).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let o = kiln(&["--shaders", dir.path().to_str().unwrap(), "render", "--out", out.path().to_str().unwrap(), "--size", "8x8"], &support::repo());
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains(&format!("brdf.wgsl:{}:", line + 2)), "expected brdf.wgsl:{}: in {err}", line + 2);
+    assert!(err.contains('^'), "the diagnostic shows the source line with a caret: {err}");
     assert!(!err.contains("panicked"), "{err}");
 }

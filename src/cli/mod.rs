@@ -84,8 +84,13 @@ pub fn render(args: &RenderArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()
     let bad: Vec<_> = summary.report.targets.iter().filter(|t| t.nonfinite_texels.unwrap_or(0) > 0).collect();
     println!("rendered {} at {w}x{h} on {}", scene.source.display_path().display(), summary.report.adapter);
     for p in &summary.report.passes {
-        let gpu = p.gpu_ms.map(|g| format!("{g:.2} ms GPU, ")).unwrap_or_default();
-        println!("  {:<12} {gpu}{:.2} ms CPU", p.name, p.cpu_ms);
+        match &p.reason {
+            Some(why) => println!("  {:<12} skipped: {why}", p.name),
+            None => {
+                let gpu = p.gpu_ms.map(|g| format!("{g:.2} ms GPU, ")).unwrap_or_default();
+                println!("  {:<12} {gpu}{:.2} ms CPU", p.name, p.cpu_ms);
+            }
+        }
     }
     println!(
         "  targets: {:.1} MiB; wrote {} files to {}",

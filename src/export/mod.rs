@@ -80,6 +80,7 @@ pub fn export_frame(
     let mut files = Vec::new();
     let mut report = frame.report.clone();
     let hdr_target = frame.target("scene_hdr").expect("every frame has scene_hdr");
+    let display_target = frame.target(&frame.display_hdr).expect("the tone mapper's input is a frame target");
     let final_target = frame.target("final").expect("every frame has final");
     let hdr = renderer.read_target(hdr_target).map_err(RenderError::from)?;
     let ldr = renderer.read_target(final_target).map_err(RenderError::from)?;
@@ -88,7 +89,8 @@ pub fn export_frame(
     write_png(&path, &ldr)?;
     files.push(path);
     let path = dir.join("final.exr");
-    let mut exposed = hdr.clone();
+    let display = if frame.display_hdr == "scene_hdr" { hdr.clone() } else { renderer.read_target(display_target).map_err(RenderError::from)? };
+    let mut exposed = display.clone();
     for t in &mut exposed.texels {
         t[3] = 1.0;
     }
@@ -113,9 +115,10 @@ pub fn export_frame(
         if !t.readable {
             continue;
         }
-        let img = match t.name {
+        let img = match t.name.as_str() {
             "scene_hdr" => hdr.clone(),
             "final" => ldr.clone(),
+            n if n == frame.display_hdr => display.clone(),
             _ => renderer.read_target(t).map_err(RenderError::from)?,
         };
         r.nonfinite_texels = Some(img.nonfinite_texels());

@@ -1,14 +1,18 @@
 //! The renderer: plain scene data in, named GPU targets and a report out. `wgpu` only, no egui.
 //!
-//! A frame is a fixed chain of passes, each in `passes/` with its WGSL file of the same stem:
+//! A frame is a chain of passes, each in `passes/` with its WGSL file of the same stem:
 //!
 //! ```text
-//!  scene ──► pbr_forward ──► scene_hdr (Rgba16Float, pre-exposed) ──► tonemap ──► final (Rgba8, sRGB)
+//!  scene ─► pbr_forward ─► scene_hdr ─┬─────────────────────────────► composite ─► post_hdr ─► tonemap ─► final
+//!                                     ├─► bloom  (bright, blur/pyramid) ──┘  ▲
+//!  emitters ─► shafts (occlusion, radial) ───────────────────────────────────┘
 //! ```
 //!
-//! Each pass declares the targets it writes; only those of enabled passes are allocated, and the
-//! report lists every target with its bytes. The same [`Renderer`] serves the CLI (headless
-//! device) and the workbench (eframe's device).
+//! The frame is planned from the settings before anything is recorded: a disabled pass (or one
+//! with nothing to do, such as shafts with no emitter in view) records nothing and allocates
+//! nothing, and a target no pass of this frame uses is freed. The report lists every pass with
+//! why it did not run, and every target with its bytes. The same [`Renderer`] serves the CLI
+//! (headless device) and the workbench (eframe's device).
 
 pub mod brdf_probe;
 pub mod context;
@@ -29,7 +33,10 @@ use crate::mesh::Mesh;
 use crate::scene::{BuiltinMesh, MeshRef, Scene};
 use crate::shaders::{ShaderError, ShaderLibrary};
 pub use context::{ContextError, GpuContext};
+use passes::bloom::{self, BloomPass, StepKind};
+use passes::composite::{self, CompositeKey, CompositePass};
 use passes::pbr_forward::{self, PbrForwardPass, VariantKey, gpu_data as fwd};
+use passes::shafts::{self, ShaftsPass};
 use passes::tonemap::{self, TonemapPass};
 pub use readback::{ImageF32, ReadbackError};
 use textures::{TextureCache, TextureError};
@@ -92,7 +99,7 @@ pub struct FrameReport {
 /// A named target of the last frame.
 #[derive(Clone)]
 pub struct FrameTarget {
-    pub name: &'static str,
+    pub name: String,
     pub texture: wgpu::Texture,
     /// Can be read back (single-sampled colour).
     pub readable: bool,
@@ -104,6 +111,8 @@ pub struct Frame {
     pub report: FrameReport,
     /// Exposure multiplier (2^EV) that `scene_hdr` was scaled by.
     pub exposure: f32,
+    /// The HDR target the tone mapper read: `post_hdr` when a post effect ran, else `scene_hdr`.
+    pub display_hdr: String,
 }
 
 impl Frame {
@@ -119,9 +128,9 @@ fn bytes_per_texel(format: wgpu::TextureFormat) -> u64 {
         .unwrap_or(4) as u64
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
 struct TargetKey {
-    name: &'static str,
+    name: String,
     format: wgpu::TextureFormat,
     width: u32,
     height: u32,
@@ -157,25 +166,36 @@ pub struct Renderer {
     object_uniforms: Vec<wgpu::Buffer>,
     meshes: HashMap<MeshKey, GpuMesh>,
     textures: TextureCache,
-    targets: HashMap<&'static str, (TargetKey, wgpu::Texture)>,
+    targets: HashMap<String, (TargetKey, wgpu::Texture)>,
+    /// Targets used by the frame being recorded, in allocation order.
+    frame_targets: Vec<String>,
     timestamps: Option<Timestamps>,
+    bloom: BloomPass,
+    bloom_uniforms: Vec<wgpu::Buffer>,
+    shafts: ShaftsPass,
+    composite: CompositePass,
+    /// Texels written into `scene_hdr` after the lighting pass of the next frame (tests, hard cases).
+    injection: Vec<([u32; 2], [f32; 4])>,
 }
 
 /// One thing to draw this frame.
 struct DrawItem {
     mesh: MeshKey,
-    world_from_local: Mat4,
     uniforms: fwd::ObjectUniforms,
     maps: Vec<(MapSlot, AssetPath)>,
 }
 
-const PASSES: [&str; 2] = ["pbr_forward", "tonemap"];
+/// Every pass of a frame, in order.
+pub const PASSES: [&str; 5] = ["pbr_forward", "shafts", "bloom", "composite", "tonemap"];
 
 impl Renderer {
     pub fn new(ctx: GpuContext, shaders: ShaderLibrary) -> Result<Self, RenderError> {
         let device = &ctx.device;
         let forward = PbrForwardPass::new(device);
         let tonemap = TonemapPass::new(device, &shaders)?;
+        let bloom = BloomPass::new(device, &shaders)?;
+        let shafts = ShaftsPass::new(device, &shaders, &forward.frame_layout)?;
+        let composite = CompositePass::new(device);
         let frame_uniforms = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("pbr_forward::frame"),
             size: std::mem::size_of::<fwd::FrameUniforms>() as u64,
@@ -215,7 +235,13 @@ impl Renderer {
             meshes: HashMap::new(),
             textures: TextureCache::default(),
             targets: HashMap::new(),
+            frame_targets: Vec::new(),
             timestamps,
+            bloom,
+            bloom_uniforms: Vec::new(),
+            shafts,
+            composite,
+            injection: Vec::new(),
         })
     }
 
@@ -237,14 +263,24 @@ impl Renderer {
         readback::read_texture(&self.ctx, &target.texture)
     }
 
+    /// Writes `texels` into `scene_hdr` right after the next frame's lighting pass, as if the
+    /// lighting had produced them: the way to test what a NaN, an Inf or a firefly does downstream.
+    pub fn inject_after_lighting(&mut self, texels: Vec<([u32; 2], [f32; 4])>) {
+        self.injection = texels;
+    }
+
+    /// The target `key`, reused when it already exists with the same description.
     fn target(&mut self, key: TargetKey, usage: wgpu::TextureUsages) -> wgpu::Texture {
-        if let Some((k, t)) = self.targets.get(key.name) {
+        if !self.frame_targets.contains(&key.name) {
+            self.frame_targets.push(key.name.clone());
+        }
+        if let Some((k, t)) = self.targets.get(&key.name) {
             if *k == key {
                 return t.clone();
             }
         }
         let texture = self.ctx.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some(key.name),
+            label: Some(&key.name),
             size: wgpu::Extent3d { width: key.width, height: key.height, depth_or_array_layers: 1 },
             mip_level_count: 1,
             sample_count: key.samples,
@@ -253,7 +289,7 @@ impl Renderer {
             usage,
             view_formats: &[],
         });
-        self.targets.insert(key.name, (key, texture.clone()));
+        self.targets.insert(key.name.clone(), (key, texture.clone()));
         texture
     }
 
@@ -293,7 +329,6 @@ impl Renderer {
                     MeshRef::Builtin(b) => MeshKey::Builtin(*b, segments),
                     MeshRef::Gltf(p) => MeshKey::Gltf(p.clone()),
                 },
-                world_from_local: o.world_from_local,
                 uniforms: fwd::ObjectUniforms {
                     world_from_local: o.world_from_local.to_cols_array_2d(),
                     normal_from_local: normal_from_local.to_cols_array_2d(),
@@ -302,7 +337,7 @@ impl Renderer {
                     emissive: m.emissive,
                     metallic: m.metallic,
                     normal_scale: m.normal_scale,
-                    _pad: 0.0,
+                    emitter: o.emitter as u32 as f32,
                     uv_scale: m.uv_scale,
                 },
                 maps: m.maps.clone(),
@@ -317,7 +352,6 @@ impl Renderer {
             let radiance = (Vec3::from(l.color) * l.intensity / (std::f32::consts::PI * r * r)).to_array();
             items.push(DrawItem {
                 mesh: MeshKey::Builtin(BuiltinMesh::Sphere, segments.min(64)),
-                world_from_local: world,
                 uniforms: fwd::ObjectUniforms {
                     world_from_local: world.to_cols_array_2d(),
                     normal_from_local: Mat4::from_mat3(Mat3::from_mat4(world).inverse().transpose()).to_cols_array_2d(),
@@ -326,7 +360,7 @@ impl Renderer {
                     emissive: radiance,
                     metallic: 0.0,
                     normal_scale: 1.0,
-                    _pad: 0.0,
+                    emitter: 1.0,
                     uv_scale: [1.0; 2],
                 },
                 maps: Vec::new(),
@@ -375,9 +409,11 @@ impl Renderer {
 
     fn render_inner(&mut self, scene: &Scene, width: u32, height: u32) -> Result<Frame, RenderError> {
         let settings = scene.desc.render.forward_settings();
+        let post = &scene.desc.post;
         let msaa = settings.msaa;
-        let exposure = exposure_multiplier(scene.desc.post.exposure_ev);
+        let exposure = exposure_multiplier(post.exposure_ev);
         let frame_data = Self::frame_uniforms(scene, width as f32 / height as f32)?;
+        let clip_from_world = Mat4::from_cols_array_2d(&frame_data.clip_from_world);
         let items = Self::draw_items(scene);
 
         // Resources first: meshes, maps and pipeline variants, so that a failure allocates nothing.
@@ -398,21 +434,31 @@ impl Renderer {
             keys.push(key);
         }
 
-        // Targets of the enabled passes.
-        let attach = wgpu::TextureUsages::RENDER_ATTACHMENT;
-        let sampled_copy = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC;
-        let hdr_key = TargetKey { name: "scene_hdr", format: pbr_forward::HDR_FORMAT, width, height, samples: 1 };
-        let hdr = self.target(hdr_key, attach | sampled_copy);
-        let msaa_key =
-            TargetKey { name: "scene_hdr_msaa", format: pbr_forward::HDR_FORMAT, width, height, samples: msaa };
-        let hdr_msaa = (msaa > 1).then(|| self.target(msaa_key, attach));
-        if msaa == 1 {
-            self.targets.remove("scene_hdr_msaa");
+        // The plan: which passes run, and why the others do not.
+        let mut reports: Vec<PassReport> = PASSES
+            .iter()
+            .map(|n| PassReport { name: n.to_string(), enabled: false, reason: None, gpu_ms: None, cpu_ms: 0.0 })
+            .collect();
+        let shaft_lights = if post.shafts.enabled { shafts::project(&shafts::emitters(scene), clip_from_world) } else { Vec::new() };
+        let run_shafts = post.shafts.enabled && !shaft_lights.is_empty();
+        reports[1].reason = (!run_shafts).then(|| {
+            if !post.shafts.enabled { "disabled ([post.shafts] enabled = false)" } else { "no emitter in view" }.to_string()
+        });
+        let run_bloom = post.bloom.enabled;
+        reports[2].reason = (!run_bloom).then(|| "disabled ([post.bloom] enabled = false)".to_string());
+        let run_composite = run_bloom || run_shafts;
+        reports[3].reason = (!run_composite).then(|| "no post effect ran; tonemap reads scene_hdr".to_string());
+        for (r, on) in reports.iter_mut().zip([true, run_shafts, run_bloom, run_composite, true]) {
+            r.enabled = on;
         }
-        let depth_key = TargetKey { name: "depth", format: pbr_forward::DEPTH_FORMAT, width, height, samples: msaa };
-        let depth = self.target(depth_key, attach);
-        let final_key = TargetKey { name: "final", format: tonemap::OUTPUT_FORMAT, width, height, samples: 1 };
-        let final_tex = self.target(final_key, attach | sampled_copy);
+
+        self.frame_targets.clear();
+        let attach = wgpu::TextureUsages::RENDER_ATTACHMENT;
+        let sampled = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC;
+        let key = |name: &str, format, (w, h): (u32, u32), samples| TargetKey { name: name.to_string(), format, width: w, height: h, samples };
+        let hdr = self.target(key("scene_hdr", pbr_forward::HDR_FORMAT, (width, height), 1), attach | sampled | wgpu::TextureUsages::COPY_DST);
+        let hdr_msaa = (msaa > 1).then(|| self.target(key("scene_hdr_msaa", pbr_forward::HDR_FORMAT, (width, height), msaa), attach));
+        let depth = self.target(key("depth", pbr_forward::DEPTH_FORMAT, (width, height), msaa), attach);
 
         // Uniforms.
         self.ctx.queue.write_buffer(&self.frame_uniforms, 0, bytemuck::bytes_of(&frame_data));
@@ -438,26 +484,13 @@ impl Renderer {
                 .maps
                 .iter()
                 .map(|(slot, path)| {
-                    let t = self
-                        .textures
-                        .get_or_load(&self.ctx.device, &self.ctx.queue, path, slot.is_srgb())
-                        .expect("loaded above");
+                    let t = self.textures.get_or_load(&self.ctx.device, &self.ctx.queue, path, slot.is_srgb()).expect("loaded above");
                     (*slot, t.view.clone())
                 })
                 .collect();
             let refs: Vec<(MapSlot, &wgpu::TextureView)> = views.iter().map(|(s, v)| (*s, v)).collect();
-            let variant = self.forward.variant(&self.ctx.device, &self.shaders, *key)?;
-            let layout = variant.object_layout.clone();
+            let layout = self.forward.variant(&self.ctx.device, &self.shaders, *key)?.object_layout.clone();
             object_binds.push(self.forward.object_bind_group(&self.ctx.device, *key, &layout, buf, &refs));
-        }
-
-        let mut pass_reports = Vec::new();
-        fn ts(i: u32, t: &Option<Timestamps>) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
-            t.as_ref().map(|t| wgpu::RenderPassTimestampWrites {
-                query_set: &t.set,
-                beginning_of_pass_write_index: Some(2 * i),
-                end_of_pass_write_index: Some(2 * i + 1),
-            })
         }
 
         // pbr_forward
@@ -467,8 +500,7 @@ impl Renderer {
         let depth_view = depth.create_view(&Default::default());
         let bg = Vec3::from(scene.desc.environment.background) * exposure;
         let clear = wgpu::Color { r: bg.x as f64, g: bg.y as f64, b: bg.z as f64, a: 0.0 };
-        let mut encoder =
-            self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("pbr_forward") });
+        let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("pbr_forward") });
         {
             let (view, resolve_target) = match &msaa_view {
                 Some(m) => (m, Some(&hdr_view)),
@@ -487,7 +519,7 @@ impl Renderer {
                     depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
                     stencil_ops: None,
                 }),
-                timestamp_writes: ts(0, &self.timestamps),
+                timestamp_writes: timestamp_writes(&self.timestamps, 0, true, true),
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
@@ -500,96 +532,223 @@ impl Renderer {
                 pass.set_vertex_buffer(0, mesh.vertices.slice(..));
                 pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
                 pass.draw_indexed(0..mesh.index_count, 0, 0..1);
-                let _ = item.world_from_local;
             }
         }
         self.ctx.queue.submit([encoder.finish()]);
+        for (p, texel) in std::mem::take(&mut self.injection) {
+            if p[0] < width && p[1] < height {
+                let halves = texel.map(half::f16::from_f32);
+                self.ctx.queue.write_texture(
+                    wgpu::TexelCopyTextureInfo { texture: &hdr, mip_level: 0, origin: wgpu::Origin3d { x: p[0], y: p[1], z: 0 }, aspect: wgpu::TextureAspect::All },
+                    bytemuck::cast_slice(&halves),
+                    wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(8), rows_per_image: Some(1) },
+                    wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
+                );
+            }
+        }
         self.ctx.wait_idle();
-        pass_reports.push(PassReport {
-            name: "pbr_forward".into(),
-            enabled: true,
-            reason: None,
-            gpu_ms: None,
-            cpu_ms: ms_since(start),
-        });
+        reports[0].cpu_ms = ms_since(start);
+
+        // shafts: occlusion map, then the radial blur toward every emitter in view.
+        let mut shafts_view = None;
+        if run_shafts {
+            let start = Instant::now();
+            let s = &post.shafts;
+            let size = s.resolution.size(width, height);
+            let occ = self.target(key("shafts_occlusion", shafts::OCCLUSION_FORMAT, size, 1), attach | sampled);
+            let occ_depth = self.target(key("shafts_depth", pbr_forward::DEPTH_FORMAT, size, 1), attach);
+            let out = self.target(key("shafts", shafts::FORMAT, size, 1), attach | sampled);
+            let occ_view = occ.create_view(&Default::default());
+            let occ_depth_view = occ_depth.create_view(&Default::default());
+            let out_view = out.create_view(&Default::default());
+            let object_binds: Vec<wgpu::BindGroup> = self
+                .object_uniforms
+                .iter()
+                .take(items.len())
+                .map(|buf| {
+                    self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                        label: Some("shafts::object"),
+                        layout: &self.shafts.object_layout,
+                        entries: &[wgpu::BindGroupEntry { binding: 0, resource: buf.as_entire_binding() }],
+                    })
+                })
+                .collect();
+            self.ctx.queue.write_buffer(&self.shafts.uniforms, 0, bytemuck::bytes_of(&shafts::uniforms(s, &shaft_lights)));
+            let radial_bind = self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("shafts::radial"),
+                layout: &self.shafts.radial_layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: self.shafts.uniforms.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&occ_view) },
+                    wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&self.shafts.sampler) },
+                ],
+            });
+            let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("shafts") });
+            {
+                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("shafts::occlusion"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: &occ_view,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+                    })],
+                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                        view: &occ_depth_view,
+                        depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                        stencil_ops: None,
+                    }),
+                    timestamp_writes: timestamp_writes(&self.timestamps, 1, true, false),
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                pass.set_pipeline(&self.shafts.occlusion);
+                pass.set_bind_group(0, &frame_bind, &[]);
+                for (item, bind) in items.iter().zip(&object_binds) {
+                    let mesh = &self.meshes[&item.mesh];
+                    pass.set_bind_group(1, bind, &[]);
+                    pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+                    pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+                    pass.draw_indexed(0..mesh.index_count, 0, 0..1);
+                }
+            }
+            fullscreen(&mut encoder, "shafts::radial", &self.shafts.radial, &radial_bind, &out_view, true, timestamp_writes(&self.timestamps, 1, false, true));
+            self.ctx.queue.submit([encoder.finish()]);
+            self.ctx.wait_idle();
+            reports[1].cpu_ms = ms_since(start);
+            shafts_view = Some(out_view);
+        }
+
+        // bloom: bright pass, then the Gaussian ping-pong or the pyramid.
+        let mut bloom_view = None;
+        let mut bloom_scale = 1.0;
+        if run_bloom {
+            let start = Instant::now();
+            let plan = bloom::plan(&post.bloom, "scene_hdr", width, height);
+            let mut views: HashMap<String, wgpu::TextureView> = HashMap::new();
+            views.insert("scene_hdr".into(), hdr_view.clone());
+            for t in &plan.targets {
+                let tex = self.target(key(&t.name, bloom::FORMAT, (t.width, t.height), 1), attach | sampled);
+                views.insert(t.name.clone(), tex.create_view(&Default::default()));
+            }
+            while self.bloom_uniforms.len() < plan.steps.len() {
+                self.bloom_uniforms.push(self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("bloom::step"),
+                    size: std::mem::size_of::<bloom::gpu_data::BloomStepUniforms>() as u64,
+                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                }));
+            }
+            let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("bloom") });
+            let last = plan.steps.len() - 1;
+            for (i, (step, buf)) in plan.steps.iter().zip(&self.bloom_uniforms).enumerate() {
+                self.ctx.queue.write_buffer(buf, 0, bytemuck::bytes_of(&step.uniforms));
+                let bind = self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("bloom::step"),
+                    layout: &self.bloom.layout,
+                    entries: &[
+                        wgpu::BindGroupEntry { binding: 0, resource: buf.as_entire_binding() },
+                        wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&views[&step.source]) },
+                        wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&self.bloom.sampler) },
+                    ],
+                });
+                let clear = step.kind != StepKind::Upsample;
+                let ts = timestamp_writes(&self.timestamps, 2, i == 0, i == last);
+                fullscreen(&mut encoder, "bloom", self.bloom.pipeline(step.kind), &bind, &views[&step.dest], clear, ts);
+            }
+            self.ctx.queue.submit([encoder.finish()]);
+            self.ctx.wait_idle();
+            reports[2].cpu_ms = ms_since(start);
+            bloom_scale = plan.output_scale;
+            bloom_view = Some(views[&plan.output].clone());
+        }
+
+        // composite
+        let mut display_hdr = "scene_hdr".to_string();
+        let mut display_view = hdr_view.clone();
+        if run_composite {
+            let start = Instant::now();
+            let out = self.target(key("post_hdr", composite::FORMAT, (width, height), 1), attach | sampled);
+            let out_view = out.create_view(&Default::default());
+            let variant_key = CompositeKey { bloom: bloom_view.is_some(), shafts: shafts_view.is_some() };
+            let uniforms = composite::gpu_data::CompositeUniforms {
+                bloom_intensity: post.bloom.intensity * bloom_scale,
+                shafts_intensity: 1.0,
+                _pad: [0.0; 2],
+            };
+            self.ctx.queue.write_buffer(&self.composite.uniforms, 0, bytemuck::bytes_of(&uniforms));
+            let (ubuf, sampler) = (self.composite.uniforms.clone(), self.composite.sampler.clone());
+            let mut entries = vec![
+                wgpu::BindGroupEntry { binding: 0, resource: ubuf.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&hdr_view) },
+                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&sampler) },
+            ];
+            if let Some(v) = &bloom_view {
+                entries.push(wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(v) });
+            }
+            if let Some(v) = &shafts_view {
+                entries.push(wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(v) });
+            }
+            let variant = self.composite.variant(&self.ctx.device, &self.shaders, variant_key)?;
+            let bind = self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("composite"), layout: &variant.layout, entries: &entries });
+            let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("composite") });
+            fullscreen(&mut encoder, "composite", &variant.pipeline, &bind, &out_view, true, timestamp_writes(&self.timestamps, 3, true, true));
+            self.ctx.queue.submit([encoder.finish()]);
+            self.ctx.wait_idle();
+            reports[3].cpu_ms = ms_since(start);
+            display_hdr = "post_hdr".into();
+            display_view = out_view;
+        }
 
         // tonemap
         let start = Instant::now();
-        self.ctx.queue.write_buffer(
-            &self.tonemap.uniforms,
-            0,
-            bytemuck::bytes_of(&tonemap::uniforms(&scene.desc.post.tonemap_settings())),
-        );
+        let final_tex = self.target(key("final", tonemap::OUTPUT_FORMAT, (width, height), 1), attach | sampled);
+        self.ctx.queue.write_buffer(&self.tonemap.uniforms, 0, bytemuck::bytes_of(&tonemap::uniforms(&post.tonemap_settings())));
         let tm_bind = self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("tonemap"),
             layout: &self.tonemap.layout,
             entries: &[
                 wgpu::BindGroupEntry { binding: 0, resource: self.tonemap.uniforms.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&hdr_view) },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&display_view) },
             ],
         });
         let final_view = final_tex.create_view(&Default::default());
-        let mut encoder =
-            self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("tonemap") });
-        {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("tonemap"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &final_view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: ts(1, &self.timestamps),
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            pass.set_pipeline(&self.tonemap.pipeline);
-            pass.set_bind_group(0, &tm_bind, &[]);
-            pass.draw(0..3, 0..1);
-        }
+        let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("tonemap") });
+        fullscreen(&mut encoder, "tonemap", &self.tonemap.pipeline, &tm_bind, &final_view, true, timestamp_writes(&self.timestamps, 4, true, true));
         self.ctx.queue.submit([encoder.finish()]);
         self.ctx.wait_idle();
-        pass_reports.push(PassReport {
-            name: "tonemap".into(),
-            enabled: true,
-            reason: None,
-            gpu_ms: None,
-            cpu_ms: ms_since(start),
-        });
+        reports[4].cpu_ms = ms_since(start);
 
         if let Some(gpu) = self.read_timestamps(PASSES.len() as u32) {
-            for (r, ms) in pass_reports.iter_mut().zip(gpu) {
-                r.gpu_ms = Some(ms);
+            for (r, ms) in reports.iter_mut().zip(gpu) {
+                if r.enabled {
+                    r.gpu_ms = Some(ms);
+                }
             }
         }
 
-        let mut targets = vec![
-            FrameTarget { name: "scene_hdr", texture: hdr, readable: true },
-            FrameTarget { name: "final", texture: final_tex, readable: true },
-            FrameTarget { name: "depth", texture: depth, readable: false },
-        ];
-        if let Some(t) = hdr_msaa {
-            targets.push(FrameTarget { name: "scene_hdr_msaa", texture: t, readable: false });
-        }
+        // Free what this frame did not use: a pass switched off gives its memory back.
+        let used = std::mem::take(&mut self.frame_targets);
+        self.targets.retain(|name, _| used.contains(name));
+        let readable = |t: &wgpu::Texture| t.sample_count() == 1 && !t.format().is_depth_stencil_format();
+        let targets: Vec<FrameTarget> = used
+            .iter()
+            .map(|name| {
+                let texture = self.targets[name].1.clone();
+                FrameTarget { name: name.clone(), readable: readable(&texture), texture }
+            })
+            .collect();
         let target_reports: Vec<TargetReport> = targets
             .iter()
             .map(|t| {
                 let tex = &t.texture;
                 TargetReport {
-                    name: t.name.to_string(),
+                    name: t.name.clone(),
                     format: format!("{:?}", tex.format()),
                     width: tex.width(),
                     height: tex.height(),
                     samples: tex.sample_count(),
-                    bytes: tex.width() as u64
-                        * tex.height() as u64
-                        * tex.sample_count() as u64
-                        * bytes_per_texel(tex.format()),
+                    bytes: tex.width() as u64 * tex.height() as u64 * tex.sample_count() as u64 * bytes_per_texel(tex.format()),
                     nonfinite_texels: None,
                 }
             })
@@ -600,11 +759,11 @@ impl Renderer {
             width,
             height,
             timing: if self.timestamps.is_some() { "gpu_timestamps".into() } else { "cpu_wall".into() },
-            passes: pass_reports,
+            passes: reports,
             targets: target_reports,
             total_target_bytes,
         };
-        Ok(Frame { targets, report, exposure })
+        Ok(Frame { targets, report, exposure, display_hdr })
     }
 
     /// Per-pass GPU milliseconds of the last frame.
@@ -631,6 +790,45 @@ impl Renderer {
         t.readback.unmap();
         Some(ms)
     }
+}
+
+/// Timestamp writes for logical pass `pass`: the first sub-pass writes the beginning, the last the end.
+fn timestamp_writes(t: &Option<Timestamps>, pass: u32, first: bool, last: bool) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
+    let t = t.as_ref()?;
+    (first || last).then(|| wgpu::RenderPassTimestampWrites {
+        query_set: &t.set,
+        beginning_of_pass_write_index: first.then_some(2 * pass),
+        end_of_pass_write_index: last.then_some(2 * pass + 1),
+    })
+}
+
+/// One full-screen triangle into `dest`, clearing it first or blending onto what it holds.
+fn fullscreen(
+    encoder: &mut wgpu::CommandEncoder,
+    label: &str,
+    pipeline: &wgpu::RenderPipeline,
+    bind: &wgpu::BindGroup,
+    dest: &wgpu::TextureView,
+    clear: bool,
+    timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
+) {
+    let load = if clear { wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT) } else { wgpu::LoadOp::Load };
+    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view: dest,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations { load, store: wgpu::StoreOp::Store },
+        })],
+        depth_stencil_attachment: None,
+        timestamp_writes: timestamps,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    });
+    pass.set_pipeline(pipeline);
+    pass.set_bind_group(0, bind, &[]);
+    pass.draw(0..3, 0..1);
 }
 
 /// 2^EV.

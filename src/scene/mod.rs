@@ -13,6 +13,8 @@ use serde::{Deserialize, Serialize};
 use crate::assets::{AssetError, AssetPath, DEFAULT_SCENE};
 use crate::material::{Material, MaterialDesc, MaterialError, load_material};
 use crate::render::passes::pbr_forward::{BrdfModel, PbrForwardSettings};
+use crate::render::passes::bloom::BloomSettings;
+use crate::render::passes::shafts::ShaftsSettings;
 use crate::render::passes::tonemap::{TonemapSettings, Tonemapper};
 use crate::toml_doc::{DocError, Override, TomlDoc};
 
@@ -216,11 +218,21 @@ pub struct PostDesc {
     pub exposure_ev: f32,
     /// Tone-mapping operator (default: `aces`). Valid: none, reinhard, aces, aces_hill, neutral, agx.
     pub tonemap: Tonemapper,
+    /// `[post.bloom]`; `preset = "seed" | "soft" | "default"` fills in the keys not given.
+    pub bloom: BloomSettings,
+    /// `[post.shafts]`; `preset = "sanglard" | "default"` fills in the keys not given.
+    pub shafts: ShaftsSettings,
 }
 
 impl Default for PostDesc {
     fn default() -> Self {
-        PostDesc { hdr: true, exposure_ev: 0.0, tonemap: Tonemapper::default() }
+        PostDesc {
+            hdr: true,
+            exposure_ev: 0.0,
+            tonemap: Tonemapper::default(),
+            bloom: BloomSettings::default(),
+            shafts: ShaftsSettings::default(),
+        }
     }
 }
 
@@ -429,6 +441,8 @@ impl SceneDesc {
         if p.exposure_ev.abs() > 20.0 {
             out.push(("post.exposure_ev".into(), format!("must be in [-20, 20] stops, got {}", p.exposure_ev)));
         }
+        out.extend(p.bloom.problems().into_iter().map(|(k, m)| (format!("post.bloom.{k}"), m)));
+        out.extend(p.shafts.problems().into_iter().map(|(k, m)| (format!("post.shafts.{k}"), m)));
         let r = &self.render;
         for (name, v) in [("render.width", r.width), ("render.height", r.height)] {
             if !(1..=16384).contains(&v) {
@@ -460,6 +474,8 @@ impl Scene {
         for ov in overrides {
             doc.apply_override(ov)?;
         }
+        doc.expand_preset(&["post", "bloom"], |name| BloomSettings::preset(name).map(|p| toml::Table::try_from(p).expect("settings serialise")))?;
+        doc.expand_preset(&["post", "shafts"], |name| ShaftsSettings::preset(name).map(|p| toml::Table::try_from(p).expect("settings serialise")))?;
         let desc: SceneDesc = doc.deserialize()?;
         if let Some((key, msg)) = desc.problems().into_iter().next() {
             return Err(doc.error(Some(&key), msg).into());

@@ -13,12 +13,16 @@ pub use preprocess::{ComposedSource, SourceLine};
 
 /// Every shader file shipped with Kiln, by file name.
 pub static EMBEDDED: &[(&str, &str)] = &[
+    ("bloom.wgsl", include_str!("../../shaders/bloom.wgsl")),
     ("brdf.wgsl", include_str!("../../shaders/brdf.wgsl")),
     ("brdf_probe.wgsl", include_str!("../../shaders/brdf_probe.wgsl")),
     ("color.wgsl", include_str!("../../shaders/color.wgsl")),
+    ("composite.wgsl", include_str!("../../shaders/composite.wgsl")),
     ("fullscreen.wgsl", include_str!("../../shaders/fullscreen.wgsl")),
     ("numeric.wgsl", include_str!("../../shaders/numeric.wgsl")),
     ("pbr_forward.wgsl", include_str!("../../shaders/pbr_forward.wgsl")),
+    ("scene_types.wgsl", include_str!("../../shaders/scene_types.wgsl")),
+    ("shafts.wgsl", include_str!("../../shaders/shafts.wgsl")),
     ("tonemap.wgsl", include_str!("../../shaders/tonemap.wgsl")),
 ];
 
@@ -190,8 +194,8 @@ mod tests {
                 continue;
             }
             let all: Vec<&str> =
-                vec!["ANY_MAP", "ALBEDO_MAP", "ROUGHNESS_MAP", "METALLIC_MAP", "NORMAL_MAP", "EMISSIVE_MAP"];
-            for defines in [vec![], all] {
+                vec!["ANY_MAP", "ALBEDO_MAP", "ROUGHNESS_MAP", "METALLIC_MAP", "NORMAL_MAP", "EMISSIVE_MAP", "BLOOM", "SHAFTS"];
+            for defines in [vec![], all, vec!["OCCLUSION"]] {
                 if let Err(e) = lib.load(name, &defines) {
                     panic!("{name} with {defines:?} fails:\n{e}");
                 }

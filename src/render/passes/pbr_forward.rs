@@ -114,7 +114,7 @@ pub mod gpu_data {
         pub emissive: [f32; 3],
         pub metallic: f32,
         pub normal_scale: f32,
-        pub _pad: f32,
+        pub emitter: f32,
         pub uv_scale: [f32; 2],
     }
 }

@@ -1,0 +1,43 @@
+// scene_types.wgsl: the frame and object uniforms shared by the passes that draw the scene's
+// meshes (pbr_forward, and the shafts occlusion map). Import-only.
+
+const MAX_LIGHTS: u32 = 32u;
+
+// Keep in sync with `FrameUniforms` in src/render/passes/pbr_forward.rs.
+struct PointLight {
+    position: vec3f,
+    range: f32,
+    intensity: vec3f,
+    _pad: f32,
+}
+
+// Keep in sync with `FrameUniforms` in src/render/passes/pbr_forward.rs.
+struct FrameUniforms {
+    clip_from_world: mat4x4f,
+    camera_position: vec3f,
+    exposure: f32,
+    ambient: vec3f,
+    light_count: u32,
+    output_max: f32,
+    _pad0: f32,
+    _pad1: f32,
+    _pad2: f32,
+    lights: array<PointLight, MAX_LIGHTS>,
+}
+
+// Keep in sync with `ObjectUniforms` in src/render/passes/pbr_forward.rs.
+struct ObjectUniforms {
+    world_from_local: mat4x4f,
+    // Inverse transpose of the upper 3×3, in the columns of a 4×4 for alignment.
+    normal_from_local: mat4x4f,
+    albedo: vec3f,
+    roughness: f32,
+    emissive: vec3f,
+    metallic: f32,
+    normal_scale: f32,
+    // 1 for objects that count as light sources (sun shafts' occlusion map), else 0.
+    emitter: f32,
+    // Multiplies the mesh UVs (tiling).
+    uv_scale: vec2f,
+}
+
