@@ -26,7 +26,7 @@ pub const FADE_MARGIN_NDC: f32 = 0.5;
 pub struct ShaftsSettings {
     /// Run the effect when an emitter is in view (default: false; the `sanglard` preset turns it on).
     pub enabled: bool,
-    /// Samples along each ray (default: 64). Valid range: [1, 1024].
+    /// Samples along each ray (default: 64). Valid range: [1, 4096].
     pub samples: u32,
     /// Fraction of the pixel-to-emitter segment that is marched (default: 0.9). Valid range: [0, 2].
     pub density: f32,
@@ -77,8 +77,8 @@ impl ShaftsSettings {
 
     pub fn problems(&self) -> Vec<(String, String)> {
         let mut out = Vec::new();
-        if !(1..=1024).contains(&self.samples) {
-            out.push(("samples".into(), format!("must be in [1, 1024], got {}", self.samples)));
+        if !(1..=4096).contains(&self.samples) {
+            out.push(("samples".into(), format!("must be in [1, 4096], got {}", self.samples)));
         }
         for (key, v, max) in [("density", self.density, 2.0), ("weight", self.weight, 100.0), ("decay", self.decay, 1.0), ("exposure", self.exposure, 100.0)]
         {
