@@ -23,6 +23,7 @@
 
 pub mod app;
 pub mod assets;
+pub mod bench;
 pub mod cli;
 pub mod export;
 pub mod gltf_import;

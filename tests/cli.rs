@@ -235,3 +235,20 @@ fn broken_shader_names_file_line_and_column() {
     assert!(err.contains('^'), "the diagnostic shows the source line with a caret: {err}");
     assert!(!err.contains("panicked"), "{err}");
 }
+
+#[test]
+fn set_reaches_post_settings() {
+    let out = tempfile::tempdir().unwrap();
+    let o = kiln(
+        &["render", "--out", out.path().to_str().unwrap(), "--size", "64x36", "--set", "post.bloom.blur_passes=8", "--set", "post.bloom.keep_iterations=true"],
+        &support::repo(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(out.path().join("settings.toml")).unwrap();
+    assert!(text.contains("blur_passes = 8"), "{text}");
+    let r = report(out.path());
+    let names: Vec<&str> = r["targets"].as_array().unwrap().iter().map(|t| t["name"].as_str().unwrap()).collect();
+    assert!(names.contains(&"bloom_blur_v7") && !names.contains(&"bloom_blur_v8"), "{names:?}");
+    let (err, _) = render_fails("", &["--set", "post.bloom.blur_passes=40"]);
+    assert!(err.contains("post.bloom.blur_passes") && err.contains("[0, 32]"), "{err}");
+}

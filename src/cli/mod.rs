@@ -31,6 +31,8 @@ pub struct Cli {
 pub enum Command {
     /// Render a scene without a window and write the reference-render bundle.
     Render(RenderArgs),
+    /// Measure the cost of each post-effect setting next to its error against a reference.
+    Bench(crate::bench::BenchArgs),
 }
 
 #[derive(Debug, clap::Args)]
@@ -51,7 +53,7 @@ pub struct RenderArgs {
     pub set: Vec<Override>,
 }
 
-fn parse_size(s: &str) -> Result<(u32, u32), String> {
+pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
     let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("`{s}` is not WxH"))?;
     let w: u32 = w.trim().parse().map_err(|_| format!("`{w}` is not a width in pixels"))?;
     let h: u32 = h.trim().parse().map_err(|_| format!("`{h}` is not a height in pixels"))?;

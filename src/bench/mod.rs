@@ -1,0 +1,361 @@
+//! `kiln bench`: the cost of each post-effect setting next to its error against an exact reference.
+//!
+//! Every setting renders the built-in default scene (so the bench runs from any directory) at a
+//! fixed size; each is timed over several frames after a warm-up, with GPU timestamps where the
+//! adapter has them (else CPU wall time; the report says which). Errors are measured in linear
+//! HDR against references computed on the CPU in f64 or with the renderer at its most exact:
+//!
+//! * Gaussian bloom: the f64 bright pass of the frame's own `scene_hdr`, blurred with the exact
+//!   Gaussian of the σ the setting stands for (1.6893·√passes texels of the bloom resolution,
+//!   i.e. ×2 or ×4 in full-resolution pixels). The GPU result is upsampled bilinearly, as the
+//!   composite pass samples it.
+//! * Pyramid bloom: not a Gaussian by design, so its error is against the full-resolution pyramid
+//!   that reaches the same coarsest level (one more level per halving of the resolution).
+//! * Sun shafts: against 4096 samples at full resolution. The listing's weight and decay act per
+//!   sample, so each sample count N uses weight·64/N and decay^(64/N) of the scene's 64-sample
+//!   values: every N then integrates the same ray and only the sampling differs.
+
+use std::path::PathBuf;
+
+use serde::Serialize;
+
+use crate::render::passes::bloom::{BloomMethod, Resolution};
+use crate::render::{Frame, GpuContext, ImageF32, Renderer};
+use crate::scene::Scene;
+
+#[derive(Debug, Clone, clap::Args)]
+pub struct BenchArgs {
+    /// Output folder for report.md and report.json.
+    #[arg(long, default_value = "bench")]
+    pub out: PathBuf,
+    /// Frame size in pixels, WxH.
+    #[arg(long, default_value = "1280x720", value_parser = crate::cli::parse_size)]
+    pub size: (u32, u32),
+    /// Timed frames per setting (after one warm-up frame).
+    #[arg(long, default_value_t = 5)]
+    pub frames: u32,
+    /// A reduced run for CI: small frames, two timed frames, fewer settings.
+    #[arg(long)]
+    pub quick: bool,
+}
+
+/// One measured setting.
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchRow {
+    pub pass: String,
+    pub setting: String,
+    pub median_ms: f64,
+    pub p90_ms: f64,
+    /// `gpu_timestamps` or `cpu_wall`.
+    pub timing: String,
+    /// Relative RMSE against the reference (sqrt(mean((a-b)^2)) / mean(b)).
+    pub rel_rmse: f64,
+    pub max_abs_error: f64,
+    pub reference: String,
+    pub target_bytes: u64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchReport {
+    pub adapter: String,
+    pub width: u32,
+    pub height: u32,
+    pub frames: u32,
+    pub rows: Vec<BenchRow>,
+}
+
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    let i = ((sorted.len() - 1) as f64 * p).round() as usize;
+    sorted[i]
+}
+
+/// Renders `scene` once to warm up, then `frames` times; the median and p90 of `pass`.
+fn time_pass(r: &mut Renderer, scene: &Scene, w: u32, h: u32, frames: u32, pass: &str) -> anyhow::Result<(f64, f64, String, Frame)> {
+    let mut last = r.render(scene, w, h)?;
+    let mut times = Vec::new();
+    for _ in 0..frames.max(1) {
+        last = r.render(scene, w, h)?;
+        let p = last.report.passes.iter().find(|p| p.name == pass).expect("pass in report");
+        anyhow::ensure!(p.enabled, "{pass} did not run: {:?}", p.reason);
+        times.push(p.gpu_ms.unwrap_or(p.cpu_ms));
+    }
+    times.sort_by(f64::total_cmp);
+    let timing = last.report.timing.clone();
+    Ok((percentile(&times, 0.5), percentile(&times, 0.9), timing, last))
+}
+
+/// Bilinear sample with clamp-to-edge at texel centres, as the GPU samplers do.
+fn sample_bilinear(img: &ImageF32, u: f64, v: f64) -> [f64; 3] {
+    let x = (u * img.width as f64 - 0.5).clamp(0.0, (img.width - 1) as f64);
+    let y = (v * img.height as f64 - 0.5).clamp(0.0, (img.height - 1) as f64);
+    let (x0, y0) = (x.floor() as u32, y.floor() as u32);
+    let (x1, y1) = ((x0 + 1).min(img.width - 1), (y0 + 1).min(img.height - 1));
+    let (fx, fy) = (x - x0 as f64, y - y0 as f64);
+    let mut out = [0.0; 3];
+    for (c, o) in out.iter_mut().enumerate() {
+        let g = |x, y| img.get(x, y)[c] as f64;
+        let a = g(x0, y0) * (1.0 - fx) + g(x1, y0) * fx;
+        let b = g(x0, y1) * (1.0 - fx) + g(x1, y1) * fx;
+        *o = a * (1.0 - fy) + b * fy;
+    }
+    out
+}
+
+/// `img` resampled to `w`×`h` (f64 RGB).
+fn upsample(img: &ImageF32, w: u32, h: u32) -> Vec<[f64; 3]> {
+    let mut out = Vec::with_capacity((w * h) as usize);
+    for y in 0..h {
+        for x in 0..w {
+            out.push(sample_bilinear(img, (x as f64 + 0.5) / w as f64, (y as f64 + 0.5) / h as f64));
+        }
+    }
+    out
+}
+
+/// The bright pass of bloom.wgsl in f64, at full resolution.
+fn bright_pass(hdr: &ImageF32, threshold: f64, knee: f64) -> Vec<[f64; 3]> {
+    hdr.texels
+        .iter()
+        .map(|t| {
+            let c = [0, 1, 2].map(|i| if t[i].is_finite() { (t[i] as f64).max(0.0) } else { 0.0 });
+            let b = c[0].max(c[1]).max(c[2]);
+            if knee <= 0.0 {
+                return if b > threshold { c } else { [0.0; 3] };
+            }
+            let rq = (b - threshold + knee).clamp(0.0, 2.0 * knee);
+            let contribution = (rq * rq / (4.0 * knee)).max(b - threshold);
+            c.map(|v| v * contribution / b.max(1e-4))
+        })
+        .collect()
+}
+
+/// Separable Gaussian of standard deviation `sigma` pixels, clamp-to-edge, in f64.
+fn gaussian_blur(img: &[[f64; 3]], w: u32, h: u32, sigma: f64) -> Vec<[f64; 3]> {
+    let radius = (4.0 * sigma).ceil() as i64;
+    let weights: Vec<f64> = (-radius..=radius).map(|i| (-(i * i) as f64 / (2.0 * sigma * sigma)).exp()).collect();
+    let norm: f64 = weights.iter().sum();
+    let weights: Vec<f64> = weights.iter().map(|w| w / norm).collect();
+    let pass = |src: &[[f64; 3]], horizontal: bool| {
+        let mut out = vec![[0.0; 3]; src.len()];
+        for y in 0..h as i64 {
+            for x in 0..w as i64 {
+                let mut acc = [0.0; 3];
+                for (k, wgt) in weights.iter().enumerate() {
+                    let o = k as i64 - radius;
+                    let (sx, sy) = if horizontal { ((x + o).clamp(0, w as i64 - 1), y) } else { (x, (y + o).clamp(0, h as i64 - 1)) };
+                    let s = src[(sy * w as i64 + sx) as usize];
+                    for c in 0..3 {
+                        acc[c] += wgt * s[c];
+                    }
+                }
+                out[(y * w as i64 + x) as usize] = acc;
+            }
+        }
+        out
+    };
+    pass(&pass(img, true), false)
+}
+
+fn errors(actual: &[[f64; 3]], reference: &[[f64; 3]]) -> (f64, f64) {
+    let n = (actual.len() * 3) as f64;
+    let mut se = 0.0;
+    let mut sum = 0.0;
+    let mut max: f64 = 0.0;
+    for (a, b) in actual.iter().zip(reference) {
+        for c in 0..3 {
+            se += (a[c] - b[c]).powi(2);
+            sum += b[c];
+            max = max.max((a[c] - b[c]).abs());
+        }
+    }
+    ((se / n).sqrt() / (sum / n).max(1e-12), max)
+}
+
+fn read(r: &Renderer, f: &Frame, name: &str) -> anyhow::Result<ImageF32> {
+    let t = f.target(name).ok_or_else(|| anyhow::anyhow!("the frame has no target {name}"))?;
+    Ok(r.read_target(t)?)
+}
+
+/// The bloom a frame added, at full resolution, as the composite pass samples it.
+fn bloom_result(r: &Renderer, f: &Frame, b: &crate::render::passes::bloom::BloomSettings, w: u32, h: u32) -> anyhow::Result<Vec<[f64; 3]>> {
+    let plan = crate::render::passes::bloom::plan(b, "scene_hdr", w, h);
+    let img = upsample(&read(r, f, &plan.output)?, w, h);
+    Ok(img.iter().map(|c| c.map(|v| v * plan.output_scale as f64)).collect())
+}
+
+fn post_bytes(f: &Frame, prefix: &str) -> u64 {
+    f.report.targets.iter().filter(|t| t.name.starts_with(prefix)).map(|t| t.bytes).sum()
+}
+
+/// Runs the bench and writes `report.md` and `report.json` into `args.out`.
+pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchReport> {
+    let (w, h) = if args.quick { (256, 144) } else { args.size };
+    let frames = if args.quick { 2 } else { args.frames };
+    let ctx = GpuContext::new_headless()?;
+    let mut r = Renderer::new(ctx, crate::cli::shader_library(shaders))?;
+    let base = Scene::load(None, &[])?;
+    let mut rows = Vec::new();
+    let step = |msg: &str| eprintln!("bench: {msg}");
+
+    // Bloom.
+    let resolutions: &[Resolution] = if args.quick { &[Resolution::Half] } else { &[Resolution::Full, Resolution::Half, Resolution::Quarter] };
+    let pass_counts: &[u32] = if args.quick { &[5] } else { &[5, 10] };
+    let bloom_scene = |method, resolution, passes, levels| {
+        let mut scene = base.clone();
+        scene.desc.post.shafts.enabled = false;
+        let b = &mut scene.desc.post.bloom;
+        b.enabled = true;
+        b.method = method;
+        b.resolution = resolution;
+        b.blur_passes = passes;
+        b.levels = levels;
+        scene
+    };
+    let levels = base.desc.post.bloom.levels;
+    for method in [BloomMethod::Gaussian, BloomMethod::Pyramid] {
+        for &resolution in resolutions {
+            for &passes in if method == BloomMethod::Gaussian { pass_counts } else { &[0u32][..] } {
+                let scene = bloom_scene(method, resolution, passes, levels);
+                let b = scene.desc.post.bloom.clone();
+                let setting = match method {
+                    BloomMethod::Gaussian => format!("gaussian, {resolution:?}, {passes} passes").to_lowercase(),
+                    BloomMethod::Pyramid => format!("pyramid, {resolution:?}, {levels} levels").to_lowercase(),
+                };
+                step(&format!("bloom {setting}"));
+                let (median, p90, timing, frame) = time_pass(&mut r, &scene, w, h, frames, "bloom")?;
+                let gpu = bloom_result(&r, &frame, &b, w, h)?;
+                let (reference, name) = match method {
+                    BloomMethod::Gaussian => {
+                        let hdr = read(&r, &frame, "scene_hdr")?;
+                        let bright = bright_pass(&hdr, b.threshold as f64, b.knee as f64);
+                        let sigma = (2.8536 * passes as f64).sqrt() * resolution.divisor() as f64;
+                        (gaussian_blur(&bright, w, h, sigma), format!("f64 Gaussian, σ = {sigma:.2} px"))
+                    }
+                    BloomMethod::Pyramid => {
+                        let extra = resolution.divisor().trailing_zeros();
+                        let full = bloom_scene(method, Resolution::Full, 0, levels + extra);
+                        let f = r.render(&full, w, h)?;
+                        let reference = bloom_result(&r, &f, &full.desc.post.bloom, w, h)?;
+                        (reference, format!("full-resolution pyramid, {} levels", levels + extra))
+                    }
+                };
+                let (rel_rmse, max_abs_error) = errors(&gpu, &reference);
+                rows.push(BenchRow {
+                    pass: "bloom".into(),
+                    setting,
+                    median_ms: median,
+                    p90_ms: p90,
+                    timing,
+                    rel_rmse,
+                    max_abs_error,
+                    reference: name,
+                    target_bytes: post_bytes(&frame, "bloom_"),
+                });
+            }
+        }
+    }
+
+    // Sun shafts.
+    let shaft_scene = |samples: u32, resolution: Resolution| {
+        let mut scene = base.clone();
+        scene.desc.post.bloom.enabled = false;
+        let s = &mut scene.desc.post.shafts;
+        let per_64 = 64.0 / samples as f32;
+        s.enabled = true;
+        s.weight *= per_64;
+        s.decay = s.decay.powf(per_64);
+        s.samples = samples;
+        s.resolution = resolution;
+        scene
+    };
+    // Sample counts are compared at their own resolution, resolutions against full resolution.
+    let mut references: Vec<(Resolution, Vec<[f64; 3]>)> = Vec::new();
+    let mut settings: Vec<(u32, Resolution, Resolution)> =
+        vec![(16, Resolution::Half, Resolution::Half), (64, Resolution::Half, Resolution::Half), (128, Resolution::Half, Resolution::Half)];
+    if !args.quick {
+        settings.extend([(64, Resolution::Full, Resolution::Full), (64, Resolution::Half, Resolution::Full), (64, Resolution::Quarter, Resolution::Full)]);
+    }
+    for (samples, resolution, against) in settings {
+        if !references.iter().any(|(r, _)| *r == against) {
+            step(&format!("shafts reference: 4096 samples, {against:?}").to_lowercase());
+            let frame = r.render(&shaft_scene(4096, against), w, h)?;
+            references.push((against, upsample(&read(&r, &frame, "shafts")?, w, h)));
+        }
+        let reference = &references.iter().find(|(r, _)| *r == against).expect("computed above").1;
+        let setting = format!("{samples} samples, {resolution:?}").to_lowercase();
+        step(&format!("shafts {setting}"));
+        let (median, p90, timing, frame) = time_pass(&mut r, &shaft_scene(samples, resolution), w, h, frames, "shafts")?;
+        let gpu = upsample(&read(&r, &frame, "shafts")?, w, h);
+        let (rel_rmse, max_abs_error) = errors(&gpu, reference);
+        rows.push(BenchRow {
+            pass: "shafts".into(),
+            setting,
+            median_ms: median,
+            p90_ms: p90,
+            timing,
+            rel_rmse,
+            max_abs_error,
+            reference: format!("4096 samples, {against:?} resolution").to_lowercase(),
+            target_bytes: post_bytes(&frame, "shafts"),
+        });
+    }
+
+    let report = BenchReport { adapter: r.context().adapter_description(), width: w, height: h, frames, rows };
+    std::fs::create_dir_all(&args.out)?;
+    std::fs::write(args.out.join("report.json"), serde_json::to_string_pretty(&report)?)?;
+    std::fs::write(args.out.join("report.md"), markdown(&report))?;
+    eprintln!("bench: wrote {}", args.out.join("report.md").display());
+    Ok(report)
+}
+
+/// The tables of report.md (also pasted into the README).
+pub fn markdown(r: &BenchReport) -> String {
+    let mut s = format!(
+        "Measured by `kiln bench` on {} at {}×{}, median and p90 of {} frames after a warm-up.\n\n\
+         | pass | setting | median ms | p90 ms | rel. RMSE | max abs error | reference | target MiB |\n\
+         | --- | --- | ---: | ---: | ---: | ---: | --- | ---: |\n",
+        r.adapter, r.width, r.height, r.frames
+    );
+    for row in &r.rows {
+        s.push_str(&format!(
+            "| {} | {} | {:.1} | {:.1} | {:.4} | {:.3} | {} | {:.1} |\n",
+            row.pass,
+            row.setting,
+            row.median_ms,
+            row.p90_ms,
+            row.rel_rmse,
+            row.max_abs_error,
+            row.reference,
+            row.target_bytes as f64 / 1048576.0
+        ));
+    }
+    let timing = r.rows.first().map(|row| row.timing.as_str()).unwrap_or("");
+    s.push_str(&format!("\nTimes are {}.\n", if timing == "gpu_timestamps" { "GPU timestamps" } else { "CPU wall time" }));
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cpu_gaussian_preserves_energy_and_has_the_asked_sigma() {
+        let (w, h) = (101u32, 1u32);
+        let mut img = vec![[0.0; 3]; 101];
+        img[50] = [1.0; 3];
+        let out = gaussian_blur(&img, w, h, 4.0);
+        let sum: f64 = out.iter().map(|c| c[0]).sum();
+        let var: f64 = out.iter().enumerate().map(|(i, c)| c[0] * (i as f64 - 50.0).powi(2)).sum();
+        assert!((sum - 1.0).abs() < 1e-9);
+        assert!((var.sqrt() - 4.0).abs() < 0.01, "σ {}", var.sqrt());
+    }
+
+    #[test]
+    fn bright_pass_matches_its_limits() {
+        let img = ImageF32 { width: 3, height: 1, texels: vec![[0.4, 0.4, 0.4, 1.0], [3.0, 1.0, 0.0, 1.0], [f32::NAN, 1.0, 1.0, 1.0]] };
+        let b = bright_pass(&img, 1.0, 0.5);
+        assert_eq!(b[0], [0.0; 3]);
+        assert!((b[1][0] - 2.0).abs() < 1e-12, "the part above the threshold: {:?}", b[1]);
+        assert!(b[2].iter().all(|v| v.is_finite()));
+    }
+}

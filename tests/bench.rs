@@ -1,0 +1,27 @@
+//! `kiln bench --quick` produces its report with a finite error for every setting. No timing is
+//! asserted: times depend on the machine.
+
+mod support;
+
+use std::process::Command;
+
+#[test]
+fn quick_bench_writes_a_report_with_finite_errors() {
+    let out = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_kiln")).args(["bench", "--quick", "--out"]).arg(out.path()).current_dir("/").output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.path().join("report.json")).unwrap()).unwrap();
+    let rows = report["rows"].as_array().unwrap();
+    assert!(rows.iter().any(|r| r["pass"] == "bloom") && rows.iter().any(|r| r["pass"] == "shafts"));
+    for r in rows {
+        for key in ["median_ms", "p90_ms", "rel_rmse", "max_abs_error"] {
+            let v = r[key].as_f64().unwrap_or(f64::NAN);
+            assert!(v.is_finite() && v >= 0.0, "{key} of {r}");
+        }
+    }
+    // More samples approach the 4096-sample reference.
+    let shafts: Vec<f64> = rows.iter().filter(|r| r["pass"] == "shafts").map(|r| r["rel_rmse"].as_f64().unwrap()).collect();
+    assert!(shafts.windows(2).all(|w| w[1] < w[0]), "{shafts:?}");
+    let md = std::fs::read_to_string(out.path().join("report.md")).unwrap();
+    assert!(md.contains("| bloom | gaussian"), "{md}");
+}
