@@ -10,6 +10,7 @@ use std::sync::Arc;
 use eframe::egui;
 use glam::Vec3;
 
+use crate::render::passes::bloom::{BloomMethod, Resolution};
 use crate::render::passes::pbr_forward::BrdfModel;
 use crate::render::passes::tonemap::Tonemapper;
 use crate::render::{FrameReport, GpuContext, Renderer};
@@ -175,6 +176,18 @@ impl Workbench {
             let on = self.scene.desc.post.hdr;
             self.toggle(ui, "HDR", on);
         }
+        if pressed(egui::Key::Num2) {
+            let b = &mut self.scene.desc.post.bloom;
+            b.enabled = !b.enabled;
+            let on = b.enabled;
+            self.toggle(ui, "bloom", on);
+        }
+        if pressed(egui::Key::Num5) {
+            let s = &mut self.scene.desc.post.shafts;
+            s.enabled = !s.enabled;
+            let on = s.enabled;
+            self.toggle(ui, "sun shafts", on);
+        }
         for (key, roughness) in [(egui::Key::Num3, true), (egui::Key::Num4, false)] {
             if pressed(key) {
                 if let Some(o) = self.scene.objects.get_mut(self.selected) {
@@ -225,6 +238,41 @@ impl Workbench {
                 changed |= ui.selectable_value(&mut post.tonemap, t, format!("{t:?}")).changed();
             }
         });
+        let resolution_combo = |ui: &mut egui::Ui, id: &str, value: &mut Resolution| {
+            let mut changed = false;
+            egui::ComboBox::from_id_salt(id).selected_text(format!("{value:?}")).show_ui(ui, |ui| {
+                for r in [Resolution::Full, Resolution::Half, Resolution::Quarter] {
+                    changed |= ui.selectable_value(value, r, format!("{r:?}")).changed();
+                }
+            });
+            changed
+        };
+        ui.collapsing("Bloom (2)", |ui| {
+            let b = &mut post.bloom;
+            changed |= ui.checkbox(&mut b.enabled, "enabled").changed();
+            egui::ComboBox::from_label("method").selected_text(format!("{:?}", b.method)).show_ui(ui, |ui| {
+                for m in [BloomMethod::Gaussian, BloomMethod::Pyramid] {
+                    changed |= ui.selectable_value(&mut b.method, m, format!("{m:?}")).changed();
+                }
+            });
+            changed |= ui.add(egui::Slider::new(&mut b.threshold, 0.0..=10.0).text("threshold")).on_hover_text("max channel after exposure").changed();
+            changed |= ui.add(egui::Slider::new(&mut b.knee, 0.0..=2.0).text("knee")).on_hover_text("0 is the seed's hard step").changed();
+            changed |= ui.add(egui::Slider::new(&mut b.blur_passes, 0..=32).text("blur passes (H+V)")).changed();
+            changed |= ui.add(egui::Slider::new(&mut b.levels, 1..=10).text("pyramid levels")).changed();
+            changed |= ui.add(egui::Slider::new(&mut b.intensity, 0.0..=4.0).text("intensity")).changed();
+            changed |= resolution_combo(ui, "bloom_resolution", &mut b.resolution);
+        });
+        ui.collapsing("Sun shafts (5)", |ui| {
+            let s = &mut post.shafts;
+            changed |= ui.checkbox(&mut s.enabled, "enabled").changed();
+            changed |= ui.add(egui::Slider::new(&mut s.samples, 1..=256).text("samples")).changed();
+            changed |= ui.add(egui::Slider::new(&mut s.density, 0.0..=2.0).text("density")).on_hover_text("fraction of the way to the light").changed();
+            changed |= ui.add(egui::Slider::new(&mut s.weight, 0.0..=1.0).text("weight")).changed();
+            changed |= ui.add(egui::Slider::new(&mut s.decay, 0.8..=1.0).text("decay")).on_hover_text("per sample").changed();
+            changed |= ui.add(egui::Slider::new(&mut s.exposure, 0.0..=2.0).text("exposure")).changed();
+            changed |= ui.checkbox(&mut s.jitter, "jitter").changed();
+            changed |= resolution_combo(ui, "shafts_resolution", &mut s.resolution);
+        });
         ui.separator();
         ui.heading("Lighting");
         let r = &mut self.scene.desc.render;
@@ -263,8 +311,13 @@ impl Workbench {
             ui.small(&r.adapter);
             ui.small(format!("{}×{} px, {:.1} MiB of targets", r.width, r.height, r.total_target_bytes as f64 / 1048576.0));
             for p in &r.passes {
-                let gpu = p.gpu_ms.map(|g| format!("{g:.2} ms GPU · ")).unwrap_or_default();
-                ui.small(format!("{}: {gpu}{:.2} ms CPU", p.name, p.cpu_ms));
+                match &p.reason {
+                    Some(why) => ui.small(format!("{}: skipped, {why}", p.name)),
+                    None => {
+                        let gpu = p.gpu_ms.map(|g| format!("{g:.2} ms GPU · ")).unwrap_or_default();
+                        ui.small(format!("{}: {gpu}{:.2} ms CPU", p.name, p.cpu_ms))
+                    }
+                };
             }
         }
         if let Some(e) = &self.error {
