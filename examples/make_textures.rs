@@ -11,8 +11,7 @@ const TILES: u32 = 4;
 
 /// Integer hash to [0, 1) (a small lowbias32 variant): deterministic value noise, no crate needed.
 fn hash(x: u32, y: u32, seed: u32) -> f32 {
-    let mut h =
-        x.wrapping_mul(0x8da6_b343) ^ y.wrapping_mul(0xd816_3841) ^ seed.wrapping_mul(0xcb1a_b31f);
+    let mut h = x.wrapping_mul(0x8da6_b343) ^ y.wrapping_mul(0xd816_3841) ^ seed.wrapping_mul(0xcb1a_b31f);
     h ^= h >> 16;
     h = h.wrapping_mul(0x7feb_352d);
     h ^= h >> 15;
@@ -27,13 +26,7 @@ fn noise(u: f32, v: f32, cells: u32, seed: u32) -> f32 {
     let (x0, y0) = (x.floor() as i64, y.floor() as i64);
     let (fx, fy) = (x - x0 as f32, y - y0 as f32);
     let s = |t: f32| t * t * (3.0 - 2.0 * t);
-    let at = |i: i64, j: i64| {
-        hash(
-            i.rem_euclid(cells as i64) as u32,
-            j.rem_euclid(cells as i64) as u32,
-            seed,
-        )
-    };
+    let at = |i: i64, j: i64| hash(i.rem_euclid(cells as i64) as u32, j.rem_euclid(cells as i64) as u32, seed);
     let a = at(x0, y0) + (at(x0 + 1, y0) - at(x0, y0)) * s(fx);
     let b = at(x0, y0 + 1) + (at(x0 + 1, y0 + 1) - at(x0, y0 + 1)) * s(fx);
     a + (b - a) * s(fy)
@@ -68,12 +61,7 @@ fn texel(x: u32, y: u32) -> Texel {
     }
     let height = ((edge - grout) / bevel).min(1.0);
     if has_inlay && inlay_r < c * 0.18 {
-        return Texel {
-            height: 0.95,
-            albedo_linear: [0.91, 0.78, 0.42],
-            roughness: 0.25 + 0.2 * wear,
-            metallic: 1.0,
-        };
+        return Texel { height: 0.95, albedo_linear: [0.91, 0.78, 0.42], roughness: 0.25 + 0.2 * wear, metallic: 1.0 };
     }
     let tint = hash(tx, ty, 3);
     let base = [0.50 + 0.08 * tint, 0.36 + 0.06 * tint, 0.24 + 0.04 * tint];
@@ -87,11 +75,7 @@ fn texel(x: u32, y: u32) -> Texel {
 }
 
 fn srgb_from_linear(c: f32) -> f32 {
-    if c <= 0.0031308 {
-        c * 12.92
-    } else {
-        1.055 * c.powf(1.0 / 2.4) - 0.055
-    }
+    if c <= 0.0031308 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
 }
 
 fn main() {
@@ -102,12 +86,8 @@ fn main() {
     let mut metallic = GrayImage::new(SIZE, SIZE);
     let mut normal = RgbImage::new(SIZE, SIZE);
     let q = |c: f32| (c.clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
-    let heights: Vec<f32> = (0..SIZE * SIZE)
-        .map(|i| texel(i % SIZE, i / SIZE).height)
-        .collect();
-    let h = |x: i64, y: i64| {
-        heights[(y.rem_euclid(SIZE as i64) * SIZE as i64 + x.rem_euclid(SIZE as i64)) as usize]
-    };
+    let heights: Vec<f32> = (0..SIZE * SIZE).map(|i| texel(i % SIZE, i / SIZE).height).collect();
+    let h = |x: i64, y: i64| heights[(y.rem_euclid(SIZE as i64) * SIZE as i64 + x.rem_euclid(SIZE as i64)) as usize];
     let strength = 2.0;
     for y in 0..SIZE {
         for x in 0..SIZE {
@@ -120,24 +100,12 @@ fn main() {
             let dx = (h(xi + 1, yi) - h(xi - 1, yi)) * 0.5 * strength;
             let dy = (h(xi, yi - 1) - h(xi, yi + 1)) * 0.5 * strength;
             let n = glam::Vec3::new(-dx, -dy, 1.0).normalize();
-            normal.put_pixel(
-                x,
-                y,
-                Rgb([q(n.x * 0.5 + 0.5), q(n.y * 0.5 + 0.5), q(n.z * 0.5 + 0.5)]),
-            );
+            normal.put_pixel(x, y, Rgb([q(n.x * 0.5 + 0.5), q(n.y * 0.5 + 0.5), q(n.z * 0.5 + 0.5)]));
         }
     }
-    albedo
-        .save(out.join("tiles_albedo.png"))
-        .expect("write albedo");
-    roughness
-        .save(out.join("tiles_roughness.png"))
-        .expect("write roughness");
-    metallic
-        .save(out.join("tiles_metallic.png"))
-        .expect("write metallic");
-    normal
-        .save(out.join("tiles_normal.png"))
-        .expect("write normal");
+    albedo.save(out.join("tiles_albedo.png")).expect("write albedo");
+    roughness.save(out.join("tiles_roughness.png")).expect("write roughness");
+    metallic.save(out.join("tiles_metallic.png")).expect("write metallic");
+    normal.save(out.join("tiles_normal.png")).expect("write normal");
     println!("wrote 4 maps to {}", out.display());
 }

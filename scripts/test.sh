@@ -28,4 +28,11 @@ if [ -z "${VK_DRIVER_FILES:-}" ] && ! ls /dev/dri/renderD* >/dev/null 2>&1 && ! 
   done
 fi
 
-cargo test --locked "$@"
+log="$(mktemp)"
+status=0
+cargo test --locked "$@" 2>&1 | tee "$log" || status=$?
+# One closing line for the whole run, summed over every test binary.
+awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i } }
+     END { printf "tests: %d passed, %d failed\n", p, f }' "$log"
+rm -f "$log"
+exit "$status"

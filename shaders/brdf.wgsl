@@ -12,7 +12,8 @@
 //              It is not normalised (∫D·cos = 0.046 at α = 0.1) and is here only to show why.
 //
 // Stability guards (accuracy.md §2): perceptual roughness clamped to ≥ 0.045 so α² stays a normal
-// f32; NoV clamped to ≥ 1e-4; a light with NoL ≤ 0 is skipped before any division; the half
+// f32; a view direction below the surface mirrored above it and NoV clamped to ≥ 1e-4; D = 0 for
+// microfacets facing away from n; a light with NoL ≤ 0 is skipped before any division; the half
 // vector falls back to n when v ≈ −l; 1 − VoH is clamped before the fifth power, so pow() never
 // sees a negative base; the light distance² is clamped to ≥ 1e-4 (1 cm); non-finite material
 // inputs are replaced before use.
@@ -116,15 +117,25 @@ fn brdf_eval(model: u32, n: vec3f, v: vec3f, l: vec3f, surface: Surface) -> vec3
     if !(n_dot_l > 0.0) {
         return vec3f(0.0);
     }
-    let n_dot_v = clamp(dot(n, v), MIN_N_DOT_V, 1.0);
-    let h_sum = v + l;
+    // A view direction below the surface (a back-facing shading normal from a normal map or
+    // interpolation) is mirrored above it, as abs(NoV) in Filament's listing: the pixel stays lit
+    // and its half vector stays in the upper hemisphere.
+    let v_dot_n = dot(n, v);
+    let v_up = select(v, v - 2.0 * v_dot_n * n, v_dot_n < 0.0);
+    let n_dot_v = clamp(abs(v_dot_n), MIN_N_DOT_V, 1.0);
+    let h_sum = v_up + l;
     let h_len_sq = dot(h_sum, h_sum);
     let h = select(n, h_sum * inverseSqrt(h_len_sq), h_len_sq > 1e-12);
-    let n_dot_h = clamp(dot(n, h), 0.0, 1.0);
-    let v_dot_h = clamp(dot(v, h), 0.0, 1.0);
+    let n_dot_h_raw = dot(n, h);
+    let n_dot_h = clamp(n_dot_h_raw, 0.0, 1.0);
+    let v_dot_h = clamp(dot(v_up, h), 0.0, 1.0);
     let f0 = mix(vec3f(0.04), s.albedo, s.metallic);
     let fresnel = f_schlick(f0, v_dot_h);
-    let specular = fresnel * specular_dv(model, n_dot_v, n_dot_l, n_dot_h, cross(n, h), s.perceptual_roughness);
+    // Microfacets facing away from the normal do not exist (the χ⁺ of the microfacet model): with
+    // v below the surface (a back-facing shading normal) h can point below it, where |n×h|² → 0
+    // would send D far past its peak.
+    let dv = select(0.0, specular_dv(model, n_dot_v, n_dot_l, n_dot_h, cross(n, h), s.perceptual_roughness), n_dot_h_raw > 0.0);
+    let specular = fresnel * dv;
     let diffuse = (vec3f(1.0) - fresnel) * ((1.0 - s.metallic) * INV_PI) * s.albedo;
     return specular + diffuse;
 }
@@ -162,13 +173,14 @@ fn env_brdf_approx(f0: vec3f, perceptual_roughness: f32, n_dot_v: f32) -> vec3f 
     let r = perceptual_roughness * c0 + c1;
     let a004 = min(r.x * r.x, exp2(-9.28 * n_dot_v)) * r.x + r.y;
     let ab = vec2f(-1.04, 1.04) * a004 + r.zw;
-    return f0 * ab.x + ab.y;
+    // The fit's B dips below 0 for rough surfaces; reflected light is never negative.
+    return max(f0 * ab.x + ab.y, vec3f(0.0));
 }
 
 // Reflected radiance under constant ambient radiance `ambient`.
 fn ambient_radiance(n: vec3f, v: vec3f, surface: Surface, ambient: vec3f) -> vec3f {
     let s = sanitize_surface(surface);
-    let n_dot_v = clamp(dot(n, v), MIN_N_DOT_V, 1.0);
+    let n_dot_v = clamp(abs(dot(n, v)), MIN_N_DOT_V, 1.0);
     let f0 = mix(vec3f(0.04), s.albedo, s.metallic);
     let specular = env_brdf_approx(f0, s.perceptual_roughness, n_dot_v);
     let diffuse = (1.0 - s.metallic) * s.albedo;

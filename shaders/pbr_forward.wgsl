@@ -70,8 +70,9 @@ fn safe_normalize(v: vec3f, fallback: vec3f) -> vec3f {
 fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @location(0) vec4f {
     let v = safe_normalize(frame.camera_position - in.world_position, vec3f(0.0, 0.0, 1.0));
     var n = safe_normalize(in.world_normal, v);
-    // Double-sided: a back face is shaded with its own side's normal.
-    if !front_facing {
+    // Double-sided: a back face is shaded with its own side's normal. A mirroring transform
+    // reverses the winding on screen, so the object tells which side is its front.
+    if front_facing != (object.winding >= 0.0) {
         n = -n;
     }
 

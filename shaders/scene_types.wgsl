@@ -39,5 +39,11 @@ struct ObjectUniforms {
     emitter: f32,
     // Multiplies the mesh UVs (tiling).
     uv_scale: vec2f,
+    // −1 when world_from_local mirrors (negative determinant), which reverses the winding on
+    // screen, so that `front_facing` is flipped back; else 1.
+    winding: f32,
+    _pad0: f32,
+    _pad1: f32,
+    _pad2: f32,
 }
 

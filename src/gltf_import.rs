@@ -25,9 +25,13 @@ fn any_perpendicular(n: Vec3) -> Vec3 {
 /// Checks the cross-references the `gltf` crate's own validator indexes without bounds checks
 /// (it panics on an out-of-range accessor), so a malformed file becomes an error, not a crash.
 fn check_references(bytes: &[u8]) -> Result<(), String> {
-    let json: std::borrow::Cow<[u8]> =
-        if bytes.starts_with(b"glTF") { gltf::Glb::from_slice(bytes).map_err(|e| e.to_string())?.json } else { bytes.into() };
-    let root: gltf::json::Root = gltf::json::deserialize::from_slice(&json).map_err(|e| format!("invalid JSON: {e}"))?;
+    let json: std::borrow::Cow<[u8]> = if bytes.starts_with(b"glTF") {
+        gltf::Glb::from_slice(bytes).map_err(|e| e.to_string())?.json
+    } else {
+        bytes.into()
+    };
+    let root: gltf::json::Root =
+        gltf::json::deserialize::from_slice(&json).map_err(|e| format!("invalid JSON: {e}"))?;
     let check = |what: String, index: usize, len: usize| {
         if index < len { Ok(()) } else { Err(format!("{what} refers to index {index}, but the file has {len}")) }
     };
@@ -35,7 +39,11 @@ fn check_references(bytes: &[u8]) -> Result<(), String> {
         let name = mesh.name.clone().unwrap_or_else(|| format!("#{mi}"));
         for (pi, p) in mesh.primitives.iter().enumerate() {
             for (semantic, accessor) in &p.attributes {
-                check(format!("mesh `{name}` primitive {pi} attribute {semantic:?}"), accessor.value(), root.accessors.len())?;
+                check(
+                    format!("mesh `{name}` primitive {pi} attribute {semantic:?}"),
+                    accessor.value(),
+                    root.accessors.len(),
+                )?;
             }
             if let Some(i) = &p.indices {
                 check(format!("mesh `{name}` primitive {pi} indices"), i.value(), root.accessors.len())?;

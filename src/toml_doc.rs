@@ -123,7 +123,11 @@ impl TomlDoc {
     /// Replaces `preset = "name"` in the table at `path` by the preset's keys, under the keys the
     /// table gives itself: `[post.bloom] preset = "seed"` plus `intensity = 2` is the seed preset
     /// with intensity 2.
-    pub fn expand_preset(&mut self, path: &[&str], preset: impl Fn(&str) -> Option<toml::Table>) -> Result<(), DocError> {
+    pub fn expand_preset(
+        &mut self,
+        path: &[&str],
+        preset: impl Fn(&str) -> Option<toml::Table>,
+    ) -> Result<(), DocError> {
         let mut table = &mut self.table;
         for key in path {
             match table.get_mut(*key) {

@@ -8,9 +8,15 @@ use std::process::Command;
 #[test]
 fn quick_bench_writes_a_report_with_finite_errors() {
     let out = tempfile::tempdir().unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_kiln")).args(["bench", "--quick", "--out"]).arg(out.path()).current_dir("/").output().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_kiln"))
+        .args(["bench", "--quick", "--out"])
+        .arg(out.path())
+        .current_dir("/")
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.path().join("report.json")).unwrap()).unwrap();
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.path().join("report.json")).unwrap()).unwrap();
     let rows = report["rows"].as_array().unwrap();
     assert!(rows.iter().any(|r| r["pass"] == "bloom") && rows.iter().any(|r| r["pass"] == "shafts"));
     for r in rows {
@@ -20,7 +26,8 @@ fn quick_bench_writes_a_report_with_finite_errors() {
         }
     }
     // More samples approach the 4096-sample reference.
-    let shafts: Vec<f64> = rows.iter().filter(|r| r["pass"] == "shafts").map(|r| r["rel_rmse"].as_f64().unwrap()).collect();
+    let shafts: Vec<f64> =
+        rows.iter().filter(|r| r["pass"] == "shafts").map(|r| r["rel_rmse"].as_f64().unwrap()).collect();
     assert!(shafts.windows(2).all(|w| w[1] < w[0]), "{shafts:?}");
     let md = std::fs::read_to_string(out.path().join("report.md")).unwrap();
     assert!(md.contains("| bloom | gaussian"), "{md}");

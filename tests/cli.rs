@@ -38,9 +38,29 @@ fn render_fails(scene: &str, extra: &[&str]) -> (String, PathBuf) {
 #[test]
 fn render_writes_the_reference_bundle() {
     let out = tempfile::tempdir().unwrap();
-    let o = kiln(&["render", "--out", out.path().to_str().unwrap(), "--size", "96x64", "--buffers", "--set", "post.exposure_ev=1.5"], &support::repo());
+    let o = kiln(
+        &[
+            "render",
+            "--out",
+            out.path().to_str().unwrap(),
+            "--size",
+            "96x64",
+            "--buffers",
+            "--set",
+            "post.exposure_ev=1.5",
+        ],
+        &support::repo(),
+    );
     assert!(o.status.success(), "{}", stderr(&o));
-    for f in ["final.png", "final.exr", "scene.exr", "settings.toml", "report.json", "buffers/scene_hdr.exr", "buffers/final.exr"] {
+    for f in [
+        "final.png",
+        "final.exr",
+        "scene.exr",
+        "settings.toml",
+        "report.json",
+        "buffers/scene_hdr.exr",
+        "buffers/final.exr",
+    ] {
         assert!(out.path().join(f).is_file(), "{f} missing");
     }
     let png = image::open(out.path().join("final.png")).unwrap();
@@ -93,7 +113,10 @@ fn render_writes_the_reference_bundle() {
 #[test]
 fn settings_toml_renders_the_same_image_again() {
     let first = tempfile::tempdir().unwrap();
-    let o = kiln(&["render", "--out", first.path().to_str().unwrap(), "--size", "80x48", "--set", "post.tonemap=agx"], &support::repo());
+    let o = kiln(
+        &["render", "--out", first.path().to_str().unwrap(), "--size", "80x48", "--set", "post.tonemap=agx"],
+        &support::repo(),
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let settings = first.path().join("settings.toml");
     let text = std::fs::read_to_string(&settings).unwrap();
@@ -105,7 +128,12 @@ fn settings_toml_renders_the_same_image_again() {
     let a = read_exr(&first.path().join("scene.exr")).unwrap();
     let b = read_exr(&second.path().join("scene.exr")).unwrap();
     assert_eq!((a.width, a.height), (b.width, b.height), "the size is part of the settings");
-    let max_diff = a.texels.iter().zip(&b.texels).flat_map(|(x, y)| (0..4).map(move |c| (x[c] - y[c]).abs())).fold(0.0f32, f32::max);
+    let max_diff = a
+        .texels
+        .iter()
+        .zip(&b.texels)
+        .flat_map(|(x, y)| (0..4).map(move |c| (x[c] - y[c]).abs()))
+        .fold(0.0f32, f32::max);
     // Same adapter, same inputs: the render is bit-exact.
     assert_eq!(max_diff, 0.0);
 }
@@ -113,7 +141,18 @@ fn settings_toml_renders_the_same_image_again() {
 #[test]
 fn hard_case_scene_has_no_nonfinite_texels() {
     let out = tempfile::tempdir().unwrap();
-    let o = kiln(&["render", "assets/scenes/hard_cases.toml", "--out", out.path().to_str().unwrap(), "--size", "128x96", "--buffers"], &support::repo());
+    let o = kiln(
+        &[
+            "render",
+            "assets/scenes/hard_cases.toml",
+            "--out",
+            out.path().to_str().unwrap(),
+            "--size",
+            "128x96",
+            "--buffers",
+        ],
+        &support::repo(),
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let r = report(out.path());
     let mut checked = 0;
@@ -228,7 +267,10 @@ fn broken_shader_names_file_line_and_column() {
         .collect();
     std::fs::write(&brdf, broken.join("\n")).unwrap();
     let out = tempfile::tempdir().unwrap();
-    let o = kiln(&["--shaders", dir.path().to_str().unwrap(), "render", "--out", out.path().to_str().unwrap(), "--size", "8x8"], &support::repo());
+    let o = kiln(
+        &["--shaders", dir.path().to_str().unwrap(), "render", "--out", out.path().to_str().unwrap(), "--size", "8x8"],
+        &support::repo(),
+    );
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains(&format!("brdf.wgsl:{}:", line + 2)), "expected brdf.wgsl:{}: in {err}", line + 2);
@@ -240,7 +282,17 @@ fn broken_shader_names_file_line_and_column() {
 fn set_reaches_post_settings() {
     let out = tempfile::tempdir().unwrap();
     let o = kiln(
-        &["render", "--out", out.path().to_str().unwrap(), "--size", "64x36", "--set", "post.bloom.blur_passes=8", "--set", "post.bloom.keep_iterations=true"],
+        &[
+            "render",
+            "--out",
+            out.path().to_str().unwrap(),
+            "--size",
+            "64x36",
+            "--set",
+            "post.bloom.blur_passes=8",
+            "--set",
+            "post.bloom.keep_iterations=true",
+        ],
         &support::repo(),
     );
     assert!(o.status.success(), "{}", stderr(&o));

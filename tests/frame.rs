@@ -95,7 +95,11 @@ fn tonemappers_match_published_values() {
             let got = ldr.get(4, 4)[0];
             // One 8-bit code plus the f16 rounding of the input.
             let tolerance = 1.0 / 255.0 + 2e-3;
-            assert!((got - srgb_encode(want)).abs() <= tolerance, "{op:?}({x}) = sRGB {got}, expected sRGB {} (linear {want})", srgb_encode(want));
+            assert!(
+                (got - srgb_encode(want)).abs() <= tolerance,
+                "{op:?}({x}) = sRGB {got}, expected sRGB {} (linear {want})",
+                srgb_encode(want)
+            );
         }
     }
 }
@@ -107,7 +111,8 @@ fn tonemappers_are_monotone_bounded_and_finite_over_40_stops() {
         let name = serde_json::to_value(op).unwrap().as_str().unwrap().to_string();
         let mut previous = -1.0f32;
         for ev in -20..=20 {
-            let (hdr, ldr, _) = support::render(&mut r, &emissive_wall(1.0, &name, &[&format!("post.exposure_ev={ev}")]), 4, 4);
+            let (hdr, ldr, _) =
+                support::render(&mut r, &emissive_wall(1.0, &name, &[&format!("post.exposure_ev={ev}")]), 4, 4);
             assert_eq!(hdr.nonfinite_texels(), 0);
             let v = ldr.get(2, 2)[0];
             assert!((0.0..=1.0).contains(&v), "{op:?} at EV {ev}: {v}");
@@ -132,7 +137,8 @@ fn ldr_path_clamps_before_tone_mapping() {
 fn exposure_is_applied_in_stops() {
     let mut r = support::renderer();
     for ev in [-3.0f32, 0.0, 2.5] {
-        let (hdr, _, _) = support::render(&mut r, &emissive_wall(0.5, "none", &[&format!("post.exposure_ev={ev}")]), 4, 4);
+        let (hdr, _, _) =
+            support::render(&mut r, &emissive_wall(0.5, "none", &[&format!("post.exposure_ev={ev}")]), 4, 4);
         let want = 0.5 * ev.exp2();
         assert!((hdr.get(1, 1)[0] - want).abs() <= want * 1e-3, "EV {ev}: {} vs {want}", hdr.get(1, 1)[0]);
     }
@@ -192,7 +198,8 @@ fn msaa_resolves_to_fractional_coverage() {
 fn every_brdf_model_renders_finite_images() {
     let mut r = support::renderer();
     for model in ["standard", "ue4", "fast", "seed"] {
-        let (hdr, ldr, _) = support::render(&mut r, &support::scene_with(SPHERES, &[&format!("render.brdf={model}")]), 64, 24);
+        let (hdr, ldr, _) =
+            support::render(&mut r, &support::scene_with(SPHERES, &[&format!("render.brdf={model}")]), 64, 24);
         assert_eq!(hdr.nonfinite_texels() + ldr.nonfinite_texels(), 0, "{model}");
         assert!(hdr.texels.iter().any(|t| t[0] > 0.05), "{model} renders black");
     }
@@ -204,7 +211,8 @@ fn seed_model_highlights_do_not_sharpen() {
     // the standard model's GGX peak is 1/(πα²). Compare the brightest pixel of the steel sphere.
     let mut r = support::renderer();
     let mut peak = |model: &str| {
-        let (hdr, _, _) = support::render(&mut r, &support::scene_with(SPHERES, &[&format!("render.brdf={model}")]), 256, 72);
+        let (hdr, _, _) =
+            support::render(&mut r, &support::scene_with(SPHERES, &[&format!("render.brdf={model}")]), 256, 72);
         (150..215).flat_map(|x| (0..72).map(move |y| (x, y))).map(|(x, y)| hdr.get(x, y)[0]).fold(0.0f32, f32::max)
     };
     let (standard, seed) = (peak("standard"), peak("seed"));

@@ -6,7 +6,9 @@ use kiln::render::{Frame, ImageF32, Renderer};
 use kiln::scene::Scene;
 
 fn target(r: &Renderer, f: &Frame, name: &str) -> ImageF32 {
-    let t = f.target(name).unwrap_or_else(|| panic!("no target {name}; targets: {:?}", f.targets.iter().map(|t| &t.name).collect::<Vec<_>>()));
+    let t = f.target(name).unwrap_or_else(|| {
+        panic!("no target {name}; targets: {:?}", f.targets.iter().map(|t| &t.name).collect::<Vec<_>>())
+    });
     r.read_target(t).unwrap()
 }
 
@@ -37,7 +39,13 @@ fn blur_impulse_sums_to_one_and_sigma_grows_with_root_n() {
     for passes in [1u32, 2, 4, 8] {
         let scene = support::scene_with(
             BLACK,
-            &["post.bloom.enabled=true", "post.bloom.resolution=full", "post.bloom.threshold=0.0", "post.bloom.knee=0.0", &format!("post.bloom.blur_passes={passes}")],
+            &[
+                "post.bloom.enabled=true",
+                "post.bloom.resolution=full",
+                "post.bloom.threshold=0.0",
+                "post.bloom.knee=0.0",
+                &format!("post.bloom.blur_passes={passes}"),
+            ],
         );
         r.inject_after_lighting(vec![([n_px / 2, n_px / 2], [amplitude, amplitude, amplitude, 1.0])]);
         let f = render(&mut r, &scene, n_px, n_px);
@@ -75,7 +83,12 @@ fn blur_impulse_sums_to_one_and_sigma_grows_with_root_n() {
 fn bright_pass_is_continuous_across_the_threshold() {
     let mut r = support::renderer();
     let bright = |r: &mut Renderer, b: f32, knee: &str| {
-        let f = render(r, &wall(b, false, &["post.bloom.enabled=true", "post.bloom.blur_passes=0", "post.bloom.threshold=1.0", knee]), 8, 8);
+        let f = render(
+            r,
+            &wall(b, false, &["post.bloom.enabled=true", "post.bloom.blur_passes=0", "post.bloom.threshold=1.0", knee]),
+            8,
+            8,
+        );
         target(r, &f, "bloom_bright").get(2, 2)[0]
     };
     let step = 0.01f32;
@@ -151,7 +164,13 @@ fn shafts_converge_as_samples_grow() {
         let weight = format!("post.shafts.weight={}", 4.0 / samples as f64);
         support::scene_with(
             text,
-            &["post.shafts.enabled=true", "post.shafts.resolution=full", "post.shafts.decay=1.0", &format!("post.shafts.samples={samples}"), &weight],
+            &[
+                "post.shafts.enabled=true",
+                "post.shafts.resolution=full",
+                "post.shafts.decay=1.0",
+                &format!("post.shafts.samples={samples}"),
+                &weight,
+            ],
         )
     };
     let shafts = |r: &mut Renderer, n| {
@@ -162,7 +181,9 @@ fn shafts_converge_as_samples_grow() {
     let mut errors = Vec::new();
     for n in [16, 64, 256] {
         let img = shafts(&mut r, n);
-        let mse: f64 = img.texels.iter().zip(&reference.texels).map(|(a, b)| ((a[0] - b[0]) as f64).powi(2)).sum::<f64>() / img.texels.len() as f64;
+        let mse: f64 =
+            img.texels.iter().zip(&reference.texels).map(|(a, b)| ((a[0] - b[0]) as f64).powi(2)).sum::<f64>()
+                / img.texels.len() as f64;
         errors.push(mse.sqrt());
     }
     eprintln!("shafts RMSE vs 4096 samples at N = 16, 64, 256: {errors:?}");
@@ -188,7 +209,16 @@ fn emitter_behind_the_camera_gives_the_no_shaft_frame() {
 fn nan_and_inf_never_leak_past_the_lighting_target() {
     let mut r = support::renderer();
     for method in ["gaussian", "pyramid"] {
-        let scene = wall(0.8, true, &["post.bloom.enabled=true", &format!("post.bloom.method={method}"), "post.shafts.enabled=true", "post.bloom.threshold=0.5"]);
+        let scene = wall(
+            0.8,
+            true,
+            &[
+                "post.bloom.enabled=true",
+                &format!("post.bloom.method={method}"),
+                "post.shafts.enabled=true",
+                "post.bloom.threshold=0.5",
+            ],
+        );
         r.inject_after_lighting(vec![([20, 20], [f32::INFINITY; 4]), ([40, 30], [f32::NAN; 4])]);
         let f = render(&mut r, &scene, 64, 48);
         let hdr = target(&r, &f, "scene_hdr");
@@ -207,7 +237,17 @@ fn nan_and_inf_never_leak_past_the_lighting_target() {
 fn firefly_moving_one_pixel_keeps_pyramid_bloom_energy() {
     let mut r = support::renderer();
     let energy = |r: &mut Renderer, x: u32| {
-        let scene = wall(0.5, false, &["post.bloom.enabled=true", "post.bloom.method=pyramid", "post.bloom.threshold=1.0", "post.bloom.knee=0.5", "post.bloom.resolution=full"]);
+        let scene = wall(
+            0.5,
+            false,
+            &[
+                "post.bloom.enabled=true",
+                "post.bloom.method=pyramid",
+                "post.bloom.threshold=1.0",
+                "post.bloom.knee=0.5",
+                "post.bloom.resolution=full",
+            ],
+        );
         r.inject_after_lighting(vec![([x, 31], [1e4, 1e4, 1e4, 1.0])]);
         let f = render(r, &scene, 64, 64);
         target(r, &f, "bloom_bright").texels.iter().map(|t| t[0] as f64).sum::<f64>()
@@ -244,7 +284,12 @@ fn targets_are_exactly_those_of_the_enabled_passes() {
             ],
         ),
         (
-            vec!["post.bloom.enabled=true", "post.bloom.method=pyramid", "post.bloom.resolution=quarter", "post.bloom.levels=2"],
+            vec![
+                "post.bloom.enabled=true",
+                "post.bloom.method=pyramid",
+                "post.bloom.resolution=quarter",
+                "post.bloom.levels=2",
+            ],
             vec![
                 ("bloom_bright".into(), 16 * 8 * 8),
                 ("bloom_mip_1".into(), 8 * 4 * 8),
@@ -261,10 +306,7 @@ fn targets_are_exactly_those_of_the_enabled_passes() {
                 ("shafts_occlusion".into(), 32 * 16 * 4),
             ],
         ),
-        (
-            vec!["render.msaa=4"],
-            vec![("scene_hdr_msaa".into(), w * h * 4 * 8)],
-        ),
+        (vec!["render.msaa=4"], vec![("scene_hdr_msaa".into(), w * h * 4 * 8)]),
     ];
     for (args, extra) in cases {
         let f = render(&mut r, &scene(&args), w as u32, h as u32);

@@ -48,6 +48,7 @@ fn pbr_forward_uniforms_match_wgsl() {
         ("metallic", offset_of!(fwd::ObjectUniforms, metallic)),
         ("normal_scale", offset_of!(fwd::ObjectUniforms, normal_scale)),
         ("uv_scale", offset_of!(fwd::ObjectUniforms, uv_scale)),
+        ("winding", offset_of!(fwd::ObjectUniforms, winding)),
     ] {
         assert_eq!(offset(&object, wgsl), rust, "ObjectUniforms.{wgsl}");
     }

@@ -8,7 +8,10 @@ use std::process::Command;
 #[test]
 fn workbench_opens_renders_and_closes() {
     let xvfb = Command::new("sh").args(["-c", "command -v xvfb-run"]).output().expect("sh");
-    assert!(xvfb.status.success(), "xvfb-run is missing: install it with `apt-get install xvfb` (scripts/test.sh does)");
+    assert!(
+        xvfb.status.success(),
+        "xvfb-run is missing: install it with `apt-get install xvfb` (scripts/test.sh does)"
+    );
     let dir = tempfile::tempdir().unwrap();
     let shot = dir.path().join("window.png");
     let o = Command::new("xvfb-run")

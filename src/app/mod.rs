@@ -66,7 +66,8 @@ pub fn run(opts: Options) -> anyhow::Result<()> {
         options,
         Box::new(move |cc| {
             let state = cc.wgpu_render_state.as_ref().ok_or("Kiln needs eframe's wgpu renderer")?;
-            let ctx = GpuContext::from_parts(Arc::new(state.adapter.clone()), state.device.clone(), state.queue.clone());
+            let ctx =
+                GpuContext::from_parts(Arc::new(state.adapter.clone()), state.device.clone(), state.queue.clone());
             let renderer = Renderer::new(ctx, crate::cli::shader_library(shader_dir.as_ref()))?;
             let mut app = Workbench::new(scene, renderer);
             app.smoke = smoke;
@@ -127,7 +128,18 @@ pub struct Workbench {
 impl Workbench {
     pub fn new(scene: Scene, renderer: Renderer) -> Self {
         let orbit = Orbit::from_scene(&scene);
-        Workbench { smoke: None, scene, renderer, orbit, selected: 0, texture: None, report: None, error: None, dirty: true, overlay: None }
+        Workbench {
+            smoke: None,
+            scene,
+            renderer,
+            orbit,
+            selected: 0,
+            texture: None,
+            report: None,
+            error: None,
+            dirty: true,
+            overlay: None,
+        }
     }
 
     fn render_viewport(&mut self, frame: &mut eframe::Frame, size: [u32; 2]) {
@@ -255,8 +267,14 @@ impl Workbench {
                     changed |= ui.selectable_value(&mut b.method, m, format!("{m:?}")).changed();
                 }
             });
-            changed |= ui.add(egui::Slider::new(&mut b.threshold, 0.0..=10.0).text("threshold")).on_hover_text("max channel after exposure").changed();
-            changed |= ui.add(egui::Slider::new(&mut b.knee, 0.0..=2.0).text("knee")).on_hover_text("0 is the seed's hard step").changed();
+            changed |= ui
+                .add(egui::Slider::new(&mut b.threshold, 0.0..=10.0).text("threshold"))
+                .on_hover_text("max channel after exposure")
+                .changed();
+            changed |= ui
+                .add(egui::Slider::new(&mut b.knee, 0.0..=2.0).text("knee"))
+                .on_hover_text("0 is the seed's hard step")
+                .changed();
             changed |= ui.add(egui::Slider::new(&mut b.blur_passes, 0..=32).text("blur passes (H+V)")).changed();
             changed |= ui.add(egui::Slider::new(&mut b.levels, 1..=10).text("pyramid levels")).changed();
             changed |= ui.add(egui::Slider::new(&mut b.intensity, 0.0..=4.0).text("intensity")).changed();
@@ -266,9 +284,13 @@ impl Workbench {
             let s = &mut post.shafts;
             changed |= ui.checkbox(&mut s.enabled, "enabled").changed();
             changed |= ui.add(egui::Slider::new(&mut s.samples, 1..=256).text("samples")).changed();
-            changed |= ui.add(egui::Slider::new(&mut s.density, 0.0..=2.0).text("density")).on_hover_text("fraction of the way to the light").changed();
+            changed |= ui
+                .add(egui::Slider::new(&mut s.density, 0.0..=2.0).text("density"))
+                .on_hover_text("fraction of the way to the light")
+                .changed();
             changed |= ui.add(egui::Slider::new(&mut s.weight, 0.0..=1.0).text("weight")).changed();
-            changed |= ui.add(egui::Slider::new(&mut s.decay, 0.8..=1.0).text("decay")).on_hover_text("per sample").changed();
+            changed |=
+                ui.add(egui::Slider::new(&mut s.decay, 0.8..=1.0).text("decay")).on_hover_text("per sample").changed();
             changed |= ui.add(egui::Slider::new(&mut s.exposure, 0.0..=2.0).text("exposure")).changed();
             changed |= ui.checkbox(&mut s.jitter, "jitter").changed();
             changed |= resolution_combo(ui, "shafts_resolution", &mut s.resolution);
@@ -309,7 +331,12 @@ impl Workbench {
         if let Some(r) = &self.report {
             ui.heading("Frame");
             ui.small(&r.adapter);
-            ui.small(format!("{}×{} px, {:.1} MiB of targets", r.width, r.height, r.total_target_bytes as f64 / 1048576.0));
+            ui.small(format!(
+                "{}×{} px, {:.1} MiB of targets",
+                r.width,
+                r.height,
+                r.total_target_bytes as f64 / 1048576.0
+            ));
             for p in &r.passes {
                 match &p.reason {
                     Some(why) => ui.small(format!("{}: skipped, {why}", p.name)),
@@ -344,7 +371,8 @@ impl eframe::App for Workbench {
                 self.dirty = false;
             }
             if let Some((id, _)) = self.texture {
-                let response = ui.add(egui::Image::new(egui::load::SizedTexture::new(id, avail)).sense(egui::Sense::drag()));
+                let response =
+                    ui.add(egui::Image::new(egui::load::SizedTexture::new(id, avail)).sense(egui::Sense::drag()));
                 if response.dragged_by(egui::PointerButton::Primary) {
                     let d = response.drag_delta();
                     self.orbit.yaw -= d.x * 0.01;
@@ -359,7 +387,10 @@ impl eframe::App for Workbench {
                 if let Some((text, until)) = &self.overlay {
                     if ui.input(|i| i.time) < *until {
                         ui.put(
-                            egui::Rect::from_min_size(response.rect.min + egui::vec2(12.0, 12.0), egui::vec2(240.0, 24.0)),
+                            egui::Rect::from_min_size(
+                                response.rect.min + egui::vec2(12.0, 12.0),
+                                egui::vec2(240.0, 24.0),
+                            ),
                             egui::Label::new(egui::RichText::new(text).strong().color(egui::Color32::WHITE)),
                         );
                         ui.ctx().request_repaint_after(std::time::Duration::from_millis(200));

@@ -70,7 +70,14 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 }
 
 /// Renders `scene` once to warm up, then `frames` times; the median and p90 of `pass`.
-fn time_pass(r: &mut Renderer, scene: &Scene, w: u32, h: u32, frames: u32, pass: &str) -> anyhow::Result<(f64, f64, String, Frame)> {
+fn time_pass(
+    r: &mut Renderer,
+    scene: &Scene,
+    w: u32,
+    h: u32,
+    frames: u32,
+    pass: &str,
+) -> anyhow::Result<(f64, f64, String, Frame)> {
     let mut last = r.render(scene, w, h)?;
     let mut times = Vec::new();
     for _ in 0..frames.max(1) {
@@ -142,7 +149,11 @@ fn gaussian_blur(img: &[[f64; 3]], w: u32, h: u32, sigma: f64) -> Vec<[f64; 3]> 
                 let mut acc = [0.0; 3];
                 for (k, wgt) in weights.iter().enumerate() {
                     let o = k as i64 - radius;
-                    let (sx, sy) = if horizontal { ((x + o).clamp(0, w as i64 - 1), y) } else { (x, (y + o).clamp(0, h as i64 - 1)) };
+                    let (sx, sy) = if horizontal {
+                        ((x + o).clamp(0, w as i64 - 1), y)
+                    } else {
+                        (x, (y + o).clamp(0, h as i64 - 1))
+                    };
                     let s = src[(sy * w as i64 + sx) as usize];
                     for c in 0..3 {
                         acc[c] += wgt * s[c];
@@ -177,7 +188,13 @@ fn read(r: &Renderer, f: &Frame, name: &str) -> anyhow::Result<ImageF32> {
 }
 
 /// The bloom a frame added, at full resolution, as the composite pass samples it.
-fn bloom_result(r: &Renderer, f: &Frame, b: &crate::render::passes::bloom::BloomSettings, w: u32, h: u32) -> anyhow::Result<Vec<[f64; 3]>> {
+fn bloom_result(
+    r: &Renderer,
+    f: &Frame,
+    b: &crate::render::passes::bloom::BloomSettings,
+    w: u32,
+    h: u32,
+) -> anyhow::Result<Vec<[f64; 3]>> {
     let plan = crate::render::passes::bloom::plan(b, "scene_hdr", w, h);
     let img = upsample(&read(r, f, &plan.output)?, w, h);
     Ok(img.iter().map(|c| c.map(|v| v * plan.output_scale as f64)).collect())
@@ -198,7 +215,8 @@ pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchR
     let step = |msg: &str| eprintln!("bench: {msg}");
 
     // Bloom.
-    let resolutions: &[Resolution] = if args.quick { &[Resolution::Half] } else { &[Resolution::Full, Resolution::Half, Resolution::Quarter] };
+    let resolutions: &[Resolution] =
+        if args.quick { &[Resolution::Half] } else { &[Resolution::Full, Resolution::Half, Resolution::Quarter] };
     let pass_counts: &[u32] = if args.quick { &[5] } else { &[5, 10] };
     let bloom_scene = |method, resolution, passes, levels| {
         let mut scene = base.clone();
@@ -270,10 +288,17 @@ pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchR
     };
     // Sample counts are compared at their own resolution, resolutions against full resolution.
     let mut references: Vec<(Resolution, Vec<[f64; 3]>)> = Vec::new();
-    let mut settings: Vec<(u32, Resolution, Resolution)> =
-        vec![(16, Resolution::Half, Resolution::Half), (64, Resolution::Half, Resolution::Half), (128, Resolution::Half, Resolution::Half)];
+    let mut settings: Vec<(u32, Resolution, Resolution)> = vec![
+        (16, Resolution::Half, Resolution::Half),
+        (64, Resolution::Half, Resolution::Half),
+        (128, Resolution::Half, Resolution::Half),
+    ];
     if !args.quick {
-        settings.extend([(64, Resolution::Full, Resolution::Full), (64, Resolution::Half, Resolution::Full), (64, Resolution::Quarter, Resolution::Full)]);
+        settings.extend([
+            (64, Resolution::Full, Resolution::Full),
+            (64, Resolution::Half, Resolution::Full),
+            (64, Resolution::Quarter, Resolution::Full),
+        ]);
     }
     for (samples, resolution, against) in settings {
         if !references.iter().any(|(r, _)| *r == against) {
@@ -284,7 +309,8 @@ pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchR
         let reference = &references.iter().find(|(r, _)| *r == against).expect("computed above").1;
         let setting = format!("{samples} samples, {resolution:?}").to_lowercase();
         step(&format!("shafts {setting}"));
-        let (median, p90, timing, frame) = time_pass(&mut r, &shaft_scene(samples, resolution), w, h, frames, "shafts")?;
+        let (median, p90, timing, frame) =
+            time_pass(&mut r, &shaft_scene(samples, resolution), w, h, frames, "shafts")?;
         let gpu = upsample(&read(&r, &frame, "shafts")?, w, h);
         let (rel_rmse, max_abs_error) = errors(&gpu, reference);
         rows.push(BenchRow {
@@ -330,7 +356,10 @@ pub fn markdown(r: &BenchReport) -> String {
         ));
     }
     let timing = r.rows.first().map(|row| row.timing.as_str()).unwrap_or("");
-    s.push_str(&format!("\nTimes are {}.\n", if timing == "gpu_timestamps" { "GPU timestamps" } else { "CPU wall time" }));
+    s.push_str(&format!(
+        "\nTimes are {}.\n",
+        if timing == "gpu_timestamps" { "GPU timestamps" } else { "CPU wall time" }
+    ));
     s
 }
 
@@ -352,7 +381,11 @@ mod tests {
 
     #[test]
     fn bright_pass_matches_its_limits() {
-        let img = ImageF32 { width: 3, height: 1, texels: vec![[0.4, 0.4, 0.4, 1.0], [3.0, 1.0, 0.0, 1.0], [f32::NAN, 1.0, 1.0, 1.0]] };
+        let img = ImageF32 {
+            width: 3,
+            height: 1,
+            texels: vec![[0.4, 0.4, 0.4, 1.0], [3.0, 1.0, 0.0, 1.0], [f32::NAN, 1.0, 1.0, 1.0]],
+        };
         let b = bright_pass(&img, 1.0, 0.5);
         assert_eq!(b[0], [0.0; 3]);
         assert!((b[1][0] - 2.0).abs() < 1e-12, "the part above the threshold: {:?}", b[1]);

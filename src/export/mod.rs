@@ -89,7 +89,11 @@ pub fn export_frame(
     write_png(&path, &ldr)?;
     files.push(path);
     let path = dir.join("final.exr");
-    let display = if frame.display_hdr == "scene_hdr" { hdr.clone() } else { renderer.read_target(display_target).map_err(RenderError::from)? };
+    let display = if frame.display_hdr == "scene_hdr" {
+        hdr.clone()
+    } else {
+        renderer.read_target(display_target).map_err(RenderError::from)?
+    };
     let mut exposed = display.clone();
     for t in &mut exposed.texels {
         t[3] = 1.0;

@@ -1,1 +1,14 @@
-//! f64 reference renderer (in progress).
+//! f64 CPU references that the GPU output is tested against.
+//!
+//! * [`brdf`]: an f64 mirror of `shaders/brdf.wgsl` (every model, guard and clamp), plus the
+//!   quadratures of accuracy.md §9 (NDF normalisation, weak white furnace, directional albedo).
+//! * [`render`]: a CPU ray tracer for analytic scenes (built-in sphere, plane and cube, and the
+//!   emitter spheres of lights) that shades exactly as the lighting pass does, with the GPU's
+//!   camera, and the comparison helpers of accuracy.md §7 (silhouette mask, relative RMSE, max
+//!   absolute error, energy ratio).
+//!
+//! Nothing here touches wgpu: both parts run on any machine, and their own unit tests are CPU
+//! only. The GPU tests that use them are `tests/brdf.rs` and `tests/reference_sphere.rs`.
+
+pub mod brdf;
+pub mod render;

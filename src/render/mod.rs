@@ -339,6 +339,8 @@ impl Renderer {
                     normal_scale: m.normal_scale,
                     emitter: o.emitter as u32 as f32,
                     uv_scale: m.uv_scale,
+                    winding: if o.world_from_local.determinant() < 0.0 { -1.0 } else { 1.0 },
+                    _pad: [0.0; 3],
                 },
                 maps: m.maps.clone(),
             });
@@ -362,6 +364,8 @@ impl Renderer {
                     normal_scale: 1.0,
                     emitter: 1.0,
                     uv_scale: [1.0; 2],
+                    winding: 1.0,
+                    _pad: [0.0; 3],
                 },
                 maps: Vec::new(),
             });
@@ -439,10 +443,12 @@ impl Renderer {
             .iter()
             .map(|n| PassReport { name: n.to_string(), enabled: false, reason: None, gpu_ms: None, cpu_ms: 0.0 })
             .collect();
-        let shaft_lights = if post.shafts.enabled { shafts::project(&shafts::emitters(scene), clip_from_world) } else { Vec::new() };
+        let shaft_lights =
+            if post.shafts.enabled { shafts::project(&shafts::emitters(scene), clip_from_world) } else { Vec::new() };
         let run_shafts = post.shafts.enabled && !shaft_lights.is_empty();
         reports[1].reason = (!run_shafts).then(|| {
-            if !post.shafts.enabled { "disabled ([post.shafts] enabled = false)" } else { "no emitter in view" }.to_string()
+            if !post.shafts.enabled { "disabled ([post.shafts] enabled = false)" } else { "no emitter in view" }
+                .to_string()
         });
         let run_bloom = post.bloom.enabled;
         reports[2].reason = (!run_bloom).then(|| "disabled ([post.bloom] enabled = false)".to_string());
@@ -455,9 +461,19 @@ impl Renderer {
         self.frame_targets.clear();
         let attach = wgpu::TextureUsages::RENDER_ATTACHMENT;
         let sampled = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC;
-        let key = |name: &str, format, (w, h): (u32, u32), samples| TargetKey { name: name.to_string(), format, width: w, height: h, samples };
-        let hdr = self.target(key("scene_hdr", pbr_forward::HDR_FORMAT, (width, height), 1), attach | sampled | wgpu::TextureUsages::COPY_DST);
-        let hdr_msaa = (msaa > 1).then(|| self.target(key("scene_hdr_msaa", pbr_forward::HDR_FORMAT, (width, height), msaa), attach));
+        let key = |name: &str, format, (w, h): (u32, u32), samples| TargetKey {
+            name: name.to_string(),
+            format,
+            width: w,
+            height: h,
+            samples,
+        };
+        let hdr = self.target(
+            key("scene_hdr", pbr_forward::HDR_FORMAT, (width, height), 1),
+            attach | sampled | wgpu::TextureUsages::COPY_DST,
+        );
+        let hdr_msaa = (msaa > 1)
+            .then(|| self.target(key("scene_hdr_msaa", pbr_forward::HDR_FORMAT, (width, height), msaa), attach));
         let depth = self.target(key("depth", pbr_forward::DEPTH_FORMAT, (width, height), msaa), attach);
 
         // Uniforms.
@@ -484,7 +500,10 @@ impl Renderer {
                 .maps
                 .iter()
                 .map(|(slot, path)| {
-                    let t = self.textures.get_or_load(&self.ctx.device, &self.ctx.queue, path, slot.is_srgb()).expect("loaded above");
+                    let t = self
+                        .textures
+                        .get_or_load(&self.ctx.device, &self.ctx.queue, path, slot.is_srgb())
+                        .expect("loaded above");
                     (*slot, t.view.clone())
                 })
                 .collect();
@@ -500,7 +519,8 @@ impl Renderer {
         let depth_view = depth.create_view(&Default::default());
         let bg = Vec3::from(scene.desc.environment.background) * exposure;
         let clear = wgpu::Color { r: bg.x as f64, g: bg.y as f64, b: bg.z as f64, a: 0.0 };
-        let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("pbr_forward") });
+        let mut encoder =
+            self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("pbr_forward") });
         {
             let (view, resolve_target) = match &msaa_view {
                 Some(m) => (m, Some(&hdr_view)),
@@ -539,7 +559,12 @@ impl Renderer {
             if p[0] < width && p[1] < height {
                 let halves = texel.map(half::f16::from_f32);
                 self.ctx.queue.write_texture(
-                    wgpu::TexelCopyTextureInfo { texture: &hdr, mip_level: 0, origin: wgpu::Origin3d { x: p[0], y: p[1], z: 0 }, aspect: wgpu::TextureAspect::All },
+                    wgpu::TexelCopyTextureInfo {
+                        texture: &hdr,
+                        mip_level: 0,
+                        origin: wgpu::Origin3d { x: p[0], y: p[1], z: 0 },
+                        aspect: wgpu::TextureAspect::All,
+                    },
                     bytemuck::cast_slice(&halves),
                     wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(8), rows_per_image: Some(1) },
                     wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
@@ -573,7 +598,11 @@ impl Renderer {
                     })
                 })
                 .collect();
-            self.ctx.queue.write_buffer(&self.shafts.uniforms, 0, bytemuck::bytes_of(&shafts::uniforms(s, &shaft_lights)));
+            self.ctx.queue.write_buffer(
+                &self.shafts.uniforms,
+                0,
+                bytemuck::bytes_of(&shafts::uniforms(s, &shaft_lights)),
+            );
             let radial_bind = self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("shafts::radial"),
                 layout: &self.shafts.radial_layout,
@@ -583,7 +612,8 @@ impl Renderer {
                     wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&self.shafts.sampler) },
                 ],
             });
-            let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("shafts") });
+            let mut encoder =
+                self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("shafts") });
             {
                 let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                     label: Some("shafts::occlusion"),
@@ -591,11 +621,17 @@ impl Renderer {
                         view: &occ_view,
                         depth_slice: None,
                         resolve_target: None,
-                        ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                            store: wgpu::StoreOp::Store,
+                        },
                     })],
                     depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                         view: &occ_depth_view,
-                        depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                        depth_ops: Some(wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(1.0),
+                            store: wgpu::StoreOp::Discard,
+                        }),
                         stencil_ops: None,
                     }),
                     timestamp_writes: timestamp_writes(&self.timestamps, 1, true, false),
@@ -612,7 +648,15 @@ impl Renderer {
                     pass.draw_indexed(0..mesh.index_count, 0, 0..1);
                 }
             }
-            fullscreen(&mut encoder, "shafts::radial", &self.shafts.radial, &radial_bind, &out_view, true, timestamp_writes(&self.timestamps, 1, false, true));
+            fullscreen(
+                &mut encoder,
+                "shafts::radial",
+                &self.shafts.radial,
+                &radial_bind,
+                &out_view,
+                true,
+                timestamp_writes(&self.timestamps, 1, false, true),
+            );
             self.ctx.queue.submit([encoder.finish()]);
             self.ctx.wait_idle();
             reports[1].cpu_ms = ms_since(start);
@@ -639,7 +683,8 @@ impl Renderer {
                     mapped_at_creation: false,
                 }));
             }
-            let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("bloom") });
+            let mut encoder =
+                self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("bloom") });
             let last = plan.steps.len() - 1;
             for (i, (step, buf)) in plan.steps.iter().zip(&self.bloom_uniforms).enumerate() {
                 self.ctx.queue.write_buffer(buf, 0, bytemuck::bytes_of(&step.uniforms));
@@ -648,8 +693,14 @@ impl Renderer {
                     layout: &self.bloom.layout,
                     entries: &[
                         wgpu::BindGroupEntry { binding: 0, resource: buf.as_entire_binding() },
-                        wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&views[&step.source]) },
-                        wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&self.bloom.sampler) },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: wgpu::BindingResource::TextureView(&views[&step.source]),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 2,
+                            resource: wgpu::BindingResource::Sampler(&self.bloom.sampler),
+                        },
                     ],
                 });
                 let clear = step.kind != StepKind::Upsample;
@@ -690,9 +741,22 @@ impl Renderer {
                 entries.push(wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(v) });
             }
             let variant = self.composite.variant(&self.ctx.device, &self.shaders, variant_key)?;
-            let bind = self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("composite"), layout: &variant.layout, entries: &entries });
-            let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("composite") });
-            fullscreen(&mut encoder, "composite", &variant.pipeline, &bind, &out_view, true, timestamp_writes(&self.timestamps, 3, true, true));
+            let bind = self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("composite"),
+                layout: &variant.layout,
+                entries: &entries,
+            });
+            let mut encoder =
+                self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("composite") });
+            fullscreen(
+                &mut encoder,
+                "composite",
+                &variant.pipeline,
+                &bind,
+                &out_view,
+                true,
+                timestamp_writes(&self.timestamps, 3, true, true),
+            );
             self.ctx.queue.submit([encoder.finish()]);
             self.ctx.wait_idle();
             reports[3].cpu_ms = ms_since(start);
@@ -703,7 +767,11 @@ impl Renderer {
         // tonemap
         let start = Instant::now();
         let final_tex = self.target(key("final", tonemap::OUTPUT_FORMAT, (width, height), 1), attach | sampled);
-        self.ctx.queue.write_buffer(&self.tonemap.uniforms, 0, bytemuck::bytes_of(&tonemap::uniforms(&post.tonemap_settings())));
+        self.ctx.queue.write_buffer(
+            &self.tonemap.uniforms,
+            0,
+            bytemuck::bytes_of(&tonemap::uniforms(&post.tonemap_settings())),
+        );
         let tm_bind = self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("tonemap"),
             layout: &self.tonemap.layout,
@@ -713,8 +781,17 @@ impl Renderer {
             ],
         });
         let final_view = final_tex.create_view(&Default::default());
-        let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("tonemap") });
-        fullscreen(&mut encoder, "tonemap", &self.tonemap.pipeline, &tm_bind, &final_view, true, timestamp_writes(&self.timestamps, 4, true, true));
+        let mut encoder =
+            self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("tonemap") });
+        fullscreen(
+            &mut encoder,
+            "tonemap",
+            &self.tonemap.pipeline,
+            &tm_bind,
+            &final_view,
+            true,
+            timestamp_writes(&self.timestamps, 4, true, true),
+        );
         self.ctx.queue.submit([encoder.finish()]);
         self.ctx.wait_idle();
         reports[4].cpu_ms = ms_since(start);
@@ -748,7 +825,10 @@ impl Renderer {
                     width: tex.width(),
                     height: tex.height(),
                     samples: tex.sample_count(),
-                    bytes: tex.width() as u64 * tex.height() as u64 * tex.sample_count() as u64 * bytes_per_texel(tex.format()),
+                    bytes: tex.width() as u64
+                        * tex.height() as u64
+                        * tex.sample_count() as u64
+                        * bytes_per_texel(tex.format()),
                     nonfinite_texels: None,
                 }
             })
@@ -793,7 +873,12 @@ impl Renderer {
 }
 
 /// Timestamp writes for logical pass `pass`: the first sub-pass writes the beginning, the last the end.
-fn timestamp_writes(t: &Option<Timestamps>, pass: u32, first: bool, last: bool) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
+fn timestamp_writes(
+    t: &Option<Timestamps>,
+    pass: u32,
+    first: bool,
+    last: bool,
+) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
     let t = t.as_ref()?;
     (first || last).then(|| wgpu::RenderPassTimestampWrites {
         query_set: &t.set,

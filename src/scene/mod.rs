@@ -12,8 +12,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::assets::{AssetError, AssetPath, DEFAULT_SCENE};
 use crate::material::{Material, MaterialDesc, MaterialError, load_material};
-use crate::render::passes::pbr_forward::{BrdfModel, PbrForwardSettings};
 use crate::render::passes::bloom::BloomSettings;
+use crate::render::passes::pbr_forward::{BrdfModel, PbrForwardSettings};
 use crate::render::passes::shafts::ShaftsSettings;
 use crate::render::passes::tonemap::{TonemapSettings, Tonemapper};
 use crate::toml_doc::{DocError, Override, TomlDoc};
@@ -474,8 +474,12 @@ impl Scene {
         for ov in overrides {
             doc.apply_override(ov)?;
         }
-        doc.expand_preset(&["post", "bloom"], |name| BloomSettings::preset(name).map(|p| toml::Table::try_from(p).expect("settings serialise")))?;
-        doc.expand_preset(&["post", "shafts"], |name| ShaftsSettings::preset(name).map(|p| toml::Table::try_from(p).expect("settings serialise")))?;
+        doc.expand_preset(&["post", "bloom"], |name| {
+            BloomSettings::preset(name).map(|p| toml::Table::try_from(p).expect("settings serialise"))
+        })?;
+        doc.expand_preset(&["post", "shafts"], |name| {
+            ShaftsSettings::preset(name).map(|p| toml::Table::try_from(p).expect("settings serialise"))
+        })?;
         let desc: SceneDesc = doc.deserialize()?;
         if let Some((key, msg)) = desc.problems().into_iter().next() {
             return Err(doc.error(Some(&key), msg).into());
@@ -494,8 +498,12 @@ impl Scene {
         let mut objects = Vec::with_capacity(desc.objects.len());
         for (i, o) in desc.objects.iter().enumerate() {
             let key = format!("objects[{i}].material");
-            let wrap =
-                |e: MaterialError| SceneError::Material { at: source.display_path(), line: None, key: key.clone(), inner: e };
+            let wrap = |e: MaterialError| SceneError::Material {
+                at: source.display_path(),
+                line: None,
+                key: key.clone(),
+                inner: e,
+            };
             let material = match &o.material {
                 MaterialRef::Path(p) => load_material(&base.join(p)?).map_err(wrap)?,
                 MaterialRef::Inline(m) => m.resolve(&format!("objects[{i}]"), &base).map_err(|e| wrap(e.into()))?,

@@ -193,8 +193,16 @@ mod tests {
             if !text.contains("@vertex") && !text.contains("@fragment") && !text.contains("@compute") {
                 continue;
             }
-            let all: Vec<&str> =
-                vec!["ANY_MAP", "ALBEDO_MAP", "ROUGHNESS_MAP", "METALLIC_MAP", "NORMAL_MAP", "EMISSIVE_MAP", "BLOOM", "SHAFTS"];
+            let all: Vec<&str> = vec![
+                "ANY_MAP",
+                "ALBEDO_MAP",
+                "ROUGHNESS_MAP",
+                "METALLIC_MAP",
+                "NORMAL_MAP",
+                "EMISSIVE_MAP",
+                "BLOOM",
+                "SHAFTS",
+            ];
             for defines in [vec![], all, vec!["OCCLUSION"]] {
                 if let Err(e) = lib.load(name, &defines) {
                     panic!("{name} with {defines:?} fails:\n{e}");

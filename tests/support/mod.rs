@@ -38,11 +38,17 @@ pub fn scene(text: &str) -> Scene {
 
 pub fn scene_with(text: &str, overrides: &[&str]) -> Scene {
     let ov: Vec<Override> = overrides.iter().map(|s| s.parse().expect("override")).collect();
-    Scene::from_text(kiln::assets::AssetPath::File(repo().join("test_scene.toml")), text, &ov).unwrap_or_else(|e| panic!("{e}"))
+    Scene::from_text(kiln::assets::AssetPath::File(repo().join("test_scene.toml")), text, &ov)
+        .unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Renders and reads back `scene_hdr` (pre-exposed linear) and `final` (sRGB-encoded).
-pub fn render(renderer: &mut Renderer, scene: &Scene, w: u32, h: u32) -> (ImageF32, ImageF32, kiln::render::FrameReport) {
+pub fn render(
+    renderer: &mut Renderer,
+    scene: &Scene,
+    w: u32,
+    h: u32,
+) -> (ImageF32, ImageF32, kiln::render::FrameReport) {
     let frame = renderer.render(scene, w, h).unwrap_or_else(|e| panic!("render failed: {e}"));
     let hdr = renderer.read_target(frame.target("scene_hdr").unwrap()).unwrap();
     let ldr = renderer.read_target(frame.target("final").unwrap()).unwrap();

@@ -122,7 +122,9 @@ impl BloomSettings {
 
     pub fn problems(&self) -> Vec<(String, String)> {
         let mut out = Vec::new();
-        for (key, v, max) in [("threshold", self.threshold, 65504.0), ("knee", self.knee, 65504.0), ("intensity", self.intensity, 100.0)] {
+        for (key, v, max) in
+            [("threshold", self.threshold, 65504.0), ("knee", self.knee, 65504.0), ("intensity", self.intensity, 100.0)]
+        {
             if !v.is_finite() || !(0.0..=max).contains(&v) {
                 out.push((key.to_string(), format!("must be in [0, {max}], got {v}")));
             }
@@ -201,8 +203,17 @@ pub struct BloomPlan {
 
 /// The plan for a frame of `w`×`h` whose HDR input is named `source`.
 pub fn plan(settings: &BloomSettings, source: &str, w: u32, h: u32) -> BloomPlan {
-    let BloomSettings { enabled: _, method, threshold, knee, blur_passes, levels, resolution, intensity: _, keep_iterations } =
-        settings.clone();
+    let BloomSettings {
+        enabled: _,
+        method,
+        threshold,
+        knee,
+        blur_passes,
+        levels,
+        resolution,
+        intensity: _,
+        keep_iterations,
+    } = settings.clone();
     let (bw, bh) = resolution.size(w, h);
     let texel = |w: u32, h: u32| [1.0 / w as f32, 1.0 / h as f32];
     let mut targets = vec![BloomTarget { name: "bloom_bright".into(), width: bw, height: bh }];
@@ -237,7 +248,11 @@ pub fn plan(settings: &BloomSettings, source: &str, w: u32, h: u32) -> BloomPlan
                         kind: StepKind::Blur,
                         source: current.clone(),
                         dest: dest.clone(),
-                        uniforms: gpu_data::BloomStepUniforms { source_texel: texel(bw, bh), direction, ..Default::default() },
+                        uniforms: gpu_data::BloomStepUniforms {
+                            source_texel: texel(bw, bh),
+                            direction,
+                            ..Default::default()
+                        },
                     });
                     current = dest;
                 }
@@ -262,7 +277,11 @@ pub fn plan(settings: &BloomSettings, source: &str, w: u32, h: u32) -> BloomPlan
                     kind: StepKind::Downsample,
                     source: name(i - 1),
                     dest: name(i),
-                    uniforms: gpu_data::BloomStepUniforms { source_texel: texel(sw, sh), karis: (i == 1) as u32, ..Default::default() },
+                    uniforms: gpu_data::BloomStepUniforms {
+                        source_texel: texel(sw, sh),
+                        karis: (i == 1) as u32,
+                        ..Default::default()
+                    },
                 });
             }
             for i in (1..sizes.len()).rev() {
@@ -271,7 +290,11 @@ pub fn plan(settings: &BloomSettings, source: &str, w: u32, h: u32) -> BloomPlan
                     kind: StepKind::Upsample,
                     source: name(i),
                     dest: name(i - 1),
-                    uniforms: gpu_data::BloomStepUniforms { source_texel: texel(sw, sh), radius: 1.0, ..Default::default() },
+                    uniforms: gpu_data::BloomStepUniforms {
+                        source_texel: texel(sw, sh),
+                        radius: 1.0,
+                        ..Default::default()
+                    },
                 });
             }
             BloomPlan { targets, steps, output: name(0), output_scale: 1.0 / sizes.len() as f32 }
@@ -304,7 +327,11 @@ impl BloomPass {
                 wgpu::BindGroupLayoutEntry {
                     binding: 0,
                     visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
                     count: None,
                 },
                 wgpu::BindGroupLayoutEntry {
@@ -334,12 +361,21 @@ impl BloomPass {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(&format!("bloom::{entry}")),
                 layout: Some(&pipeline_layout),
-                vertex: wgpu::VertexState { module: &module, entry_point: Some("vs_fullscreen"), compilation_options: Default::default(), buffers: &[] },
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_fullscreen"),
+                    compilation_options: Default::default(),
+                    buffers: &[],
+                },
                 fragment: Some(wgpu::FragmentState {
                     module: &module,
                     entry_point: Some(entry),
                     compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState { format: FORMAT, blend, write_mask: wgpu::ColorWrites::ALL })],
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: FORMAT,
+                        blend,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
                 }),
                 primitive: Default::default(),
                 depth_stencil: None,
@@ -349,7 +385,11 @@ impl BloomPass {
             })
         };
         let additive = wgpu::BlendState {
-            color: wgpu::BlendComponent { src_factor: wgpu::BlendFactor::One, dst_factor: wgpu::BlendFactor::One, operation: wgpu::BlendOperation::Add },
+            color: wgpu::BlendComponent {
+                src_factor: wgpu::BlendFactor::One,
+                dst_factor: wgpu::BlendFactor::One,
+                operation: wgpu::BlendOperation::Add,
+            },
             alpha: wgpu::BlendComponent::REPLACE,
         };
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
@@ -409,10 +449,16 @@ mod tests {
 
     #[test]
     fn pyramid_plan_halves_and_only_the_first_downsample_is_karis() {
-        let p = plan(&BloomSettings { method: BloomMethod::Pyramid, levels: 3, ..BloomSettings::DEFAULT }, "scene_hdr", 256, 128);
+        let p = plan(
+            &BloomSettings { method: BloomMethod::Pyramid, levels: 3, ..BloomSettings::DEFAULT },
+            "scene_hdr",
+            256,
+            128,
+        );
         let sizes: Vec<(u32, u32)> = p.targets.iter().map(|t| (t.width, t.height)).collect();
         assert_eq!(sizes, [(128, 64), (64, 32), (32, 16), (16, 8)]);
-        let karis: Vec<u32> = p.steps.iter().filter(|s| s.kind == StepKind::Downsample).map(|s| s.uniforms.karis).collect();
+        let karis: Vec<u32> =
+            p.steps.iter().filter(|s| s.kind == StepKind::Downsample).map(|s| s.uniforms.karis).collect();
         assert_eq!(karis, [1, 0, 0]);
         assert_eq!(p.steps.iter().filter(|s| s.kind == StepKind::Upsample).count(), 3);
         assert_eq!(p.output, "bloom_bright");

@@ -61,7 +61,12 @@ impl CompositePass {
         }
     }
 
-    pub fn variant(&mut self, device: &wgpu::Device, shaders: &ShaderLibrary, key: CompositeKey) -> Result<&CompositeVariant, ShaderError> {
+    pub fn variant(
+        &mut self,
+        device: &wgpu::Device,
+        shaders: &ShaderLibrary,
+        key: CompositeKey,
+    ) -> Result<&CompositeVariant, ShaderError> {
         if !self.variants.contains_key(&key) {
             let mut defines = Vec::new();
             if key.bloom {
@@ -89,7 +94,11 @@ impl CompositePass {
                 wgpu::BindGroupLayoutEntry {
                     binding: 0,
                     visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
                     count: None,
                 },
                 texture(1, false),
@@ -106,7 +115,10 @@ impl CompositePass {
             if key.shafts {
                 entries.push(texture(4, true));
             }
-            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("composite"), entries: &entries });
+            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("composite"),
+                entries: &entries,
+            });
             let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some("composite"),
                 bind_group_layouts: &[Some(&layout)],
@@ -115,12 +127,21 @@ impl CompositePass {
             let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("composite"),
                 layout: Some(&pipeline_layout),
-                vertex: wgpu::VertexState { module: &module, entry_point: Some("vs_fullscreen"), compilation_options: Default::default(), buffers: &[] },
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_fullscreen"),
+                    compilation_options: Default::default(),
+                    buffers: &[],
+                },
                 fragment: Some(wgpu::FragmentState {
                     module: &module,
                     entry_point: Some("fs_main"),
                     compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState { format: FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL })],
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: FORMAT,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
                 }),
                 primitive: Default::default(),
                 depth_stencil: None,

@@ -116,6 +116,9 @@ pub mod gpu_data {
         pub normal_scale: f32,
         pub emitter: f32,
         pub uv_scale: [f32; 2],
+        /// −1 when the transform mirrors (the on-screen winding is reversed), else 1.
+        pub winding: f32,
+        pub _pad: [f32; 3],
     }
 }
 

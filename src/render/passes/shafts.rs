@@ -56,8 +56,7 @@ impl ShaftsSettings {
 
     /// The values of Sanglard's widely reused port (exposure 0.0034, decay 1, density 0.84,
     /// weight 5.65, 100 samples).
-    pub const SANGLARD: ShaftsSettings =
-        ShaftsSettings {
+    pub const SANGLARD: ShaftsSettings = ShaftsSettings {
         enabled: true,
         samples: 100,
         density: 0.84,
@@ -80,8 +79,12 @@ impl ShaftsSettings {
         if !(1..=4096).contains(&self.samples) {
             out.push(("samples".into(), format!("must be in [1, 4096], got {}", self.samples)));
         }
-        for (key, v, max) in [("density", self.density, 2.0), ("weight", self.weight, 100.0), ("decay", self.decay, 1.0), ("exposure", self.exposure, 100.0)]
-        {
+        for (key, v, max) in [
+            ("density", self.density, 2.0),
+            ("weight", self.weight, 100.0),
+            ("decay", self.decay, 1.0),
+            ("exposure", self.exposure, 100.0),
+        ] {
             if !v.is_finite() || !(0.0..=max).contains(&v) {
                 out.push((key.to_string(), format!("must be in [0, {max}], got {v}")));
             }
@@ -134,7 +137,8 @@ fn fade(outside: f32) -> f32 {
 /// One emitter as the shafts pass sees it: world position and linear colour (max channel 1).
 pub fn emitters(scene: &Scene) -> Vec<(Vec3, Vec3)> {
     let norm = |c: Vec3| if c.max_element() > 0.0 { c / c.max_element() } else { Vec3::ONE };
-    let lights = scene.desc.lights.iter().filter(|l| l.emitter).map(|l| (Vec3::from(l.position), norm(Vec3::from(l.color))));
+    let lights =
+        scene.desc.lights.iter().filter(|l| l.emitter).map(|l| (Vec3::from(l.position), norm(Vec3::from(l.color))));
     let objects = scene.objects.iter().filter(|o| o.emitter).map(|o| {
         let e = Vec3::from(o.material.emissive);
         (o.world_from_local.w_axis.truncate(), if e.max_element() > 0.0 { norm(e) } else { Vec3::ONE })
@@ -171,7 +175,8 @@ pub fn project(emitters: &[(Vec3, Vec3)], clip_from_world: Mat4) -> Vec<gpu_data
 }
 
 pub fn uniforms(settings: &ShaftsSettings, lights: &[gpu_data::ShaftLight]) -> gpu_data::ShaftsUniforms {
-    let ShaftsSettings { enabled: _, samples, density, weight, decay, exposure, jitter, resolution: _ } = settings.clone();
+    let ShaftsSettings { enabled: _, samples, density, weight, decay, exposure, jitter, resolution: _ } =
+        settings.clone();
     let mut u = gpu_data::ShaftsUniforms {
         samples,
         light_count: lights.len().min(MAX_SHAFT_LIGHTS) as u32,
@@ -200,7 +205,11 @@ pub struct ShaftsPass {
 }
 
 impl ShaftsPass {
-    pub fn new(device: &wgpu::Device, shaders: &ShaderLibrary, frame_layout: &wgpu::BindGroupLayout) -> Result<Self, ShaderError> {
+    pub fn new(
+        device: &wgpu::Device,
+        shaders: &ShaderLibrary,
+        frame_layout: &wgpu::BindGroupLayout,
+    ) -> Result<Self, ShaderError> {
         let occ_shader = shaders.load("shafts.wgsl", &["OCCLUSION"])?;
         let radial_shader = shaders.load("shafts.wgsl", &[])?;
         let occ_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -214,7 +223,11 @@ impl ShaftsPass {
         let uniform_entry = |binding, visibility| wgpu::BindGroupLayoutEntry {
             binding,
             visibility,
-            ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
             count: None,
         };
         let object_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -226,7 +239,8 @@ impl ShaftsPass {
             bind_group_layouts: &[Some(frame_layout), Some(&object_layout)],
             immediate_size: 0,
         });
-        let position_only = [wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x3, offset: 0, shader_location: 0 }];
+        let position_only =
+            [wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x3, offset: 0, shader_location: 0 }];
         let occlusion = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("shafts::occlusion"),
             layout: Some(&occ_layout),
@@ -244,7 +258,11 @@ impl ShaftsPass {
                 module: &occ_module,
                 entry_point: Some("fs_occlusion"),
                 compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState { format: OCCLUSION_FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL })],
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: OCCLUSION_FORMAT,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
             }),
             primitive: Default::default(),
             depth_stencil: Some(wgpu::DepthStencilState {
@@ -288,12 +306,21 @@ impl ShaftsPass {
         let radial = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("shafts::radial"),
             layout: Some(&radial_pipeline_layout),
-            vertex: wgpu::VertexState { module: &radial_module, entry_point: Some("vs_fullscreen"), compilation_options: Default::default(), buffers: &[] },
+            vertex: wgpu::VertexState {
+                module: &radial_module,
+                entry_point: Some("vs_fullscreen"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
             fragment: Some(wgpu::FragmentState {
                 module: &radial_module,
                 entry_point: Some("fs_shafts"),
                 compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState { format: FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL })],
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: FORMAT,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
             }),
             primitive: Default::default(),
             depth_stencil: None,
