@@ -140,33 +140,31 @@ fn settings_toml_renders_the_same_image_again() {
 
 #[test]
 fn hard_case_scene_has_no_nonfinite_texels() {
-    let out = tempfile::tempdir().unwrap();
-    let o = kiln(
-        &[
-            "render",
-            "assets/scenes/hard_cases.toml",
-            "--out",
-            out.path().to_str().unwrap(),
-            "--size",
-            "128x96",
-            "--buffers",
-        ],
-        &support::repo(),
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
-    let r = report(out.path());
-    let mut checked = 0;
-    for t in r["targets"].as_array().unwrap() {
-        if let Some(n) = t["nonfinite_texels"].as_u64() {
-            assert_eq!(n, 0, "{t}");
-            checked += 1;
+    for method in ["pyramid", "gaussian"] {
+        let out = tempfile::tempdir().unwrap();
+        let set = format!("post.bloom.method={method}");
+        let o = kiln(
+            &["render", "assets/scenes/hard_cases.toml", "--out", out.path().to_str().unwrap(), "--size", "128x96", "--buffers", "--set", &set],
+            &support::repo(),
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        let r = report(out.path());
+        let ran: Vec<&str> =
+            r["passes"].as_array().unwrap().iter().filter(|p| p["enabled"] == true).map(|p| p["name"].as_str().unwrap()).collect();
+        assert_eq!(ran, kiln::render::PASSES, "{method}: every pass runs on the hard cases");
+        let mut checked = 0;
+        for t in r["targets"].as_array().unwrap() {
+            if let Some(n) = t["nonfinite_texels"].as_u64() {
+                assert_eq!(n, 0, "{method}: {t}");
+                checked += 1;
+            }
         }
+        assert!(checked >= 7, "{method}: only {checked} targets were read back");
+        // The 1e7 W/sr light saturates the lighting pass: the clamp is reached, never Inf.
+        let hdr = read_exr(&out.path().join("buffers/scene_hdr.exr")).unwrap();
+        let max = hdr.texels.iter().flat_map(|t| t[..3].to_vec()).fold(0.0f32, f32::max);
+        assert_eq!(max, 65504.0, "the brightest texel is the f16 clamp");
     }
-    assert!(checked >= 2, "scene_hdr and final are both read back and counted");
-    // The 1e7 W/sr light saturates the lighting pass: the clamp is reached, never Inf.
-    let hdr = read_exr(&out.path().join("buffers/scene_hdr.exr")).unwrap();
-    let max = hdr.texels.iter().flat_map(|t| t[..3].to_vec()).fold(0.0f32, f32::max);
-    assert_eq!(max, 65504.0, "the brightest texel is the f16 clamp");
 }
 
 #[test]
