@@ -33,6 +33,56 @@ pub enum Command {
     Render(RenderArgs),
     /// Measure the cost of each post-effect setting next to its error against a reference.
     Bench(crate::bench::BenchArgs),
+    /// Validate shaders and print diagnostics as file:line:col: error: message (exit 1 on error).
+    Check(CheckArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct CheckArgs {
+    /// Shader files to check (default: every .wgsl file of the shader folder).
+    pub paths: Vec<PathBuf>,
+}
+
+/// `kiln check`: every problem once, in the form editors and pre-commit hooks parse.
+pub fn check(args: &CheckArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> {
+    let mut groups: Vec<(ShaderLibrary, Vec<String>)> = Vec::new();
+    if args.paths.is_empty() {
+        let lib = shader_library(shaders);
+        let names = lib.file_names();
+        groups.push((lib, names));
+    } else {
+        for p in &args.paths {
+            let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).map(PathBuf::from).unwrap_or_else(|| PathBuf::from("."));
+            let lib = match shaders {
+                Some(d) if p.parent().is_none_or(|x| x.as_os_str().is_empty()) => ShaderLibrary::with_root(d),
+                _ => ShaderLibrary::with_root(dir),
+            };
+            groups.push((lib, vec![name]));
+        }
+    }
+    let mut failures = 0;
+    let mut checked = 0;
+    for (lib, names) in &groups {
+        for name in names {
+            checked += 1;
+            for e in lib.check(name) {
+                failures += 1;
+                match (e.diagnostic(), lib.root()) {
+                    (Some(d), Some(root)) => {
+                        let located = crate::shaders::ShaderDiagnostic { file: root.join(&d.file).display().to_string(), ..d.clone() };
+                        println!("{located}");
+                    }
+                    _ => println!("{e}"),
+                }
+            }
+        }
+    }
+    if failures > 0 {
+        anyhow::bail!("{failures} problem(s) in {checked} shader file(s)");
+    }
+    eprintln!("{checked} shader file(s) ok");
+    Ok(())
 }
 
 #[derive(Debug, clap::Args)]

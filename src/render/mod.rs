@@ -96,6 +96,25 @@ pub struct FrameReport {
     pub total_target_bytes: u64,
 }
 
+/// A pass whose shader failed to rebuild: it keeps rendering with its last good pipelines.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct StaleShader {
+    pub pass: String,
+    /// The diagnostic, `file:line:col: error: message` where the shader library located it.
+    pub message: String,
+}
+
+/// What a shader reload did, pass by pass.
+#[derive(Debug, Clone, Default, Serialize, PartialEq)]
+pub struct ReloadReport {
+    /// Passes whose pipelines were rebuilt and swapped in.
+    pub rebuilt: Vec<String>,
+    /// Passes that kept their last good pipelines, with why.
+    pub failed: Vec<StaleShader>,
+    /// Wall time of the whole reload: read, compose, validate, create pipelines.
+    pub ms: f64,
+}
+
 /// A named target of the last frame.
 #[derive(Clone)]
 pub struct FrameTarget {
@@ -176,6 +195,8 @@ pub struct Renderer {
     composite: CompositePass,
     /// Texels written into `scene_hdr` after the lighting pass of the next frame (tests, hard cases).
     injection: Vec<([u32; 2], [f32; 4])>,
+    /// Passes running on their last good pipelines since a failed reload.
+    stale: Vec<StaleShader>,
 }
 
 /// One thing to draw this frame.
@@ -242,6 +263,7 @@ impl Renderer {
             shafts,
             composite,
             injection: Vec::new(),
+            stale: Vec::new(),
         })
     }
 
@@ -261,6 +283,61 @@ impl Renderer {
     /// Reads back a target of the last frame as f32 RGBA.
     pub fn read_target(&self, target: &FrameTarget) -> Result<ImageF32, ReadbackError> {
         readback::read_texture(&self.ctx, &target.texture)
+    }
+
+    /// Passes running on their last good pipelines because their shader failed to rebuild.
+    pub fn stale_shaders(&self) -> &[StaleShader] {
+        &self.stale
+    }
+
+    /// Re-reads every shader and rebuilds every pipeline, pass by pass, each inside a wgpu error
+    /// scope. A pass is swapped only when its shader validates and its pipelines are created
+    /// cleanly; otherwise it keeps rendering with its last good pipelines and is marked stale
+    /// until a later reload succeeds.
+    pub fn reload_shaders(&mut self) -> ReloadReport {
+        let start = Instant::now();
+        let mut report = ReloadReport::default();
+        let device = self.ctx.device.clone();
+        let shaders = self.shaders.clone();
+        fn attempt<T>(device: &wgpu::Device, build: impl FnOnce() -> Result<T, ShaderError>) -> Result<T, String> {
+            let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+            let built = build();
+            let gpu = pollster::block_on(scope.pop());
+            match (built, gpu) {
+                (Ok(v), None) => Ok(v),
+                (Err(e), _) => Err(e.to_string()),
+                (Ok(_), Some(e)) => Err(e.to_string()),
+            }
+        }
+        let mut settle = |pass: &str, outcome: Result<(), String>, report: &mut ReloadReport| {
+            self.stale.retain(|s| s.pass != pass);
+            match outcome {
+                Ok(()) => report.rebuilt.push(pass.to_string()),
+                Err(message) => {
+                    let s = StaleShader { pass: pass.to_string(), message };
+                    self.stale.push(s.clone());
+                    report.failed.push(s);
+                }
+            }
+        };
+        let forward = attempt(&device, || self.forward.rebuilt(&device, &shaders));
+        let outcome = forward.map(|p| self.forward = p);
+        settle("pbr_forward", outcome, &mut report);
+        let frame_layout = self.forward.frame_layout.clone();
+        let shafts = attempt(&device, || ShaftsPass::new(&device, &shaders, &frame_layout));
+        let outcome = shafts.map(|p| self.shafts = p);
+        settle("shafts", outcome, &mut report);
+        let bloom = attempt(&device, || BloomPass::new(&device, &shaders));
+        let outcome = bloom.map(|p| self.bloom = p);
+        settle("bloom", outcome, &mut report);
+        let composite = attempt(&device, || self.composite.rebuilt(&device, &shaders));
+        let outcome = composite.map(|p| self.composite = p);
+        settle("composite", outcome, &mut report);
+        let tonemap = attempt(&device, || TonemapPass::new(&device, &shaders));
+        let outcome = tonemap.map(|p| self.tonemap = p);
+        settle("tonemap", outcome, &mut report);
+        report.ms = ms_since(start);
+        report
     }
 
     /// Writes `texels` into `scene_hdr` right after the next frame's lighting pass, as if the

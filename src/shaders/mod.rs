@@ -172,6 +172,59 @@ impl ShaderLibrary {
         Ok(ValidatedShader { name: name.into(), composed, module, info })
     }
 
+    /// Every shader file name: the `.wgsl` files of the root folder, or the embedded ones.
+    pub fn file_names(&self) -> Vec<String> {
+        let mut names: Vec<String> = match &self.root {
+            Some(root) => std::fs::read_dir(root)
+                .map(|d| {
+                    d.filter_map(|e| e.ok())
+                        .filter_map(|e| e.file_name().into_string().ok())
+                        .filter(|n| n.ends_with(".wgsl"))
+                        .collect()
+                })
+                .unwrap_or_default(),
+            None => EMBEDDED.iter().map(|(n, _)| n.to_string()).collect(),
+        };
+        names.sort();
+        names
+    }
+
+    /// Validates `name` with none and with all of the shader defines it (and its imports) test,
+    /// which covers both sides of every `#ifdef`. Returns every problem found.
+    pub fn check(&self, name: &str) -> Vec<ShaderError> {
+        let mut defines: Vec<String> = Vec::new();
+        let mut seen = Vec::new();
+        let mut pending = vec![name.to_string()];
+        while let Some(file) = pending.pop() {
+            if seen.contains(&file) {
+                continue;
+            }
+            let Ok(text) = self.read(&file) else { continue };
+            for line in text.lines() {
+                let mut words = line.trim().split_whitespace();
+                match (words.next(), words.next()) {
+                    (Some("#ifdef" | "#ifndef"), Some(d)) if !defines.iter().any(|x| x == d) => defines.push(d.to_string()),
+                    (Some("#import"), Some(f)) => pending.push(f.trim_matches('"').to_string()),
+                    _ => {}
+                }
+            }
+            seen.push(file);
+        }
+        let all: Vec<&str> = defines.iter().map(String::as_str).collect();
+        let mut errors: Vec<ShaderError> = Vec::new();
+        for set in [&[][..], &all[..]] {
+            if let Err(e) = self.load(name, set) {
+                if !errors.iter().any(|x| x.to_string() == e.to_string()) {
+                    errors.push(e);
+                }
+            }
+            if all.is_empty() {
+                break;
+            }
+        }
+        errors
+    }
+
     /// Content hashes of every shader file, for settings.toml provenance.
     pub fn hashes(&self) -> Vec<(String, u64)> {
         EMBEDDED

@@ -113,6 +113,16 @@ fn include(
             });
         }
     };
+    if text.trim().is_empty() {
+        // An editor that truncates before writing shows an empty file mid-save: never compile it.
+        return Err(ShaderError::Diagnostic(ShaderDiagnostic {
+            file: name.to_string(),
+            line: None,
+            column: None,
+            message: "the file is empty (it may be in the middle of a save)".into(),
+            source_line: None,
+        }));
+    }
     let file_index = out.files.len();
     out.files.push(name.to_string());
     out.sources.push(text.clone());
@@ -212,6 +222,13 @@ mod tests {
         let m = files(&[("a", "#ifdef X\nx\n#else\nnot_x\n#endif\n#ifndef Y\nno_y\n#endif")]);
         assert_eq!(run(&m, "a", &["X"]).unwrap().text, "x\nno_y\n");
         assert_eq!(run(&m, "a", &["Y"]).unwrap().text, "not_x\n");
+    }
+
+    #[test]
+    fn empty_file_is_an_error_not_an_empty_shader() {
+        let m = files(&[("a", "#import \"b\"\nA"), ("b", "  \n")]);
+        let e = run(&m, "a", &[]).unwrap_err().to_string();
+        assert!(e.starts_with("b: error: the file is empty"), "{e}");
     }
 
     #[test]

@@ -187,6 +187,17 @@ impl PbrForwardPass {
         PbrForwardPass { frame_layout, sampler, variants: HashMap::new() }
     }
 
+    /// A copy with every variant built so far rebuilt from the current shader files; the layouts
+    /// and sampler are shared, so bind groups made for either stay valid.
+    pub fn rebuilt(&self, device: &wgpu::Device, shaders: &ShaderLibrary) -> Result<Self, ShaderError> {
+        let mut new = PbrForwardPass { frame_layout: self.frame_layout.clone(), sampler: self.sampler.clone(), variants: HashMap::new() };
+        for key in self.variants.keys() {
+            let v = new.build_variant(device, shaders, *key)?;
+            new.variants.insert(*key, v);
+        }
+        Ok(new)
+    }
+
     /// Number of pipeline variants built so far.
     pub fn variant_count(&self) -> usize {
         self.variants.len()

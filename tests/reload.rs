@@ -1,0 +1,141 @@
+//! Rebuilding shaders never breaks the picture: a failed rebuild keeps the last good pipelines
+//! and says where the problem is; the next good version takes over.
+
+mod support;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use kiln::render::Renderer;
+use kiln::shaders::ShaderLibrary;
+
+/// A private copy of `shaders/` to edit.
+fn shader_copy() -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    for entry in std::fs::read_dir(support::repo().join("shaders")).unwrap() {
+        let p = entry.unwrap().path();
+        std::fs::copy(&p, dir.path().join(p.file_name().unwrap())).unwrap();
+    }
+    let root = dir.path().to_path_buf();
+    (dir, root)
+}
+
+fn edit(path: &Path, from: &str, to: &str) {
+    let text = std::fs::read_to_string(path).unwrap();
+    assert!(text.contains(from), "{} has no `{from}`", path.display());
+    std::fs::write(path, text.replacen(from, to, 1)).unwrap();
+}
+
+fn line_of(path: &Path, needle: &str) -> usize {
+    std::fs::read_to_string(path).unwrap().lines().position(|l| l.contains(needle)).unwrap() + 1
+}
+
+const SCENE: &str = "[[lights]]\nposition = [2.0, 2.0, 3.0]\nintensity = 20.0\n[[objects]]\nmaterial = \"materials/rough_plastic.toml\"\n\
+                     [post.bloom]\nenabled = true\n[post.shafts]\nenabled = false\n";
+
+fn frame(r: &mut Renderer) -> Vec<[f32; 4]> {
+    let (_, ldr, _) = support::render(r, &support::scene(SCENE), 48, 32);
+    ldr.texels
+}
+
+fn renderer_on(root: &Path) -> Renderer {
+    Renderer::new(support::gpu(), ShaderLibrary::with_root(root)).unwrap()
+}
+
+#[test]
+fn an_edit_that_compiles_changes_the_output_as_it_says() {
+    let (_dir, root) = shader_copy();
+    let mut r = renderer_on(&root);
+    let before = frame(&mut r);
+    // Halve the lit radiance: every lit pixel gets darker.
+    edit(&root.join("pbr_forward.wgsl"), "let exposed = finite_or3(radiance * frame.exposure, 0.0);", "let exposed = finite_or3(0.5 * radiance * frame.exposure, 0.0);");
+    let report = r.reload_shaders();
+    assert!(report.failed.is_empty(), "{report:?}");
+    assert!(report.rebuilt.contains(&"pbr_forward".to_string()));
+    let after = frame(&mut r);
+    let darker = before.iter().zip(&after).filter(|(a, b)| b[0] < a[0]).count();
+    let brighter = before.iter().zip(&after).filter(|(a, b)| b[0] > a[0]).count();
+    assert!(darker > 200 && brighter == 0, "darker {darker}, brighter {brighter}");
+}
+
+#[test]
+fn syntax_error_in_an_import_keeps_the_last_good_frame_and_points_at_the_file() {
+    let (_dir, root) = shader_copy();
+    let mut r = renderer_on(&root);
+    let good = frame(&mut r);
+    let brdf = root.join("brdf.wgsl");
+    let line = line_of(&brdf, "let fc = pow5(");
+    edit(&brdf, "    let fc = pow5(clamp(1.0 - v_dot_h, 0.0, 1.0));", "    let fc = pow5(clamp(1.0 - v_dot_h, 0.0, 1.0);");
+    let report = r.reload_shaders();
+    let failed: Vec<&str> = report.failed.iter().map(|s| s.pass.as_str()).collect();
+    assert_eq!(failed, ["pbr_forward"], "only the pass that imports brdf.wgsl fails: {report:?}");
+    let message = &report.failed[0].message;
+    assert!(message.starts_with(&format!("brdf.wgsl:{line}:")), "{message}");
+    assert_eq!(r.stale_shaders().len(), 1);
+    assert_eq!(frame(&mut r), good, "the last good pipelines keep rendering the same picture");
+    edit(&brdf, "    let fc = pow5(clamp(1.0 - v_dot_h, 0.0, 1.0);", "    let fc = pow5(clamp(1.0 - v_dot_h, 0.0, 1.0));");
+    let report = r.reload_shaders();
+    assert!(report.failed.is_empty() && r.stale_shaders().is_empty(), "fixing the error recovers: {report:?}");
+    assert_eq!(frame(&mut r), good);
+}
+
+#[test]
+fn validation_error_and_missing_entry_point_keep_the_last_good_state() {
+    let (_dir, root) = shader_copy();
+    let mut r = renderer_on(&root);
+    let good = frame(&mut r);
+    // Parses, but the validator rejects it: a u32 stored where an f32 is expected.
+    let bloom = root.join("bloom.wgsl");
+    edit(&bloom, "    return vec4f(sum / 16.0, 1.0);", "    var bad: f32 = 0.0;\n    bad = 1u;\n    return vec4f(sum / 16.0, bad);");
+    // Valid WGSL, but the pipeline names an entry point that no longer exists: only wgpu sees it.
+    edit(&root.join("tonemap.wgsl"), "fn fs_main(", "fn fs_main_renamed(");
+    let report = r.reload_shaders();
+    let mut failed: Vec<&str> = report.failed.iter().map(|s| s.pass.as_str()).collect();
+    failed.sort();
+    assert_eq!(failed, ["bloom", "tonemap"], "{report:?}");
+    let bloom_msg = &report.failed.iter().find(|s| s.pass == "bloom").unwrap().message;
+    assert!(bloom_msg.starts_with("bloom.wgsl:"), "{bloom_msg}");
+    assert_eq!(frame(&mut r), good);
+}
+
+#[test]
+fn import_cycle_missing_import_and_empty_file_are_clear_errors() {
+    let (_dir, root) = shader_copy();
+    let mut r = renderer_on(&root);
+    let good = frame(&mut r);
+    std::fs::write(root.join("numeric.wgsl"), "#import \"color.wgsl\"\nfn pow5(x: f32) -> f32 { return x; }\n").unwrap();
+    edit(&root.join("color.wgsl"), "// color.wgsl", "#import \"numeric.wgsl\"\n// color.wgsl");
+    let report = r.reload_shaders();
+    let tonemap = report.failed.iter().find(|s| s.pass == "tonemap").expect("tonemap imports both");
+    assert!(tonemap.message.contains("import cycle"), "{}", tonemap.message);
+    assert_eq!(frame(&mut r), good);
+
+    let (_dir2, root2) = shader_copy();
+    let mut r2 = renderer_on(&root2);
+    frame(&mut r2); // builds the composite variant that the reload has to rebuild
+    edit(&root2.join("composite.wgsl"), "#import \"numeric.wgsl\"", "#import \"numerics.wgsl\"");
+    std::fs::write(root2.join("shafts.wgsl"), "").unwrap();
+    let report = r2.reload_shaders();
+    let msg = |pass: &str| report.failed.iter().find(|s| s.pass == pass).map(|s| s.message.clone()).unwrap_or_default();
+    assert!(msg("composite").contains("numerics.wgsl") && msg("composite").contains("not found"), "{report:?}");
+    assert!(msg("shafts").starts_with("shafts.wgsl: error: the file is empty"), "{report:?}");
+}
+
+#[test]
+fn kiln_check_reports_file_line_and_column_and_exits_1() {
+    let (_dir, root) = shader_copy();
+    let kiln = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_kiln")).args(args).output().unwrap();
+    let o = kiln(&["--shaders", root.to_str().unwrap(), "check"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let numeric = root.join("numeric.wgsl");
+    edit(&numeric, "    return x2 * x2 * x;", "    return x2 * x2 * y;");
+    let line = line_of(&numeric, "return x2 * x2 * y;");
+    let o = kiln(&["--shaders", root.to_str().unwrap(), "check"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    let expected = format!("{}:{line}:", numeric.display());
+    assert!(out.lines().any(|l| l.starts_with(&expected) && l.contains(": error: ")), "{out}");
+    // One file checked alone.
+    let o = kiln(&["check", root.join("color.wgsl").to_str().unwrap()]);
+    assert!(o.status.success());
+}
