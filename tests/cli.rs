@@ -144,13 +144,28 @@ fn hard_case_scene_has_no_nonfinite_texels() {
         let out = tempfile::tempdir().unwrap();
         let set = format!("post.bloom.method={method}");
         let o = kiln(
-            &["render", "assets/scenes/hard_cases.toml", "--out", out.path().to_str().unwrap(), "--size", "128x96", "--buffers", "--set", &set],
+            &[
+                "render",
+                "assets/scenes/hard_cases.toml",
+                "--out",
+                out.path().to_str().unwrap(),
+                "--size",
+                "128x96",
+                "--buffers",
+                "--set",
+                &set,
+            ],
             &support::repo(),
         );
         assert!(o.status.success(), "{}", stderr(&o));
         let r = report(out.path());
-        let ran: Vec<&str> =
-            r["passes"].as_array().unwrap().iter().filter(|p| p["enabled"] == true).map(|p| p["name"].as_str().unwrap()).collect();
+        let ran: Vec<&str> = r["passes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|p| p["enabled"] == true)
+            .map(|p| p["name"].as_str().unwrap())
+            .collect();
         assert_eq!(ran, kiln::render::PASSES, "{method}: every pass runs on the hard cases");
         let mut checked = 0;
         for t in r["targets"].as_array().unwrap() {

@@ -48,7 +48,11 @@ fn an_edit_that_compiles_changes_the_output_as_it_says() {
     let mut r = renderer_on(&root);
     let before = frame(&mut r);
     // Halve the lit radiance: every lit pixel gets darker.
-    edit(&root.join("pbr_forward.wgsl"), "let exposed = finite_or3(radiance * frame.exposure, 0.0);", "let exposed = finite_or3(0.5 * radiance * frame.exposure, 0.0);");
+    edit(
+        &root.join("pbr_forward.wgsl"),
+        "let exposed = finite_or3(radiance * frame.exposure, 0.0);",
+        "let exposed = finite_or3(0.5 * radiance * frame.exposure, 0.0);",
+    );
     let report = r.reload_shaders();
     assert!(report.failed.is_empty(), "{report:?}");
     assert!(report.rebuilt.contains(&"pbr_forward".to_string()));
@@ -65,7 +69,11 @@ fn syntax_error_in_an_import_keeps_the_last_good_frame_and_points_at_the_file() 
     let good = frame(&mut r);
     let brdf = root.join("brdf.wgsl");
     let line = line_of(&brdf, "let fc = pow5(");
-    edit(&brdf, "    let fc = pow5(clamp(1.0 - v_dot_h, 0.0, 1.0));", "    let fc = pow5(clamp(1.0 - v_dot_h, 0.0, 1.0);");
+    edit(
+        &brdf,
+        "    let fc = pow5(clamp(1.0 - v_dot_h, 0.0, 1.0));",
+        "    let fc = pow5(clamp(1.0 - v_dot_h, 0.0, 1.0);",
+    );
     let report = r.reload_shaders();
     let failed: Vec<&str> = report.failed.iter().map(|s| s.pass.as_str()).collect();
     assert_eq!(failed, ["pbr_forward"], "only the pass that imports brdf.wgsl fails: {report:?}");
@@ -73,7 +81,11 @@ fn syntax_error_in_an_import_keeps_the_last_good_frame_and_points_at_the_file() 
     assert!(message.starts_with(&format!("brdf.wgsl:{line}:")), "{message}");
     assert_eq!(r.stale_shaders().len(), 1);
     assert_eq!(frame(&mut r), good, "the last good pipelines keep rendering the same picture");
-    edit(&brdf, "    let fc = pow5(clamp(1.0 - v_dot_h, 0.0, 1.0);", "    let fc = pow5(clamp(1.0 - v_dot_h, 0.0, 1.0));");
+    edit(
+        &brdf,
+        "    let fc = pow5(clamp(1.0 - v_dot_h, 0.0, 1.0);",
+        "    let fc = pow5(clamp(1.0 - v_dot_h, 0.0, 1.0));",
+    );
     let report = r.reload_shaders();
     assert!(report.failed.is_empty() && r.stale_shaders().is_empty(), "fixing the error recovers: {report:?}");
     assert_eq!(frame(&mut r), good);
@@ -86,7 +98,11 @@ fn validation_error_and_missing_entry_point_keep_the_last_good_state() {
     let good = frame(&mut r);
     // Parses, but the validator rejects it: a u32 stored where an f32 is expected.
     let bloom = root.join("bloom.wgsl");
-    edit(&bloom, "    return vec4f(sum / 16.0, 1.0);", "    var bad: f32 = 0.0;\n    bad = 1u;\n    return vec4f(sum / 16.0, bad);");
+    edit(
+        &bloom,
+        "    return vec4f(sum / 16.0, 1.0);",
+        "    var bad: f32 = 0.0;\n    bad = 1u;\n    return vec4f(sum / 16.0, bad);",
+    );
     // Valid WGSL, but the pipeline names an entry point that no longer exists: only wgpu sees it.
     edit(&root.join("tonemap.wgsl"), "fn fs_main(", "fn fs_main_renamed(");
     let report = r.reload_shaders();
@@ -103,7 +119,8 @@ fn import_cycle_missing_import_and_empty_file_are_clear_errors() {
     let (_dir, root) = shader_copy();
     let mut r = renderer_on(&root);
     let good = frame(&mut r);
-    std::fs::write(root.join("numeric.wgsl"), "#import \"color.wgsl\"\nfn pow5(x: f32) -> f32 { return x; }\n").unwrap();
+    std::fs::write(root.join("numeric.wgsl"), "#import \"color.wgsl\"\nfn pow5(x: f32) -> f32 { return x; }\n")
+        .unwrap();
     edit(&root.join("color.wgsl"), "// color.wgsl", "#import \"numeric.wgsl\"\n// color.wgsl");
     let report = r.reload_shaders();
     let tonemap = report.failed.iter().find(|s| s.pass == "tonemap").expect("tonemap imports both");

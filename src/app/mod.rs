@@ -71,6 +71,7 @@ pub fn run(opts: Options) -> anyhow::Result<()> {
             let renderer = Renderer::new(ctx, crate::cli::shader_library(shader_dir.as_ref()))?;
             let mut app = Workbench::new(scene, renderer);
             app.smoke = smoke;
+            app.start_watching(&cc.egui_ctx);
             Ok(Box::new(app))
         }),
     )
@@ -112,8 +113,18 @@ struct Smoke {
     requested: bool,
 }
 
+/// The last hot reload, for the Shaders panel.
+#[derive(Default)]
+struct ReloadStatus {
+    watched: Vec<PathBuf>,
+    last: Option<String>,
+    error: Option<String>,
+}
+
 pub struct Workbench {
     smoke: Option<Smoke>,
+    watcher: Option<crate::shaders::watcher::FileWatcher>,
+    reload: ReloadStatus,
     scene: Scene,
     renderer: Renderer,
     orbit: Orbit,
@@ -130,6 +141,8 @@ impl Workbench {
         let orbit = Orbit::from_scene(&scene);
         Workbench {
             smoke: None,
+            watcher: None,
+            reload: ReloadStatus::default(),
             scene,
             renderer,
             orbit,
@@ -140,6 +153,91 @@ impl Workbench {
             dirty: true,
             overlay: None,
         }
+    }
+
+    /// Watches the shader folder (when shaders come from disk), the scene's folder and the
+    /// folders of its materials and maps.
+    fn start_watching(&mut self, ctx: &egui::Context) {
+        let mut dirs: Vec<PathBuf> = Vec::new();
+        let mut add = |d: Option<PathBuf>| {
+            if let Some(d) = d.filter(|d| d.is_dir()) {
+                let d = std::path::absolute(&d).unwrap_or(d);
+                if !dirs.contains(&d) {
+                    dirs.push(d);
+                }
+            }
+        };
+        add(self.renderer.shaders().root().map(PathBuf::from));
+        add(self
+            .scene
+            .source
+            .disk_path()
+            .and_then(|p| p.parent().map(PathBuf::from))
+            .filter(|p| !p.as_os_str().is_empty())
+            .or(Some(".".into())));
+        for o in &self.scene.objects {
+            add(o.material.base.disk_path());
+            for (_, m) in &o.material.maps {
+                add(m.disk_path().and_then(|p| p.parent().map(PathBuf::from)));
+            }
+        }
+        let waker = ctx.clone();
+        match crate::shaders::watcher::FileWatcher::new(&dirs, crate::shaders::watcher::DEFAULT_DEBOUNCE, move || {
+            waker.request_repaint()
+        }) {
+            Ok(w) => {
+                self.watcher = Some(w);
+                self.reload.watched = dirs;
+            }
+            Err(e) => self.reload.error = Some(e.to_string()),
+        }
+    }
+
+    /// Applies file changes: shaders rebuild (keeping the last good pipelines on failure),
+    /// materials and maps reload with the scene (keeping the last good scene on failure).
+    fn poll_files(&mut self, ui: &egui::Ui) {
+        let Some(w) = &mut self.watcher else { return };
+        let changed = w.poll();
+        if w.is_settling() {
+            ui.ctx().request_repaint_after(std::time::Duration::from_millis(10));
+        }
+        if changed.is_empty() {
+            return;
+        }
+        let started = std::time::Instant::now();
+        let shaders_changed = changed.iter().any(|p| p.extension().is_some_and(|e| e == "wgsl"));
+        let mut summary = Vec::new();
+        if shaders_changed {
+            let r = self.renderer.reload_shaders();
+            summary.push(format!(
+                "shaders: {} rebuilt, {} kept their last good version ({:.0} ms)",
+                r.rebuilt.len(),
+                r.failed.len(),
+                r.ms
+            ));
+        }
+        let other: Vec<&PathBuf> = changed.iter().filter(|p| !p.extension().is_some_and(|e| e == "wgsl")).collect();
+        if !other.is_empty() {
+            for p in &other {
+                self.renderer.invalidate_file(p);
+            }
+            let path = self.scene.source.disk_path();
+            match Scene::load(path.as_deref(), &[]) {
+                Ok(mut s) => {
+                    // The camera stays; the files win for everything else.
+                    s.desc.camera = self.scene.desc.camera.clone();
+                    self.scene = s;
+                    self.reload.error = None;
+                    summary.push(format!("scene and materials reloaded ({} files)", other.len()));
+                }
+                Err(e) => {
+                    self.reload.error = Some(e.to_string());
+                    summary.push("the scene kept its last good state".into());
+                }
+            }
+        }
+        self.reload.last = Some(format!("{} — {:.0} ms", summary.join("; "), started.elapsed().as_secs_f64() * 1e3));
+        self.dirty = true;
     }
 
     fn render_viewport(&mut self, frame: &mut eframe::Frame, size: [u32; 2]) {
@@ -350,6 +448,25 @@ impl Workbench {
         if let Some(e) = &self.error {
             ui.colored_label(egui::Color32::LIGHT_RED, e);
         }
+        ui.separator();
+        ui.heading("Files");
+        for d in &self.reload.watched {
+            ui.small(format!("watching {}", d.display()));
+        }
+        if let Some(last) = &self.reload.last {
+            ui.small(last);
+        }
+        if let Some(e) = &self.reload.error {
+            ui.colored_label(egui::Color32::LIGHT_RED, e);
+        }
+        for s in self.renderer.stale_shaders() {
+            ui.colored_label(egui::Color32::YELLOW, format!("{} is stale (last good pipeline in use):", s.pass));
+            ui.label(egui::RichText::new(&s.message).monospace().small());
+        }
+        if ui.button("Reload shaders").clicked() {
+            self.renderer.reload_shaders();
+            changed = true;
+        }
         if changed {
             self.dirty = true;
         }
@@ -358,6 +475,7 @@ impl Workbench {
 
 impl eframe::App for Workbench {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        self.poll_files(ui);
         self.keys(ui);
         egui::Panel::right("controls").default_size(300.0).show(ui, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| self.side_panel(ui));

@@ -53,7 +53,11 @@ pub fn check(args: &CheckArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> 
     } else {
         for p in &args.paths {
             let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-            let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).map(PathBuf::from).unwrap_or_else(|| PathBuf::from("."));
+            let dir = p
+                .parent()
+                .filter(|d| !d.as_os_str().is_empty())
+                .map(PathBuf::from)
+                .unwrap_or_else(|| PathBuf::from("."));
             let lib = match shaders {
                 Some(d) if p.parent().is_none_or(|x| x.as_os_str().is_empty()) => ShaderLibrary::with_root(d),
                 _ => ShaderLibrary::with_root(dir),
@@ -70,7 +74,10 @@ pub fn check(args: &CheckArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> 
                 failures += 1;
                 match (e.diagnostic(), lib.root()) {
                     (Some(d), Some(root)) => {
-                        let located = crate::shaders::ShaderDiagnostic { file: root.join(&d.file).display().to_string(), ..d.clone() };
+                        let located = crate::shaders::ShaderDiagnostic {
+                            file: root.join(&d.file).display().to_string(),
+                            ..d.clone()
+                        };
                         println!("{located}");
                     }
                     _ => println!("{e}"),

@@ -285,6 +285,16 @@ impl Renderer {
         readback::read_texture(&self.ctx, &target.texture)
     }
 
+    /// Forgets every texture and mesh read from `path` (it changed on disk).
+    pub fn invalidate_file(&mut self, path: &std::path::Path) {
+        self.textures.invalidate(path);
+        let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+        self.meshes.retain(|key, _| match key {
+            MeshKey::Gltf(a) => a.disk_path().and_then(|p| std::path::absolute(p).ok()).is_none_or(|p| p != abs),
+            MeshKey::Builtin(..) => true,
+        });
+    }
+
     /// Passes running on their last good pipelines because their shader failed to rebuild.
     pub fn stale_shaders(&self) -> &[StaleShader] {
         &self.stale

@@ -23,6 +23,13 @@ pub struct TextureCache {
     textures: HashMap<(AssetPath, bool), GpuTexture>,
 }
 
+fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
+    match (std::path::absolute(a), std::path::absolute(b)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => a == b,
+    }
+}
+
 fn linear_from_srgb(c: f32) -> f32 {
     if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
 }
@@ -65,6 +72,13 @@ fn mip_chain(img: &DynamicImage, srgb: bool) -> Vec<(u32, u32, Vec<u8>)> {
 }
 
 impl TextureCache {
+    /// Drops every cached texture read from the file at `path`, so that the next frame re-reads it.
+    pub fn invalidate(&mut self, path: &std::path::Path) -> usize {
+        let before = self.textures.len();
+        self.textures.retain(|(asset, _), _| asset.disk_path().is_none_or(|p| !same_file(&p, path)));
+        before - self.textures.len()
+    }
+
     pub fn len(&self) -> usize {
         self.textures.len()
     }

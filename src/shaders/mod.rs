@@ -6,6 +6,7 @@
 //! from any directory; when a `shaders/` folder is given, the files on disk win.
 
 mod preprocess;
+pub mod watcher;
 
 use std::path::{Path, PathBuf};
 
@@ -203,7 +204,9 @@ impl ShaderLibrary {
             for line in text.lines() {
                 let mut words = line.trim().split_whitespace();
                 match (words.next(), words.next()) {
-                    (Some("#ifdef" | "#ifndef"), Some(d)) if !defines.iter().any(|x| x == d) => defines.push(d.to_string()),
+                    (Some("#ifdef" | "#ifndef"), Some(d)) if !defines.iter().any(|x| x == d) => {
+                        defines.push(d.to_string())
+                    }
                     (Some("#import"), Some(f)) => pending.push(f.trim_matches('"').to_string()),
                     _ => {}
                 }

@@ -63,7 +63,8 @@ impl CompositePass {
 
     /// A copy with every variant built so far rebuilt from the current shader files.
     pub fn rebuilt(&self, device: &wgpu::Device, shaders: &ShaderLibrary) -> Result<Self, ShaderError> {
-        let mut new = CompositePass { variants: HashMap::new(), sampler: self.sampler.clone(), uniforms: self.uniforms.clone() };
+        let mut new =
+            CompositePass { variants: HashMap::new(), sampler: self.sampler.clone(), uniforms: self.uniforms.clone() };
         for key in self.variants.keys() {
             new.variant(device, shaders, *key)?;
         }

@@ -190,7 +190,11 @@ impl PbrForwardPass {
     /// A copy with every variant built so far rebuilt from the current shader files; the layouts
     /// and sampler are shared, so bind groups made for either stay valid.
     pub fn rebuilt(&self, device: &wgpu::Device, shaders: &ShaderLibrary) -> Result<Self, ShaderError> {
-        let mut new = PbrForwardPass { frame_layout: self.frame_layout.clone(), sampler: self.sampler.clone(), variants: HashMap::new() };
+        let mut new = PbrForwardPass {
+            frame_layout: self.frame_layout.clone(),
+            sampler: self.sampler.clone(),
+            variants: HashMap::new(),
+        };
         for key in self.variants.keys() {
             let v = new.build_variant(device, shaders, *key)?;
             new.variants.insert(*key, v);
