@@ -8,6 +8,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Some(Command::Render(args)) => kiln::cli::render(args, cli.shaders.as_ref()),
+        Some(Command::Watch(args)) => kiln::cli::watch(args, cli.shaders.as_ref()),
         Some(Command::Check(args)) => kiln::cli::check(args, cli.shaders.as_ref()),
         Some(Command::Bench(args)) => kiln::bench::run(args, cli.shaders.as_ref()).map(|_| ()),
         None => kiln::app::run(kiln::app::Options {

@@ -156,3 +156,51 @@ fn kiln_check_reports_file_line_and_column_and_exits_1() {
     let o = kiln(&["check", root.join("color.wgsl").to_str().unwrap()]);
     assert!(o.status.success());
 }
+
+/// Waits until `path` holds bytes other than `old`.
+fn wait_for_new(path: &Path, old: &Option<Vec<u8>>) -> Vec<u8> {
+    let start = std::time::Instant::now();
+    loop {
+        if let Ok(b) = std::fs::read(path) {
+            // A PNG being written is not yet decodable; wait for a complete one.
+            if Some(&b) != old.as_ref() && image::load_from_memory(&b).is_ok() {
+                return b;
+            }
+        }
+        assert!(start.elapsed() < std::time::Duration::from_secs(60), "{} did not change", path.display());
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn kiln_watch_rerenders_on_a_shader_edit_and_keeps_the_picture_on_a_broken_one() {
+    let (_dir, root) = shader_copy();
+    let out = tempfile::tempdir().unwrap();
+    let scene_dir = tempfile::tempdir().unwrap();
+    let scene = scene_dir.path().join("scene.toml");
+    std::fs::write(&scene, "[[lights]]\nposition = [2.0, 2.0, 3.0]\nintensity = 20.0\n[[objects]]\nmaterial = { albedo = [0.8, 0.3, 0.2], roughness = 0.5 }\n").unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_kiln"))
+        .args(["--shaders", root.to_str().unwrap(), "watch", scene.to_str().unwrap(), "--out", out.path().to_str().unwrap(), "--size", "32x24", "--max-renders", "3"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let png = out.path().join("final.png");
+    let first = wait_for_new(&png, &None);
+    std::thread::sleep(std::time::Duration::from_millis(100));
+    edit(&root.join("pbr_forward.wgsl"), "let exposed = finite_or3(radiance * frame.exposure, 0.0);", "let exposed = finite_or3(0.25 * radiance * frame.exposure, 0.0);");
+    let second = wait_for_new(&png, &Some(first.clone()));
+    let mean = |b: &[u8]| {
+        let img = image::load_from_memory(b).unwrap().to_rgb8();
+        img.pixels().map(|p| p[0] as f64).sum::<f64>() / img.pixels().len() as f64
+    };
+    assert!(mean(&second) < mean(&first), "the edit darkens the picture");
+    std::thread::sleep(std::time::Duration::from_millis(100));
+    edit(&root.join("brdf.wgsl"), "    let fc = pow5(clamp(1.0 - v_dot_h, 0.0, 1.0));", "    let fc = pow5(clamp(1.0 - v_dot_h, 0.0, 1.0);");
+    let status = child.wait().unwrap();
+    let mut stdout = String::new();
+    std::io::Read::read_to_string(child.stdout.as_mut().unwrap(), &mut stdout).unwrap();
+    assert!(status.success(), "{stdout}");
+    assert!(stdout.contains("brdf.wgsl:") && stdout.contains("keeps its last good pipeline"), "{stdout}");
+    assert_eq!(std::fs::read(&png).unwrap(), second, "a broken shader leaves the picture as it was");
+}

@@ -158,27 +158,10 @@ impl Workbench {
     /// Watches the shader folder (when shaders come from disk), the scene's folder and the
     /// folders of its materials and maps.
     fn start_watching(&mut self, ctx: &egui::Context) {
-        let mut dirs: Vec<PathBuf> = Vec::new();
-        let mut add = |d: Option<PathBuf>| {
-            if let Some(d) = d.filter(|d| d.is_dir()) {
-                let d = std::path::absolute(&d).unwrap_or(d);
-                if !dirs.contains(&d) {
-                    dirs.push(d);
-                }
-            }
-        };
-        add(self.renderer.shaders().root().map(PathBuf::from));
-        add(self
-            .scene
-            .source
-            .disk_path()
-            .and_then(|p| p.parent().map(PathBuf::from))
-            .filter(|p| !p.as_os_str().is_empty())
-            .or(Some(".".into())));
-        for o in &self.scene.objects {
-            add(o.material.base.disk_path());
-            for (_, m) in &o.material.maps {
-                add(m.disk_path().and_then(|p| p.parent().map(PathBuf::from)));
+        let mut dirs: Vec<PathBuf> = self.renderer.shaders().root().and_then(|r| std::path::absolute(r).ok()).into_iter().collect();
+        for d in self.scene.watch_dirs() {
+            if !dirs.contains(&d) {
+                dirs.push(d);
             }
         }
         let waker = ctx.clone();

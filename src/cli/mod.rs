@@ -35,6 +35,17 @@ pub enum Command {
     Bench(crate::bench::BenchArgs),
     /// Validate shaders and print diagnostics as file:line:col: error: message (exit 1 on error).
     Check(CheckArgs),
+    /// Render like `kiln render`, then render again on every change to a shader, material or map.
+    Watch(WatchArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct WatchArgs {
+    #[command(flatten)]
+    pub render: RenderArgs,
+    /// Stop after this many renders (for scripts and tests; default: run until interrupted).
+    #[arg(long, hide = true)]
+    pub max_renders: Option<u32>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -127,14 +138,84 @@ pub fn shader_library(dir: Option<&PathBuf>) -> ShaderLibrary {
     }
 }
 
-/// `kiln render`.
-pub fn render(args: &RenderArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> {
+fn overrides(args: &RenderArgs) -> Vec<Override> {
     let mut overrides = args.set.clone();
     if let Some((w, h)) = args.size {
         overrides.push(Override { key: "render.width".into(), value: (w as i64).into() });
         overrides.push(Override { key: "render.height".into(), value: (h as i64).into() });
     }
-    let scene = Scene::load(args.scene.as_deref(), &overrides)?;
+    overrides
+}
+
+/// `kiln watch`: the reference files follow the sources. Each diagnostic is printed once.
+pub fn watch(args: &WatchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> {
+    use crate::shaders::watcher::{DEFAULT_DEBOUNCE, FileWatcher};
+    let ov = overrides(&args.render);
+    let mut scene = Scene::load(args.render.scene.as_deref(), &ov)?;
+    let ctx = GpuContext::new_headless()?;
+    let mut renderer = Renderer::new(ctx, shader_library(shaders))?;
+    let mut dirs: Vec<PathBuf> = renderer.shaders().root().and_then(|r| std::path::absolute(r).ok()).into_iter().collect();
+    dirs.extend(scene.watch_dirs().into_iter().filter(|d| !dirs.contains(d)).collect::<Vec<_>>());
+    let mut watcher = FileWatcher::new(&dirs, DEFAULT_DEBOUNCE, || {})?;
+    for d in &dirs {
+        println!("watching {}", d.display());
+    }
+    let mut renders = 0u32;
+    let mut printed: Vec<String> = Vec::new();
+    let render_once = |renderer: &mut Renderer, scene: &Scene| -> anyhow::Result<()> {
+        let (w, h) = (scene.desc.render.width, scene.desc.render.height);
+        let started = std::time::Instant::now();
+        let frame = renderer.render(scene, w, h)?;
+        crate::export::export_frame(renderer, scene, &frame, &args.render.out, args.render.buffers)?;
+        println!("rendered {w}x{h} into {} in {:.0} ms", args.render.out.display(), started.elapsed().as_secs_f64() * 1e3);
+        Ok(())
+    };
+    render_once(&mut renderer, &scene)?;
+    renders += 1;
+    while args.max_renders.is_none_or(|m| renders < m) {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+        let changed = watcher.poll();
+        if changed.is_empty() {
+            continue;
+        }
+        for p in &changed {
+            println!("changed: {}", p.display());
+        }
+        if changed.iter().any(|p| p.extension().is_some_and(|e| e == "wgsl")) {
+            let report = renderer.reload_shaders();
+            for s in &report.failed {
+                let line = format!("{} (pass {} keeps its last good pipeline)", s.message.trim_end(), s.pass);
+                if !printed.contains(&line) {
+                    println!("{line}");
+                    printed.push(line);
+                }
+            }
+            if report.failed.is_empty() {
+                printed.clear();
+            }
+        }
+        let others: Vec<&PathBuf> = changed.iter().filter(|p| !p.extension().is_some_and(|e| e == "wgsl")).collect();
+        if !others.is_empty() {
+            for p in &others {
+                renderer.invalidate_file(p);
+            }
+            match Scene::load(args.render.scene.as_deref(), &ov) {
+                Ok(s) => scene = s,
+                Err(e) => println!("error: {e} (the last good scene keeps rendering)"),
+            }
+        }
+        match render_once(&mut renderer, &scene) {
+            Ok(()) => {}
+            Err(e) => println!("error: {e}"),
+        }
+        renders += 1;
+    }
+    Ok(())
+}
+
+/// `kiln render`.
+pub fn render(args: &RenderArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> {
+    let scene = Scene::load(args.scene.as_deref(), &overrides(args))?;
     let ctx = GpuContext::new_headless()?;
     let mut renderer = Renderer::new(ctx, shader_library(shaders))?;
     let (w, h) = (scene.desc.render.width, scene.desc.render.height);

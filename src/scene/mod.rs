@@ -548,6 +548,37 @@ impl Scene {
         desc
     }
 
+    /// Folders on disk holding the scene file, its material files, maps and models: what a hot
+    /// reload has to watch. Built-in assets without a disk copy have none.
+    pub fn watch_dirs(&self) -> Vec<std::path::PathBuf> {
+        let mut dirs: Vec<std::path::PathBuf> = Vec::new();
+        let mut add_dir = |dir: &Path| {
+            let dir = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
+            if dir.is_dir() {
+                let dir = std::path::absolute(dir).unwrap_or_else(|_| dir.to_path_buf());
+                if !dirs.contains(&dir) {
+                    dirs.push(dir);
+                }
+            }
+        };
+        let mut files = vec![self.source.disk_path()];
+        for (o, d) in self.objects.iter().zip(&self.desc.objects) {
+            if let MaterialRef::Path(p) = &d.material {
+                files.push(self.source.parent().join(p).ok().and_then(|a| a.disk_path()));
+            }
+            files.extend(o.material.maps.iter().map(|(_, m)| m.disk_path()));
+            if let MeshRef::Gltf(p) = &o.mesh {
+                files.push(p.disk_path());
+            }
+        }
+        for f in files.into_iter().flatten() {
+            if let Some(dir) = f.parent() {
+                add_dir(dir);
+            }
+        }
+        dirs
+    }
+
     pub fn brdf(&self) -> BrdfModel {
         self.desc.render.brdf
     }
