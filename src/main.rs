@@ -8,13 +8,19 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Some(Command::Render(args)) => kiln::cli::render(args, cli.shaders.as_ref()),
-        Some(Command::Watch(args)) => kiln::cli::watch(args, cli.shaders.as_ref()),
+        Some(Command::Watch(args)) => {
+            kiln::cli::watch(args, cli.shaders.as_ref(), std::time::Duration::from_millis(cli.debounce_ms))
+        }
         Some(Command::Check(args)) => kiln::cli::check(args, cli.shaders.as_ref()),
+        Some(Command::Bench(args)) if args.reload => {
+            kiln::bench::run_reload(args, if args.quick { 5 } else { 30 }).map(|_| ())
+        }
         Some(Command::Bench(args)) => kiln::bench::run(args, cli.shaders.as_ref()).map(|_| ()),
         None => kiln::app::run(kiln::app::Options {
             scene: cli.scene.clone(),
             shaders: cli.shaders.clone(),
             smoke_frames: cli.smoke_frames,
+            debounce: std::time::Duration::from_millis(cli.debounce_ms),
             screenshot: cli.screenshot.clone(),
         }),
     };

@@ -32,3 +32,26 @@ fn quick_bench_writes_a_report_with_finite_errors() {
     let md = std::fs::read_to_string(out.path().join("report.md")).unwrap();
     assert!(md.contains("| bloom | gaussian"), "{md}");
 }
+
+#[test]
+fn quick_reload_bench_measures_every_stage() {
+    let out = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_kiln"))
+        .args(["bench", "--reload", "--quick", "--out"])
+        .arg(out.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let samples: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.path().join("reload.json")).unwrap()).unwrap();
+    let samples = samples.as_array().unwrap();
+    assert_eq!(samples.len(), 5);
+    for s in samples {
+        let stages: f64 =
+            ["detect_ms", "naga_ms", "reload_ms", "frame_ms"].iter().map(|k| s[*k].as_f64().unwrap()).sum();
+        let total = s["total_ms"].as_f64().unwrap();
+        // The stages account for the whole latency, within what an edit's own bookkeeping costs.
+        assert!(total >= stages && total - stages < 10.0, "{s}");
+        assert!(s["detect_ms"].as_f64().unwrap() >= 30.0, "the debounce is part of the latency: {s}");
+    }
+}

@@ -180,7 +180,18 @@ fn kiln_watch_rerenders_on_a_shader_edit_and_keeps_the_picture_on_a_broken_one()
     let scene = scene_dir.path().join("scene.toml");
     std::fs::write(&scene, "[[lights]]\nposition = [2.0, 2.0, 3.0]\nintensity = 20.0\n[[objects]]\nmaterial = { albedo = [0.8, 0.3, 0.2], roughness = 0.5 }\n").unwrap();
     let mut child = Command::new(env!("CARGO_BIN_EXE_kiln"))
-        .args(["--shaders", root.to_str().unwrap(), "watch", scene.to_str().unwrap(), "--out", out.path().to_str().unwrap(), "--size", "32x24", "--max-renders", "3"])
+        .args([
+            "--shaders",
+            root.to_str().unwrap(),
+            "watch",
+            scene.to_str().unwrap(),
+            "--out",
+            out.path().to_str().unwrap(),
+            "--size",
+            "32x24",
+            "--max-renders",
+            "3",
+        ])
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -188,7 +199,11 @@ fn kiln_watch_rerenders_on_a_shader_edit_and_keeps_the_picture_on_a_broken_one()
     let png = out.path().join("final.png");
     let first = wait_for_new(&png, &None);
     std::thread::sleep(std::time::Duration::from_millis(100));
-    edit(&root.join("pbr_forward.wgsl"), "let exposed = finite_or3(radiance * frame.exposure, 0.0);", "let exposed = finite_or3(0.25 * radiance * frame.exposure, 0.0);");
+    edit(
+        &root.join("pbr_forward.wgsl"),
+        "let exposed = finite_or3(radiance * frame.exposure, 0.0);",
+        "let exposed = finite_or3(0.25 * radiance * frame.exposure, 0.0);",
+    );
     let second = wait_for_new(&png, &Some(first.clone()));
     let mean = |b: &[u8]| {
         let img = image::load_from_memory(b).unwrap().to_rgb8();
@@ -196,11 +211,30 @@ fn kiln_watch_rerenders_on_a_shader_edit_and_keeps_the_picture_on_a_broken_one()
     };
     assert!(mean(&second) < mean(&first), "the edit darkens the picture");
     std::thread::sleep(std::time::Duration::from_millis(100));
-    edit(&root.join("brdf.wgsl"), "    let fc = pow5(clamp(1.0 - v_dot_h, 0.0, 1.0));", "    let fc = pow5(clamp(1.0 - v_dot_h, 0.0, 1.0);");
+    edit(
+        &root.join("brdf.wgsl"),
+        "    let fc = pow5(clamp(1.0 - v_dot_h, 0.0, 1.0));",
+        "    let fc = pow5(clamp(1.0 - v_dot_h, 0.0, 1.0);",
+    );
     let status = child.wait().unwrap();
     let mut stdout = String::new();
     std::io::Read::read_to_string(child.stdout.as_mut().unwrap(), &mut stdout).unwrap();
     assert!(status.success(), "{stdout}");
     assert!(stdout.contains("brdf.wgsl:") && stdout.contains("keeps its last good pipeline"), "{stdout}");
     assert_eq!(std::fs::read(&png).unwrap(), second, "a broken shader leaves the picture as it was");
+}
+
+#[test]
+fn an_edit_rebuilds_only_the_passes_that_import_the_file() {
+    let (_dir, root) = shader_copy();
+    let mut r = renderer_on(&root);
+    frame(&mut r);
+    let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    let report = r.reload_shaders_for(Some(&names(&["brdf.wgsl"])));
+    assert_eq!(report.rebuilt, ["pbr_forward"], "only the lighting pass imports brdf.wgsl");
+    let mut rebuilt = r.reload_shaders_for(Some(&names(&["numeric.wgsl"]))).rebuilt;
+    rebuilt.sort();
+    // numeric.wgsl is imported by brdf.wgsl (so pbr_forward), bloom, composite and tonemap.
+    assert_eq!(rebuilt, ["bloom", "composite", "pbr_forward", "tonemap"]);
+    assert!(r.reload_shaders_for(Some(&names(&["unrelated.wgsl"]))).rebuilt.is_empty());
 }

@@ -27,6 +27,8 @@ pub struct Options {
     pub smoke_frames: Option<u32>,
     /// With `smoke_frames`: save a screenshot of the window here before closing.
     pub screenshot: Option<PathBuf>,
+    /// Hot reload: quiet time after the last file event before a change is applied.
+    pub debounce: std::time::Duration,
 }
 
 /// Opens the workbench.
@@ -60,6 +62,7 @@ pub fn run(opts: Options) -> anyhow::Result<()> {
         ..Default::default()
     };
     let shader_dir = opts.shaders.clone();
+    let debounce = opts.debounce;
     let smoke = opts.smoke_frames.map(|frames| Smoke { frames, screenshot: opts.screenshot.clone(), requested: false });
     eframe::run_native(
         "Kiln",
@@ -71,7 +74,7 @@ pub fn run(opts: Options) -> anyhow::Result<()> {
             let renderer = Renderer::new(ctx, crate::cli::shader_library(shader_dir.as_ref()))?;
             let mut app = Workbench::new(scene, renderer);
             app.smoke = smoke;
-            app.start_watching(&cc.egui_ctx);
+            app.start_watching(&cc.egui_ctx, debounce);
             Ok(Box::new(app))
         }),
     )
@@ -157,17 +160,16 @@ impl Workbench {
 
     /// Watches the shader folder (when shaders come from disk), the scene's folder and the
     /// folders of its materials and maps.
-    fn start_watching(&mut self, ctx: &egui::Context) {
-        let mut dirs: Vec<PathBuf> = self.renderer.shaders().root().and_then(|r| std::path::absolute(r).ok()).into_iter().collect();
+    fn start_watching(&mut self, ctx: &egui::Context, debounce: std::time::Duration) {
+        let mut dirs: Vec<PathBuf> =
+            self.renderer.shaders().root().and_then(|r| std::path::absolute(r).ok()).into_iter().collect();
         for d in self.scene.watch_dirs() {
             if !dirs.contains(&d) {
                 dirs.push(d);
             }
         }
         let waker = ctx.clone();
-        match crate::shaders::watcher::FileWatcher::new(&dirs, crate::shaders::watcher::DEFAULT_DEBOUNCE, move || {
-            waker.request_repaint()
-        }) {
+        match crate::shaders::watcher::FileWatcher::new(&dirs, debounce, move || waker.request_repaint()) {
             Ok(w) => {
                 self.watcher = Some(w);
                 self.reload.watched = dirs;
@@ -191,7 +193,9 @@ impl Workbench {
         let shaders_changed = changed.iter().any(|p| p.extension().is_some_and(|e| e == "wgsl"));
         let mut summary = Vec::new();
         if shaders_changed {
-            let r = self.renderer.reload_shaders();
+            let names: Vec<String> =
+                changed.iter().filter_map(|p| p.file_name()).map(|n| n.to_string_lossy().into_owned()).collect();
+            let r = self.renderer.reload_shaders_for(Some(&names));
             summary.push(format!(
                 "shaders: {} rebuilt, {} kept their last good version ({:.0} ms)",
                 r.rebuilt.len(),

@@ -37,6 +37,107 @@ pub struct BenchArgs {
     /// A reduced run for CI: small frames, two timed frames, fewer settings.
     #[arg(long)]
     pub quick: bool,
+    /// Measure hot-reload latency instead: write → watcher → rebuild → first frame, over many
+    /// edits of a shader at 640×360.
+    #[arg(long)]
+    pub reload: bool,
+}
+
+/// One edit's hot-reload latency, split by stage (milliseconds).
+#[derive(Debug, Clone, Serialize)]
+pub struct ReloadSample {
+    /// From the write to the watcher reporting it (includes the debounce).
+    pub detect_ms: f64,
+    /// Reading, composing and validating the edited shader with naga.
+    pub naga_ms: f64,
+    /// The renderer's reload: the affected passes re-read, validated and their pipelines created.
+    pub reload_ms: f64,
+    /// The first frame with the new pipelines.
+    pub frame_ms: f64,
+    pub total_ms: f64,
+    /// The next frame, for comparison: what the first one costs beyond a warm frame is the
+    /// driver compiling the new pipelines on first use.
+    pub warm_frame_ms: f64,
+}
+
+/// `kiln bench --reload`: edits `brdf.wgsl` (imported by the lighting pass) in a private copy of
+/// the shaders, `edits` times, and measures each stage until the first frame with the new code.
+pub fn run_reload(args: &BenchArgs, edits: usize) -> anyhow::Result<Vec<ReloadSample>> {
+    use crate::shaders::watcher::{DEFAULT_DEBOUNCE, FileWatcher};
+    use std::time::Instant;
+    let (w, h) = if args.quick { (160, 90) } else { (640, 360) };
+    let dir = std::env::temp_dir().join(format!("kiln-reload-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    for (name, text) in crate::shaders::EMBEDDED {
+        std::fs::write(dir.join(name), text)?;
+    }
+    let lib = crate::shaders::ShaderLibrary::with_root(&dir);
+    let mut r = Renderer::new(GpuContext::new_headless()?, lib.clone())?;
+    let scene = Scene::load(None, &[])?;
+    r.render(&scene, w, h)?;
+    let mut watcher = FileWatcher::new(std::slice::from_ref(&dir), DEFAULT_DEBOUNCE, || {})?;
+    let brdf = dir.join("brdf.wgsl");
+    let original = std::fs::read_to_string(&brdf)?;
+    let mut samples = Vec::new();
+    for i in 0..edits {
+        // A real edit: a constant changes, so the module is rebuilt and the hash differs.
+        let text = original.replace(
+            "const MIN_N_DOT_V: f32 = 1e-4;",
+            &format!("const MIN_N_DOT_V: f32 = {};", 1e-4 + i as f64 * 1e-7),
+        );
+        let t0 = Instant::now();
+        std::fs::write(&brdf, text)?;
+        loop {
+            if !watcher.poll().is_empty() {
+                break;
+            }
+            anyhow::ensure!(t0.elapsed().as_secs() < 10, "the watcher did not report the edit");
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+        let detect_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let t1 = Instant::now();
+        lib.load("pbr_forward.wgsl", &[])?;
+        let naga_ms = t1.elapsed().as_secs_f64() * 1e3;
+        let t2 = Instant::now();
+        let report = r.reload_shaders_for(Some(&["brdf.wgsl".to_string()]));
+        anyhow::ensure!(report.failed.is_empty(), "reload failed: {:?}", report.failed);
+        let reload_ms = t2.elapsed().as_secs_f64() * 1e3;
+        let t3 = Instant::now();
+        r.render(&scene, w, h)?;
+        let frame_ms = t3.elapsed().as_secs_f64() * 1e3;
+        let total_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let t4 = Instant::now();
+        r.render(&scene, w, h)?;
+        let warm_frame_ms = t4.elapsed().as_secs_f64() * 1e3;
+        samples.push(ReloadSample { detect_ms, naga_ms, reload_ms, frame_ms, total_ms, warm_frame_ms });
+        eprintln!("bench: edit {} of {edits}: {:.0} ms", i + 1, samples.last().unwrap().total_ms);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    let stat = |f: fn(&ReloadSample) -> f64| {
+        let mut v: Vec<f64> = samples.iter().map(f).collect();
+        v.sort_by(f64::total_cmp);
+        (percentile(&v, 0.5), percentile(&v, 0.95))
+    };
+    let rows = [
+        ("detect (write → watcher, incl. 30 ms debounce)", stat(|s| s.detect_ms)),
+        ("naga: compose + parse + validate pbr_forward.wgsl", stat(|s| s.naga_ms)),
+        ("reload: the passes importing brdf.wgsl re-read, validated, pipelines created", stat(|s| s.reload_ms)),
+        ("first frame with the new pipelines", stat(|s| s.frame_ms)),
+        ("total: write → new frame done", stat(|s| s.total_ms)),
+        ("(a warm frame, for comparison)", stat(|s| s.warm_frame_ms)),
+    ];
+    let mut md = format!(
+        "Hot-reload latency measured by `kiln bench --reload` on {} at {w}×{h}, {edits} edits of brdf.wgsl.\n\n| stage | median ms | p95 ms |\n| --- | ---: | ---: |\n",
+        r.context().adapter_description()
+    );
+    for (name, (m, p)) in rows {
+        md.push_str(&format!("| {name} | {m:.1} | {p:.1} |\n"));
+    }
+    std::fs::create_dir_all(&args.out)?;
+    std::fs::write(args.out.join("reload.md"), &md)?;
+    std::fs::write(args.out.join("reload.json"), serde_json::to_string_pretty(&samples)?)?;
+    eprintln!("bench: wrote {}", args.out.join("reload.md").display());
+    Ok(samples)
 }
 
 /// One measured setting.

@@ -15,6 +15,9 @@ pub struct Cli {
     /// Read shaders from this folder instead of ./shaders or the embedded copies.
     #[arg(long, global = true)]
     pub shaders: Option<PathBuf>,
+    /// Hot reload: quiet time after the last file event before a change is applied, ms.
+    #[arg(long, global = true, default_value_t = crate::shaders::watcher::DEFAULT_DEBOUNCE.as_millis() as u64)]
+    pub debounce_ms: u64,
     #[command(subcommand)]
     pub command: Option<Command>,
     /// Scene to open in the workbench (default: the built-in default scene).
@@ -148,15 +151,16 @@ fn overrides(args: &RenderArgs) -> Vec<Override> {
 }
 
 /// `kiln watch`: the reference files follow the sources. Each diagnostic is printed once.
-pub fn watch(args: &WatchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> {
-    use crate::shaders::watcher::{DEFAULT_DEBOUNCE, FileWatcher};
+pub fn watch(args: &WatchArgs, shaders: Option<&PathBuf>, debounce: std::time::Duration) -> anyhow::Result<()> {
+    use crate::shaders::watcher::FileWatcher;
     let ov = overrides(&args.render);
     let mut scene = Scene::load(args.render.scene.as_deref(), &ov)?;
     let ctx = GpuContext::new_headless()?;
     let mut renderer = Renderer::new(ctx, shader_library(shaders))?;
-    let mut dirs: Vec<PathBuf> = renderer.shaders().root().and_then(|r| std::path::absolute(r).ok()).into_iter().collect();
+    let mut dirs: Vec<PathBuf> =
+        renderer.shaders().root().and_then(|r| std::path::absolute(r).ok()).into_iter().collect();
     dirs.extend(scene.watch_dirs().into_iter().filter(|d| !dirs.contains(d)).collect::<Vec<_>>());
-    let mut watcher = FileWatcher::new(&dirs, DEFAULT_DEBOUNCE, || {})?;
+    let mut watcher = FileWatcher::new(&dirs, debounce, || {})?;
     for d in &dirs {
         println!("watching {}", d.display());
     }
@@ -167,7 +171,11 @@ pub fn watch(args: &WatchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> 
         let started = std::time::Instant::now();
         let frame = renderer.render(scene, w, h)?;
         crate::export::export_frame(renderer, scene, &frame, &args.render.out, args.render.buffers)?;
-        println!("rendered {w}x{h} into {} in {:.0} ms", args.render.out.display(), started.elapsed().as_secs_f64() * 1e3);
+        println!(
+            "rendered {w}x{h} into {} in {:.0} ms",
+            args.render.out.display(),
+            started.elapsed().as_secs_f64() * 1e3
+        );
         Ok(())
     };
     render_once(&mut renderer, &scene)?;
@@ -182,7 +190,9 @@ pub fn watch(args: &WatchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> 
             println!("changed: {}", p.display());
         }
         if changed.iter().any(|p| p.extension().is_some_and(|e| e == "wgsl")) {
-            let report = renderer.reload_shaders();
+            let names: Vec<String> =
+                changed.iter().filter_map(|p| p.file_name()).map(|n| n.to_string_lossy().into_owned()).collect();
+            let report = renderer.reload_shaders_for(Some(&names));
             for s in &report.failed {
                 let line = format!("{} (pass {} keeps its last good pipeline)", s.message.trim_end(), s.pass);
                 if !printed.contains(&line) {

@@ -305,7 +305,27 @@ impl Renderer {
     /// cleanly; otherwise it keeps rendering with its last good pipelines and is marked stale
     /// until a later reload succeeds.
     pub fn reload_shaders(&mut self) -> ReloadReport {
+        self.reload_shaders_for(None)
+    }
+
+    /// Like [`Self::reload_shaders`], but only for the passes whose shaders are composed from
+    /// one of `changed` (file names, such as `brdf.wgsl`), through imports transitively; `None`
+    /// rebuilds every pass. An untouched pass keeps its pipelines, so the driver compiles nothing
+    /// new for it.
+    pub fn reload_shaders_for(&mut self, changed: Option<&[String]>) -> ReloadReport {
         let start = Instant::now();
+        let affected = |pass: &str, shaders: &ShaderLibrary| match changed {
+            None => true,
+            Some(files) => {
+                let own = shaders.files_of(&format!("{pass}.wgsl"));
+                files.iter().any(|f| own.contains(f))
+            }
+        };
+        // A stale pass is always retried: the file that broke it may not compose far enough to
+        // show its imports.
+        let run: Vec<bool> =
+            PASSES.iter().map(|p| affected(p, &self.shaders) || self.stale.iter().any(|s| s.pass == *p)).collect();
+        let runs = |pass: &str| run[PASSES.iter().position(|p| *p == pass).expect("a pass of the frame")];
         let mut report = ReloadReport::default();
         let device = self.ctx.device.clone();
         let shaders = self.shaders.clone();
@@ -330,22 +350,32 @@ impl Renderer {
                 }
             }
         };
-        let forward = attempt(&device, || self.forward.rebuilt(&device, &shaders));
-        let outcome = forward.map(|p| self.forward = p);
-        settle("pbr_forward", outcome, &mut report);
-        let frame_layout = self.forward.frame_layout.clone();
-        let shafts = attempt(&device, || ShaftsPass::new(&device, &shaders, &frame_layout));
-        let outcome = shafts.map(|p| self.shafts = p);
-        settle("shafts", outcome, &mut report);
-        let bloom = attempt(&device, || BloomPass::new(&device, &shaders));
-        let outcome = bloom.map(|p| self.bloom = p);
-        settle("bloom", outcome, &mut report);
-        let composite = attempt(&device, || self.composite.rebuilt(&device, &shaders));
-        let outcome = composite.map(|p| self.composite = p);
-        settle("composite", outcome, &mut report);
-        let tonemap = attempt(&device, || TonemapPass::new(&device, &shaders));
-        let outcome = tonemap.map(|p| self.tonemap = p);
-        settle("tonemap", outcome, &mut report);
+        if runs("pbr_forward") {
+            let forward = attempt(&device, || self.forward.rebuilt(&device, &shaders));
+            let outcome = forward.map(|p| self.forward = p);
+            settle("pbr_forward", outcome, &mut report);
+        }
+        if runs("shafts") {
+            let frame_layout = self.forward.frame_layout.clone();
+            let shafts = attempt(&device, || ShaftsPass::new(&device, &shaders, &frame_layout));
+            let outcome = shafts.map(|p| self.shafts = p);
+            settle("shafts", outcome, &mut report);
+        }
+        if runs("bloom") {
+            let bloom = attempt(&device, || BloomPass::new(&device, &shaders));
+            let outcome = bloom.map(|p| self.bloom = p);
+            settle("bloom", outcome, &mut report);
+        }
+        if runs("composite") {
+            let composite = attempt(&device, || self.composite.rebuilt(&device, &shaders));
+            let outcome = composite.map(|p| self.composite = p);
+            settle("composite", outcome, &mut report);
+        }
+        if runs("tonemap") {
+            let tonemap = attempt(&device, || TonemapPass::new(&device, &shaders));
+            let outcome = tonemap.map(|p| self.tonemap = p);
+            settle("tonemap", outcome, &mut report);
+        }
         report.ms = ms_since(start);
         report
     }

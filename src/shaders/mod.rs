@@ -190,9 +190,25 @@ impl ShaderLibrary {
         names
     }
 
-    /// Validates `name` with none and with all of the shader defines it (and its imports) test,
-    /// which covers both sides of every `#ifdef`. Returns every problem found.
-    pub fn check(&self, name: &str) -> Vec<ShaderError> {
+    /// Every file `name` is composed from, under any of its shader defines: a change to one of
+    /// them means `name` must be rebuilt. A file that fails to compose counts only itself.
+    pub fn files_of(&self, name: &str) -> Vec<String> {
+        let mut files = vec![name.to_string()];
+        for defines in [Vec::new(), self.defines_of(name)] {
+            let d: Vec<&str> = defines.iter().map(String::as_str).collect();
+            if let Ok(c) = preprocess::compose(name, &d, &mut |n| self.read(n)) {
+                for f in c.files {
+                    if !files.contains(&f) {
+                        files.push(f);
+                    }
+                }
+            }
+        }
+        files
+    }
+
+    /// The shader defines `name` and its imports test with `#ifdef` / `#ifndef`.
+    fn defines_of(&self, name: &str) -> Vec<String> {
         let mut defines: Vec<String> = Vec::new();
         let mut seen = Vec::new();
         let mut pending = vec![name.to_string()];
@@ -202,7 +218,7 @@ impl ShaderLibrary {
             }
             let Ok(text) = self.read(&file) else { continue };
             for line in text.lines() {
-                let mut words = line.trim().split_whitespace();
+                let mut words = line.split_whitespace();
                 match (words.next(), words.next()) {
                     (Some("#ifdef" | "#ifndef"), Some(d)) if !defines.iter().any(|x| x == d) => {
                         defines.push(d.to_string())
@@ -213,6 +229,13 @@ impl ShaderLibrary {
             }
             seen.push(file);
         }
+        defines
+    }
+
+    /// Validates `name` with none and with all of the shader defines it (and its imports) test,
+    /// which covers both sides of every `#ifdef`. Returns every problem found.
+    pub fn check(&self, name: &str) -> Vec<ShaderError> {
+        let defines = self.defines_of(name);
         let all: Vec<&str> = defines.iter().map(String::as_str).collect();
         let mut errors: Vec<ShaderError> = Vec::new();
         for set in [&[][..], &all[..]] {
