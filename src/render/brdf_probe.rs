@@ -149,17 +149,9 @@ impl BrdfProbe {
         }
         encoder.copy_buffer_to_buffer(&output, 0, &readback, 0, size);
         ctx.queue.submit([encoder.finish()]);
-        let slice = readback.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        ctx.wait_idle();
-        let gpu = |m: String| RenderError::Gpu { stage: "brdf_probe", message: m };
-        rx.recv().map_err(|e| gpu(e.to_string()))?.map_err(|e| gpu(e.to_string()))?;
-        let out = bytemuck::cast_slice::<u8, ProbeOutput>(&slice.get_mapped_range().map_err(|e| gpu(e.to_string()))?)
-            .to_vec();
-        readback.unmap();
+        let bytes = crate::render::gpu_util::read_mapped(ctx, &readback, size)
+            .map_err(|m| RenderError::Gpu { stage: "brdf_probe", message: m })?;
+        let out: Vec<ProbeOutput> = bytemuck::pod_collect_to_vec(&bytes);
         Ok(out)
     }
 }

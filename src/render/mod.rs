@@ -16,6 +16,7 @@
 
 pub mod brdf_probe;
 pub mod context;
+pub mod gpu_util;
 pub mod passes;
 pub mod readback;
 pub mod textures;
@@ -971,20 +972,10 @@ impl Renderer {
         encoder.resolve_query_set(&t.set, 0..count, &t.resolve, 0);
         encoder.copy_buffer_to_buffer(&t.resolve, 0, &t.readback, 0, 8 * count as u64);
         self.ctx.queue.submit([encoder.finish()]);
-        let slice = t.readback.slice(..8 * count as u64);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        self.ctx.wait_idle();
-        rx.recv().ok()?.ok()?;
+        let bytes = gpu_util::read_mapped(&self.ctx, &t.readback, 8 * count as u64).ok()?;
+        let ticks: Vec<u64> = bytemuck::pod_collect_to_vec(&bytes);
         let period = self.ctx.queue.get_timestamp_period() as f64;
-        let ms = {
-            let data = slice.get_mapped_range().ok()?;
-            let ticks: &[u64] = bytemuck::cast_slice(&data);
-            ticks.chunks_exact(2).map(|p| p[1].saturating_sub(p[0]) as f64 * period / 1e6).collect()
-        };
-        t.readback.unmap();
+        let ms = ticks.chunks_exact(2).map(|p| p[1].saturating_sub(p[0]) as f64 * period / 1e6).collect();
         Some(ms)
     }
 }

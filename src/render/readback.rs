@@ -67,37 +67,29 @@ pub fn read_texture(ctx: &GpuContext, texture: &wgpu::Texture) -> Result<ImageF3
         wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
     );
     ctx.queue.submit([encoder.finish()]);
-    let slice = buffer.slice(..);
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    ctx.wait_idle();
-    rx.recv().map_err(|e| ReadbackError::Map(e.to_string()))?.map_err(|e| ReadbackError::Map(e.to_string()))?;
-    let data = slice.get_mapped_range().map_err(|e| ReadbackError::Map(e.to_string()))?;
+    let data = crate::render::gpu_util::read_mapped(ctx, &buffer, padded as u64 * height as u64)
+        .map_err(ReadbackError::Map)?;
     let mut texels = Vec::with_capacity((width * height) as usize);
     for row in 0..height {
         let start = (row * padded) as usize;
         let bytes = &data[start..start + unpadded as usize];
         match format {
             wgpu::TextureFormat::Rgba16Float => {
-                let halves: &[half::f16] = bytemuck::cast_slice(bytes);
+                let halves: Vec<half::f16> = bytemuck::pod_collect_to_vec(bytes);
                 texels.extend(
                     halves.chunks_exact(4).map(|c| [c[0].to_f32(), c[1].to_f32(), c[2].to_f32(), c[3].to_f32()]),
                 );
             }
             wgpu::TextureFormat::Rgba32Float => {
-                let f: &[f32] = bytemuck::cast_slice(bytes);
+                let f: Vec<f32> = bytemuck::pod_collect_to_vec(bytes);
                 texels.extend(f.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]));
             }
             wgpu::TextureFormat::R32Float => {
-                let f: &[f32] = bytemuck::cast_slice(bytes);
+                let f: Vec<f32> = bytemuck::pod_collect_to_vec(bytes);
                 texels.extend(f.iter().map(|&v| [v, 0.0, 0.0, 1.0]));
             }
             _ => texels.extend(bytes.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]].map(|b| b as f32 / 255.0))),
         }
     }
-    drop(data);
-    buffer.unmap();
     Ok(ImageF32 { width, height, texels })
 }

@@ -7,6 +7,10 @@
 
 use std::collections::HashMap;
 
+use crate::render::gpu_util::{
+    fullscreen_pipeline, linear_clamp_sampler, sampler_entry, shader_module, texture_entry, uniform_buffer,
+    uniform_entry,
+};
 use crate::shaders::{ShaderError, ShaderLibrary};
 
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
@@ -46,18 +50,8 @@ impl CompositePass {
     pub fn new(device: &wgpu::Device) -> Self {
         CompositePass {
             variants: HashMap::new(),
-            sampler: device.create_sampler(&wgpu::SamplerDescriptor {
-                label: Some("composite::linear_clamp"),
-                mag_filter: wgpu::FilterMode::Linear,
-                min_filter: wgpu::FilterMode::Linear,
-                ..Default::default()
-            }),
-            uniforms: device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("composite::uniforms"),
-                size: std::mem::size_of::<gpu_data::CompositeUniforms>() as u64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            }),
+            sampler: linear_clamp_sampler(device, "composite::linear_clamp"),
+            uniforms: uniform_buffer(device, "composite::uniforms", std::mem::size_of::<gpu_data::CompositeUniforms>()),
         }
     }
 
@@ -86,79 +80,20 @@ impl CompositePass {
                 defines.push("SHAFTS");
             }
             let shader = shaders.load("composite.wgsl", &defines)?;
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("composite.wgsl"),
-                source: wgpu::ShaderSource::Wgsl(shader.composed.text.into()),
-            });
-            let texture = |binding, filterable| wgpu::BindGroupLayoutEntry {
-                binding,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            };
-            let mut entries = vec![
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-                texture(1, false),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 2,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-            ];
+            let module = shader_module(device, "composite.wgsl", shader.composed.text);
+            let mut entries =
+                vec![uniform_entry(0, wgpu::ShaderStages::FRAGMENT), texture_entry(1, false), sampler_entry(2)];
             if key.bloom {
-                entries.push(texture(3, true));
+                entries.push(texture_entry(3, true));
             }
             if key.shafts {
-                entries.push(texture(4, true));
+                entries.push(texture_entry(4, true));
             }
             let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("composite"),
                 entries: &entries,
             });
-            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("composite"),
-                bind_group_layouts: &[Some(&layout)],
-                immediate_size: 0,
-            });
-            let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("composite"),
-                layout: Some(&pipeline_layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs_fullscreen"),
-                    compilation_options: Default::default(),
-                    buffers: &[],
-                },
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some("fs_main"),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: FORMAT,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                primitive: Default::default(),
-                depth_stencil: None,
-                multisample: Default::default(),
-                multiview_mask: None,
-                cache: None,
-            });
+            let pipeline = fullscreen_pipeline(device, "composite", &module, "fs_main", &[&layout], FORMAT, None);
             self.variants.insert(key, CompositeVariant { pipeline, layout });
         }
         Ok(&self.variants[&key])

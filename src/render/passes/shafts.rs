@@ -10,6 +10,10 @@
 use glam::{Mat4, Vec3, Vec4};
 use serde::{Deserialize, Serialize};
 
+use crate::render::gpu_util::{
+    fullscreen_pipeline, linear_clamp_sampler, sampler_entry, shader_module, texture_entry, uniform_buffer,
+    uniform_entry,
+};
 use crate::render::passes::bloom::Resolution;
 use crate::scene::Scene;
 use crate::shaders::{ShaderError, ShaderLibrary};
@@ -212,24 +216,8 @@ impl ShaftsPass {
     ) -> Result<Self, ShaderError> {
         let occ_shader = shaders.load("shafts.wgsl", &["OCCLUSION"])?;
         let radial_shader = shaders.load("shafts.wgsl", &[])?;
-        let occ_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("shafts.wgsl (occlusion)"),
-            source: wgpu::ShaderSource::Wgsl(occ_shader.composed.text.into()),
-        });
-        let radial_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("shafts.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(radial_shader.composed.text.into()),
-        });
-        let uniform_entry = |binding, visibility| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
+        let occ_module = shader_module(device, "shafts.wgsl (occlusion)", occ_shader.composed.text);
+        let radial_module = shader_module(device, "shafts.wgsl", radial_shader.composed.text);
         let object_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("shafts::object"),
             entries: &[uniform_entry(0, wgpu::ShaderStages::VERTEX_FRAGMENT)],
@@ -278,68 +266,12 @@ impl ShaftsPass {
         });
         let radial_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("shafts::radial"),
-            entries: &[
-                uniform_entry(0, wgpu::ShaderStages::FRAGMENT),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 2,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-            ],
+            entries: &[uniform_entry(0, wgpu::ShaderStages::FRAGMENT), texture_entry(1, true), sampler_entry(2)],
         });
-        let radial_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("shafts::radial"),
-            bind_group_layouts: &[Some(&radial_layout)],
-            immediate_size: 0,
-        });
-        let radial = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("shafts::radial"),
-            layout: Some(&radial_pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &radial_module,
-                entry_point: Some("vs_fullscreen"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &radial_module,
-                entry_point: Some("fs_shafts"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: FORMAT,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            primitive: Default::default(),
-            depth_stencil: None,
-            multisample: Default::default(),
-            multiview_mask: None,
-            cache: None,
-        });
-        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("shafts::linear_clamp"),
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
-            ..Default::default()
-        });
-        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("shafts::uniforms"),
-            size: std::mem::size_of::<gpu_data::ShaftsUniforms>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let radial =
+            fullscreen_pipeline(device, "shafts::radial", &radial_module, "fs_shafts", &[&radial_layout], FORMAT, None);
+        let sampler = linear_clamp_sampler(device, "shafts::linear_clamp");
+        let uniforms = uniform_buffer(device, "shafts::uniforms", std::mem::size_of::<gpu_data::ShaftsUniforms>());
         Ok(ShaftsPass { occlusion, object_layout, radial, radial_layout, sampler, uniforms })
     }
 }
