@@ -29,6 +29,8 @@ fn quick_bench_writes_a_report_with_finite_errors() {
     let shafts: Vec<f64> =
         rows.iter().filter(|r| r["pass"] == "shafts").map(|r| r["rel_rmse"].as_f64().unwrap()).collect();
     assert!(shafts.windows(2).all(|w| w[1] < w[0]), "{shafts:?}");
+    let passes: Vec<&str> = report["frame"].as_array().unwrap().iter().map(|p| p["pass"].as_str().unwrap()).collect();
+    assert!(passes.contains(&"pbr_forward") && passes.contains(&"tonemap"), "{passes:?}");
     let md = std::fs::read_to_string(out.path().join("report.md")).unwrap();
     assert!(md.contains("| bloom | gaussian"), "{md}");
 }

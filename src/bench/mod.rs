@@ -156,12 +156,22 @@ pub struct BenchRow {
     pub target_bytes: u64,
 }
 
+/// One pass of the default scene's frame, warmed up.
+#[derive(Debug, Clone, Serialize)]
+pub struct PassTiming {
+    pub pass: String,
+    pub median_ms: f64,
+    pub p90_ms: f64,
+}
+
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchReport {
     pub adapter: String,
     pub width: u32,
     pub height: u32,
     pub frames: u32,
+    /// Every pass of the default scene's frame, after a warm-up.
+    pub frame: Vec<PassTiming>,
     pub rows: Vec<BenchRow>,
 }
 
@@ -315,6 +325,28 @@ pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchR
     let mut rows = Vec::new();
     let step = |msg: &str| eprintln!("bench: {msg}");
 
+    // The whole default frame, pass by pass.
+    step("default scene, every pass");
+    r.render(&base, w, h)?;
+    let mut per_pass: Vec<Vec<f64>> = vec![Vec::new(); crate::render::PASSES.len()];
+    for _ in 0..frames.max(1) {
+        let f = r.render(&base, w, h)?;
+        for (times, p) in per_pass.iter_mut().zip(&f.report.passes) {
+            if p.enabled {
+                times.push(p.gpu_ms.unwrap_or(p.cpu_ms));
+            }
+        }
+    }
+    let frame: Vec<PassTiming> = crate::render::PASSES
+        .iter()
+        .zip(per_pass.iter_mut())
+        .filter(|(_, t)| !t.is_empty())
+        .map(|(name, t)| {
+            t.sort_by(f64::total_cmp);
+            PassTiming { pass: name.to_string(), median_ms: percentile(t, 0.5), p90_ms: percentile(t, 0.9) }
+        })
+        .collect();
+
     // Bloom.
     let resolutions: &[Resolution] =
         if args.quick { &[Resolution::Half] } else { &[Resolution::Full, Resolution::Half, Resolution::Quarter] };
@@ -427,7 +459,7 @@ pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchR
         });
     }
 
-    let report = BenchReport { adapter: r.context().adapter_description(), width: w, height: h, frames, rows };
+    let report = BenchReport { adapter: r.context().adapter_description(), width: w, height: h, frames, frame, rows };
     std::fs::create_dir_all(&args.out)?;
     std::fs::write(args.out.join("report.json"), serde_json::to_string_pretty(&report)?)?;
     std::fs::write(args.out.join("report.md"), markdown(&report))?;
@@ -439,10 +471,17 @@ pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchR
 pub fn markdown(r: &BenchReport) -> String {
     let mut s = format!(
         "Measured by `kiln bench` on {} at {}×{}, median and p90 of {} frames after a warm-up.\n\n\
-         | pass | setting | median ms | p90 ms | rel. RMSE | max abs error | reference | target MiB |\n\
-         | --- | --- | ---: | ---: | ---: | ---: | --- | ---: |\n",
+         The default scene, pass by pass:\n\n| pass | median ms | p90 ms |\n| --- | ---: | ---: |\n",
         r.adapter, r.width, r.height, r.frames
     );
+    for p in &r.frame {
+        s.push_str(&format!("| {} | {:.1} | {:.1} |\n", p.pass, p.median_ms, p.p90_ms));
+    }
+    s.push_str(&format!(
+        "\nEach setting against its reference:\n\n\
+         | pass | setting | median ms | p90 ms | rel. RMSE | max abs error | reference | target MiB |\n\
+         | --- | --- | ---: | ---: | ---: | ---: | --- | ---: |\n"
+    ));
     for row in &r.rows {
         s.push_str(&format!(
             "| {} | {} | {:.1} | {:.1} | {:.4} | {:.3} | {} | {:.1} |\n",
