@@ -238,3 +238,55 @@ fn an_edit_rebuilds_only_the_passes_that_import_the_file() {
     assert_eq!(rebuilt, ["bloom", "composite", "pbr_forward", "tonemap"]);
     assert!(r.reload_shaders_for(Some(&names(&["unrelated.wgsl"]))).rebuilt.is_empty());
 }
+
+#[test]
+fn kiln_watch_follows_a_material_file_and_keeps_the_last_good_scene_on_a_broken_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let material = dir.path().join("paint.toml");
+    std::fs::write(&material, "albedo = [0.8, 0.1, 0.1]\nroughness = 0.6\n").unwrap();
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(
+        &scene,
+        "[[lights]]\nposition = [2.0, 2.0, 3.0]\nintensity = 20.0\n[[objects]]\nmaterial = \"paint.toml\"\n",
+    )
+    .unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_kiln"))
+        .args([
+            "watch",
+            scene.to_str().unwrap(),
+            "--out",
+            out.path().to_str().unwrap(),
+            "--size",
+            "32x24",
+            "--max-renders",
+            "3",
+        ])
+        .current_dir(support::repo())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let png = out.path().join("final.png");
+    let channel_means = |b: &[u8]| {
+        let img = image::load_from_memory(b).unwrap().to_rgb8();
+        let n = img.pixels().len() as f64;
+        let sum = |c: usize| img.pixels().map(|p| p[c] as f64).sum::<f64>() / n;
+        (sum(0), sum(2))
+    };
+    let red = wait_for_new(&png, &None);
+    std::thread::sleep(std::time::Duration::from_millis(100));
+    std::fs::write(&material, "albedo = [0.1, 0.1, 0.8]\nroughness = 0.6\n").unwrap();
+    let blue = wait_for_new(&png, &Some(red.clone()));
+    let (r0, b0) = channel_means(&red);
+    let (r1, b1) = channel_means(&blue);
+    assert!(r1 < r0 && b1 > b0, "the material edit turns the sphere from red ({r0}, {b0}) to blue ({r1}, {b1})");
+    std::thread::sleep(std::time::Duration::from_millis(100));
+    std::fs::write(&material, "albedo = [0.1, 0.1, 0.8\nroughness = 0.6\n").unwrap();
+    let status = child.wait().unwrap();
+    let mut stdout = String::new();
+    std::io::Read::read_to_string(child.stdout.as_mut().unwrap(), &mut stdout).unwrap();
+    assert!(status.success(), "{stdout}");
+    assert!(stdout.contains("paint.toml:") && stdout.contains("last good scene"), "{stdout}");
+    assert_eq!(std::fs::read(&png).unwrap(), blue, "a broken material file leaves the picture as it was");
+}
