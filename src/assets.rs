@@ -23,6 +23,10 @@ pub static BUILTIN: &[(&str, &[u8])] = &[
     ("assets/textures/tiles_normal.png", include_bytes!("../assets/textures/tiles_normal.png")),
 ];
 
+/// Prefix that names an embedded asset in a file: `builtin:materials/gold.toml`. Settings files
+/// written for a render of the embedded default scene use it, so they resolve from any folder.
+pub const BUILTIN_PREFIX: &str = "builtin:";
+
 /// The embedded default scene's name, as shown in messages.
 pub const DEFAULT_SCENE: &str = "assets/scenes/default.toml";
 
@@ -70,6 +74,9 @@ pub fn builtin_bytes(name: &str) -> Option<&'static [u8]> {
 impl AssetPath {
     /// `rel` resolved against this folder (absolute paths stay as they are).
     pub fn join(&self, rel: &str) -> Result<AssetPath, AssetError> {
+        if let Some(name) = rel.strip_prefix(BUILTIN_PREFIX) {
+            return Ok(AssetPath::Builtin(normalize(Path::new(name)).to_string_lossy().replace('\\', "/")));
+        }
         let p = Path::new(rel);
         if p.is_absolute() {
             return Ok(AssetPath::File(p.to_path_buf()));
@@ -131,7 +138,7 @@ impl AssetPath {
     }
 
     /// The path to write into a settings file in `dir`, so that it resolves to this asset again.
-    /// Built-in assets are written as their built-in name when there is no disk copy.
+    /// A built-in asset without a disk copy is written as `builtin:<name>`.
     pub fn relative_to(&self, dir: &Path) -> String {
         match self.disk_path() {
             Some(p) => {
@@ -139,7 +146,7 @@ impl AssetPath {
                 let base = std::path::absolute(dir).unwrap_or_else(|_| dir.to_path_buf());
                 relative_path(&abs, &base).unwrap_or(abs).to_string_lossy().replace('\\', "/")
             }
-            None => self.display_path().to_string_lossy().into_owned(),
+            None => format!("{BUILTIN_PREFIX}{}", self.display_path().to_string_lossy()),
         }
     }
 }
@@ -181,6 +188,19 @@ mod tests {
     fn builtin_join_normalizes() {
         let base = AssetPath::Builtin("assets/scenes".into());
         assert_eq!(base.join("../../materials/gold.toml").unwrap(), AssetPath::Builtin("materials/gold.toml".into()));
+    }
+
+    #[test]
+    fn builtin_prefix_resolves_from_any_folder_and_round_trips() {
+        let anywhere = AssetPath::File(PathBuf::from("/tmp/somewhere"));
+        let a = anywhere.join("builtin:assets/textures/tiles_albedo.png").unwrap();
+        assert_eq!(a, AssetPath::Builtin("assets/textures/tiles_albedo.png".into()));
+        assert!(a.read_bytes().is_ok());
+        // Run from a folder without a disk copy, the asset is written with the prefix again.
+        let cwd = std::env::current_dir().unwrap();
+        if a.disk_path().is_none() {
+            assert_eq!(a.relative_to(&cwd), "builtin:assets/textures/tiles_albedo.png");
+        }
     }
 
     #[test]

@@ -317,3 +317,18 @@ fn set_reaches_post_settings() {
     let (err, _) = render_fails("", &["--set", "post.bloom.blur_passes=40"]);
     assert!(err.contains("post.bloom.blur_passes") && err.contains("[0, 32]"), "{err}");
 }
+
+#[test]
+fn settings_of_the_embedded_scene_render_from_any_folder() {
+    // Rendered from a folder without the repository's files: the maps come from the embedded
+    // copies, and settings.toml must name them so that it resolves from its own folder.
+    let first = tempfile::tempdir().unwrap();
+    let o = kiln(&["render", "--out", first.path().to_str().unwrap(), "--size", "48x27"], Path::new("/"));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let settings = first.path().join("settings.toml");
+    assert!(std::fs::read_to_string(&settings).unwrap().contains("\"builtin:assets/textures/tiles_albedo.png\""));
+    let second = tempfile::tempdir().unwrap();
+    let o = kiln(&["render", settings.to_str().unwrap(), "--out", second.path().to_str().unwrap()], second.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(read_exr(&first.path().join("scene.exr")).unwrap(), read_exr(&second.path().join("scene.exr")).unwrap());
+}
