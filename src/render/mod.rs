@@ -212,6 +212,12 @@ pub const PASSES: [&str; 5] = ["pbr_forward", "shafts", "bloom", "composite", "t
 
 impl Renderer {
     pub fn new(ctx: GpuContext, shaders: ShaderLibrary) -> Result<Self, RenderError> {
+        // Validate with what this device accepts, as wgpu-core itself does.
+        let capabilities = wgpu_naga_bridge::features_to_naga_capabilities(
+            ctx.device.features(),
+            ctx.adapter.get_downlevel_capabilities().flags,
+        );
+        let shaders = shaders.with_capabilities(capabilities);
         let device = &ctx.device;
         let forward = PbrForwardPass::new(device);
         let tonemap = TonemapPass::new(device, &shaders)?;

@@ -93,11 +93,14 @@ pub struct ValidatedShader {
     pub info: naga::valid::ModuleInfo,
 }
 
-/// Where shader files are read from.
+/// Where shader files are read from, and what the validator accepts.
 #[derive(Debug, Clone, Default)]
 pub struct ShaderLibrary {
     /// A folder whose files override the embedded ones.
     root: Option<PathBuf>,
+    /// What the device can do. The renderer sets it from the device's features, so a shader the
+    /// device would reject is rejected here first, with a located diagnostic.
+    capabilities: naga::valid::Capabilities,
 }
 
 /// FNV-1a, 64-bit: a stable content hash for provenance records (not for security).
@@ -108,12 +111,18 @@ pub fn content_hash(bytes: &[u8]) -> u64 {
 impl ShaderLibrary {
     /// The embedded shaders only.
     pub fn embedded() -> Self {
-        ShaderLibrary { root: None }
+        ShaderLibrary::default()
     }
 
     /// Files in `dir` win over the embedded ones.
     pub fn with_root(dir: impl Into<PathBuf>) -> Self {
-        ShaderLibrary { root: Some(dir.into()) }
+        ShaderLibrary { root: Some(dir.into()), ..Default::default() }
+    }
+
+    /// The same library, validating against `capabilities` (those of the device in use).
+    pub fn with_capabilities(mut self, capabilities: naga::valid::Capabilities) -> Self {
+        self.capabilities = capabilities;
+        self
     }
 
     /// `shaders/` in the working directory when it exists, else the embedded shaders.
@@ -157,8 +166,7 @@ impl ShaderLibrary {
                 composed.diagnostic(loc.map(|l| (l.line_number, l.line_position)), e.message().to_string()),
             )
         })?;
-        let mut validator =
-            naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default());
+        let mut validator = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), self.capabilities);
         let info = validator.validate(&module).map_err(|e| {
             let loc = e.location(&composed.text);
             let mut message = e.as_inner().to_string();
@@ -307,6 +315,21 @@ mod tests {
         assert_eq!(d.line, Some(3), "{d}");
         assert_eq!(d.column, Some(12), "{d}");
         assert!(d.to_string().contains("lib.wgsl:3:12"), "{d}");
+    }
+
+    #[test]
+    fn validator_follows_the_device_capabilities() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(
+            dir.path().join("f64.wgsl"),
+            "var<private> x: f64 = 1.0lf;\n@compute @workgroup_size(1) fn main() { x = x * 2.0lf; }\n",
+        )
+        .unwrap();
+        let lib = ShaderLibrary::with_root(dir.path());
+        let without = lib.clone().with_capabilities(naga::valid::Capabilities::empty()).load("f64.wgsl", &[]);
+        assert!(without.is_err(), "a device without SHADER_F64 must reject f64");
+        let with = lib.with_capabilities(naga::valid::Capabilities::FLOAT64).load("f64.wgsl", &[]);
+        assert!(with.is_ok(), "{:?}", with.err());
     }
 
     #[test]
