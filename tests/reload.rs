@@ -56,6 +56,9 @@ fn an_edit_that_compiles_changes_the_output_as_it_says() {
     let report = r.reload_shaders();
     assert!(report.failed.is_empty(), "{report:?}");
     assert!(report.rebuilt.contains(&"pbr_forward".to_string()));
+    // The reload is timed stage by stage, and the stages add up to no more than the whole.
+    assert!(report.validate_ms > 0.0 && report.pipelines_ms > 0.0, "{report:?}");
+    assert!(report.validate_ms + report.pipelines_ms <= report.ms + 1e-9, "{report:?}");
     let after = frame(&mut r);
     let darker = before.iter().zip(&after).filter(|(a, b)| b[0] < a[0]).count();
     let brighter = before.iter().zip(&after).filter(|(a, b)| b[0] > a[0]).count();

@@ -122,6 +122,8 @@ struct ReloadStatus {
     watched: Vec<PathBuf>,
     last: Option<String>,
     error: Option<String>,
+    /// The next frame is the first with rebuilt pipelines: its time is added to `last`.
+    first_frame_pending: bool,
 }
 
 pub struct Workbench {
@@ -196,12 +198,20 @@ impl Workbench {
             let names: Vec<String> =
                 changed.iter().filter_map(|p| p.file_name()).map(|n| n.to_string_lossy().into_owned()).collect();
             let r = self.renderer.reload_shaders_for(Some(&names));
+            let detect = self
+                .watcher
+                .as_ref()
+                .and_then(|w| w.last_batch_started())
+                .map(|t| t.elapsed().as_secs_f64() * 1e3 - r.ms);
             summary.push(format!(
-                "shaders: {} rebuilt, {} kept their last good version ({:.0} ms)",
+                "shaders: {} rebuilt, {} kept their last good version; detect {:.0} ms, validate {:.1} ms, pipelines {:.1} ms",
                 r.rebuilt.len(),
                 r.failed.len(),
-                r.ms
+                detect.unwrap_or(0.0),
+                r.validate_ms,
+                r.pipelines_ms
             ));
+            self.reload.first_frame_pending = true;
         }
         let other: Vec<&PathBuf> = changed.iter().filter(|p| !p.extension().is_some_and(|e| e == "wgsl")).collect();
         if !other.is_empty() {
@@ -231,8 +241,14 @@ impl Workbench {
         let Some(state) = frame.wgpu_render_state() else { return };
         self.scene.desc.camera.position = self.orbit.position().to_array();
         self.scene.desc.camera.target = self.orbit.target.to_array();
+        let started = std::time::Instant::now();
         match self.renderer.render(&self.scene, size[0], size[1]) {
             Ok(f) => {
+                if std::mem::take(&mut self.reload.first_frame_pending) {
+                    if let Some(last) = &mut self.reload.last {
+                        last.push_str(&format!(", first frame {:.0} ms", started.elapsed().as_secs_f64() * 1e3));
+                    }
+                }
                 let view = f.target("final").expect("final").texture.create_view(&Default::default());
                 let mut egui_renderer = state.renderer.write();
                 match self.texture {

@@ -112,8 +112,12 @@ pub struct ReloadReport {
     pub rebuilt: Vec<String>,
     /// Passes that kept their last good pipelines, with why.
     pub failed: Vec<StaleShader>,
-    /// Wall time of the whole reload: read, compose, validate, create pipelines.
+    /// Wall time of the whole reload.
     pub ms: f64,
+    /// Reading, composing and validating the affected shaders with naga (every variant).
+    pub validate_ms: f64,
+    /// Rebuilding the affected passes: wgpu modules and pipelines (repeating the cheap naga step).
+    pub pipelines_ms: f64,
 }
 
 /// A named target of the last frame.
@@ -346,6 +350,14 @@ impl Renderer {
                 (Ok(_), Some(e)) => Err(e.to_string()),
             }
         }
+        let validate_start = Instant::now();
+        for (pass, on) in PASSES.iter().zip(&run) {
+            if *on {
+                let _ = shaders.check(&format!("{pass}.wgsl"));
+            }
+        }
+        report.validate_ms = ms_since(validate_start);
+        let pipelines_start = Instant::now();
         let mut settle = |pass: &str, outcome: Result<(), String>, report: &mut ReloadReport| {
             self.stale.retain(|s| s.pass != pass);
             match outcome {
@@ -383,6 +395,7 @@ impl Renderer {
             let outcome = tonemap.map(|p| self.tonemap = p);
             settle("tonemap", outcome, &mut report);
         }
+        report.pipelines_ms = ms_since(pipelines_start);
         report.ms = ms_since(start);
         report
     }

@@ -44,7 +44,9 @@ pub struct FileWatcher {
     events: mpsc::Receiver<PathBuf>,
     debounce: Duration,
     pending: BTreeSet<PathBuf>,
+    first_event: Option<Instant>,
     last_event: Option<Instant>,
+    reported_first_event: Option<Instant>,
     hashes: HashMap<PathBuf, u64>,
 }
 
@@ -90,7 +92,16 @@ impl FileWatcher {
                 }
             }
         }
-        Ok(FileWatcher { _watcher: watcher, events: rx, debounce, pending: BTreeSet::new(), last_event: None, hashes })
+        Ok(FileWatcher {
+            _watcher: watcher,
+            events: rx,
+            debounce,
+            pending: BTreeSet::new(),
+            first_event: None,
+            last_event: None,
+            reported_first_event: None,
+            hashes,
+        })
     }
 
     /// Files whose content changed, once no event has arrived for the debounce time; empty until
@@ -99,7 +110,9 @@ impl FileWatcher {
     pub fn poll(&mut self) -> Vec<PathBuf> {
         while let Ok(p) = self.events.try_recv() {
             self.pending.insert(p);
-            self.last_event = Some(Instant::now());
+            let now = Instant::now();
+            self.first_event.get_or_insert(now);
+            self.last_event = Some(now);
         }
         match self.last_event {
             Some(t) if t.elapsed() >= self.debounce && !self.pending.is_empty() => {}
@@ -135,7 +148,15 @@ impl FileWatcher {
             self.pending = held;
             self.last_event = Some(Instant::now());
         }
+        if !changed.is_empty() {
+            self.reported_first_event = self.first_event.take();
+        }
         changed
+    }
+
+    /// When the first event of the last reported batch arrived: the start of a reload's latency.
+    pub fn last_batch_started(&self) -> Option<Instant> {
+        self.reported_first_event
     }
 
     /// Whether events are waiting to settle (the caller should poll again soon).
