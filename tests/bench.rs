@@ -57,3 +57,22 @@ fn quick_reload_bench_measures_every_stage() {
         assert!(s["detect_ms"].as_f64().unwrap() >= 30.0, "the debounce is part of the latency: {s}");
     }
 }
+
+#[test]
+fn hard_case_bench_finds_no_nonfinite_texel() {
+    let out = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_kiln"))
+        .args(["bench", "--hard-cases", "--quick", "--out"])
+        .arg(out.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cases: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.path().join("hard_cases.json")).unwrap()).unwrap();
+    let cases = cases.as_array().unwrap();
+    assert!(cases.len() >= 10);
+    for c in cases {
+        assert_eq!(c["nonfinite_texels"].as_u64(), Some(0), "{c}");
+        assert!(c["targets"].as_array().unwrap().len() >= 7, "every pass's targets are checked: {c}");
+    }
+}

@@ -37,10 +37,99 @@ pub struct BenchArgs {
     /// A reduced run for CI: small frames, two timed frames, fewer settings.
     #[arg(long)]
     pub quick: bool,
+    /// Render every hard case of the stability suite and count non-finite texels per target.
+    #[arg(long)]
+    pub hard_cases: bool,
     /// Measure hot-reload latency instead: write → watcher → rebuild → first frame, over many
     /// edits of a shader at 640×360.
     #[arg(long)]
     pub reload: bool,
+}
+
+/// One hard case: every readable target of its frame, checked for NaN and Inf.
+#[derive(Debug, Clone, Serialize)]
+pub struct HardCase {
+    pub case: String,
+    pub targets: Vec<(String, u64)>,
+    pub nonfinite_texels: u64,
+    /// Largest value in the lighting target (pre-exposed; the f16 clamp is 65504).
+    pub max_scene_hdr: f32,
+}
+
+/// `kiln bench --hard-cases`: the numerically hard inputs of the stability suite, each rendered
+/// with every pass enabled; all non-finite counts must be 0.
+pub fn run_hard_cases(args: &BenchArgs) -> anyhow::Result<Vec<HardCase>> {
+    let (w, h) = if args.quick { (96, 64) } else { (256, 192) };
+    let mut r = Renderer::new(GpuContext::new_headless()?, crate::cli::shader_library(None))?;
+    let hard = Scene::from_text(
+        crate::assets::AssetPath::Builtin("assets/scenes/hard_cases.toml".into()),
+        std::str::from_utf8(crate::assets::builtin_bytes("assets/scenes/hard_cases.toml").expect("embedded"))?,
+        &[],
+    )?;
+    let set = |s: &Scene, keys: &[&str]| -> anyhow::Result<Scene> {
+        let ov: Vec<crate::toml_doc::Override> =
+            keys.iter().map(|k| k.parse().map_err(anyhow::Error::msg)).collect::<Result<_, _>>()?;
+        let text = toml::to_string(&s.desc)?;
+        Ok(Scene::from_text(s.source.clone(), &text, &ov)?)
+    };
+    type Injection = Vec<([u32; 2], [f32; 4])>;
+    let cases: Vec<(&str, Scene, Injection)> = vec![
+        (
+            "roughness 0 mirror, light on the floor, grazing light, 1e7 W/sr emitter; pyramid bloom",
+            hard.clone(),
+            vec![],
+        ),
+        ("the same with Gaussian bloom", set(&hard, &["post.bloom.method=gaussian"])?, vec![]),
+        ("the same with 4× MSAA", set(&hard, &["render.msaa=4"])?, vec![]),
+        ("exposure +20 EV", set(&hard, &["post.exposure_ev=20"])?, vec![]),
+        ("exposure −20 EV", set(&hard, &["post.exposure_ev=-20"])?, vec![]),
+        ("every BRDF model: seed", set(&hard, &["render.brdf=seed"])?, vec![]),
+        ("every BRDF model: ue4", set(&hard, &["render.brdf=ue4"])?, vec![]),
+        ("every BRDF model: fast", set(&hard, &["render.brdf=fast"])?, vec![]),
+        (
+            "NaN and Inf texels injected before the post chain",
+            hard.clone(),
+            vec![([w / 3, h / 3], [f32::NAN; 4]), ([w / 2, h / 2], [f32::INFINITY; 4])],
+        ),
+        ("a 1e4 firefly injected", hard.clone(), vec![([w / 4, h / 4], [1e4, 1e4, 1e4, 1.0])]),
+    ];
+    let mut out = Vec::new();
+    for (name, scene, inject) in cases {
+        eprintln!("bench: hard case: {name}");
+        r.inject_after_lighting(inject.clone());
+        let f = r.render(&scene, w, h)?;
+        let mut targets = Vec::new();
+        let mut max_scene_hdr = 0.0f32;
+        for t in f.targets.iter().filter(|t| t.readable) {
+            let img = r.read_target(t)?;
+            // The lighting target holds what was injected on purpose; everything downstream must be clean.
+            let bad = if t.name == "scene_hdr" && !inject.is_empty() { 0 } else { img.nonfinite_texels() };
+            if t.name == "scene_hdr" {
+                max_scene_hdr =
+                    img.texels.iter().flat_map(|x| x[..3].to_vec()).filter(|v| v.is_finite()).fold(0.0, f32::max);
+            }
+            targets.push((t.name.clone(), bad));
+        }
+        let nonfinite_texels = targets.iter().map(|(_, n)| n).sum();
+        out.push(HardCase { case: name.to_string(), targets, nonfinite_texels, max_scene_hdr });
+    }
+    let mut md = format!(
+        "Hard cases rendered by `kiln bench --hard-cases` on {} at {w}×{h}, every pass enabled.\n\n| case | targets checked | non-finite texels | max scene_hdr |\n| --- | ---: | ---: | ---: |\n",
+        r.context().adapter_description()
+    );
+    for c in &out {
+        md.push_str(&format!("| {} | {} | {} | {} |\n", c.case, c.targets.len(), c.nonfinite_texels, c.max_scene_hdr));
+    }
+    std::fs::create_dir_all(&args.out)?;
+    std::fs::write(args.out.join("hard_cases.md"), &md)?;
+    std::fs::write(args.out.join("hard_cases.json"), serde_json::to_string_pretty(&out)?)?;
+    eprintln!("bench: wrote {}", args.out.join("hard_cases.md").display());
+    anyhow::ensure!(
+        out.iter().all(|c| c.nonfinite_texels == 0),
+        "non-finite texels in a hard case; see {}",
+        args.out.join("hard_cases.md").display()
+    );
+    Ok(out)
 }
 
 /// One edit's hot-reload latency, split by stage (milliseconds).
