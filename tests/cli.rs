@@ -265,11 +265,7 @@ fn no_adapter_fails_with_install_advice() {
 
 #[test]
 fn broken_shader_names_file_line_and_column() {
-    let dir = tempfile::tempdir().unwrap();
-    for entry in std::fs::read_dir(support::repo().join("shaders")).unwrap() {
-        let p = entry.unwrap().path();
-        std::fs::copy(&p, dir.path().join(p.file_name().unwrap())).unwrap();
-    }
+    let dir = support::shader_copy();
     let brdf = dir.path().join("brdf.wgsl");
     let text = std::fs::read_to_string(&brdf).unwrap();
     let line = text.lines().position(|l| l.contains("fn pow5") || l.contains("fn d_ggx")).unwrap() + 1;

@@ -9,13 +9,9 @@ use std::process::Command;
 use kiln::render::Renderer;
 use kiln::shaders::ShaderLibrary;
 
-/// A private copy of `shaders/` to edit.
+/// A private copy of `shaders/` to edit, and its path.
 fn shader_copy() -> (tempfile::TempDir, PathBuf) {
-    let dir = tempfile::tempdir().unwrap();
-    for entry in std::fs::read_dir(support::repo().join("shaders")).unwrap() {
-        let p = entry.unwrap().path();
-        std::fs::copy(&p, dir.path().join(p.file_name().unwrap())).unwrap();
-    }
+    let dir = support::shader_copy();
     let root = dir.path().to_path_buf();
     (dir, root)
 }
