@@ -11,6 +11,8 @@ use std::path::{Component, Path, PathBuf};
 pub static BUILTIN: &[(&str, &[u8])] = &[
     ("assets/scenes/default.toml", include_bytes!("../assets/scenes/default.toml")),
     ("assets/scenes/hard_cases.toml", include_bytes!("../assets/scenes/hard_cases.toml")),
+    ("assets/scenes/bench_spheres.toml", include_bytes!("../assets/scenes/bench_spheres.toml")),
+    ("assets/scenes/bench_grazing.toml", include_bytes!("../assets/scenes/bench_grazing.toml")),
     ("materials/gold.toml", include_bytes!("../materials/gold.toml")),
     ("materials/copper.toml", include_bytes!("../materials/copper.toml")),
     ("materials/rough_plastic.toml", include_bytes!("../materials/rough_plastic.toml")),

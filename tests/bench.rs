@@ -6,7 +6,7 @@ mod support;
 use std::process::Command;
 
 #[test]
-fn quick_bench_writes_a_report_with_finite_errors() {
+fn quick_bench_writes_a_report_with_finite_errors_and_a_plot() {
     let out = tempfile::tempdir().unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_kiln"))
         .args(["bench", "--quick", "--out"])
@@ -18,21 +18,49 @@ fn quick_bench_writes_a_report_with_finite_errors() {
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.path().join("report.json")).unwrap()).unwrap();
     let rows = report["rows"].as_array().unwrap();
-    assert!(rows.iter().any(|r| r["pass"] == "bloom") && rows.iter().any(|r| r["pass"] == "shafts"));
+    for knob in ["brdf", "hdr_format", "msaa", "tessellation", "bloom_gaussian", "bloom_pyramid", "shaft_samples"] {
+        assert!(rows.iter().any(|r| r["knob"] == knob), "no {knob} row");
+    }
     for r in rows {
         for key in ["median_ms", "p90_ms", "rel_rmse", "max_abs_error"] {
             let v = r[key].as_f64().unwrap_or(f64::NAN);
             assert!(v.is_finite() && v >= 0.0, "{key} of {r}");
         }
+        if r["pass"] == "pbr_forward" {
+            for key in ["rel_rmse_all_pixels", "flip_mean"] {
+                let v = r[key].as_f64().unwrap_or(f64::NAN);
+                assert!(v.is_finite() && v >= 0.0, "{key} of {r}");
+            }
+        }
     }
+    // Every knob and scene has a non-empty Pareto front.
+    for r in rows {
+        let same = |o: &&serde_json::Value| o["knob"] == r["knob"] && o["scene"] == r["scene"];
+        assert!(rows.iter().filter(same).any(|o| o["pareto"] == true), "no front for {r}");
+    }
+    let find = |knob: &str, setting: &str| {
+        rows.iter()
+            .find(|r| r["knob"] == knob && r["setting"] == setting)
+            .unwrap_or_else(|| panic!("no {knob} {setting} row"))
+    };
+    let f = |r: &serde_json::Value, key: &str| r[key].as_f64().unwrap();
+    // Properties of the reference comparison that a wrong reference or a mislabelled row breaks.
+    assert!(f(find("brdf", "seed"), "rel_rmse") > 2.0 * f(find("brdf", "standard"), "rel_rmse"));
+    assert!(f(find("tessellation", "16 segments"), "rel_rmse") > f(find("tessellation", "128 segments"), "rel_rmse"));
+    assert!(f(find("msaa", "4×"), "rel_rmse_all_pixels") < f(find("msaa", "1×"), "rel_rmse_all_pixels"));
     // More samples approach the 4096-sample reference.
     let shafts: Vec<f64> =
-        rows.iter().filter(|r| r["pass"] == "shafts").map(|r| r["rel_rmse"].as_f64().unwrap()).collect();
+        rows.iter().filter(|r| r["knob"] == "shaft_samples").map(|r| r["rel_rmse"].as_f64().unwrap()).collect();
     assert!(shafts.windows(2).all(|w| w[1] < w[0]), "{shafts:?}");
     let passes: Vec<&str> = report["frame"].as_array().unwrap().iter().map(|p| p["pass"].as_str().unwrap()).collect();
     assert!(passes.contains(&"pbr_forward") && passes.contains(&"tonemap"), "{passes:?}");
     let md = std::fs::read_to_string(out.path().join("report.md")).unwrap();
-    assert!(md.contains("| bloom | gaussian"), "{md}");
+    assert!(md.contains("| bloom | gaussian") && md.contains("| brdf | spheres | standard"), "{md}");
+    let plot = image::open(out.path().join("speed_vs_error.png")).unwrap();
+    assert_eq!((plot.width(), plot.height()), (1800, 900));
+    // Something was drawn on the white page: the axes, points and text.
+    let dark = plot.to_luma8().pixels().filter(|p| p[0] < 128).count();
+    assert!(dark > 10_000, "only {dark} dark pixels in the plot");
 }
 
 #[test]

@@ -342,3 +342,25 @@ fn bloom_and_shafts_match_golden() {
         support::check_golden(name, &support::to_rgba8(&ldr), 0.02);
     }
 }
+
+#[test]
+fn rgba32float_lighting_target_runs_the_whole_post_chain() {
+    let mut r = support::renderer();
+    let f16 = kiln::scene::Scene::load(None, &[]).unwrap();
+    let f32 = kiln::scene::Scene::load(None, &["render.hdr_format=\"rgba32_float\"".parse().unwrap()]).unwrap();
+    assert!(f16.desc.post.bloom.enabled && f16.desc.post.shafts.enabled, "the default scene runs every pass");
+    let (w, h) = (192, 108);
+    let a = render(&mut r, &f16, w, h);
+    let b = render(&mut r, &f32, w, h);
+    let hdr = b.report.targets.iter().find(|t| t.name == "scene_hdr").unwrap();
+    assert_eq!(hdr.format, "Rgba32Float");
+    assert_eq!(hdr.bytes, 16 * (w * h) as u64);
+    assert!(b.report.passes.iter().all(|p| p.enabled), "{:?}", b.report.passes);
+    for name in ["scene_hdr", "post_hdr", "final"] {
+        assert_eq!(target(&r, &b, name).nonfinite_texels(), 0, "{name}");
+    }
+    // The same picture: only the lighting target's rounding differs.
+    let flip =
+        support::flip_mean(&support::to_rgba8(&target(&r, &a, "final")), &support::to_rgba8(&target(&r, &b, "final")));
+    assert!(flip < 0.01, "FLIP between the f16 and f32 frames: {flip}");
+}

@@ -260,6 +260,24 @@ fn plane_matches_the_f64_reference_from_both_sides() {
 }
 
 #[test]
+fn rgba32float_lighting_target_removes_the_f16_rounding() {
+    let f16 = run("plane, rgba16_float", &plane(1.0), 160, 120);
+    let text = format!("{}\n[render]\nhdr_format = \"rgba32_float\"\n", plane(1.0));
+    let f32 = run("plane, rgba32_float", &text, 160, 120);
+    // Without f16 storage only the f32 shading term is left (see the module docs).
+    let tol = F32_REL * tolerance(&f32.reference, &f32.mask, false) / (F16_REL + F32_REL);
+    let c = &f32.comparison;
+    assert!(c.rel_rmse <= tol, "rgba32_float: relative RMSE {:.3e} exceeds {tol:.3e}", c.rel_rmse);
+    assert!((c.energy_ratio - 1.0).abs() <= F32_REL, "rgba32_float: energy ratio {}", c.energy_ratio);
+    assert!(
+        c.rel_rmse < f16.comparison.rel_rmse / 2.0,
+        "f32 storage ({:.3e}) should be well below f16 storage ({:.3e})",
+        c.rel_rmse,
+        f16.comparison.rel_rmse
+    );
+}
+
+#[test]
 fn comparison_fails_for_a_wrong_camera_or_a_flipped_image() {
     // The metric must notice what a convention slip would produce: a slightly different field
     // of view (1%), a camera 5 cm off, an up vector upside down, the image mirrored or flipped.

@@ -19,6 +19,9 @@ use std::path::PathBuf;
 
 use serde::Serialize;
 
+mod lighting;
+mod plot;
+
 use crate::render::passes::bloom::{BloomMethod, Resolution};
 use crate::render::{Frame, GpuContext, ImageF32, Renderer};
 use crate::scene::Scene;
@@ -32,7 +35,7 @@ pub struct BenchArgs {
     #[arg(long, default_value = "1280x720", value_parser = crate::cli::parse_size)]
     pub size: (u32, u32),
     /// Timed frames per setting (after one warm-up frame).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 20)]
     pub frames: u32,
     /// A reduced run for CI: small frames, two timed frames, fewer settings.
     #[arg(long)]
@@ -232,17 +235,32 @@ pub fn run_reload(args: &BenchArgs, edits: usize) -> anyhow::Result<Vec<ReloadSa
 /// One measured setting.
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchRow {
+    /// The knob this row varies: brdf, hdr_format, msaa, tessellation, bloom_gaussian,
+    /// bloom_pyramid, shaft_samples or shaft_resolution. Rows of one knob and scene share one
+    /// reference, so their errors compare.
+    pub knob: String,
+    /// The built-in scene it was measured on.
+    pub scene: String,
+    /// The pass whose time is measured.
     pub pass: String,
     pub setting: String,
     pub median_ms: f64,
     pub p90_ms: f64,
     /// `gpu_timestamps` or `cpu_wall`.
     pub timing: String,
-    /// Relative RMSE against the reference (sqrt(mean((a-b)^2)) / mean(b)).
+    /// Relative RMSE against the reference (sqrt(mean((a-b)^2)) / mean(b)); for lighting rows
+    /// over the pixels no silhouette crosses, against the pixel-centre reference.
     pub rel_rmse: f64,
     pub max_abs_error: f64,
+    /// Lighting rows: relative RMSE over every pixel against the 4×4-supersampled reference.
+    pub rel_rmse_all_pixels: Option<f64>,
+    /// Lighting rows: mean FLIP of the tone-mapped image against the tone-mapped reference.
+    pub flip_mean: Option<f64>,
     pub reference: String,
     pub target_bytes: u64,
+    /// On the Pareto front of its knob and scene: no other setting there is both faster (median)
+    /// and closer (rel. RMSE).
+    pub pareto: bool,
 }
 
 /// One pass of the default scene's frame, warmed up.
@@ -259,14 +277,62 @@ pub struct BenchReport {
     pub width: u32,
     pub height: u32,
     pub frames: u32,
+    /// `gpu_timestamps` or `cpu_wall`.
+    pub timing: String,
     /// Every pass of the default scene's frame, after a warm-up.
     pub frame: Vec<PassTiming>,
     pub rows: Vec<BenchRow>,
+    /// Wall time of the whole bench, seconds.
+    pub wall_s: f64,
 }
 
-fn percentile(sorted: &[f64], p: f64) -> f64 {
+pub(crate) fn percentile(sorted: &[f64], p: f64) -> f64 {
     let i = ((sorted.len() - 1) as f64 * p).round() as usize;
     sorted[i]
+}
+
+/// A built-in scene by its embedded path.
+pub(crate) fn builtin_scene(path: &str) -> anyhow::Result<Scene> {
+    let bytes = crate::assets::builtin_bytes(path).ok_or_else(|| anyhow::anyhow!("{path} is not embedded"))?;
+    Ok(Scene::from_text(crate::assets::AssetPath::Builtin(path.into()), std::str::from_utf8(bytes)?, &[])?)
+}
+
+/// Progress of a long bench: a bar on a terminal, one line a step otherwise (logs, CI).
+pub struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+}
+
+impl Progress {
+    fn new(steps: u64) -> Self {
+        use std::io::IsTerminal;
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = indicatif::ProgressBar::new(steps);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} {msg}")
+                    .expect("a valid template")
+                    .progress_chars("=> "),
+            );
+            bar
+        });
+        Progress { bar }
+    }
+
+    /// Starts the next step.
+    pub fn step(&self, msg: &str) {
+        match &self.bar {
+            Some(bar) => {
+                bar.inc(1);
+                bar.set_message(msg.to_string());
+            }
+            None => eprintln!("bench: {msg}"),
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
 }
 
 /// Renders `scene` once to warm up, then `frames` times; the median and p90 of `pass`.
@@ -406,13 +472,41 @@ fn post_bytes(f: &Frame, prefix: &str) -> u64 {
 
 /// Runs the bench and writes `report.md` and `report.json` into `args.out`.
 pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchReport> {
+    let started = std::time::Instant::now();
     let (w, h) = if args.quick { (256, 144) } else { args.size };
     let frames = if args.quick { 2 } else { args.frames };
     let ctx = GpuContext::new_headless()?;
     let mut r = Renderer::new(ctx, crate::cli::shader_library(shaders))?;
     let base = Scene::load(None, &[])?;
     let mut rows = Vec::new();
-    let step = |msg: &str| eprintln!("bench: {msg}");
+
+    // Every setting of every knob, so that progress can say how far the run is.
+    let resolutions: &[Resolution] =
+        if args.quick { &[Resolution::Half] } else { &[Resolution::Full, Resolution::Half, Resolution::Quarter] };
+    let pass_counts: &[u32] = if args.quick { &[5] } else { &[5, 10] };
+    // (knob, samples, resolution, resolution of the 4096-sample reference): sample counts are
+    // compared at their own resolution, resolutions against full resolution.
+    let mut shaft_settings: Vec<(&str, u32, Resolution, Resolution)> = vec![
+        ("shaft_samples", 16, Resolution::Half, Resolution::Half),
+        ("shaft_samples", 64, Resolution::Half, Resolution::Half),
+        ("shaft_samples", 128, Resolution::Half, Resolution::Half),
+    ];
+    if !args.quick {
+        shaft_settings.extend([
+            ("shaft_resolution", 64, Resolution::Full, Resolution::Full),
+            ("shaft_resolution", 64, Resolution::Half, Resolution::Full),
+            ("shaft_resolution", 64, Resolution::Quarter, Resolution::Full),
+        ]);
+    }
+    let shaft_references = if args.quick { 1 } else { 2 };
+    let lighting_scenes = if args.quick { 1 } else { lighting::SCENES.len() };
+    let steps = 1
+        + resolutions.len() * (pass_counts.len() + 1)
+        + shaft_settings.len()
+        + shaft_references
+        + lighting_scenes * (1 + lighting::settings(args.quick).len());
+    let progress = Progress::new(steps as u64);
+    let step = |msg: &str| progress.step(msg);
 
     // The whole default frame, pass by pass.
     step("default scene, every pass");
@@ -437,9 +531,6 @@ pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchR
         .collect();
 
     // Bloom.
-    let resolutions: &[Resolution] =
-        if args.quick { &[Resolution::Half] } else { &[Resolution::Full, Resolution::Half, Resolution::Quarter] };
-    let pass_counts: &[u32] = if args.quick { &[5] } else { &[5, 10] };
     let bloom_scene = |method, resolution, passes, levels| {
         let mut scene = base.clone();
         scene.desc.post.shafts.enabled = false;
@@ -481,6 +572,9 @@ pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchR
                 };
                 let (rel_rmse, max_abs_error) = errors(&gpu, &reference);
                 rows.push(BenchRow {
+                    // The two methods are measured against different references, so each is a knob.
+                    knob: if method == BloomMethod::Gaussian { "bloom_gaussian" } else { "bloom_pyramid" }.into(),
+                    scene: "default".into(),
                     pass: "bloom".into(),
                     setting,
                     median_ms: median,
@@ -488,8 +582,11 @@ pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchR
                     timing,
                     rel_rmse,
                     max_abs_error,
+                    rel_rmse_all_pixels: None,
+                    flip_mean: None,
                     reference: name,
                     target_bytes: post_bytes(&frame, "bloom_"),
+                    pareto: false,
                 });
             }
         }
@@ -508,21 +605,8 @@ pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchR
         s.resolution = resolution;
         scene
     };
-    // Sample counts are compared at their own resolution, resolutions against full resolution.
     let mut references: Vec<(Resolution, Vec<[f64; 3]>)> = Vec::new();
-    let mut settings: Vec<(u32, Resolution, Resolution)> = vec![
-        (16, Resolution::Half, Resolution::Half),
-        (64, Resolution::Half, Resolution::Half),
-        (128, Resolution::Half, Resolution::Half),
-    ];
-    if !args.quick {
-        settings.extend([
-            (64, Resolution::Full, Resolution::Full),
-            (64, Resolution::Half, Resolution::Full),
-            (64, Resolution::Quarter, Resolution::Full),
-        ]);
-    }
-    for (samples, resolution, against) in settings {
+    for (knob, samples, resolution, against) in shaft_settings {
         if !references.iter().any(|(r, _)| *r == against) {
             step(&format!("shafts reference: 4096 samples, {against:?}").to_lowercase());
             let frame = r.render(&shaft_scene(4096, against), w, h)?;
@@ -536,6 +620,8 @@ pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchR
         let gpu = upsample(&read(&r, &frame, "shafts")?, w, h);
         let (rel_rmse, max_abs_error) = errors(&gpu, reference);
         rows.push(BenchRow {
+            knob: knob.into(),
+            scene: "default".into(),
             pass: "shafts".into(),
             setting,
             median_ms: median,
@@ -543,37 +629,119 @@ pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchR
             timing,
             rel_rmse,
             max_abs_error,
+            rel_rmse_all_pixels: None,
+            flip_mean: None,
             reference: format!("4096 samples, {against:?} resolution").to_lowercase(),
             target_bytes: post_bytes(&frame, "shafts"),
+            pareto: false,
         });
     }
 
-    let report = BenchReport { adapter: r.context().adapter_description(), width: w, height: h, frames, frame, rows };
+    // The lighting knobs, against the f64 ray tracer.
+    rows.extend(lighting::run(&mut r, w, h, frames, args.quick, &progress)?);
+    progress.finish();
+
+    mark_pareto_fronts(&mut rows);
+    let timing = rows.first().map(|row| row.timing.clone()).unwrap_or_default();
+    let report = BenchReport {
+        adapter: r.context().adapter_description(),
+        width: w,
+        height: h,
+        frames,
+        timing,
+        frame,
+        rows,
+        wall_s: started.elapsed().as_secs_f64(),
+    };
     std::fs::create_dir_all(&args.out)?;
     std::fs::write(args.out.join("report.json"), serde_json::to_string_pretty(&report)?)?;
     std::fs::write(args.out.join("report.md"), markdown(&report))?;
-    eprintln!("bench: wrote {}", args.out.join("report.md").display());
+    plot::speed_vs_error(&report, &args.out.join("speed_vs_error.png"))?;
+    eprintln!("bench: wrote report.md, report.json and speed_vs_error.png in {}", args.out.display());
     Ok(report)
+}
+
+/// The error a row is ranked by on its knob's Pareto front and plotted with: the relative RMSE,
+/// over every pixel for MSAA (which changes nothing but edges), over the interior otherwise.
+pub fn front_error(row: &BenchRow) -> f64 {
+    match (row.knob.as_str(), row.rel_rmse_all_pixels) {
+        ("msaa", Some(all)) => all,
+        _ => row.rel_rmse,
+    }
+}
+
+/// Marks every row that no other row of the same knob and scene dominates: another setting as
+/// fast or faster (median) and as close or closer ([`front_error`]), and strictly better in one.
+pub fn mark_pareto_fronts(rows: &mut [BenchRow]) {
+    let flags: Vec<bool> = rows
+        .iter()
+        .map(|a| {
+            !rows.iter().any(|b| {
+                b.knob == a.knob
+                    && b.scene == a.scene
+                    && b.median_ms <= a.median_ms
+                    && front_error(b) <= front_error(a)
+                    && (b.median_ms < a.median_ms || front_error(b) < front_error(a))
+            })
+        })
+        .collect();
+    for (row, front) in rows.iter_mut().zip(flags) {
+        row.pareto = front;
+    }
+}
+
+fn mib(bytes: u64) -> f64 {
+    bytes as f64 / 1048576.0
 }
 
 /// The tables of report.md (also pasted into the README).
 pub fn markdown(r: &BenchReport) -> String {
+    let timing = if r.timing == "gpu_timestamps" { "GPU timestamps" } else { "CPU wall time" };
     let mut s = format!(
-        "Measured by `kiln bench` on {} at {}×{}, median and p90 of {} frames after a warm-up.\n\n\
-         The default scene, pass by pass:\n\n| pass | median ms | p90 ms |\n| --- | ---: | ---: |\n",
-        r.adapter, r.width, r.height, r.frames
+        "Measured by `kiln bench` on {} at {}×{}: median and p90 of {} frames after a warm-up, {}. \
+         The whole run took {:.0} s. ◆ marks the Pareto front of each knob and scene: no other \
+         setting is both faster and closer (MSAA is ranked by its all-pixel error, the rest by the \
+         rel. RMSE of their table).\n\n\
+         ![speed against error](speed_vs_error.png)\n\n\
+         ### The default scene, pass by pass\n\n| pass | median ms | p90 ms |\n| --- | ---: | ---: |\n",
+        r.adapter, r.width, r.height, r.frames, timing, r.wall_s
     );
     for p in &r.frame {
         s.push_str(&format!("| {} | {:.1} | {:.1} |\n", p.pass, p.median_ms, p.p90_ms));
     }
-    s.push_str(&format!(
-        "\nEach setting against its reference:\n\n\
-         | pass | setting | median ms | p90 ms | rel. RMSE | max abs error | reference | target MiB |\n\
-         | --- | --- | ---: | ---: | ---: | ---: | --- | ---: |\n"
-    ));
-    for row in &r.rows {
+    s.push_str(
+        "\n### Lighting knobs against the f64 ray tracer\n\n\
+         Time is the lighting pass (pbr_forward). Interior: linear HDR over the pixels no silhouette \
+         crosses, against the reference at the pixel centres. All pixels: against the 4×4-supersampled \
+         reference. FLIP: tone-mapped image against the tone-mapped supersampled reference.\n\n\
+         | knob | scene | setting | median ms | p90 ms | rel. RMSE interior | max abs interior | \
+         rel. RMSE all pixels | FLIP | target MiB | front |\n\
+         | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | :---: |\n",
+    );
+    for row in r.rows.iter().filter(|row| row.flip_mean.is_some()) {
         s.push_str(&format!(
-            "| {} | {} | {:.1} | {:.1} | {:.4} | {:.3} | {} | {:.1} |\n",
+            "| {} | {} | {} | {:.1} | {:.1} | {:.2e} | {:.3} | {:.2e} | {:.4} | {:.1} | {} |\n",
+            row.knob,
+            row.scene,
+            row.setting,
+            row.median_ms,
+            row.p90_ms,
+            row.rel_rmse,
+            row.max_abs_error,
+            row.rel_rmse_all_pixels.unwrap_or(f64::NAN),
+            row.flip_mean.unwrap_or(f64::NAN),
+            mib(row.target_bytes),
+            if row.pareto { "◆" } else { "" }
+        ));
+    }
+    s.push_str(
+        "\n### Post effects against their references\n\n\
+         | knob | setting | median ms | p90 ms | rel. RMSE | max abs error | reference | target MiB | front |\n\
+         | --- | --- | ---: | ---: | ---: | ---: | --- | ---: | :---: |\n",
+    );
+    for row in r.rows.iter().filter(|row| row.flip_mean.is_none()) {
+        s.push_str(&format!(
+            "| {} | {} | {:.1} | {:.1} | {:.4} | {:.3} | {} | {:.1} | {} |\n",
             row.pass,
             row.setting,
             row.median_ms,
@@ -581,14 +749,10 @@ pub fn markdown(r: &BenchReport) -> String {
             row.rel_rmse,
             row.max_abs_error,
             row.reference,
-            row.target_bytes as f64 / 1048576.0
+            mib(row.target_bytes),
+            if row.pareto { "◆" } else { "" }
         ));
     }
-    let timing = r.rows.first().map(|row| row.timing.as_str()).unwrap_or("");
-    s.push_str(&format!(
-        "\nTimes are {}.\n",
-        if timing == "gpu_timestamps" { "GPU timestamps" } else { "CPU wall time" }
-    ));
     s
 }
 
@@ -606,6 +770,40 @@ mod tests {
         let var: f64 = out.iter().enumerate().map(|(i, c)| c[0] * (i as f64 - 50.0).powi(2)).sum();
         assert!((sum - 1.0).abs() < 1e-9);
         assert!((var.sqrt() - 4.0).abs() < 0.01, "σ {}", var.sqrt());
+    }
+
+    fn row(knob: &str, scene: &str, ms: f64, err: f64) -> BenchRow {
+        BenchRow {
+            knob: knob.into(),
+            scene: scene.into(),
+            pass: knob.into(),
+            setting: format!("{ms} ms"),
+            median_ms: ms,
+            p90_ms: ms,
+            timing: "cpu_wall".into(),
+            rel_rmse: err,
+            max_abs_error: err,
+            rel_rmse_all_pixels: None,
+            flip_mean: None,
+            reference: String::new(),
+            target_bytes: 0,
+            pareto: false,
+        }
+    }
+
+    #[test]
+    fn pareto_front_keeps_exactly_the_undominated_settings_per_knob_and_scene() {
+        let mut rows = vec![
+            row("bloom", "a", 1.0, 0.5),
+            row("bloom", "a", 2.0, 0.2),
+            row("bloom", "a", 3.0, 0.3), // slower and worse than the 2 ms one
+            row("bloom", "a", 2.0, 0.2), // a tie dominates nothing and is not dominated
+            row("bloom", "b", 9.0, 0.9), // alone in its scene
+            row("shafts", "a", 5.0, 0.1),
+        ];
+        mark_pareto_fronts(&mut rows);
+        let front: Vec<bool> = rows.iter().map(|r| r.pareto).collect();
+        assert_eq!(front, [true, true, false, true, true, true]);
     }
 
     #[test]

@@ -354,24 +354,43 @@ pub fn render(scene: &Scene, width: u32, height: u32, supersamples: u32) -> Resu
     let rs = ReferenceScene::new(scene, width, height)?;
     let s = supersamples as usize;
     let inv = 1.0 / (s * s) as f64;
-    let mut texels = Vec::with_capacity(width as usize * height as usize);
-    for y in 0..height {
-        for x in 0..width {
-            let mut sum = DVec3::ZERO;
-            let mut hits = 0usize;
-            for j in 0..s {
-                for i in 0..s {
-                    let px = x as f64 + (i as f64 + 0.5) / s as f64;
-                    let py = y as f64 + (j as f64 + 0.5) / s as f64;
-                    let sample = rs.trace(px, py);
-                    sum += sample.radiance;
-                    hits += usize::from(sample.hit.is_some());
+    let row = |y: u32| -> Vec<[f32; 4]> {
+        (0..width)
+            .map(|x| {
+                let mut sum = DVec3::ZERO;
+                let mut hits = 0usize;
+                for j in 0..s {
+                    for i in 0..s {
+                        let px = x as f64 + (i as f64 + 0.5) / s as f64;
+                        let py = y as f64 + (j as f64 + 0.5) / s as f64;
+                        let sample = rs.trace(px, py);
+                        sum += sample.radiance;
+                        hits += usize::from(sample.hit.is_some());
+                    }
                 }
+                let c = sum * inv;
+                [c.x as f32, c.y as f32, c.z as f32, (hits as f64 * inv) as f32]
+            })
+            .collect()
+    };
+    // Rows are independent: interleave them over the cores (every pixel's value is the same
+    // whatever the thread count).
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(height as usize).max(1);
+    let mut rows: Vec<Vec<[f32; 4]>> = vec![Vec::new(); height as usize];
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                let row = &row;
+                scope.spawn(move || (t as u32..height).step_by(threads).map(|y| (y, row(y))).collect::<Vec<_>>())
+            })
+            .collect();
+        for h in handles {
+            for (y, r) in h.join().expect("a reference row panicked") {
+                rows[y as usize] = r;
             }
-            let c = sum * inv;
-            texels.push([c.x as f32, c.y as f32, c.z as f32, (hits as f64 * inv) as f32]);
         }
-    }
+    });
+    let texels = rows.concat();
     Ok(ImageF32 { width, height, texels })
 }
 

@@ -27,7 +27,10 @@ pub enum ContextError {
 
 /// Features Kiln uses when the adapter has them.
 pub fn optional_features() -> wgpu::Features {
-    wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::FLOAT32_FILTERABLE
+    wgpu::Features::TIMESTAMP_QUERY
+        | wgpu::Features::FLOAT32_FILTERABLE
+        // Multisampling an Rgba32Float lighting target is an adapter-specific capability.
+        | wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES
 }
 
 impl GpuContext {
@@ -88,6 +91,17 @@ impl GpuContext {
     pub fn adapter_description(&self) -> String {
         let i = &self.adapter_info;
         format!("{} ({:?}, {:?})", i.name, i.backend, i.device_type)
+    }
+
+    /// Whether a render target of `format` can be drawn with `samples` samples and resolved.
+    pub fn can_multisample(&self, format: wgpu::TextureFormat, samples: u32) -> bool {
+        let features = self.device.features();
+        let flags = if features.contains(wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES) {
+            self.adapter.get_texture_format_features(format).flags
+        } else {
+            format.guaranteed_format_features(features).flags
+        };
+        flags.sample_count_supported(samples) && flags.contains(wgpu::TextureFormatFeatureFlags::MULTISAMPLE_RESOLVE)
     }
 
     /// Blocks until all submitted work is done.

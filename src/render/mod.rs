@@ -56,6 +56,8 @@ pub enum RenderError {
     TooManyLights(usize),
     #[error("GPU error during {stage}: {message}")]
     Gpu { stage: &'static str, message: String },
+    #[error("render.msaa = {msaa} with render.hdr_format = {format:?}: this adapter cannot multisample that format")]
+    UnsupportedMultisample { msaa: u32, format: pbr_forward::HdrFormat },
 }
 
 /// One pass of the frame, as reported.
@@ -200,6 +202,7 @@ pub struct Renderer {
     composite: CompositePass,
     /// Texels written into `scene_hdr` after the lighting pass of the next frame (tests, hard cases).
     injection: Vec<([u32; 2], [f32; 4])>,
+    replacement: Option<ImageF32>,
     /// Passes running on their last good pipelines since a failed reload.
     stale: Vec<StaleShader>,
 }
@@ -274,6 +277,7 @@ impl Renderer {
             shafts,
             composite,
             injection: Vec::new(),
+            replacement: None,
             stale: Vec::new(),
         })
     }
@@ -406,6 +410,14 @@ impl Renderer {
         self.injection = texels;
     }
 
+    /// Replaces the whole of `scene_hdr` after the next frame's lighting pass with `image`
+    /// (pre-exposed radiance, as the target stores it; it must have the frame's size). The post
+    /// chain and the tone mapper then run on it as on a lit frame: how `kiln bench` tone-maps the
+    /// f64 reference exactly as the GPU frame is tone-mapped.
+    pub fn replace_lighting(&mut self, image: ImageF32) {
+        self.replacement = Some(image);
+    }
+
     /// The target `key`, reused when it already exists with the same description.
     fn target(&mut self, key: TargetKey, usage: wgpu::TextureUsages) -> wgpu::Texture {
         if !self.frame_targets.contains(&key.name) {
@@ -529,7 +541,7 @@ impl Renderer {
             exposure: exposure_multiplier(d.post.exposure_ev),
             ambient: d.environment.ambient,
             light_count: d.lights.len() as u32,
-            output_max: pbr_forward::F16_MAX,
+            output_max: d.render.hdr_format.output_max(),
             _pad: [0.0; 3],
             lights,
         })
@@ -552,6 +564,9 @@ impl Renderer {
         let settings = scene.desc.render.forward_settings();
         let post = &scene.desc.post;
         let msaa = settings.msaa;
+        if msaa > 1 && !self.ctx.can_multisample(settings.hdr_format.texture_format(), msaa) {
+            return Err(RenderError::UnsupportedMultisample { msaa, format: settings.hdr_format });
+        }
         let exposure = exposure_multiplier(post.exposure_ev);
         let frame_data = Self::frame_uniforms(scene, width as f32 / height as f32)?;
         let clip_from_world = Mat4::from_cols_array_2d(&frame_data.clip_from_world);
@@ -570,7 +585,7 @@ impl Renderer {
                 .filter(|(_, s)| item.maps.iter().any(|(m, _)| m == *s))
                 .map(|(i, _)| 1u32 << i)
                 .sum();
-            let key = VariantKey { map_mask, brdf: settings.brdf, msaa };
+            let key = VariantKey { map_mask, brdf: settings.brdf, msaa, hdr_format: settings.hdr_format };
             self.forward.variant(&self.ctx.device, &self.shaders, key)?;
             keys.push(key);
         }
@@ -606,11 +621,12 @@ impl Renderer {
             samples,
         };
         let hdr = self.target(
-            key("scene_hdr", pbr_forward::HDR_FORMAT, (width, height), 1),
+            key("scene_hdr", settings.hdr_format.texture_format(), (width, height), 1),
             attach | sampled | wgpu::TextureUsages::COPY_DST,
         );
-        let hdr_msaa = (msaa > 1)
-            .then(|| self.target(key("scene_hdr_msaa", pbr_forward::HDR_FORMAT, (width, height), msaa), attach));
+        let hdr_msaa = (msaa > 1).then(|| {
+            self.target(key("scene_hdr_msaa", settings.hdr_format.texture_format(), (width, height), msaa), attach)
+        });
         let depth = self.target(key("depth", pbr_forward::DEPTH_FORMAT, (width, height), msaa), attach);
 
         // Uniforms.
@@ -692,20 +708,51 @@ impl Renderer {
             }
         }
         self.ctx.queue.submit([encoder.finish()]);
+        let format = settings.hdr_format;
+        let encode = |texels: &[[f32; 4]]| -> Vec<u8> {
+            match format {
+                pbr_forward::HdrFormat::Rgba16Float => {
+                    let halves: Vec<half::f16> = texels.iter().flatten().map(|&v| half::f16::from_f32(v)).collect();
+                    bytemuck::cast_slice(&halves).to_vec()
+                }
+                pbr_forward::HdrFormat::Rgba32Float => bytemuck::cast_slice(texels).to_vec(),
+            }
+        };
+        let texel_bytes = match format {
+            pbr_forward::HdrFormat::Rgba16Float => 8,
+            pbr_forward::HdrFormat::Rgba32Float => 16,
+        };
+        let write = |origin: [u32; 2], size: [u32; 2], bytes: &[u8]| {
+            self.ctx.queue.write_texture(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &hdr,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d { x: origin[0], y: origin[1], z: 0 },
+                    aspect: wgpu::TextureAspect::All,
+                },
+                bytes,
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(size[0] * texel_bytes),
+                    rows_per_image: Some(size[1]),
+                },
+                wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 },
+            );
+        };
+        if let Some(image) = self.replacement.take() {
+            if (image.width, image.height) == (width, height) {
+                write([0, 0], [width, height], &encode(&image.texels));
+            } else {
+                log::warn!(
+                    "lighting replacement of {}×{} ignored for a {width}×{height} frame",
+                    image.width,
+                    image.height
+                );
+            }
+        }
         for (p, texel) in std::mem::take(&mut self.injection) {
             if p[0] < width && p[1] < height {
-                let halves = texel.map(half::f16::from_f32);
-                self.ctx.queue.write_texture(
-                    wgpu::TexelCopyTextureInfo {
-                        texture: &hdr,
-                        mip_level: 0,
-                        origin: wgpu::Origin3d { x: p[0], y: p[1], z: 0 },
-                        aspect: wgpu::TextureAspect::All,
-                    },
-                    bytemuck::cast_slice(&halves),
-                    wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(8), rows_per_image: Some(1) },
-                    wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
-                );
+                write(p, [1, 1], &encode(&[texel]));
             }
         }
         self.ctx.wait_idle();
@@ -827,7 +874,7 @@ impl Renderer {
                 self.ctx.queue.write_buffer(buf, 0, bytemuck::bytes_of(&step.uniforms));
                 let bind = self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                     label: Some("bloom::step"),
-                    layout: &self.bloom.layout,
+                    layout: self.bloom.layout(step.kind),
                     entries: &[
                         wgpu::BindGroupEntry { binding: 0, resource: buf.as_entire_binding() },
                         wgpu::BindGroupEntry {

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::assets::{AssetError, AssetPath, DEFAULT_SCENE};
 use crate::material::{Material, MaterialDesc, MaterialError, load_material};
 use crate::render::passes::bloom::BloomSettings;
-use crate::render::passes::pbr_forward::{BrdfModel, PbrForwardSettings};
+use crate::render::passes::pbr_forward::{BrdfModel, HdrFormat, PbrForwardSettings};
 use crate::render::passes::shafts::ShaftsSettings;
 use crate::render::passes::tonemap::{TonemapSettings, Tonemapper};
 use crate::toml_doc::{DocError, Override, TomlDoc};
@@ -256,6 +256,10 @@ pub struct RenderDesc {
     pub msaa: u32,
     /// Segments around a built-in sphere or torus (default: 128). Valid range: [8, 1024].
     pub sphere_segments: u32,
+    /// Storage of the lighting target (default: `rgba16_float`). Valid: rgba16_float, or
+    /// rgba32_float for reference work (no f16 quantisation; twice the bytes; with MSAA only
+    /// where the adapter can multisample it).
+    pub hdr_format: HdrFormat,
 }
 
 impl Default for RenderDesc {
@@ -267,13 +271,14 @@ impl Default for RenderDesc {
             brdf: f.brdf,
             msaa: f.msaa,
             sphere_segments: crate::mesh::DEFAULT_SPHERE_SEGMENTS,
+            hdr_format: f.hdr_format,
         }
     }
 }
 
 impl RenderDesc {
     pub fn forward_settings(&self) -> PbrForwardSettings {
-        PbrForwardSettings { brdf: self.brdf, msaa: self.msaa }
+        PbrForwardSettings { brdf: self.brdf, msaa: self.msaa, hdr_format: self.hdr_format }
     }
 }
 

@@ -307,7 +307,10 @@ pub fn plan(settings: &BloomSettings, source: &str, w: u32, h: u32) -> BloomPlan
 
 /// Long-lived pipelines of the bloom pass.
 pub struct BloomPass {
-    pub layout: wgpu::BindGroupLayout,
+    layout: wgpu::BindGroupLayout,
+    /// The bright pass reads `scene_hdr` with textureLoad only, so its texture need not be
+    /// filterable: an Rgba32Float lighting target works without FLOAT32_FILTERABLE.
+    bright_layout: wgpu::BindGroupLayout,
     pub sampler: wgpu::Sampler,
     bright: wgpu::RenderPipeline,
     blur: wgpu::RenderPipeline,
@@ -325,8 +328,12 @@ impl BloomPass {
             label: Some("bloom"),
             entries: &[uniform_entry(0, wgpu::ShaderStages::FRAGMENT), texture_entry(1, true), sampler_entry(2)],
         });
-        let make = |entry: &str, blend| {
-            fullscreen_pipeline(device, &format!("bloom::{entry}"), &module, entry, &[&layout], FORMAT, blend)
+        let bright_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("bloom::bright"),
+            entries: &[uniform_entry(0, wgpu::ShaderStages::FRAGMENT), texture_entry(1, false), sampler_entry(2)],
+        });
+        let make = |entry: &str, layout: &wgpu::BindGroupLayout, blend| {
+            fullscreen_pipeline(device, &format!("bloom::{entry}"), &module, entry, &[layout], FORMAT, blend)
         };
         let additive = wgpu::BlendState {
             color: wgpu::BlendComponent {
@@ -338,13 +345,19 @@ impl BloomPass {
         };
         let sampler = linear_clamp_sampler(device, "bloom::linear_clamp");
         Ok(BloomPass {
-            bright: make("fs_bright_pass", None),
-            blur: make("fs_blur", None),
-            downsample: make("fs_downsample", None),
-            upsample: make("fs_upsample", Some(additive)),
+            bright: make("fs_bright_pass", &bright_layout, None),
+            blur: make("fs_blur", &layout, None),
+            downsample: make("fs_downsample", &layout, None),
+            upsample: make("fs_upsample", &layout, Some(additive)),
             layout,
+            bright_layout,
             sampler,
         })
+    }
+
+    /// The bind group layout of a step of `kind`.
+    pub fn layout(&self, kind: StepKind) -> &wgpu::BindGroupLayout {
+        if kind == StepKind::Bright { &self.bright_layout } else { &self.layout }
     }
 
     pub fn pipeline(&self, kind: StepKind) -> &wgpu::RenderPipeline {

@@ -1,7 +1,7 @@
 //! PBR forward pass: lights opaque meshes with Cook-Torrance GGX into the HDR target.
 //!
 //! Reads: the scene's objects, materials, point lights and ambient term.
-//! Writes: `scene_hdr` (Rgba16Float, pre-exposed linear radiance, alpha = coverage), and with
+//! Writes: `scene_hdr` (Rgba16Float, or Rgba32Float with `hdr_format`; pre-exposed linear radiance, alpha = coverage), and with
 //! MSAA the multisampled `scene_hdr_msaa` and `depth` targets that resolve into it.
 //! The BRDF lives in `shaders/brdf.wgsl`; see its header for the model and its sources. The model
 //! and the material's maps are pipeline variants (an override constant and shader defines), so a
@@ -43,6 +43,39 @@ impl BrdfModel {
     }
 }
 
+/// The storage format of the lighting target `scene_hdr`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HdrFormat {
+    /// Half floats: 8 bytes a texel, 11 significant bits, largest value 65504. What real-time
+    /// renderers use, and enough for display.
+    #[default]
+    Rgba16Float,
+    /// Single floats: 16 bytes a texel, 24 significant bits. Removes f16 quantisation from the
+    /// lighting target, for reference work; the post chain's own targets stay f16.
+    Rgba32Float,
+}
+
+impl HdrFormat {
+    pub const ALL: [HdrFormat; 2] = [HdrFormat::Rgba16Float, HdrFormat::Rgba32Float];
+
+    pub fn texture_format(self) -> wgpu::TextureFormat {
+        match self {
+            HdrFormat::Rgba16Float => wgpu::TextureFormat::Rgba16Float,
+            HdrFormat::Rgba32Float => wgpu::TextureFormat::Rgba32Float,
+        }
+    }
+
+    /// The largest value the lighting pass stores: the largest finite value of the format, so
+    /// that no Inf is ever written.
+    pub fn output_max(self) -> f32 {
+        match self {
+            HdrFormat::Rgba16Float => F16_MAX,
+            HdrFormat::Rgba32Float => f32::MAX,
+        }
+    }
+}
+
 /// Settings of the lighting pass (set in a scene's `[render]` table).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PbrForwardSettings {
@@ -50,10 +83,13 @@ pub struct PbrForwardSettings {
     pub brdf: BrdfModel,
     /// Samples per pixel for multisample anti-aliasing (default: 1). Valid: 1 or 4.
     pub msaa: u32,
+    /// The lighting target's format (default: `rgba16_float`).
+    pub hdr_format: HdrFormat,
 }
 
 impl PbrForwardSettings {
-    pub const DEFAULT: PbrForwardSettings = PbrForwardSettings { brdf: BrdfModel::Standard, msaa: 1 };
+    pub const DEFAULT: PbrForwardSettings =
+        PbrForwardSettings { brdf: BrdfModel::Standard, msaa: 1, hdr_format: HdrFormat::Rgba16Float };
 
     pub fn problems(&self) -> Vec<(String, String)> {
         let mut out = Vec::new();
@@ -71,7 +107,6 @@ impl Default for PbrForwardSettings {
 }
 
 pub const MAX_LIGHTS: usize = 32;
-pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// The largest finite f16; lighting is clamped to it before it is stored.
 pub const F16_MAX: f32 = 65504.0;
@@ -139,6 +174,7 @@ pub struct VariantKey {
     pub map_mask: u32,
     pub brdf: BrdfModel,
     pub msaa: u32,
+    pub hdr_format: HdrFormat,
 }
 
 impl VariantKey {
@@ -296,7 +332,7 @@ impl PbrForwardPass {
                 entry_point: Some("fs_main"),
                 compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
                 targets: &[Some(wgpu::ColorTargetState {
-                    format: HDR_FORMAT,
+                    format: key.hdr_format.texture_format(),
                     blend: None,
                     write_mask: wgpu::ColorWrites::ALL,
                 })],

@@ -1,0 +1,185 @@
+//! The lighting knobs of `kiln bench`: BRDF model, HDR target format, MSAA and sphere
+//! tessellation, each measured against the f64 reference ray tracer (`crate::reference`).
+//!
+//! Every knob is varied alone from the scene's own settings (standard BRDF, Rgba16Float, no
+//! MSAA, 128 segments). Three errors are measured per setting:
+//!
+//! * **rel. RMSE (interior)**: linear HDR `scene_hdr` (divided by the exposure) against the
+//!   reference sampled once at each pixel centre, where the rasteriser samples, over the pixels
+//!   that no silhouette crosses (accuracy.md §7). It isolates the shading: BRDF, storage format
+//!   and the facetted normals of a tessellated sphere.
+//! * **rel. RMSE (all pixels)**: against the reference supersampled 4×4 and box-filtered, the
+//!   pixel's true average, over the whole image. Edges alias without MSAA, and a tessellated
+//!   silhouette sits inside the true one: this is where MSAA and tessellation show.
+//! * **FLIP**: mean FLIP (Andersson et al. 2020) between the GPU's tone-mapped `final` and the
+//!   supersampled reference tone-mapped by the same GPU pass (`Renderer::replace_lighting`), so
+//!   the two differ by the lighting alone, as a viewer sees it.
+
+use crate::bench::{BenchRow, Progress, percentile};
+use crate::reference::render as reference;
+use crate::render::passes::pbr_forward::{BrdfModel, HdrFormat};
+use crate::render::{Frame, ImageF32, Renderer};
+use crate::scene::{RenderDesc, Scene};
+
+/// The built-in analytic scenes the lighting knobs are measured on.
+pub const SCENES: [(&str, &str); 2] =
+    [("spheres", "assets/scenes/bench_spheres.toml"), ("grazing", "assets/scenes/bench_grazing.toml")];
+
+/// One setting of one knob: its label and how it changes the scene's render settings.
+pub struct Setting {
+    pub knob: &'static str,
+    pub label: String,
+    pub apply: Box<dyn Fn(&mut RenderDesc)>,
+}
+
+/// Every lighting setting the bench measures.
+pub fn settings(quick: bool) -> Vec<Setting> {
+    let mut out = Vec::new();
+    let name = |m: BrdfModel| format!("{m:?}").to_lowercase();
+    for m in BrdfModel::ALL {
+        out.push(Setting { knob: "brdf", label: name(m), apply: Box::new(move |r| r.brdf = m) });
+    }
+    for f in HdrFormat::ALL {
+        out.push(Setting {
+            knob: "hdr_format",
+            label: format!("{f:?}").to_lowercase(),
+            apply: Box::new(move |r| r.hdr_format = f),
+        });
+    }
+    for msaa in [1, 4] {
+        out.push(Setting { knob: "msaa", label: format!("{msaa}×"), apply: Box::new(move |r| r.msaa = msaa) });
+    }
+    let segments: &[u32] = if quick { &[16, 128] } else { &[16, 32, 64, 128, 256, 512] };
+    for &s in segments {
+        out.push(Setting {
+            knob: "tessellation",
+            label: format!("{s} segments"),
+            apply: Box::new(move |r| r.sphere_segments = s),
+        });
+    }
+    out
+}
+
+/// The references of one scene at one size.
+struct Reference {
+    centre: ImageF32,
+    supersampled: ImageF32,
+    interior: Vec<bool>,
+    final_image: image::RgbaImage,
+}
+
+/// The tone-mapped `final` target as 8-bit RGBA (as stored: sRGB-encoded).
+pub fn final_rgba8(r: &Renderer, f: &Frame) -> anyhow::Result<image::RgbaImage> {
+    let t = f.target("final").ok_or_else(|| anyhow::anyhow!("the frame has no final target"))?;
+    let img = r.read_target(t)?;
+    let bytes = img.texels.iter().flat_map(|t| t.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)).collect();
+    image::RgbaImage::from_raw(img.width, img.height, bytes).ok_or_else(|| anyhow::anyhow!("final target size"))
+}
+
+/// Mean FLIP between two sRGB images of the same size (RGB only).
+pub fn flip_mean(reference: &image::RgbaImage, test: &image::RgbaImage) -> f64 {
+    let (w, h) = reference.dimensions();
+    let rgb = |img: &image::RgbaImage| img.pixels().flat_map(|p| [p[0], p[1], p[2]]).collect::<Vec<u8>>();
+    let r = nv_flip::FlipImageRgb8::with_data(w, h, &rgb(reference));
+    let t = nv_flip::FlipImageRgb8::with_data(w, h, &rgb(test));
+    let err = nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+    nv_flip::FlipPool::from_image(&err).mean() as f64
+}
+
+fn reference_for(r: &mut Renderer, scene: &Scene, w: u32, h: u32) -> anyhow::Result<Reference> {
+    let centre = reference::render(scene, w, h, 1)?;
+    let supersampled = reference::render(scene, w, h, 4)?;
+    let interior = reference::silhouette_mask(scene, w, h)?;
+    // Tone-map the reference with the GPU's own pass: pre-expose and clamp as the lighting pass
+    // stores its output, then let the frame run on it.
+    let exposure = crate::render::exposure_multiplier(scene.desc.post.exposure_ev);
+    let max = scene.desc.render.hdr_format.output_max();
+    let exposed = ImageF32 {
+        width: w,
+        height: h,
+        texels: supersampled
+            .texels
+            .iter()
+            .map(|t| [t[0], t[1], t[2]].map(|v| (v * exposure).clamp(0.0, max)))
+            .map(|[r, g, b]| [r, g, b, 1.0])
+            .collect(),
+    };
+    r.replace_lighting(exposed);
+    let frame = r.render(scene, w, h)?;
+    let final_image = final_rgba8(r, &frame)?;
+    Ok(Reference { centre, supersampled, interior, final_image })
+}
+
+/// `scene_hdr` of a frame in scene units (the exposure divided out).
+fn radiance(r: &Renderer, f: &Frame, scene: &Scene) -> anyhow::Result<ImageF32> {
+    let t = f.target("scene_hdr").ok_or_else(|| anyhow::anyhow!("the frame has no scene_hdr"))?;
+    let mut img = r.read_target(t)?;
+    let inv = 1.0 / crate::render::exposure_multiplier(scene.desc.post.exposure_ev);
+    for t in &mut img.texels {
+        for c in &mut t[..3] {
+            *c *= inv;
+        }
+    }
+    Ok(img)
+}
+
+/// Measures every lighting setting on every bench scene.
+pub fn run(
+    r: &mut Renderer,
+    w: u32,
+    h: u32,
+    frames: u32,
+    quick: bool,
+    progress: &Progress,
+) -> anyhow::Result<Vec<BenchRow>> {
+    let mut rows = Vec::new();
+    let scenes: &[(&str, &str)] = if quick { &SCENES[..1] } else { &SCENES };
+    for &(scene_name, path) in scenes {
+        let base = crate::bench::builtin_scene(path)?;
+        progress.step(&format!("{scene_name}: f64 reference at {w}×{h} (1 and 16 samples per pixel)"));
+        let refs = reference_for(r, &base, w, h)?;
+        let all = vec![true; (w * h) as usize];
+        for setting in settings(quick) {
+            progress.step(&format!("{scene_name}: {} {}", setting.knob, setting.label));
+            let mut scene = base.clone();
+            (setting.apply)(&mut scene.desc.render);
+            if scene.desc.render.msaa > 1
+                && !r.context().can_multisample(scene.desc.render.hdr_format.texture_format(), scene.desc.render.msaa)
+            {
+                continue;
+            }
+            r.render(&scene, w, h)?;
+            let mut times = Vec::with_capacity(frames as usize);
+            let mut last = None;
+            for _ in 0..frames.max(1) {
+                let f = r.render(&scene, w, h)?;
+                let p = &f.report.passes[0];
+                times.push(p.gpu_ms.unwrap_or(p.cpu_ms));
+                last = Some(f);
+            }
+            let frame = last.expect("at least one frame");
+            times.sort_by(f64::total_cmp);
+            let hdr = radiance(r, &frame, &scene)?;
+            let interior = reference::compare(&hdr, &refs.centre, &refs.interior);
+            let whole = reference::compare(&hdr, &refs.supersampled, &all);
+            let flip = flip_mean(&refs.final_image, &final_rgba8(r, &frame)?);
+            rows.push(BenchRow {
+                knob: setting.knob.into(),
+                scene: scene_name.into(),
+                pass: "pbr_forward".into(),
+                setting: setting.label,
+                median_ms: percentile(&times, 0.5),
+                p90_ms: percentile(&times, 0.9),
+                timing: frame.report.timing.clone(),
+                rel_rmse: interior.rel_rmse,
+                max_abs_error: interior.max_abs,
+                rel_rmse_all_pixels: Some(whole.rel_rmse),
+                flip_mean: Some(flip),
+                reference: "f64 ray tracer: pixel centres (interior); 4×4 box (all pixels, FLIP)".into(),
+                target_bytes: frame.report.targets.iter().map(|t| t.bytes).sum(),
+                pareto: false,
+            });
+        }
+    }
+    Ok(rows)
+}
