@@ -102,5 +102,9 @@ fn hard_case_bench_finds_no_nonfinite_texel() {
     for c in cases {
         assert_eq!(c["nonfinite_texels"].as_u64(), Some(0), "{c}");
         assert!(c["targets"].as_array().unwrap().len() >= 7, "every pass's targets are checked: {c}");
+        for key in ["rel_rmse", "max_abs_error"] {
+            let v = c[key].as_f64().unwrap_or(f64::NAN);
+            assert!(v.is_finite() && v >= 0.0, "{key} of {c}");
+        }
     }
 }

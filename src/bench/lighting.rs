@@ -175,6 +175,7 @@ pub fn run(
                 max_abs_error: interior.max_abs,
                 rel_rmse_all_pixels: Some(whole.rel_rmse),
                 flip_mean: Some(flip),
+                energy_ratio: Some(interior.energy_ratio),
                 reference: "f64 ray tracer: pixel centres (interior); 4×4 box (all pixels, FLIP)".into(),
                 target_bytes: frame.report.targets.iter().map(|t| t.bytes).sum(),
                 pareto: false,

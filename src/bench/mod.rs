@@ -57,6 +57,11 @@ pub struct HardCase {
     pub nonfinite_texels: u64,
     /// Largest value in the lighting target (pre-exposed; the f16 clamp is 65504).
     pub max_scene_hdr: f32,
+    /// The lighting target against the f64 reference of the same scene and BRDF model, stored
+    /// as the GPU stores it (pre-exposed and clamped to the format's largest value): relative
+    /// RMSE over the pixels no silhouette crosses, injected texels left out.
+    pub rel_rmse: f64,
+    pub max_abs_error: f64,
 }
 
 /// `kiln bench --hard-cases`: the numerically hard inputs of the stability suite, each rendered
@@ -86,6 +91,11 @@ pub fn run_hard_cases(args: &BenchArgs) -> anyhow::Result<Vec<HardCase>> {
         ("the same with 4× MSAA", set(&hard, &["render.msaa=4"])?, vec![]),
         ("exposure +20 EV", set(&hard, &["post.exposure_ev=20"])?, vec![]),
         ("exposure −20 EV", set(&hard, &["post.exposure_ev=-20"])?, vec![]),
+        (
+            "exposure −20 EV, rgba32_float lighting target",
+            set(&hard, &["post.exposure_ev=-20", "render.hdr_format=rgba32_float"])?,
+            vec![],
+        ),
         ("every BRDF model: seed", set(&hard, &["render.brdf=seed"])?, vec![]),
         ("every BRDF model: ue4", set(&hard, &["render.brdf=ue4"])?, vec![]),
         ("every BRDF model: fast", set(&hard, &["render.brdf=fast"])?, vec![]),
@@ -114,14 +124,34 @@ pub fn run_hard_cases(args: &BenchArgs) -> anyhow::Result<Vec<HardCase>> {
             targets.push((t.name.clone(), bad));
         }
         let nonfinite_texels = targets.iter().map(|(_, n)| n).sum();
-        out.push(HardCase { case: name.to_string(), targets, nonfinite_texels, max_scene_hdr });
+        let (rel_rmse, max_abs_error) = hard_case_error(&r, &f, &scene, &inject)?;
+        out.push(HardCase {
+            case: name.to_string(),
+            targets,
+            nonfinite_texels,
+            max_scene_hdr,
+            rel_rmse,
+            max_abs_error,
+        });
     }
     let mut md = format!(
-        "Hard cases rendered by `kiln bench --hard-cases` on {} at {w}×{h}, every pass enabled.\n\n| case | targets checked | non-finite texels | max scene_hdr |\n| --- | ---: | ---: | ---: |\n",
+        "Hard cases rendered by `kiln bench --hard-cases` on {} at {w}×{h}, every pass enabled. The error is \
+         the pre-exposed lighting target against the f64 reference of the same scene and BRDF model, clamped \
+         as the target stores it, over the pixels no silhouette crosses.\n\n\
+         | case | targets checked | non-finite texels | max scene_hdr | rel. RMSE | max abs error |\n\
+         | --- | ---: | ---: | ---: | ---: | ---: |\n",
         r.context().adapter_description()
     );
     for c in &out {
-        md.push_str(&format!("| {} | {} | {} | {} |\n", c.case, c.targets.len(), c.nonfinite_texels, c.max_scene_hdr));
+        md.push_str(&format!(
+            "| {} | {} | {} | {} | {:.2e} | {:.3e} |\n",
+            c.case,
+            c.targets.len(),
+            c.nonfinite_texels,
+            c.max_scene_hdr,
+            c.rel_rmse,
+            c.max_abs_error
+        ));
     }
     std::fs::create_dir_all(&args.out)?;
     std::fs::write(args.out.join("hard_cases.md"), &md)?;
@@ -133,6 +163,31 @@ pub fn run_hard_cases(args: &BenchArgs) -> anyhow::Result<Vec<HardCase>> {
         args.out.join("hard_cases.md").display()
     );
     Ok(out)
+}
+
+/// A hard case's lighting target against the f64 reference (see [`HardCase::rel_rmse`]).
+fn hard_case_error(
+    r: &Renderer,
+    f: &Frame,
+    scene: &Scene,
+    injected: &[([u32; 2], [f32; 4])],
+) -> anyhow::Result<(f64, f64)> {
+    let gpu = read(r, f, "scene_hdr")?;
+    let (w, h) = (gpu.width, gpu.height);
+    let exposure = crate::render::exposure_multiplier(scene.desc.post.exposure_ev);
+    let max = scene.desc.render.hdr_format.output_max();
+    let mut reference = crate::reference::render::render(scene, w, h, 1)?;
+    for t in &mut reference.texels {
+        for c in &mut t[..3] {
+            *c = (*c * exposure).clamp(0.0, max);
+        }
+    }
+    let mut mask = crate::reference::render::silhouette_mask(scene, w, h)?;
+    for (p, _) in injected {
+        mask[(p[1] * w + p[0]) as usize] = false;
+    }
+    let c = crate::reference::render::compare(&gpu, &reference, &mask);
+    Ok((c.rel_rmse, c.max_abs))
 }
 
 /// One edit's hot-reload latency, split by stage (milliseconds).
@@ -256,6 +311,9 @@ pub struct BenchRow {
     pub rel_rmse_all_pixels: Option<f64>,
     /// Lighting rows: mean FLIP of the tone-mapped image against the tone-mapped reference.
     pub flip_mean: Option<f64>,
+    /// Lighting rows: Σ actual / Σ reference over the interior, how much light a setting gains
+    /// or loses overall.
+    pub energy_ratio: Option<f64>,
     pub reference: String,
     pub target_bytes: u64,
     /// On the Pareto front of its knob and scene: no other setting there is both faster (median)
@@ -584,6 +642,7 @@ pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchR
                     max_abs_error,
                     rel_rmse_all_pixels: None,
                     flip_mean: None,
+                    energy_ratio: None,
                     reference: name,
                     target_bytes: post_bytes(&frame, "bloom_"),
                     pareto: false,
@@ -631,6 +690,7 @@ pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchR
             max_abs_error,
             rel_rmse_all_pixels: None,
             flip_mean: None,
+            energy_ratio: None,
             reference: format!("4096 samples, {against:?} resolution").to_lowercase(),
             target_bytes: post_bytes(&frame, "shafts"),
             pareto: false,
@@ -715,12 +775,12 @@ pub fn markdown(r: &BenchReport) -> String {
          crosses, against the reference at the pixel centres. All pixels: against the 4×4-supersampled \
          reference. FLIP: tone-mapped image against the tone-mapped supersampled reference.\n\n\
          | knob | scene | setting | median ms | p90 ms | rel. RMSE interior | max abs interior | \
-         rel. RMSE all pixels | FLIP | target MiB | front |\n\
-         | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | :---: |\n",
+         energy ratio | rel. RMSE all pixels | FLIP | target MiB | front |\n\
+         | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | :---: |\n",
     );
     for row in r.rows.iter().filter(|row| row.flip_mean.is_some()) {
         s.push_str(&format!(
-            "| {} | {} | {} | {:.1} | {:.1} | {:.2e} | {:.3} | {:.2e} | {:.4} | {:.1} | {} |\n",
+            "| {} | {} | {} | {:.1} | {:.1} | {:.2e} | {:.3} | {:.4} | {:.2e} | {:.4} | {:.1} | {} |\n",
             row.knob,
             row.scene,
             row.setting,
@@ -728,6 +788,7 @@ pub fn markdown(r: &BenchReport) -> String {
             row.p90_ms,
             row.rel_rmse,
             row.max_abs_error,
+            row.energy_ratio.unwrap_or(f64::NAN),
             row.rel_rmse_all_pixels.unwrap_or(f64::NAN),
             row.flip_mean.unwrap_or(f64::NAN),
             mib(row.target_bytes),
@@ -785,6 +846,7 @@ mod tests {
             max_abs_error: err,
             rel_rmse_all_pixels: None,
             flip_mean: None,
+            energy_ratio: None,
             reference: String::new(),
             target_bytes: 0,
             pareto: false,
