@@ -1,9 +1,10 @@
-// pbr_forward.wgsl: forward lighting of opaque meshes into the HDR target.
+// pbr_forward.wgsl: forward lighting of meshes into the HDR target.
 //
 // Reads: the frame uniforms (camera, lights, ambient, exposure) in group 0; one object's
 // transform and material in group 1, plus only the maps that material has (ALBEDO_MAP,
-// ROUGHNESS_MAP, METALLIC_MAP, NORMAL_MAP, EMISSIVE_MAP are shader defines, so a material without
-// maps binds and samples no texture at all).
+// ROUGHNESS_MAP, METALLIC_MAP, NORMAL_MAP, EMISSIVE_MAP, OCCLUSION_MAP are shader defines, so a
+// material without maps binds and samples no texture at all). ALPHA_MASK discards fragments
+// below the alpha cutoff; ALPHA_BLEND writes premultiplied radiance and alpha for blending.
 // Writes: scene_hdr (Rgba16Float), pre-exposed linear radiance: L·2^EV, clamped to the largest
 // finite f16 (65504) so no Inf is ever stored (Filament's pre-exposure, Unity's SafeHDR).
 // Alpha is coverage (1 on geometry, 0 where the clear colour remains).
@@ -33,12 +34,16 @@ override BRDF_MODEL: u32 = 0u;
 #ifdef EMISSIVE_MAP
 @group(1) @binding(6) var emissive_map: texture_2d<f32>;
 #endif
+#ifdef OCCLUSION_MAP
+@group(1) @binding(7) var occlusion_map: texture_2d<f32>;
+#endif
 
 struct VertexIn {
     @location(0) position: vec3f,
     @location(1) normal: vec3f,
     @location(2) tangent: vec4f,
     @location(3) uv: vec2f,
+    @location(4) color: vec4f,
 }
 
 struct VertexOut {
@@ -47,6 +52,7 @@ struct VertexOut {
     @location(1) world_normal: vec3f,
     @location(2) world_tangent: vec4f,
     @location(3) uv: vec2f,
+    @location(4) color: vec4f,
 }
 
 @vertex
@@ -57,7 +63,10 @@ fn vs_main(in: VertexIn) -> VertexOut {
     out.clip_position = frame.clip_from_world * world;
     out.world_normal = (object.normal_from_local * vec4f(in.normal, 0.0)).xyz;
     out.world_tangent = vec4f((object.world_from_local * vec4f(in.tangent.xyz, 0.0)).xyz, in.tangent.w);
-    out.uv = in.uv * object.uv_scale;
+    let scaled = in.uv * object.uv_scale;
+    let r = object.uv_rotation;
+    out.uv = object.uv_offset + vec2f(r.x * scaled.x - r.y * scaled.y, r.y * scaled.x + r.x * scaled.y);
+    out.color = in.color;
     return out;
 }
 
@@ -77,18 +86,26 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     }
 
     var surface: Surface;
-    surface.albedo = object.albedo;
+    surface.albedo = object.albedo * in.color.rgb;
     surface.perceptual_roughness = object.roughness;
     surface.metallic = object.metallic;
     var emissive = object.emissive;
+    var alpha = object.alpha * in.color.a;
 #ifdef ALBEDO_MAP
-    surface.albedo *= textureSample(albedo_map, material_sampler, in.uv).rgb;
+    let base = textureSample(albedo_map, material_sampler, in.uv);
+    surface.albedo *= base.rgb;
+    alpha *= base.a;
+#endif
+#ifdef ALPHA_MASK
+    if alpha < object.alpha_cutoff {
+        discard;
+    }
 #endif
 #ifdef ROUGHNESS_MAP
-    surface.perceptual_roughness *= textureSample(roughness_map, material_sampler, in.uv).r;
+    surface.perceptual_roughness *= dot(textureSample(roughness_map, material_sampler, in.uv), object.roughness_channel);
 #endif
 #ifdef METALLIC_MAP
-    surface.metallic *= textureSample(metallic_map, material_sampler, in.uv).r;
+    surface.metallic *= dot(textureSample(metallic_map, material_sampler, in.uv), object.metallic_channel);
 #endif
 #ifdef EMISSIVE_MAP
     emissive *= textureSample(emissive_map, material_sampler, in.uv).rgb;
@@ -101,7 +118,12 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     n = safe_normalize(t * perturbed.x + b * perturbed.y + n * perturbed.z, n);
 #endif
 
-    var radiance = emissive + ambient_radiance(n, v, surface, frame.ambient);
+    var ambient = ambient_radiance(n, v, surface, frame.ambient);
+#ifdef OCCLUSION_MAP
+    let ao = dot(textureSample(occlusion_map, material_sampler, in.uv), object.occlusion_channel);
+    ambient *= mix(1.0, ao, object.occlusion_strength);
+#endif
+    var radiance = emissive + ambient;
     let count = min(frame.light_count, MAX_LIGHTS);
     for (var i = 0u; i < count; i++) {
         let light = frame.lights[i];
@@ -110,5 +132,12 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     }
     // Pre-expose, then keep the stored value finite and within f16 whatever the inputs did.
     let exposed = finite_or3(radiance * frame.exposure, 0.0);
-    return vec4f(clamp(exposed, vec3f(0.0), vec3f(frame.output_max)), 1.0);
+    let stored = clamp(exposed, vec3f(0.0), vec3f(frame.output_max));
+#ifdef ALPHA_BLEND
+    // Premultiplied: the pipeline blends with (1, 1 − alpha).
+    let a = clamp(alpha, 0.0, 1.0);
+    return vec4f(stored * a, a);
+#else
+    return vec4f(stored, 1.0);
+#endif
 }

@@ -42,8 +42,18 @@ struct ObjectUniforms {
     // −1 when world_from_local mirrors (negative determinant), which reverses the winding on
     // screen, so that `front_facing` is flipped back; else 1.
     winding: f32,
-    _pad0: f32,
-    _pad1: f32,
-    _pad2: f32,
+    // Base colour alpha factor; ALPHA_MASK discards below alpha_cutoff, ALPHA_BLEND blends.
+    alpha: f32,
+    alpha_cutoff: f32,
+    // Strength of the occlusion map: ambient × mix(1, ao, strength).
+    occlusion_strength: f32,
+    // uv' = uv_offset + R·(uv·uv_scale), R the rotation with (cos, sin) = uv_rotation
+    // (KHR_texture_transform).
+    uv_offset: vec2f,
+    uv_rotation: vec2f,
+    // One-hot masks choosing the channel of the roughness, metallic and occlusion maps.
+    roughness_channel: vec4f,
+    metallic_channel: vec4f,
+    occlusion_channel: vec4f,
 }
 

@@ -16,6 +16,8 @@ pub struct Vertex {
     pub normal: [f32; 3],
     pub tangent: [f32; 4],
     pub uv: [f32; 2],
+    /// Linear RGBA vertex colour (glTF COLOR_0); multiplies the base colour. 1 when absent.
+    pub color: [f32; 4],
 }
 
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -45,7 +47,13 @@ impl Mesh {
                 let n = [st * sp, ct, st * cp];
                 // dP/dφ, which is the tangent direction of increasing u.
                 let t = [cp, 0.0, -sp];
-                m.vertices.push(Vertex { position: n, normal: n, tangent: [t[0], t[1], t[2], 1.0], uv: [u, v] });
+                m.vertices.push(Vertex {
+                    position: n,
+                    normal: n,
+                    tangent: [t[0], t[1], t[2], 1.0],
+                    uv: [u, v],
+                    color: [1.0; 4],
+                });
             }
         }
         let row = seg + 1;
@@ -76,6 +84,7 @@ impl Mesh {
                 normal: n,
                 tangent: t,
                 uv: [(x + 1.0) * 0.5, (z + 1.0) * 0.5],
+                color: [1.0; 4],
             })
             .collect();
         Mesh { vertices, indices: vec![0, 1, 2, 0, 2, 3] }
@@ -105,6 +114,7 @@ impl Mesh {
                     normal: n,
                     tangent: [t[0], t[1], t[2], 1.0],
                     uv: [u, 1.0 - v],
+                    color: [1.0; 4],
                 });
             }
             m.indices.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
@@ -126,7 +136,13 @@ impl Mesh {
                 let (st, ct) = (v * TAU).sin_cos();
                 let n = [ct * sp, st, ct * cp];
                 let p = [(major + minor * ct) * sp, minor * st, (major + minor * ct) * cp];
-                m.vertices.push(Vertex { position: p, normal: n, tangent: [cp, 0.0, -sp, 1.0], uv: [u, v] });
+                m.vertices.push(Vertex {
+                    position: p,
+                    normal: n,
+                    tangent: [cp, 0.0, -sp, 1.0],
+                    uv: [u, v],
+                    color: [1.0; 4],
+                });
             }
         }
         let row = tube + 1;
@@ -138,6 +154,64 @@ impl Mesh {
             }
         }
         m
+    }
+}
+
+/// The MikkTSpace view of an indexed triangle mesh.
+struct MikkGeometry<'a> {
+    mesh: &'a mut Mesh,
+}
+
+impl bevy_mikktspace::Geometry for MikkGeometry<'_> {
+    fn num_faces(&self) -> usize {
+        self.mesh.indices.len() / 3
+    }
+    fn num_vertices_of_face(&self, _face: usize) -> usize {
+        3
+    }
+    fn position(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.mesh.vertices[self.mesh.indices[face * 3 + vert] as usize].position
+    }
+    fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.mesh.vertices[self.mesh.indices[face * 3 + vert] as usize].normal
+    }
+    fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
+        self.mesh.vertices[self.mesh.indices[face * 3 + vert] as usize].uv
+    }
+    fn set_tangent(&mut self, tangent_space: Option<bevy_mikktspace::TangentSpace>, face: usize, vert: usize) {
+        let Some(ts) = tangent_space else { return };
+        let [x, y, z, w] = ts.tangent_encoded();
+        // glTF's UV origin is the top-left corner (v grows downwards in the image) while
+        // MikkTSpace's bitangent follows increasing v, so the handedness flips: the bitangent
+        // cross(n, t)·w must point up the image, as the shader and glTF normal maps expect.
+        self.mesh.vertices[self.mesh.indices[face * 3 + vert] as usize].tangent = [x, y, z, -w];
+    }
+}
+
+impl Mesh {
+    /// Replaces every tangent with the MikkTSpace tangent (xyz, handedness in w, glTF's
+    /// convention). Vertices shared by faces with different tangent frames keep the last one
+    /// written, so split vertices along UV seams first; glTF exporters already do.
+    pub fn generate_tangents(&mut self) {
+        // The generator reports no errors (its error type is empty).
+        let _ = bevy_mikktspace::generate_tangents(&mut MikkGeometry { mesh: self });
+    }
+
+    /// Replaces every normal with the area-weighted average of the faces sharing the vertex
+    /// (smooth shading across shared vertices; a mesh without shared vertices stays faceted).
+    pub fn compute_smooth_normals(&mut self) {
+        let mut sums = vec![glam::Vec3::ZERO; self.vertices.len()];
+        for tri in self.indices.chunks_exact(3) {
+            let [a, b, c] = [tri[0], tri[1], tri[2]].map(|i| glam::Vec3::from(self.vertices[i as usize].position));
+            // The cross product's length is twice the area: the weighting comes for free.
+            let face = (b - a).cross(c - a);
+            for &i in tri {
+                sums[i as usize] += face;
+            }
+        }
+        for (v, n) in self.vertices.iter_mut().zip(sums) {
+            v.normal = n.try_normalize().unwrap_or(glam::Vec3::Y).into();
+        }
     }
 }
 
@@ -175,6 +249,47 @@ mod tests {
         check_winding_faces_outward(&Mesh::cube());
         check_winding_faces_outward(&Mesh::plane());
         check_winding_faces_outward(&Mesh::torus(64));
+    }
+
+    #[test]
+    fn mikktspace_tangents_follow_u_with_the_shaders_handedness() {
+        // The built-in plane's analytic frame is the convention pbr_forward.wgsl uses
+        // (tangent +X along u, w = +1): MikkTSpace must reproduce it.
+        let analytic = Mesh::plane();
+        let mut m = analytic.clone();
+        for v in &mut m.vertices {
+            v.tangent = [0.0; 4];
+        }
+        m.generate_tangents();
+        for (g, a) in m.vertices.iter().zip(&analytic.vertices) {
+            assert!((Vec3::from_slice(&g.tangent[..3]) - Vec3::from_slice(&a.tangent[..3])).length() < 1e-5, "{g:?}");
+            assert_eq!(g.tangent[3], a.tangent[3], "handedness");
+        }
+        // Mirroring the texture in u mirrors the frame: the tangent turns around and w flips.
+        for v in &mut m.vertices {
+            v.uv[0] = 1.0 - v.uv[0];
+        }
+        m.generate_tangents();
+        for v in &m.vertices {
+            assert!((Vec3::from_slice(&v.tangent[..3]) - Vec3::NEG_X).length() < 1e-5, "{v:?}");
+            assert_eq!(v.tangent[3], -1.0);
+        }
+    }
+
+    #[test]
+    fn smooth_normals_average_the_faces_around_a_vertex() {
+        let mut m = Mesh::sphere(32);
+        let exact: Vec<[f32; 3]> = m.vertices.iter().map(|v| v.normal).collect();
+        m.compute_smooth_normals();
+        // Seam and pole vertices are duplicated, so they only see their own side's faces.
+        let inner = m
+            .vertices
+            .iter()
+            .zip(&exact)
+            .filter(|(v, _)| v.uv[0] > 0.0 && v.uv[0] < 1.0 && v.uv[1] > 0.05 && v.uv[1] < 0.95);
+        for (v, e) in inner {
+            assert!(Vec3::from(v.normal).dot(Vec3::from(*e)) > 0.999, "{v:?}");
+        }
     }
 
     #[test]

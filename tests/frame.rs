@@ -163,7 +163,7 @@ fn material_without_maps_binds_no_textures() {
     let lib = support::shaders();
     assert_eq!(bindings(&lib, &[]), (0, 0), "the constants-only variant declares textures");
     let all: Vec<&str> = MapSlot::ALL.iter().map(|s| s.define()).chain(["ANY_MAP"]).collect();
-    assert_eq!(bindings(&lib, &all), (5, 1));
+    assert_eq!(bindings(&lib, &all), (MapSlot::ALL.len(), 1));
     assert_eq!(bindings(&lib, &["ANY_MAP", "ROUGHNESS_MAP"]), (1, 1));
 }
 

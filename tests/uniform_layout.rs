@@ -49,6 +49,14 @@ fn pbr_forward_uniforms_match_wgsl() {
         ("normal_scale", offset_of!(fwd::ObjectUniforms, normal_scale)),
         ("uv_scale", offset_of!(fwd::ObjectUniforms, uv_scale)),
         ("winding", offset_of!(fwd::ObjectUniforms, winding)),
+        ("alpha", offset_of!(fwd::ObjectUniforms, alpha)),
+        ("alpha_cutoff", offset_of!(fwd::ObjectUniforms, alpha_cutoff)),
+        ("occlusion_strength", offset_of!(fwd::ObjectUniforms, occlusion_strength)),
+        ("uv_offset", offset_of!(fwd::ObjectUniforms, uv_offset)),
+        ("uv_rotation", offset_of!(fwd::ObjectUniforms, uv_rotation)),
+        ("roughness_channel", offset_of!(fwd::ObjectUniforms, roughness_channel)),
+        ("metallic_channel", offset_of!(fwd::ObjectUniforms, metallic_channel)),
+        ("occlusion_channel", offset_of!(fwd::ObjectUniforms, occlusion_channel)),
     ] {
         assert_eq!(offset(&object, wgsl), rust, "ObjectUniforms.{wgsl}");
     }
@@ -73,7 +81,9 @@ fn brdf_probe_records_match_wgsl() {
 
 #[test]
 fn vertex_layout_matches_the_pipeline() {
-    assert_eq!(size_of::<kiln::mesh::Vertex>(), 48);
+    // vertex_attr_array! in pbr_forward.rs packs locations 0..4 as 3, 3, 4, 2 and 4 floats.
+    assert_eq!(size_of::<kiln::mesh::Vertex>(), 64);
     assert_eq!(offset_of!(kiln::mesh::Vertex, tangent), 24);
     assert_eq!(offset_of!(kiln::mesh::Vertex, uv), 40);
+    assert_eq!(offset_of!(kiln::mesh::Vertex, color), 48);
 }

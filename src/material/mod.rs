@@ -73,11 +73,19 @@ pub enum MapSlot {
     Metallic,
     Normal,
     Emissive,
+    /// Ambient occlusion (glTF `occlusionTexture`), linear; scales the ambient term only.
+    Occlusion,
 }
 
 impl MapSlot {
-    pub const ALL: [MapSlot; 5] =
-        [MapSlot::Albedo, MapSlot::Roughness, MapSlot::Metallic, MapSlot::Normal, MapSlot::Emissive];
+    pub const ALL: [MapSlot; 6] = [
+        MapSlot::Albedo,
+        MapSlot::Roughness,
+        MapSlot::Metallic,
+        MapSlot::Normal,
+        MapSlot::Emissive,
+        MapSlot::Occlusion,
+    ];
 
     /// Colour maps are sRGB-encoded; data maps are linear.
     pub fn is_srgb(self) -> bool {
@@ -91,6 +99,7 @@ impl MapSlot {
             MapSlot::Metallic => "metallic_map",
             MapSlot::Normal => "normal_map",
             MapSlot::Emissive => "emissive_map",
+            MapSlot::Occlusion => "occlusion_map",
         }
     }
 
@@ -102,8 +111,96 @@ impl MapSlot {
             MapSlot::Metallic => "METALLIC_MAP",
             MapSlot::Normal => "NORMAL_MAP",
             MapSlot::Emissive => "EMISSIVE_MAP",
+            MapSlot::Occlusion => "OCCLUSION_MAP",
         }
     }
+}
+
+/// Where a map's pixels come from.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum MapSource {
+    /// An image file named by a material file.
+    File(AssetPath),
+    /// Image `image` of the glTF file `model`: embedded in it, or a file it names. The renderer
+    /// decodes it when it loads the model.
+    Gltf { model: AssetPath, image: usize },
+}
+
+impl MapSource {
+    /// The path as a user would recognise it (a glTF image is shown as `model.glb#image2`).
+    pub fn display_path(&self) -> std::path::PathBuf {
+        match self {
+            MapSource::File(p) => p.display_path(),
+            MapSource::Gltf { model, image } => {
+                let mut s = model.display_path().into_os_string();
+                s.push(format!("#image{image}"));
+                s.into()
+            }
+        }
+    }
+
+    /// The file on disk whose change invalidates this map.
+    pub fn disk_path(&self) -> Option<std::path::PathBuf> {
+        match self {
+            MapSource::File(p) => p.disk_path(),
+            MapSource::Gltf { model, .. } => model.disk_path(),
+        }
+    }
+}
+
+/// Which channel of a map holds a scalar parameter (packed ORM textures).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Channel {
+    #[default]
+    R,
+    G,
+    B,
+    A,
+}
+
+impl Channel {
+    /// A mask whose dot product with an RGBA sample picks this channel.
+    pub fn mask(self) -> [f32; 4] {
+        let mut m = [0.0; 4];
+        m[self as usize] = 1.0;
+        m
+    }
+}
+
+/// How a material's coverage is used (glTF `alphaMode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AlphaMode {
+    /// Alpha is ignored; the surface is fully opaque.
+    #[default]
+    Opaque,
+    /// Fragments with alpha below `alpha_cutoff` are discarded, the rest are opaque.
+    Mask,
+    /// Alpha-blended over what is behind it (drawn after the opaque objects, back to front).
+    Blend,
+}
+
+/// Texture addressing outside [0, 1].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Wrap {
+    #[default]
+    Repeat,
+    MirroredRepeat,
+    ClampToEdge,
+}
+
+/// How a material's maps are sampled (glTF samplers). Filters are linear unless `nearest`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct SamplerDesc {
+    pub wrap_u: Wrap,
+    pub wrap_v: Wrap,
+    /// Magnification filter is nearest-neighbour.
+    pub mag_nearest: bool,
+    /// Minification filter is nearest-neighbour.
+    pub min_nearest: bool,
+    /// Mip levels are chosen nearest rather than blended.
+    pub mip_nearest: bool,
 }
 
 /// A material with defaults applied and map paths resolved. This is what the renderer reads.
@@ -117,7 +214,26 @@ pub struct Material {
     pub uv_scale: [f32; 2],
     pub emissive: [f32; 3],
     /// Maps that will be sampled (absent, or switched off by `use_*_map`, means not sampled).
-    pub maps: Vec<(MapSlot, AssetPath)>,
+    pub maps: Vec<(MapSlot, MapSource)>,
+    /// Base colour alpha factor in [0, 1] (default: 1); used by `Mask` and `Blend`.
+    pub alpha: f32,
+    pub alpha_mode: AlphaMode,
+    /// `Mask` discards fragments whose alpha is below this (default: 0.5, glTF's default).
+    pub alpha_cutoff: f32,
+    /// Back faces are shaded with their own side's normal; when false they are culled
+    /// (default: true for material files, glTF's `doubleSided` for glTF materials).
+    pub double_sided: bool,
+    /// Strength of the occlusion map in [0, 1] (default: 1).
+    pub occlusion_strength: f32,
+    /// Texture-coordinate transform applied to every map: uv' = offset + R(rotation)·(uv·scale)
+    /// (KHR_texture_transform; `uv_scale` is the scale). Offset in UV units, rotation radians.
+    pub uv_offset: [f32; 2],
+    pub uv_rotation: f32,
+    /// The channel of the roughness, metallic and occlusion maps that holds the value.
+    pub roughness_channel: Channel,
+    pub metallic_channel: Channel,
+    pub occlusion_channel: Channel,
+    pub sampler: SamplerDesc,
     /// The description it came from, with map paths as written.
     pub desc: MaterialDesc,
     /// The folder the map paths resolve against.
@@ -134,7 +250,7 @@ pub enum MaterialError {
 
 impl Material {
     /// The map in `slot`, if it is sampled.
-    pub fn map(&self, slot: MapSlot) -> Option<&AssetPath> {
+    pub fn map(&self, slot: MapSlot) -> Option<&MapSource> {
         self.maps.iter().find(|(s, _)| *s == slot).map(|(_, p)| p)
     }
 
@@ -152,6 +268,7 @@ impl MaterialDesc {
             MapSlot::Metallic => self.metallic_map.as_ref().filter(|_| self.use_metallic_map.unwrap_or(true)),
             MapSlot::Normal => self.normal_map.as_ref(),
             MapSlot::Emissive => self.emissive_map.as_ref(),
+            MapSlot::Occlusion => None,
         }
     }
 
@@ -201,7 +318,7 @@ impl MaterialDesc {
         let mut maps = Vec::new();
         for slot in MapSlot::ALL {
             if let Some(p) = self.map_path(slot) {
-                maps.push((slot, base.join(p)?));
+                maps.push((slot, MapSource::File(base.join(p)?)));
             }
         }
         let has = |slot: MapSlot| maps.iter().any(|(s, _)| *s == slot);
@@ -215,6 +332,17 @@ impl MaterialDesc {
             uv_scale: self.uv_scale.unwrap_or([1.0; 2]),
             emissive: self.emissive.unwrap_or(if has(MapSlot::Emissive) { [1.0; 3] } else { [0.0; 3] }),
             maps,
+            alpha: 1.0,
+            alpha_mode: AlphaMode::Opaque,
+            alpha_cutoff: 0.5,
+            double_sided: true,
+            occlusion_strength: 1.0,
+            uv_offset: [0.0; 2],
+            uv_rotation: 0.0,
+            roughness_channel: Channel::R,
+            metallic_channel: Channel::R,
+            occlusion_channel: Channel::R,
+            sampler: SamplerDesc::default(),
             desc: self.clone(),
             base: base.clone(),
         })

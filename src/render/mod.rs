@@ -24,19 +24,20 @@ pub mod textures;
 use std::collections::HashMap;
 use std::time::Instant;
 
-use glam::{Mat3, Mat4, Vec3};
+use glam::{Mat4, Vec3};
 use serde::Serialize;
 use wgpu::util::DeviceExt;
 
 use crate::assets::AssetPath;
-use crate::material::MapSlot;
+use crate::gltf_import::Model;
+use crate::material::{AlphaMode, MapSlot, MapSource, Material};
 use crate::mesh::Mesh;
 use crate::scene::{BuiltinMesh, MeshRef, Scene};
 use crate::shaders::{ShaderError, ShaderLibrary};
 pub use context::{ContextError, GpuContext};
 use passes::bloom::{self, BloomPass, StepKind};
 use passes::composite::{self, CompositeKey, CompositePass};
-use passes::pbr_forward::{self, PbrForwardPass, VariantKey, gpu_data as fwd};
+use passes::pbr_forward::{self, Culling, PbrForwardPass, SamplerKey, VariantKey, gpu_data as fwd};
 use passes::shafts::{self, ShaftsPass};
 use passes::tonemap::{self, TonemapPass};
 pub use readback::{ImageF32, ReadbackError};
@@ -170,7 +171,15 @@ struct GpuMesh {
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 enum MeshKey {
     Builtin(BuiltinMesh, u32),
-    Gltf(AssetPath),
+    /// Mesh `index` of the glTF model at the path.
+    Gltf(AssetPath, usize),
+}
+
+/// A glTF model as the renderer keeps it: the CPU data (images until uploaded, meshes) and the
+/// centre of each mesh's bounds, for sorting blended primitives.
+struct LoadedModel {
+    model: Model,
+    centres: Vec<Vec3>,
 }
 
 /// GPU timestamps for a fixed number of passes.
@@ -189,6 +198,7 @@ pub struct Renderer {
     frame_uniforms: wgpu::Buffer,
     object_uniforms: Vec<wgpu::Buffer>,
     meshes: HashMap<MeshKey, GpuMesh>,
+    models: HashMap<AssetPath, LoadedModel>,
     textures: TextureCache,
     targets: HashMap<String, (TargetKey, wgpu::Texture)>,
     /// Targets used by the frame being recorded, in allocation order.
@@ -208,7 +218,31 @@ pub struct Renderer {
 struct DrawItem {
     mesh: MeshKey,
     uniforms: fwd::ObjectUniforms,
-    maps: Vec<(MapSlot, AssetPath)>,
+    maps: Vec<(MapSlot, MapSource)>,
+    sampler: crate::material::SamplerDesc,
+    alpha: AlphaMode,
+    culling: Culling,
+    /// World-space centre, for sorting blended items back to front.
+    centre: Vec3,
+}
+
+impl DrawItem {
+    fn new(mesh: MeshKey, world_from_local: Mat4, m: &Material, emitter: bool, centre: Vec3) -> Self {
+        let culling = match (m.double_sided, world_from_local.determinant() < 0.0) {
+            (true, _) => Culling::None,
+            (false, false) => Culling::Back,
+            (false, true) => Culling::BackMirrored,
+        };
+        DrawItem {
+            mesh,
+            uniforms: fwd::ObjectUniforms::new(world_from_local, m, emitter),
+            maps: m.maps.clone(),
+            sampler: m.sampler,
+            alpha: m.alpha_mode,
+            culling,
+            centre: world_from_local.transform_point3(centre),
+        }
+    }
 }
 
 /// Every pass of a frame, in order.
@@ -265,6 +299,7 @@ impl Renderer {
             frame_uniforms,
             object_uniforms: Vec::new(),
             meshes: HashMap::new(),
+            models: HashMap::new(),
             textures: TextureCache::default(),
             targets: HashMap::new(),
             frame_targets: Vec::new(),
@@ -300,10 +335,12 @@ impl Renderer {
     pub fn invalidate_file(&mut self, path: &std::path::Path) {
         self.textures.invalidate(path);
         let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+        let other = |a: &AssetPath| a.disk_path().and_then(|p| std::path::absolute(p).ok()).is_none_or(|p| p != abs);
         self.meshes.retain(|key, _| match key {
-            MeshKey::Gltf(a) => a.disk_path().and_then(|p| std::path::absolute(p).ok()).is_none_or(|p| p != abs),
+            MeshKey::Gltf(a, _) => other(a),
             MeshKey::Builtin(..) => true,
         });
+        self.models.retain(|a, _| other(a));
     }
 
     /// Passes running on their last good pipelines because their shader failed to rebuild.
@@ -430,14 +467,67 @@ impl Renderer {
         texture
     }
 
+    /// The glTF model at `path`, loaded on first use.
+    fn model(&mut self, path: &AssetPath) -> Result<&LoadedModel, RenderError> {
+        if !self.models.contains_key(path) {
+            let model = crate::gltf_import::load_model(path)?;
+            let centres = model
+                .meshes
+                .iter()
+                .map(|m| {
+                    let (lo, hi) = m.mesh.vertices.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), v| {
+                        (lo.min(Vec3::from(v.position)), hi.max(Vec3::from(v.position)))
+                    });
+                    (lo + hi) * 0.5
+                })
+                .collect();
+            self.models.insert(path.clone(), LoadedModel { model, centres });
+        }
+        Ok(&self.models[path])
+    }
+
+    /// The texture of `source`: an image file, or an image of a loaded glTF model.
+    fn texture(&mut self, source: &MapSource, srgb: bool) -> Result<wgpu::TextureView, RenderError> {
+        let (device, queue) = (&self.ctx.device, &self.ctx.queue);
+        let t = match source {
+            MapSource::File(p) => self.textures.get_or_load(device, queue, p, srgb)?,
+            MapSource::Gltf { model, image } => {
+                let img = self.models.get(model).and_then(|m| m.model.images.get(*image)).and_then(|i| i.as_ref());
+                self.textures.get_or_upload(device, queue, source, srgb, || {
+                    img.cloned().ok_or_else(|| TextureError {
+                        path: source.display_path().display().to_string(),
+                        message: "the image was not decoded with its model".into(),
+                    })
+                })?
+            }
+        };
+        Ok(t.view.clone())
+    }
+
     fn mesh(&mut self, key: &MeshKey) -> Result<&GpuMesh, RenderError> {
         if !self.meshes.contains_key(key) {
+            let built;
             let mesh = match key {
-                MeshKey::Builtin(BuiltinMesh::Sphere, seg) => Mesh::sphere(*seg),
-                MeshKey::Builtin(BuiltinMesh::Torus, seg) => Mesh::torus(*seg),
-                MeshKey::Builtin(BuiltinMesh::Cube, _) => Mesh::cube(),
-                MeshKey::Builtin(BuiltinMesh::Plane, _) => Mesh::plane(),
-                MeshKey::Gltf(path) => crate::gltf_import::load_mesh(path)?,
+                MeshKey::Builtin(BuiltinMesh::Sphere, seg) => {
+                    built = Mesh::sphere(*seg);
+                    &built
+                }
+                MeshKey::Builtin(BuiltinMesh::Torus, seg) => {
+                    built = Mesh::torus(*seg);
+                    &built
+                }
+                MeshKey::Builtin(BuiltinMesh::Cube, _) => {
+                    built = Mesh::cube();
+                    &built
+                }
+                MeshKey::Builtin(BuiltinMesh::Plane, _) => {
+                    built = Mesh::plane();
+                    &built
+                }
+                MeshKey::Gltf(path, index) => {
+                    self.model(path)?;
+                    &self.models[path].model.meshes[*index].mesh
+                }
             };
             let device = &self.ctx.device;
             let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -455,32 +545,37 @@ impl Renderer {
         Ok(&self.meshes[key])
     }
 
-    fn draw_items(scene: &Scene) -> Vec<DrawItem> {
+    /// What the frame draws: every builtin object, every primitive instance of every glTF
+    /// object (with its own material, or the object's material when it names one), and the
+    /// emitter spheres. The glTF models must be loaded.
+    fn draw_items(&self, scene: &Scene) -> Vec<DrawItem> {
         let segments = scene.desc.render.sphere_segments;
         let mut items = Vec::new();
         for o in &scene.objects {
-            let m = &o.material;
-            let normal_from_local = Mat4::from_mat3(Mat3::from_mat4(o.world_from_local).inverse().transpose());
-            items.push(DrawItem {
-                mesh: match &o.mesh {
-                    MeshRef::Builtin(b) => MeshKey::Builtin(*b, segments),
-                    MeshRef::Gltf(p) => MeshKey::Gltf(p.clone()),
-                },
-                uniforms: fwd::ObjectUniforms {
-                    world_from_local: o.world_from_local.to_cols_array_2d(),
-                    normal_from_local: normal_from_local.to_cols_array_2d(),
-                    albedo: m.albedo,
-                    roughness: m.roughness,
-                    emissive: m.emissive,
-                    metallic: m.metallic,
-                    normal_scale: m.normal_scale,
-                    emitter: o.emitter as u32 as f32,
-                    uv_scale: m.uv_scale,
-                    winding: if o.world_from_local.determinant() < 0.0 { -1.0 } else { 1.0 },
-                    _pad: [0.0; 3],
-                },
-                maps: m.maps.clone(),
-            });
+            match &o.mesh {
+                MeshRef::Builtin(b) => items.push(DrawItem::new(
+                    MeshKey::Builtin(*b, segments),
+                    o.world_from_local,
+                    &o.material,
+                    o.emitter,
+                    Vec3::ZERO,
+                )),
+                MeshRef::Gltf(p) => {
+                    let loaded = &self.models[p];
+                    for inst in &loaded.model.instances {
+                        let world = o.world_from_local * inst.model_from_mesh;
+                        let own;
+                        let material = if o.model_materials {
+                            own = loaded.model.material_of(inst.mesh);
+                            &own
+                        } else {
+                            &o.material
+                        };
+                        let key = MeshKey::Gltf(p.clone(), inst.mesh);
+                        items.push(DrawItem::new(key, world, material, o.emitter, loaded.centres[inst.mesh]));
+                    }
+                }
+            }
         }
         // Emitter lights are drawn as spheres whose radiance gives the light's intensity:
         // a uniformly bright sphere of radius r has intensity L·πr².
@@ -489,25 +584,27 @@ impl Renderer {
             let world =
                 Mat4::from_scale_rotation_translation(Vec3::splat(r), glam::Quat::IDENTITY, Vec3::from(l.position));
             let radiance = (Vec3::from(l.color) * l.intensity / (std::f32::consts::PI * r * r)).to_array();
-            items.push(DrawItem {
-                mesh: MeshKey::Builtin(BuiltinMesh::Sphere, segments.min(64)),
-                uniforms: fwd::ObjectUniforms {
-                    world_from_local: world.to_cols_array_2d(),
-                    normal_from_local: Mat4::from_mat3(Mat3::from_mat4(world).inverse().transpose()).to_cols_array_2d(),
-                    albedo: [0.0; 3],
-                    roughness: 1.0,
-                    emissive: radiance,
-                    metallic: 0.0,
-                    normal_scale: 1.0,
-                    emitter: 1.0,
-                    uv_scale: [1.0; 2],
-                    winding: 1.0,
-                    _pad: [0.0; 3],
-                },
-                maps: Vec::new(),
-            });
+            let mut m = crate::material::MaterialDesc::default()
+                .resolve("emitter", &AssetPath::File(Default::default()))
+                .expect("no paths to resolve");
+            m.albedo = [0.0; 3];
+            m.roughness = 1.0;
+            m.emissive = radiance;
+            items.push(DrawItem::new(
+                MeshKey::Builtin(BuiltinMesh::Sphere, segments.min(64)),
+                world,
+                &m,
+                true,
+                Vec3::ZERO,
+            ));
         }
-        items
+        // Opaque and masked first, in scene order; then blended, farthest first.
+        let eye = Vec3::from(scene.desc.camera.position);
+        let (mut blended, mut out): (Vec<DrawItem>, Vec<DrawItem>) =
+            items.into_iter().partition(|i| i.alpha == AlphaMode::Blend);
+        blended.sort_by(|a, b| b.centre.distance_squared(eye).total_cmp(&a.centre.distance_squared(eye)));
+        out.extend(blended);
+        out
     }
 
     fn frame_uniforms(scene: &Scene, aspect: f32) -> Result<fwd::FrameUniforms, RenderError> {
@@ -555,22 +652,30 @@ impl Renderer {
         let exposure = exposure_multiplier(post.exposure_ev);
         let frame_data = Self::frame_uniforms(scene, width as f32 / height as f32)?;
         let clip_from_world = Mat4::from_cols_array_2d(&frame_data.clip_from_world);
-        let items = Self::draw_items(scene);
+        for o in &scene.objects {
+            if let MeshRef::Gltf(p) = &o.mesh {
+                self.model(p)?;
+            }
+        }
+        let items = self.draw_items(scene);
 
         // Resources first: meshes, maps and pipeline variants, so that a failure allocates nothing.
         let mut keys = Vec::with_capacity(items.len());
+        let mut views: Vec<Vec<(MapSlot, wgpu::TextureView)>> = Vec::with_capacity(items.len());
         for item in &items {
             self.mesh(&item.mesh)?;
-            for (slot, path) in &item.maps {
-                self.textures.get_or_load(&self.ctx.device, &self.ctx.queue, path, slot.is_srgb())?;
+            let mut item_views = Vec::new();
+            for (slot, source) in &item.maps {
+                item_views.push((*slot, self.texture(source, slot.is_srgb())?));
             }
+            views.push(item_views);
             let map_mask = MapSlot::ALL
                 .iter()
                 .enumerate()
                 .filter(|(_, s)| item.maps.iter().any(|(m, _)| m == *s))
                 .map(|(i, _)| 1u32 << i)
                 .sum();
-            let key = VariantKey { map_mask, brdf: settings.brdf, msaa };
+            let key = VariantKey { map_mask, brdf: settings.brdf, msaa, alpha: item.alpha, culling: item.culling };
             self.forward.variant(&self.ctx.device, &self.shaders, key)?;
             keys.push(key);
         }
@@ -632,21 +737,11 @@ impl Renderer {
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: self.frame_uniforms.as_entire_binding() }],
         });
         let mut object_binds = Vec::with_capacity(items.len());
-        for ((item, key), buf) in items.iter().zip(&keys).zip(&self.object_uniforms) {
-            let views: Vec<(MapSlot, wgpu::TextureView)> = item
-                .maps
-                .iter()
-                .map(|(slot, path)| {
-                    let t = self
-                        .textures
-                        .get_or_load(&self.ctx.device, &self.ctx.queue, path, slot.is_srgb())
-                        .expect("loaded above");
-                    (*slot, t.view.clone())
-                })
-                .collect();
+        for (((item, key), buf), views) in items.iter().zip(&keys).zip(&self.object_uniforms).zip(&views) {
             let refs: Vec<(MapSlot, &wgpu::TextureView)> = views.iter().map(|(s, v)| (*s, v)).collect();
             let layout = self.forward.variant(&self.ctx.device, &self.shaders, *key)?.object_layout.clone();
-            object_binds.push(self.forward.object_bind_group(&self.ctx.device, *key, &layout, buf, &refs));
+            let sampler = self.forward.sampler(&self.ctx.device, SamplerKey { desc: item.sampler, anisotropy: 8 });
+            object_binds.push(self.forward.object_bind_group(&self.ctx.device, *key, &layout, buf, &sampler, &refs));
         }
 
         // pbr_forward

@@ -5,6 +5,7 @@ use std::collections::HashMap;
 use image::{DynamicImage, Rgba32FImage, imageops::FilterType};
 
 use crate::assets::AssetPath;
+use crate::material::MapSource;
 
 #[derive(Debug, Clone, thiserror::Error)]
 #[error("{path}: cannot load texture: {message}")]
@@ -20,7 +21,7 @@ pub struct GpuTexture {
 
 #[derive(Default)]
 pub struct TextureCache {
-    textures: HashMap<(AssetPath, bool), GpuTexture>,
+    textures: HashMap<(MapSource, bool), GpuTexture>,
 }
 
 fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
@@ -87,7 +88,7 @@ impl TextureCache {
         self.textures.is_empty()
     }
 
-    /// The texture for `path`, decoded as sRGB colour or linear data.
+    /// The texture for the image file `path`, decoded as sRGB colour or linear data.
     pub fn get_or_load(
         &mut self,
         device: &wgpu::Device,
@@ -95,16 +96,31 @@ impl TextureCache {
         path: &AssetPath,
         srgb: bool,
     ) -> Result<&GpuTexture, TextureError> {
-        let key = (path.clone(), srgb);
-        if !self.textures.contains_key(&key) {
-            let err = |message: String| TextureError { path: path.display_path().display().to_string(), message };
+        let source = MapSource::File(path.clone());
+        let err = |message: String| TextureError { path: path.display_path().display().to_string(), message };
+        self.get_or_upload(device, queue, &source, srgb, || {
             let bytes = path.read_bytes().map_err(|e| err(e.to_string()))?;
-            let img = image::load_from_memory(&bytes).map_err(|e| err(e.to_string()))?;
+            image::load_from_memory(&bytes).map_err(|e| err(e.to_string()))
+        })
+    }
+
+    /// The cached texture for `source`, or the image `decode` gives, uploaded with its mip chain.
+    pub fn get_or_upload(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        source: &MapSource,
+        srgb: bool,
+        decode: impl FnOnce() -> Result<DynamicImage, TextureError>,
+    ) -> Result<&GpuTexture, TextureError> {
+        let key = (source.clone(), srgb);
+        if !self.textures.contains_key(&key) {
+            let img = decode()?;
             let mips = mip_chain(&img, srgb);
             let (w, h) = (mips[0].0, mips[0].1);
             let format = if srgb { wgpu::TextureFormat::Rgba8UnormSrgb } else { wgpu::TextureFormat::Rgba8Unorm };
             let texture = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(&format!("map:{}", path.display_path().display())),
+                label: Some(&format!("map:{}", source.display_path().display())),
                 size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
                 mip_level_count: mips.len() as u32,
                 sample_count: 1,

@@ -169,8 +169,10 @@ pub struct ObjectDesc {
     pub name: Option<String>,
     /// `sphere` (radius 1), `cube` (edge 2), `plane` (2×2 in XZ, facing +Y), `torus` (radii 1 and 0.35), or a `.gltf`/`.glb` path.
     pub mesh: String,
-    /// Material file path, or an inline table.
-    pub material: MaterialRef,
+    /// Material file path, or an inline table (default: 0.8 grey for built-in meshes). For a
+    /// glTF model it replaces every material of the model; without it the model's own are used.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub material: Option<MaterialRef>,
     /// World-space translation, metres.
     pub translation: [f32; 3],
     /// Rotation, degrees about X, then Y, then Z.
@@ -186,7 +188,7 @@ impl Default for ObjectDesc {
         ObjectDesc {
             name: None,
             mesh: "sphere".into(),
-            material: MaterialRef::default(),
+            material: None,
             translation: [0.0; 3],
             rotation_deg: [0.0; 3],
             scale: Scale::default(),
@@ -325,6 +327,9 @@ pub struct Object {
     pub name: String,
     pub mesh: MeshRef,
     pub material: Material,
+    /// A glTF object without a `material` key: its primitives use the model's own materials
+    /// (and `material` is unused).
+    pub model_materials: bool,
     pub world_from_local: Mat4,
     pub emitter: bool,
 }
@@ -430,7 +435,7 @@ impl SceneDesc {
                     ));
                 }
             }
-            if let MaterialRef::Inline(m) = &o.material {
+            if let Some(MaterialRef::Inline(m)) = &o.material {
                 for (mk, msg) in m.problems() {
                     out.push((format!("objects[{i}].material.{mk}"), msg));
                 }
@@ -504,7 +509,8 @@ impl Scene {
                 key: key.clone(),
                 inner: e,
             };
-            let material = match &o.material {
+            let default = MaterialRef::default();
+            let material = match o.material.as_ref().unwrap_or(&default) {
                 MaterialRef::Path(p) => load_material(&base.join(p)?).map_err(wrap)?,
                 MaterialRef::Inline(m) => m.resolve(&format!("objects[{i}]"), &base).map_err(|e| wrap(e.into()))?,
             };
@@ -514,6 +520,7 @@ impl Scene {
             };
             objects.push(Object {
                 name: o.name.clone().unwrap_or_else(|| format!("{}#{i}", o.mesh)),
+                model_materials: matches!(mesh, MeshRef::Gltf(_)) && o.material.is_none(),
                 mesh,
                 material,
                 world_from_local: o.world_from_local(),
@@ -529,6 +536,12 @@ impl Scene {
         let mut desc = self.desc.clone();
         desc.provenance = None;
         for (o, obj) in desc.objects.iter_mut().zip(&self.objects) {
+            if let MeshRef::Gltf(p) = &obj.mesh {
+                o.mesh = p.relative_to(dir);
+            }
+            if obj.model_materials {
+                continue;
+            }
             let m = &obj.material;
             let mut inline = m.desc.clone();
             inline.name = Some(m.name.clone());
@@ -540,10 +553,7 @@ impl Scene {
             inline.metallic_map = rebase(&inline.metallic_map);
             inline.normal_map = rebase(&inline.normal_map);
             inline.emissive_map = rebase(&inline.emissive_map);
-            o.material = MaterialRef::Inline(inline);
-            if let MeshRef::Gltf(p) = &obj.mesh {
-                o.mesh = p.relative_to(dir);
-            }
+            o.material = Some(MaterialRef::Inline(inline));
         }
         desc
     }
@@ -563,7 +573,7 @@ impl Scene {
         };
         let mut files = vec![self.source.disk_path()];
         for (o, d) in self.objects.iter().zip(&self.desc.objects) {
-            if let MaterialRef::Path(p) = &d.material {
+            if let Some(MaterialRef::Path(p)) = &d.material {
                 files.push(self.source.parent().join(p).ok().and_then(|a| a.disk_path()));
             }
             files.extend(o.material.maps.iter().map(|(_, m)| m.disk_path()));

@@ -1,17 +1,18 @@
-//! PBR forward pass: lights opaque meshes with Cook-Torrance GGX into the HDR target.
+//! PBR forward pass: lights meshes with Cook-Torrance GGX into the HDR target.
 //!
 //! Reads: the scene's objects, materials, point lights and ambient term.
 //! Writes: `scene_hdr` (Rgba16Float, pre-exposed linear radiance, alpha = coverage), and with
 //! MSAA the multisampled `scene_hdr_msaa` and `depth` targets that resolve into it.
 //! The BRDF lives in `shaders/brdf.wgsl`; see its header for the model and its sources. The model
 //! and the material's maps are pipeline variants (an override constant and shader defines), so a
-//! material without maps binds and samples no textures.
+//! material without maps binds and samples no textures. Opaque and alpha-masked objects are
+//! drawn first; alpha-blended ones after them, back to front, without writing depth.
 
 use std::collections::HashMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::material::MapSlot;
+use crate::material::{AlphaMode, MapSlot, SamplerDesc, Wrap};
 use crate::shaders::{ShaderError, ShaderLibrary};
 
 /// The microfacet model of the lighting pass.
@@ -118,7 +119,46 @@ pub mod gpu_data {
         pub uv_scale: [f32; 2],
         /// −1 when the transform mirrors (the on-screen winding is reversed), else 1.
         pub winding: f32,
-        pub _pad: [f32; 3],
+        /// Base colour alpha factor.
+        pub alpha: f32,
+        pub alpha_cutoff: f32,
+        pub occlusion_strength: f32,
+        pub uv_offset: [f32; 2],
+        /// (cos, sin) of the UV rotation.
+        pub uv_rotation: [f32; 2],
+        /// One-hot channel masks of the roughness, metallic and occlusion maps.
+        pub roughness_channel: [f32; 4],
+        pub metallic_channel: [f32; 4],
+        pub occlusion_channel: [f32; 4],
+    }
+
+    impl ObjectUniforms {
+        /// The uniforms of `m` drawn with `world_from_local`.
+        pub fn new(world_from_local: glam::Mat4, m: &crate::material::Material, emitter: bool) -> Self {
+            let normal_from_local =
+                glam::Mat4::from_mat3(glam::Mat3::from_mat4(world_from_local).inverse().transpose());
+            let (sin, cos) = if m.uv_rotation == 0.0 { (0.0, 1.0) } else { m.uv_rotation.sin_cos() };
+            ObjectUniforms {
+                world_from_local: world_from_local.to_cols_array_2d(),
+                normal_from_local: normal_from_local.to_cols_array_2d(),
+                albedo: m.albedo,
+                roughness: m.roughness,
+                emissive: m.emissive,
+                metallic: m.metallic,
+                normal_scale: m.normal_scale,
+                emitter: emitter as u32 as f32,
+                uv_scale: m.uv_scale,
+                winding: if world_from_local.determinant() < 0.0 { -1.0 } else { 1.0 },
+                alpha: m.alpha,
+                alpha_cutoff: m.alpha_cutoff,
+                occlusion_strength: m.occlusion_strength,
+                uv_offset: m.uv_offset,
+                uv_rotation: [cos, sin],
+                roughness_channel: m.roughness_channel.mask(),
+                metallic_channel: m.metallic_channel.mask(),
+                occlusion_channel: m.occlusion_channel.mask(),
+            }
+        }
     }
 }
 
@@ -130,21 +170,84 @@ fn map_binding(slot: MapSlot) -> u32 {
         MapSlot::Metallic => 4,
         MapSlot::Normal => 5,
         MapSlot::Emissive => 6,
+        MapSlot::Occlusion => 7,
     }
 }
 
-/// A pipeline variant: which maps, which model, how many samples.
+/// Which faces a variant culls.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Culling {
+    /// Double-sided: nothing is culled, back faces are shaded with their own side's normal.
+    #[default]
+    None,
+    /// Single-sided: back faces are culled.
+    Back,
+    /// Single-sided under a mirroring transform: the winding on screen is reversed, so the
+    /// faces to cull are the clockwise ones.
+    BackMirrored,
+}
+
+/// A pipeline variant: which maps, which model, how many samples, how coverage and faces work.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct VariantKey {
     pub map_mask: u32,
     pub brdf: BrdfModel,
     pub msaa: u32,
+    pub alpha: AlphaMode,
+    pub culling: Culling,
 }
 
 impl VariantKey {
     pub fn slots(&self) -> impl Iterator<Item = MapSlot> + '_ {
         MapSlot::ALL.into_iter().enumerate().filter(|(i, _)| self.map_mask & (1 << i) != 0).map(|(_, s)| s)
     }
+
+    /// The shader defines this variant is composed with: one per map, `ANY_MAP` when it has a
+    /// map (the sampler), and the alpha mode. Nothing else decides what the shader binds.
+    pub fn defines(&self) -> Vec<&'static str> {
+        let mut defines: Vec<&str> = self.slots().map(MapSlot::define).collect();
+        if self.map_mask != 0 {
+            defines.push("ANY_MAP");
+        }
+        match self.alpha {
+            AlphaMode::Opaque => {}
+            AlphaMode::Mask => defines.push("ALPHA_MASK"),
+            AlphaMode::Blend => defines.push("ALPHA_BLEND"),
+        }
+        defines
+    }
+}
+
+/// The sampler settings of a material plus the renderer's anisotropy and mip-filter choice.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct SamplerKey {
+    pub desc: SamplerDesc,
+    /// 1..16; used only when every filter is linear (wgpu requires it).
+    pub anisotropy: u16,
+}
+
+fn address_mode(w: Wrap) -> wgpu::AddressMode {
+    match w {
+        Wrap::Repeat => wgpu::AddressMode::Repeat,
+        Wrap::MirroredRepeat => wgpu::AddressMode::MirrorRepeat,
+        Wrap::ClampToEdge => wgpu::AddressMode::ClampToEdge,
+    }
+}
+
+fn create_sampler(device: &wgpu::Device, key: SamplerKey) -> wgpu::Sampler {
+    let d = key.desc;
+    let filter = |nearest: bool| if nearest { wgpu::FilterMode::Nearest } else { wgpu::FilterMode::Linear };
+    let all_linear = !(d.mag_nearest || d.min_nearest || d.mip_nearest);
+    device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some("pbr_forward::material_sampler"),
+        address_mode_u: address_mode(d.wrap_u),
+        address_mode_v: address_mode(d.wrap_v),
+        mag_filter: filter(d.mag_nearest),
+        min_filter: filter(d.min_nearest),
+        mipmap_filter: if d.mip_nearest { wgpu::MipmapFilterMode::Nearest } else { wgpu::MipmapFilterMode::Linear },
+        anisotropy_clamp: if all_linear { key.anisotropy.clamp(1, 16) } else { 1 },
+        ..Default::default()
+    })
 }
 
 pub struct Variant {
@@ -152,10 +255,10 @@ pub struct Variant {
     pub object_layout: wgpu::BindGroupLayout,
 }
 
-/// Long-lived: the frame layout and every pipeline variant built so far.
+/// Long-lived: the frame layout, the samplers and every pipeline variant built so far.
 pub struct PbrForwardPass {
     pub frame_layout: wgpu::BindGroupLayout,
-    pub sampler: wgpu::Sampler,
+    samplers: HashMap<SamplerKey, wgpu::Sampler>,
     variants: HashMap<VariantKey, Variant>,
 }
 
@@ -174,17 +277,12 @@ impl PbrForwardPass {
                 count: None,
             }],
         });
-        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("pbr_forward::material_sampler"),
-            address_mode_u: wgpu::AddressMode::Repeat,
-            address_mode_v: wgpu::AddressMode::Repeat,
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
-            mipmap_filter: wgpu::MipmapFilterMode::Linear,
-            anisotropy_clamp: 8,
-            ..Default::default()
-        });
-        PbrForwardPass { frame_layout, sampler, variants: HashMap::new() }
+        PbrForwardPass { frame_layout, samplers: HashMap::new(), variants: HashMap::new() }
+    }
+
+    /// The sampler for `key`, created on first use.
+    pub fn sampler(&mut self, device: &wgpu::Device, key: SamplerKey) -> wgpu::Sampler {
+        self.samplers.entry(key).or_insert_with(|| create_sampler(device, key)).clone()
     }
 
     /// A copy with every variant built so far rebuilt from the current shader files; the layouts
@@ -192,7 +290,7 @@ impl PbrForwardPass {
     pub fn rebuilt(&self, device: &wgpu::Device, shaders: &ShaderLibrary) -> Result<Self, ShaderError> {
         let mut new = PbrForwardPass {
             frame_layout: self.frame_layout.clone(),
-            sampler: self.sampler.clone(),
+            samplers: self.samplers.clone(),
             variants: HashMap::new(),
         };
         for key in self.variants.keys() {
@@ -227,11 +325,7 @@ impl PbrForwardPass {
         shaders: &ShaderLibrary,
         key: VariantKey,
     ) -> Result<Variant, ShaderError> {
-        let mut defines: Vec<&str> = key.slots().map(MapSlot::define).collect();
-        if key.map_mask != 0 {
-            defines.push("ANY_MAP");
-        }
-        let shader = shaders.load("pbr_forward.wgsl", &defines)?;
+        let shader = shaders.load("pbr_forward.wgsl", &key.defines())?;
         let mut entries = vec![wgpu::BindGroupLayoutEntry {
             binding: 0,
             visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
@@ -277,7 +371,13 @@ impl PbrForwardPass {
         });
         let constants = [("BRDF_MODEL", key.brdf.shader_id() as f64)];
         let vertex_attributes =
-            wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x2];
+            wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x2, 4 => Float32x4];
+        let blend = (key.alpha == AlphaMode::Blend).then_some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING);
+        let (cull_mode, front_face) = match key.culling {
+            Culling::None => (None, wgpu::FrontFace::Ccw),
+            Culling::Back => (Some(wgpu::Face::Back), wgpu::FrontFace::Ccw),
+            Culling::BackMirrored => (Some(wgpu::Face::Back), wgpu::FrontFace::Cw),
+        };
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("pbr_forward"),
             layout: Some(&layout),
@@ -297,14 +397,15 @@ impl PbrForwardPass {
                 compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
                 targets: &[Some(wgpu::ColorTargetState {
                     format: HDR_FORMAT,
-                    blend: None,
+                    blend,
                     write_mask: wgpu::ColorWrites::ALL,
                 })],
             }),
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+            primitive: wgpu::PrimitiveState { cull_mode, front_face, ..Default::default() },
             depth_stencil: Some(wgpu::DepthStencilState {
                 format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
+                // Blended surfaces are depth-tested against the opaques but do not hide each other.
+                depth_write_enabled: Some(key.alpha != AlphaMode::Blend),
                 depth_compare: Some(wgpu::CompareFunction::Less),
                 stencil: Default::default(),
                 bias: Default::default(),
@@ -323,11 +424,12 @@ impl PbrForwardPass {
         key: VariantKey,
         layout: &wgpu::BindGroupLayout,
         uniforms: &wgpu::Buffer,
+        sampler: &wgpu::Sampler,
         maps: &[(MapSlot, &wgpu::TextureView)],
     ) -> wgpu::BindGroup {
         let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() }];
         if key.map_mask != 0 {
-            entries.push(wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&self.sampler) });
+            entries.push(wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(sampler) });
         }
         for (slot, view) in maps {
             entries.push(wgpu::BindGroupEntry {
