@@ -64,3 +64,400 @@ fn missing_gltf_is_an_error_naming_the_file() {
     let err = r.render(&support::scene(text), 16, 16).err().expect("rendered a missing file").to_string();
     assert!(err.contains("nowhere.glb"), "{err}");
 }
+
+// ---------------------------------------------------------------------------------------------
+// The models written by examples/make_gltf.rs into assets/models/: known contents, known answers.
+
+use glam::{Mat4, Vec3, Vec4Swizzles};
+use kiln::assets::AssetPath;
+use kiln::gltf_import::{Model, load_model};
+use kiln::material::{AlphaMode, Channel, MapSlot, Wrap};
+
+/// Golden images of glTF models: the tolerance of tests/frame.rs (see there for why 0.02).
+const GOLDEN_FLIP_TOLERANCE: f32 = 0.02;
+
+fn model_path(name: &str) -> PathBuf {
+    support::repo().join("assets/models").join(name)
+}
+
+fn model(name: &str) -> Model {
+    load_model(&AssetPath::File(model_path(name))).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn load_error(path: &std::path::Path) -> String {
+    match load_model(&AssetPath::File(path.to_path_buf())) {
+        Ok(_) => panic!("{} loaded", path.display()),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn textured_cube_has_its_vertices_packed_orm_maps_and_mikktspace_tangents() {
+    let m = model("textured_cube.gltf");
+    assert_eq!((m.meshes.len(), m.instances.len(), m.materials.len()), (1, 1, 1));
+    assert_eq!(m.meshes[0].mesh.vertices.len(), 24);
+    assert_eq!(m.meshes[0].mesh.indices.len(), 36);
+    assert_eq!(m.meshes[0].material, Some(0));
+    let mat = &m.materials[0];
+    assert_eq!(mat.name, "tiles");
+    let slots: Vec<MapSlot> = mat.maps.iter().map(|(s, _)| *s).collect();
+    assert_eq!(slots, [MapSlot::Albedo, MapSlot::Roughness, MapSlot::Metallic, MapSlot::Normal, MapSlot::Occlusion]);
+    // One ORM image feeds three slots, each from its own channel.
+    assert_eq!(mat.map(MapSlot::Roughness), mat.map(MapSlot::Metallic));
+    assert_eq!(mat.map(MapSlot::Roughness), mat.map(MapSlot::Occlusion));
+    assert_eq!(
+        (mat.roughness_channel, mat.metallic_channel, mat.occlusion_channel),
+        (Channel::G, Channel::B, Channel::R)
+    );
+    assert_eq!(mat.occlusion_strength, 0.8);
+    assert!(m.images.iter().all(|i| i.as_ref().is_some_and(|i| (i.width(), i.height()) == (32, 32))));
+    // The file has no TANGENT: MikkTSpace gives each face's +u direction, right-handed (w = +1)
+    // because every face's UVs are laid out like the image (v down, "up" = n × t).
+    for v in &m.meshes[0].mesh.vertices {
+        let (n, t) = (Vec3::from(v.normal), Vec3::from_slice(&v.tangent[..3]));
+        assert!((t.length() - 1.0).abs() < 1e-4 && n.dot(t).abs() < 1e-4, "{v:?}");
+        assert_eq!(v.tangent[3], 1.0, "{v:?}");
+    }
+    let front: Vec<_> = m.meshes[0].mesh.vertices.iter().filter(|v| v.normal == [0.0, 0.0, 1.0]).collect();
+    assert_eq!(front.len(), 4);
+    for v in front {
+        assert!((Vec3::from_slice(&v.tangent[..3]) - Vec3::X).length() < 1e-4, "{v:?}");
+    }
+}
+
+#[test]
+fn two_node_hierarchy_composes_transforms_and_keeps_material_slots() {
+    let m = model("two_nodes.gltf");
+    assert_eq!(m.meshes.len(), 3, "two meshes, three primitives");
+    let nodes: Vec<(&str, usize)> = m.instances.iter().map(|i| (i.node.as_str(), i.mesh)).collect();
+    assert_eq!(nodes.len(), 3);
+    let by_name = |name: &str| m.meshes.iter().position(|x| x.name == name).unwrap_or_else(|| panic!("no {name}"));
+    let triangle = by_name("mesh `triangle` primitive 0");
+    let quad = by_name("mesh `quad_and_triangle` primitive 0");
+    let tri32 = by_name("mesh `quad_and_triangle` primitive 1");
+    assert_eq!(m.meshes[triangle].material, Some(0));
+    assert_eq!(m.meshes[quad].material, Some(1));
+    assert_eq!(m.meshes[tri32].material, Some(0));
+    assert_eq!((m.materials[0].name.as_str(), m.materials[1].name.as_str()), ("red", "green"));
+    assert_eq!(m.materials[0].albedo, [1.0, 0.0, 0.0]);
+    assert!(m.materials[0].double_sided && !m.materials[1].double_sided);
+    // Non-indexed without normals: three flat-shaded vertices facing +Z, colours kept.
+    let t = &m.meshes[triangle].mesh;
+    assert_eq!((t.vertices.len(), t.indices.as_slice()), (3, &[0u32, 1, 2][..]));
+    assert!(t.vertices.iter().all(|v| v.normal == [0.0, 0.0, 1.0]));
+    assert_eq!(t.vertices[1].color, [0.0, 1.0, 0.0, 1.0]);
+    // u8 indices: the shared quad; u32 indices without normals: de-indexed into 3 flat vertices.
+    assert_eq!((m.meshes[quad].mesh.vertices.len(), m.meshes[quad].mesh.indices.len()), (4, 6));
+    assert_eq!(m.meshes[tri32].mesh.vertices.len(), 3);
+
+    let parent = m.instances.iter().find(|i| i.node == "node `parent`").unwrap().model_from_mesh;
+    let child: Vec<Mat4> = m.instances.iter().filter(|i| i.node == "node `child`").map(|i| i.model_from_mesh).collect();
+    assert_eq!(child.len(), 2, "both primitives of the child's mesh");
+    // Parent: 90° about +Y then 1 m along +X, so its +X axis points along −Z.
+    assert!((parent.transform_point3(Vec3::ZERO) - Vec3::X).length() < 1e-6);
+    assert!((parent.transform_vector3(Vec3::X) - Vec3::NEG_Z).length() < 1e-6);
+    // Child: the parent's frame times (2 m up, scale 0.5).
+    let expected = parent
+        * Mat4::from_scale_rotation_translation(Vec3::splat(0.5), glam::Quat::IDENTITY, Vec3::new(0.0, 2.0, 0.0));
+    for c in child {
+        assert!(c.abs_diff_eq(expected, 1e-6), "{c} vs {expected}");
+        assert!((c.transform_point3(Vec3::X) - Vec3::new(1.0, 2.0, -0.5)).length() < 1e-6);
+    }
+    // The camera and the point light; the directional light has no node and is not a point light.
+    assert_eq!(m.cameras.len(), 1);
+    assert!((m.cameras[0].yfov_deg - 0.6f32.to_degrees()).abs() < 1e-4);
+    assert!((m.cameras[0].model_from_camera.col(3).xyz() - Vec3::new(0.0, 1.0, 5.0)).length() < 1e-6);
+    assert_eq!(m.lights.len(), 1);
+    assert_eq!(
+        (m.lights[0].position, m.lights[0].intensity, m.lights[0].range),
+        (Vec3::new(0.0, 3.0, 1.0), 20.0, 10.0)
+    );
+}
+
+#[test]
+fn glb_with_embedded_images_has_its_sampler_transform_and_emissive_strength() {
+    let m = model("embedded_textures.glb");
+    let mat = &m.materials[0];
+    assert_eq!(mat.maps.iter().map(|(s, _)| *s).collect::<Vec<_>>(), [MapSlot::Albedo, MapSlot::Emissive]);
+    assert_eq!(m.images.iter().flatten().map(|i| (i.width(), i.height())).collect::<Vec<_>>(), [(8, 8), (8, 8)]);
+    assert_eq!(mat.emissive, [4.0, 2.0, 1.0], "emissiveFactor × emissiveStrength");
+    assert_eq!((mat.uv_offset, mat.uv_scale, mat.uv_rotation), ([0.5, 0.0], [2.0, 2.0], 0.0));
+    assert_eq!((mat.sampler.wrap_u, mat.sampler.wrap_v), (Wrap::ClampToEdge, Wrap::MirroredRepeat));
+    assert!(mat.sampler.mag_nearest && mat.sampler.min_nearest);
+    // No normal map: no MikkTSpace, any perpendicular vector will do.
+    assert!(
+        m.meshes[0]
+            .mesh
+            .vertices
+            .iter()
+            .all(|v| Vec3::from(v.normal).dot(Vec3::from_slice(&v.tangent[..3])).abs() < 1e-6)
+    );
+}
+
+#[test]
+fn mask_and_blend_materials_keep_their_alpha_modes() {
+    let m = model("mask_quad.gltf");
+    assert_eq!(
+        (m.materials[0].alpha_mode, m.materials[0].alpha_cutoff, m.materials[0].double_sided),
+        (AlphaMode::Mask, 0.5, true)
+    );
+    let b = model("blend_quads.gltf");
+    assert!(b.materials.iter().all(|x| x.alpha_mode == AlphaMode::Blend && x.alpha == 0.5));
+}
+
+fn model_scene(mesh: &str, extra: &str) -> kiln::scene::Scene {
+    support::scene(&format!(
+        "[camera]\nposition = [0.0, 0.0, 4.0]\nfov_y_deg = 40.0\n[environment]\nambient = [0.05, 0.05, 0.05]\n\
+         [[lights]]\nposition = [2.0, 2.5, 3.0]\nintensity = 30.0\n\
+         [[objects]]\nmesh = \"assets/models/{mesh}\"\n{extra}"
+    ))
+}
+
+#[test]
+fn textured_cube_matches_golden() {
+    let mut r = support::renderer();
+    let scene = model_scene("textured_cube.gltf", "rotation_deg = [25.0, -35.0, 0.0]\nscale = 0.8\n");
+    let (hdr, ldr, _) = support::render(&mut r, &scene, 96, 96);
+    assert_eq!(hdr.nonfinite_texels(), 0);
+    support::check_golden("gltf__textured_cube", &support::to_rgba8(&ldr), GOLDEN_FLIP_TOLERANCE);
+}
+
+#[test]
+fn glb_with_embedded_textures_matches_golden() {
+    let mut r = support::renderer();
+    let (_, ldr, _) = support::render(&mut r, &model_scene("embedded_textures.glb", ""), 96, 96);
+    support::check_golden("gltf__embedded_textures", &support::to_rgba8(&ldr), GOLDEN_FLIP_TOLERANCE);
+}
+
+#[test]
+fn object_material_replaces_every_material_of_the_model() {
+    let mut r = support::renderer();
+    // Seen from +X, where the parent's rotation turns the model's faces.
+    let view = "[camera]\nposition = [6.0, 1.2, -0.3]\ntarget = [1.0, 1.2, -0.3]\nfov_y_deg = 40.0\n\
+                [[lights]]\nposition = [4.0, 2.0, 1.0]\nintensity = 30.0\n\
+                [[objects]]\nmesh = \"assets/models/two_nodes.gltf\"\n";
+    let own = support::scene(view);
+    let replaced = support::scene(&format!("{view}material = {{ albedo = [0.0, 0.0, 1.0], roughness = 0.6 }}\n"));
+    let (a, _, _) = support::render(&mut r, &own, 64, 64);
+    let (b, _, _) = support::render(&mut r, &replaced, 64, 64);
+    let sum = |img: &kiln::render::ImageF32| {
+        img.texels.iter().filter(|t| t[3] > 0.0).fold([0.0f32; 3], |s, t| [s[0] + t[0], s[1] + t[1], s[2] + t[2]])
+    };
+    let (sa, sb) = (sum(&a), sum(&b));
+    // Specular reflection is white for every material, so compare dominant channels.
+    assert!(sa[0] > 2.0 * sa[2] && sa[1] > 2.0 * sa[2], "the model's red and green materials: {sa:?}");
+    assert!(sb[2] > 2.0 * sb[0] && sb[2] > 2.0 * sb[1], "the blue override everywhere: {sb:?}");
+}
+
+#[test]
+fn mask_quad_cuts_out_its_transparent_cells() {
+    let mut r = support::renderer();
+    // Straight on, the 2×2 m quad fills the middle of the frame.
+    let scene = support::scene(
+        "[camera]\nposition = [0.0, 0.0, 3.0]\nfov_y_deg = 45.0\n[[lights]]\nposition = [0.0, 0.0, 3.0]\n\
+         [[objects]]\nmesh = \"assets/models/mask_quad.gltf\"\n",
+    );
+    let (hdr, _, _) = support::render(&mut r, &scene, 128, 128);
+    // The quad spans 2/(2·3·tan 22.5°) = 82% of the frame: sample the centres of its 4×4 cells.
+    let half = 0.5 * 128.0 * 2.0 / (2.0 * 3.0 * 22.5f32.to_radians().tan());
+    for cy in 0..4 {
+        for cx in 0..4 {
+            let x = (64.0 - half + (cx as f32 + 0.5) * half / 2.0) as u32;
+            let y = (64.0 - half + (cy as f32 + 0.5) * half / 2.0) as u32;
+            let covered = hdr.get(x, y)[3] > 0.0;
+            assert_eq!(covered, (cx + cy) % 2 == 0, "cell ({cx}, {cy}) at pixel ({x}, {y})");
+        }
+    }
+    // A masked fragment is either kept whole or discarded: coverage stays binary.
+    assert!(hdr.texels.iter().all(|t| t[3] == 0.0 || t[3] == 1.0));
+}
+
+#[test]
+fn blended_quads_are_composited_back_to_front() {
+    // No lights and no ambient: each quad's radiance is its emission, (1, 0, 0) in front and
+    // (0, 0, 1) behind, both at alpha 0.5. Back to front over black: red·0.5 + 0.5·(blue·0.5).
+    let mut r = support::renderer();
+    let scene = support::scene(
+        "[camera]\nposition = [0.0, 0.0, 4.0]\n[[objects]]\nmesh = \"assets/models/blend_quads.gltf\"\n",
+    );
+    let (hdr, _, _) = support::render(&mut r, &scene, 32, 32);
+    let c = hdr.get(16, 16);
+    let want = [0.5, 0.0, 0.25, 0.75];
+    for i in 0..4 {
+        assert!(
+            (c[i] - want[i]).abs() < 2e-3,
+            "centre {c:?}, expected {want:?} (front-to-back would give [0.25, 0, 0.5])"
+        );
+    }
+}
+
+#[test]
+fn normal_mapped_plane_is_brighter_on_the_side_its_normals_lean_to() {
+    // normal_tilt.gltf leans every normal toward +u (image right, world +X) and image-up (world
+    // +Y); its tangents come from MikkTSpace. Lit from the side the normals lean to, the plane is
+    // brighter than lit from the mirrored side; with the normal map replaced, both are equal.
+    let mut r = support::renderer();
+    let mut mean = |light: [f32; 3], extra: &str| {
+        let text = format!(
+            "[camera]\nposition = [0.0, 0.0, 4.0]\n[[lights]]\nposition = {light:?}\nintensity = 20.0\n\
+             [[objects]]\nmesh = \"assets/models/normal_tilt.gltf\"\n{extra}"
+        );
+        let (hdr, _, _) = support::render(&mut r, &support::scene(&text), 48, 48);
+        let lit: Vec<f32> = hdr.texels.iter().filter(|t| t[3] > 0.0).map(|t| t[0]).collect();
+        lit.iter().sum::<f32>() / lit.len() as f32
+    };
+    let (right, left) = (mean([2.5, 0.0, 1.5], ""), mean([-2.5, 0.0, 1.5], ""));
+    let (top, bottom) = (mean([0.0, 2.5, 1.5], ""), mean([0.0, -2.5, 1.5], ""));
+    assert!(right > 1.3 * left, "lit from +X {right}, from -X {left}");
+    assert!(top > 1.3 * bottom, "lit from +Y {top}, from -Y {bottom}: the bitangent's handedness");
+    let flat = "material = { albedo = [0.8, 0.8, 0.8], roughness = 1.0 }\n";
+    let (fr, fl) = (mean([2.5, 0.0, 1.5], flat), mean([-2.5, 0.0, 1.5], flat));
+    assert!((fr - fl).abs() < 0.01 * fr, "without the map the sides match: {fr} vs {fl}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Malformed files: each gives an error naming the file and what is wrong, and never panics.
+
+/// A copy of a generated model in a temporary folder, with its JSON edited by `edit`.
+fn edited_copy(name: &str, edit: impl FnOnce(&mut serde_json::Value)) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    for entry in std::fs::read_dir(support::repo().join("assets/models")).unwrap() {
+        let p = entry.unwrap().path();
+        std::fs::copy(&p, dir.path().join(p.file_name().unwrap())).unwrap();
+    }
+    let path = dir.path().join(name);
+    let mut json: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    edit(&mut json);
+    std::fs::write(&path, serde_json::to_vec(&json).unwrap()).unwrap();
+    (dir, path)
+}
+
+#[test]
+fn truncated_glb_is_an_error_saying_so() {
+    let bytes = std::fs::read(model_path("embedded_textures.glb")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    for cut in [bytes.len() - 100, 40, 10] {
+        let path = dir.path().join("cut.glb");
+        std::fs::write(&path, &bytes[..cut]).unwrap();
+        let e = load_error(&path);
+        assert!(e.contains("cut.glb") && (e.contains("truncated") || e.contains("not a valid .glb")), "{cut}: {e}");
+    }
+}
+
+#[test]
+fn missing_bin_is_an_error_naming_the_buffer_file() {
+    let (dir, path) = edited_copy("textured_cube.gltf", |_| {});
+    std::fs::remove_file(dir.path().join("textured_cube.bin")).unwrap();
+    let e = load_error(&path);
+    assert!(
+        e.contains("textured_cube.gltf")
+            && e.contains("buffer 0")
+            && e.contains("textured_cube.bin")
+            && e.contains("not found"),
+        "{e}"
+    );
+}
+
+#[test]
+fn missing_image_is_an_error_naming_the_image_and_material() {
+    let (dir, path) = edited_copy("textured_cube.gltf", |_| {});
+    std::fs::remove_file(dir.path().join("textured_cube_normal.png")).unwrap();
+    let e = load_error(&path);
+    assert!(
+        e.contains("image 1")
+            && e.contains("textured_cube_normal.png")
+            && e.contains("normalTexture")
+            && e.contains("`tiles`"),
+        "{e}"
+    );
+}
+
+#[test]
+fn wrong_accessor_type_is_an_error_naming_the_mesh_and_attribute() {
+    // Declare the POSITION accessor as VEC2.
+    let (_dir, path) = edited_copy("textured_cube.gltf", |j| {
+        let pos = j["meshes"][0]["primitives"][0]["attributes"]["POSITION"].as_u64().unwrap() as usize;
+        j["accessors"][pos]["type"] = serde_json::json!("VEC2");
+    });
+    let e = load_error(&path);
+    assert!(
+        e.contains("mesh `cube` primitive 0")
+            && e.contains("Positions")
+            && e.contains("VEC2 of FLOAT")
+            && e.contains("must be VEC3"),
+        "{e}"
+    );
+    // Float indices.
+    let (_dir, path) = edited_copy("textured_cube.gltf", |j| {
+        j["meshes"][0]["primitives"][0]["indices"] = j["meshes"][0]["primitives"][0]["attributes"]["NORMAL"].clone();
+    });
+    let e = load_error(&path);
+    assert!(e.contains("indices") && e.contains("VEC3 of FLOAT"), "{e}");
+}
+
+#[test]
+fn accessor_past_the_end_of_its_buffer_is_an_error() {
+    let (_dir, path) = edited_copy("textured_cube.gltf", |j| {
+        j["accessors"][0]["count"] = serde_json::json!(1000);
+    });
+    let e = load_error(&path);
+    assert!(e.contains("accessor 0") && e.contains("bufferView"), "{e}");
+}
+
+#[test]
+fn unsupported_required_extensions_are_refused_by_name() {
+    for ext in ["KHR_draco_mesh_compression", "EXT_meshopt_compression"] {
+        let (_dir, path) = edited_copy("two_nodes.gltf", |j| {
+            j["extensionsUsed"] = serde_json::json!([ext]);
+            j["extensionsRequired"] = serde_json::json!([ext]);
+        });
+        let e = load_error(&path);
+        assert!(e.contains("two_nodes.gltf") && e.contains(ext) && e.contains("does not support"), "{e}");
+    }
+}
+
+#[test]
+fn a_broken_model_fails_the_frame_and_the_renderer_keeps_working() {
+    let (_dir, path) = edited_copy("two_nodes.gltf", |j| {
+        j["extensionsRequired"] = serde_json::json!(["KHR_draco_mesh_compression"]);
+    });
+    let mut r = support::renderer();
+    let text = format!("[[objects]]\nmesh = {:?}\n", path.display().to_string());
+    let err = r.render(&support::scene(&text), 16, 16).err().expect("rendered a Draco file").to_string();
+    assert!(err.contains("KHR_draco_mesh_compression"), "{err}");
+    support::render(&mut r, &model_scene("textured_cube.gltf", ""), 16, 16);
+}
+
+#[test]
+fn every_shared_sample_loads_with_a_mesh_per_primitive() {
+    for (file, min_meshes) in [
+        ("cube/cube.gltf", 1),
+        ("cubes/Cubes.glb", 1),
+        ("torus/torus.gltf", 1),
+        ("sphere/sphere.gltf", 1),
+        ("GltfPrimitives/gltf_primitives.glb", 2),
+        ("barycentric/barycentric.gltf", 1),
+        ("extras/gltf_extras.glb", 1),
+        ("ship/craft_speederD.gltf", 2),
+        ("terrain/Mountains.gltf", 1),
+    ] {
+        let m = load_model(&AssetPath::File(sample(file))).unwrap_or_else(|e| panic!("{e}"));
+        assert!(m.meshes.len() >= min_meshes, "{file}: {} meshes", m.meshes.len());
+        for mesh in &m.meshes {
+            let n = mesh.mesh.vertices.len() as u32;
+            assert!(mesh.mesh.indices.iter().all(|&i| i < n), "{file}: {}", mesh.name);
+            assert!(
+                mesh.mesh.vertices.iter().all(|v| (Vec3::from(v.normal).length() - 1.0).abs() < 1e-3),
+                "{file}: {}",
+                mesh.name
+            );
+        }
+    }
+}
+
+#[test]
+fn ship_uses_its_several_materials() {
+    let m = load_model(&AssetPath::File(sample("ship/craft_speederD.gltf"))).unwrap();
+    let used: std::collections::BTreeSet<_> = m.meshes.iter().filter_map(|x| x.material).collect();
+    assert!(used.len() >= 2 && m.materials.len() >= 2, "{} materials, {used:?} used", m.materials.len());
+}
