@@ -218,3 +218,33 @@ fn seed_model_highlights_do_not_sharpen() {
     let (standard, seed) = (peak("standard"), peak("seed"));
     assert!(standard > 10.0 * seed, "standard peak {standard}, seed peak {seed}");
 }
+
+#[test]
+fn the_variant_key_alone_decides_what_the_shader_binds() {
+    // For every map set and alpha mode: the composed shader declares exactly the textures of the
+    // key's slots at their bindings, a sampler only when there is a map, and nothing else.
+    use kiln::material::AlphaMode;
+    use kiln::render::passes::pbr_forward::{BrdfModel, Culling, VariantKey};
+    let lib = support::shaders();
+    for map_mask in 0..(1u32 << MapSlot::ALL.len()) {
+        for alpha in [AlphaMode::Opaque, AlphaMode::Mask, AlphaMode::Blend] {
+            let key = VariantKey { map_mask, brdf: BrdfModel::Standard, msaa: 1, alpha, culling: Culling::None };
+            let s = lib.load("pbr_forward.wgsl", &key.defines()).unwrap();
+            let mut textures = Vec::new();
+            let mut samplers = 0;
+            for (_, g) in s.module.global_variables.iter() {
+                match s.module.types[g.ty].inner {
+                    naga::TypeInner::Image { .. } => textures.push(g.binding.as_ref().unwrap().binding),
+                    naga::TypeInner::Sampler { .. } => samplers += 1,
+                    _ => {}
+                }
+            }
+            textures.sort();
+            let slots: Vec<MapSlot> = key.slots().collect();
+            let expected: Vec<u32> =
+                slots.iter().map(|s| 2 + MapSlot::ALL.iter().position(|x| x == s).unwrap() as u32).collect();
+            assert_eq!(textures, expected, "mask {map_mask:#b} {alpha:?}");
+            assert_eq!(samplers, (map_mask != 0) as usize, "mask {map_mask:#b} {alpha:?}");
+        }
+    }
+}

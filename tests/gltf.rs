@@ -461,3 +461,53 @@ fn ship_uses_its_several_materials() {
     let used: std::collections::BTreeSet<_> = m.meshes.iter().filter_map(|x| x.material).collect();
     assert!(used.len() >= 2 && m.materials.len() >= 2, "{} materials, {used:?} used", m.materials.len());
 }
+
+#[test]
+fn objects_import_the_models_camera_and_point_lights_when_asked() {
+    let text = "[[lights]]\nposition = [0.0, 5.0, 0.0]\n\
+                [[objects]]\nmesh = \"assets/models/two_nodes.gltf\"\ntranslation = [10.0, 0.0, 0.0]\n\
+                import_lights = true\nimport_camera = true\n";
+    let scene = support::scene(text);
+    let d = &scene.desc;
+    assert_eq!(d.lights.len(), 2, "the scene's light and the model's one point light");
+    let bulb = &d.lights[1];
+    assert_eq!(
+        (bulb.position, bulb.color, bulb.intensity, bulb.range),
+        ([10.0, 3.0, 1.0], [1.0, 0.9, 0.8], 20.0, 10.0)
+    );
+    assert_eq!(d.camera.position, [10.0, 1.0, 5.0]);
+    assert!((Vec3::from(d.camera.target) - Vec3::new(10.0, 1.0, 4.0)).length() < 1e-6, "looks down −Z");
+    assert!((d.camera.fov_y_deg - 0.6f32.to_degrees()).abs() < 1e-4);
+    // The settings file lists them explicitly and imports nothing again.
+    let resolved = scene.resolved_desc(&support::repo());
+    assert!(!resolved.objects[0].import_lights && !resolved.objects[0].import_camera);
+    assert_eq!(resolved.lights.len(), 2);
+    let again = kiln::scene::Scene::from_desc(scene.source.clone(), resolved).unwrap();
+    assert_eq!(again.desc.lights.len(), 2);
+    // Without the options nothing is imported.
+    let plain = support::scene("[[objects]]\nmesh = \"assets/models/two_nodes.gltf\"\n");
+    assert!(plain.desc.lights.is_empty());
+    assert_eq!(plain.desc.camera, kiln::scene::CameraDesc::default());
+}
+
+#[test]
+fn importing_from_a_builtin_mesh_or_a_model_without_a_camera_is_an_error() {
+    let e = kiln::scene::Scene::from_text(
+        AssetPath::File(support::repo().join("s.toml")),
+        "[[objects]]\nmesh = \"sphere\"\nimport_lights = true\n",
+        &[],
+    )
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(e.contains("objects[0].import_lights") && e.contains("glTF"), "{e}");
+    let e = kiln::scene::Scene::from_text(
+        AssetPath::File(support::repo().join("s.toml")),
+        "[[objects]]\nmesh = \"assets/models/textured_cube.gltf\"\nimport_camera = true\n",
+        &[],
+    )
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(e.contains("import_camera") && e.contains("no perspective camera"), "{e}");
+}

@@ -181,6 +181,14 @@ pub struct ObjectDesc {
     pub scale: Scale,
     /// Counts as a light source for effects that need one, such as sun shafts (default: false).
     pub emitter: bool,
+    /// glTF only: add the model's `KHR_lights_punctual` point lights to `[[lights]]`, placed by
+    /// this object's transform; glTF intensity (candela) is taken as W/sr (default: false).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub import_lights: bool,
+    /// glTF only: the model's first perspective camera, placed by this object's transform,
+    /// replaces `[camera]` (default: false).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub import_camera: bool,
 }
 
 impl Default for ObjectDesc {
@@ -193,6 +201,8 @@ impl Default for ObjectDesc {
             rotation_deg: [0.0; 3],
             scale: Scale::default(),
             emitter: false,
+            import_lights: false,
+            import_camera: false,
         }
     }
 }
@@ -353,6 +363,9 @@ pub enum SceneError {
     /// A material failed to load. `at` is where the scene names it (file, line, key).
     #[error("{}{}: key `{key}`: {inner}", at.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
     Material { at: std::path::PathBuf, line: Option<usize>, key: String, inner: MaterialError },
+    /// A glTF model whose cameras or lights the scene imports failed to load.
+    #[error("{}: key `{key}`: {inner}", at.display())]
+    Model { at: std::path::PathBuf, key: String, inner: crate::gltf_import::GltfError },
 }
 
 fn check_finite(out: &mut Vec<(String, String)>, key: &str, values: &[f32]) {
@@ -435,6 +448,10 @@ impl SceneDesc {
                     ));
                 }
             }
+            if (o.import_lights || o.import_camera) && BuiltinMesh::from_name(&o.mesh).is_some() {
+                let key = if o.import_lights { "import_lights" } else { "import_camera" };
+                out.push((k(key), format!("needs a glTF mesh; `{}` is built in", o.mesh)));
+            }
             if let Some(MaterialRef::Inline(m)) = &o.material {
                 for (mk, msg) in m.problems() {
                     out.push((format!("objects[{i}].material.{mk}"), msg));
@@ -497,9 +514,50 @@ impl Scene {
         })
     }
 
-    /// Resolves a checked description: loads materials and resolves mesh paths.
-    pub fn from_desc(source: AssetPath, desc: SceneDesc) -> Result<Scene, SceneError> {
+    /// Resolves a checked description: loads materials, resolves mesh paths, and adds the
+    /// cameras and lights that objects import from their glTF models (into `desc`, so the
+    /// settings file lists them explicitly).
+    pub fn from_desc(source: AssetPath, mut desc: SceneDesc) -> Result<Scene, SceneError> {
         let base = source.parent();
+        for i in 0..desc.objects.len() {
+            let o = &desc.objects[i];
+            if !(o.import_lights || o.import_camera) {
+                continue;
+            }
+            let key = format!("objects[{i}].mesh");
+            let model = crate::gltf_import::load_model(&base.join(&o.mesh)?).map_err(|inner| SceneError::Model {
+                at: source.display_path(),
+                key: key.clone(),
+                inner,
+            })?;
+            let world = o.world_from_local();
+            let (import_lights, import_camera) = (o.import_lights, o.import_camera);
+            if import_lights {
+                for l in &model.lights {
+                    desc.lights.push(LightDesc {
+                        position: world.transform_point3(l.position).into(),
+                        color: l.color,
+                        intensity: l.intensity,
+                        range: l.range,
+                        ..LightDesc::default()
+                    });
+                }
+            }
+            if import_camera {
+                let cam = model.cameras.first().ok_or_else(|| SceneError::Model {
+                    at: source.display_path(),
+                    key: format!("objects[{i}].import_camera"),
+                    inner: crate::gltf_import::GltfError {
+                        path: base
+                            .join(&desc.objects[i].mesh)
+                            .map(|p| p.display_path().display().to_string())
+                            .unwrap_or_default(),
+                        message: "the model has no perspective camera".into(),
+                    },
+                })?;
+                desc.camera = crate::gltf_import::camera_desc(cam, world);
+            }
+        }
         let mut objects = Vec::with_capacity(desc.objects.len());
         for (i, o) in desc.objects.iter().enumerate() {
             let key = format!("objects[{i}].material");
@@ -536,6 +594,9 @@ impl Scene {
         let mut desc = self.desc.clone();
         desc.provenance = None;
         for (o, obj) in desc.objects.iter_mut().zip(&self.objects) {
+            // Imported cameras and lights are already in the description.
+            o.import_lights = false;
+            o.import_camera = false;
             if let MeshRef::Gltf(p) = &obj.mesh {
                 o.mesh = p.relative_to(dir);
             }
