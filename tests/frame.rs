@@ -248,3 +248,52 @@ fn the_variant_key_alone_decides_what_the_shader_binds() {
         }
     }
 }
+
+/// A tiled floor seen at a grazing angle: where mip selection and anisotropy show.
+const GRAZING_FLOOR: &str = r#"
+[camera]
+position = [0.0, 0.25, 4.0]
+target = [0.0, 0.0, -6.0]
+[environment]
+ambient = [0.3, 0.3, 0.3]
+[[objects]]
+mesh = "plane"
+scale = 8.0
+material = { albedo_map = "assets/textures/tiles_albedo.png", uv_scale = [8.0, 8.0] }
+"#;
+
+#[test]
+fn anisotropy_and_mip_filter_settings_reach_the_sampler() {
+    let mut r = support::renderer();
+    let mut render = |over: &[&str]| {
+        let (_, ldr, _) = support::render(&mut r, &support::scene_with(GRAZING_FLOOR, over), 96, 48);
+        support::to_rgba8(&ldr)
+    };
+    let aniso16 = render(&[]);
+    let aniso1 = render(&["render.anisotropy=1"]);
+    let nearest = render(&["render.mip_filter=\"nearest\""]);
+    assert!(support::flip_mean(&aniso16, &nearest) > 0.0, "nearest mip selection changed nothing");
+    let r2 = support::renderer();
+    if r2.anisotropic_filtering() {
+        assert!(support::flip_mean(&aniso16, &aniso1) > 0.0, "anisotropy 16 and 1 render the same");
+    } else {
+        assert_eq!(aniso16, aniso1, "without anisotropic filtering the setting must clamp to 1");
+    }
+}
+
+#[test]
+fn anisotropy_is_range_checked_and_both_settings_round_trip() {
+    let source = kiln::assets::AssetPath::File(support::repo().join("s.toml"));
+    for bad in ["0", "17"] {
+        let e = kiln::scene::Scene::from_text(source.clone(), &format!("[render]\nanisotropy = {bad}\n"), &[])
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("render.anisotropy") && e.contains("[1, 16]"), "{e}");
+    }
+    let scene = support::scene("[render]\nanisotropy = 4\nmip_filter = \"nearest\"\n");
+    let text = toml::to_string(&scene.resolved_desc(&support::repo())).unwrap();
+    let again = support::scene(&text);
+    assert_eq!((again.desc.render.anisotropy, again.desc.render.mip_filter), (4, scene.desc.render.mip_filter));
+    assert_eq!(support::scene("").desc.render.anisotropy, 16);
+}

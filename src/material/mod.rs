@@ -29,22 +29,22 @@ pub struct MaterialDesc {
     pub albedo: Option<[f32; 3]>,
     /// Base colour map, sRGB-encoded image.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub albedo_map: Option<String>,
+    pub albedo_map: Option<MapDesc>,
     /// Perceptual roughness in [0, 1]; α = roughness² (default: 0.5, or 1 as a factor on the map).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub roughness: Option<f32>,
-    /// Perceptual roughness map, linear, red channel.
+    /// Perceptual roughness map, linear, red channel unless `channel` names another.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub roughness_map: Option<String>,
+    pub roughness_map: Option<MapDesc>,
     /// Metalness in [0, 1] (default: 0, or 1 as a factor on the map).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub metallic: Option<f32>,
-    /// Metalness map, linear, red channel.
+    /// Metalness map, linear, red channel unless `channel` names another.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub metallic_map: Option<String>,
+    pub metallic_map: Option<MapDesc>,
     /// Tangent-space normal map, linear, OpenGL convention (+Y up).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub normal_map: Option<String>,
+    pub normal_map: Option<MapDesc>,
     /// Scale of the normal map's XY perturbation (default: 1). Valid range: [0, 10].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub normal_scale: Option<f32>,
@@ -56,13 +56,84 @@ pub struct MaterialDesc {
     pub emissive: Option<[f32; 3]>,
     /// Emission map, sRGB-encoded image.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub emissive_map: Option<String>,
+    pub emissive_map: Option<MapDesc>,
+    /// Ambient-occlusion map, linear, red channel unless `channel` names another; scales the
+    /// ambient term only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub occlusion_map: Option<MapDesc>,
+    /// How much of the occlusion map applies, in [0, 1] (default: 1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub occlusion_strength: Option<f32>,
     /// Sample `roughness_map` (default: true). Off uses the constant: the seed's key 3.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub use_roughness_map: Option<bool>,
     /// Sample `metallic_map` (default: true). Off uses the constant: the seed's key 4.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub use_metallic_map: Option<bool>,
+}
+
+/// A map as written in a material file: a path (`"maps/r.png"`), or a table naming the channel
+/// that holds the value (`{ path = "maps/orm.png", channel = "g" }`), so packed ORM textures work.
+/// `channel` applies to the single-value maps: roughness, metallic and occlusion.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum MapDesc {
+    Path(String),
+    Layout(MapLayout),
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MapLayout {
+    /// Image path, relative to the material file.
+    pub path: String,
+    /// `r`, `g`, `b` or `a` (default: `r`; a grey single-channel image has the value in all three).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub channel: Option<Channel>,
+}
+
+// By hand rather than `untagged`, so that a mistake inside the table is reported as itself.
+impl<'de> Deserialize<'de> for MapDesc {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct MapVisitor;
+        impl<'de> serde::de::Visitor<'de> for MapVisitor {
+            type Value = MapDesc;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an image path or a table { path = \"...\", channel = \"r\" | \"g\" | \"b\" | \"a\" }")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<MapDesc, E> {
+                Ok(MapDesc::Path(v.to_string()))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<MapDesc, A::Error> {
+                MapLayout::deserialize(serde::de::value::MapAccessDeserializer::new(map)).map(MapDesc::Layout)
+            }
+        }
+        d.deserialize_any(MapVisitor)
+    }
+}
+
+impl MapDesc {
+    pub fn path(&self) -> &str {
+        match self {
+            MapDesc::Path(p) => p,
+            MapDesc::Layout(l) => &l.path,
+        }
+    }
+
+    pub fn channel(&self) -> Option<Channel> {
+        match self {
+            MapDesc::Path(_) => None,
+            MapDesc::Layout(l) => l.channel,
+        }
+    }
+
+    /// The same map with its path replaced.
+    pub fn with_path(&self, path: String) -> MapDesc {
+        match self {
+            MapDesc::Path(_) => MapDesc::Path(path),
+            MapDesc::Layout(l) => MapDesc::Layout(MapLayout { path, channel: l.channel }),
+        }
+    }
 }
 
 /// The maps a material can have; also the bits of a pipeline variant key.
@@ -261,15 +332,28 @@ impl Material {
 }
 
 impl MaterialDesc {
-    fn map_path(&self, slot: MapSlot) -> Option<&String> {
+    /// The map description in `slot`, if sampled.
+    pub fn map_desc(&self, slot: MapSlot) -> Option<&MapDesc> {
         match slot {
             MapSlot::Albedo => self.albedo_map.as_ref(),
             MapSlot::Roughness => self.roughness_map.as_ref().filter(|_| self.use_roughness_map.unwrap_or(true)),
             MapSlot::Metallic => self.metallic_map.as_ref().filter(|_| self.use_metallic_map.unwrap_or(true)),
             MapSlot::Normal => self.normal_map.as_ref(),
             MapSlot::Emissive => self.emissive_map.as_ref(),
-            MapSlot::Occlusion => None,
+            MapSlot::Occlusion => self.occlusion_map.as_ref(),
         }
+    }
+
+    /// Every map field, for rewriting paths.
+    pub fn map_fields_mut(&mut self) -> [&mut Option<MapDesc>; 6] {
+        [
+            &mut self.albedo_map,
+            &mut self.roughness_map,
+            &mut self.metallic_map,
+            &mut self.normal_map,
+            &mut self.emissive_map,
+            &mut self.occlusion_map,
+        ]
     }
 
     /// Range checks, as (key, message) pairs; keys are relative to the material.
@@ -292,6 +376,19 @@ impl MaterialDesc {
         }
         if let Some(m) = self.metallic {
             unit("metallic", m);
+        }
+        if let Some(s) = self.occlusion_strength {
+            unit("occlusion_strength", s);
+        }
+        for (key, map) in
+            [("albedo_map", &self.albedo_map), ("normal_map", &self.normal_map), ("emissive_map", &self.emissive_map)]
+        {
+            if let Some(c) = map.as_ref().and_then(MapDesc::channel) {
+                out.push((
+                    format!("{key}.channel"),
+                    format!("`{c:?}`: a channel applies only to roughness_map, metallic_map and occlusion_map"),
+                ));
+            }
         }
         if let Some(s) = self.normal_scale {
             if !s.is_finite() || !(0.0..=10.0).contains(&s) {
@@ -317,8 +414,8 @@ impl MaterialDesc {
     pub fn resolve(&self, fallback_name: &str, base: &AssetPath) -> Result<Material, AssetError> {
         let mut maps = Vec::new();
         for slot in MapSlot::ALL {
-            if let Some(p) = self.map_path(slot) {
-                maps.push((slot, MapSource::File(base.join(p)?)));
+            if let Some(m) = self.map_desc(slot) {
+                maps.push((slot, MapSource::File(base.join(m.path())?)));
             }
         }
         let has = |slot: MapSlot| maps.iter().any(|(s, _)| *s == slot);
@@ -336,12 +433,12 @@ impl MaterialDesc {
             alpha_mode: AlphaMode::Opaque,
             alpha_cutoff: 0.5,
             double_sided: true,
-            occlusion_strength: 1.0,
+            occlusion_strength: self.occlusion_strength.unwrap_or(1.0),
             uv_offset: [0.0; 2],
             uv_rotation: 0.0,
-            roughness_channel: Channel::R,
-            metallic_channel: Channel::R,
-            occlusion_channel: Channel::R,
+            roughness_channel: self.roughness_map.as_ref().and_then(MapDesc::channel).unwrap_or_default(),
+            metallic_channel: self.metallic_map.as_ref().and_then(MapDesc::channel).unwrap_or_default(),
+            occlusion_channel: self.occlusion_map.as_ref().and_then(MapDesc::channel).unwrap_or_default(),
             sampler: SamplerDesc::default(),
             desc: self.clone(),
             base: base.clone(),
@@ -360,4 +457,51 @@ pub fn load_material(path: &AssetPath) -> Result<Material, MaterialError> {
     }
     let stem = Path::new(&display).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     Ok(desc.resolve(&stem, &path.parent())?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn desc(text: &str) -> Result<MaterialDesc, String> {
+        let doc = TomlDoc::parse(Path::new("m.toml"), text).map_err(|e| e.to_string())?;
+        let d: MaterialDesc = doc.deserialize().map_err(|e| e.to_string())?;
+        match d.problems().into_iter().next() {
+            Some((key, msg)) => Err(doc.error(Some(&key), msg).to_string()),
+            None => Ok(d),
+        }
+    }
+
+    #[test]
+    fn a_map_names_the_channel_that_holds_its_value() {
+        let d = desc(
+            "roughness_map = { path = \"orm.png\", channel = \"g\" }\n\
+             metallic_map = { path = \"orm.png\", channel = \"b\" }\n\
+             occlusion_map = \"orm.png\"\nocclusion_strength = 0.5\nalbedo_map = \"albedo.png\"\n",
+        )
+        .unwrap();
+        let m = d.resolve("m", &AssetPath::File("/x".into())).unwrap();
+        assert_eq!(
+            (m.roughness_channel, m.metallic_channel, m.occlusion_channel),
+            (Channel::G, Channel::B, Channel::R)
+        );
+        assert_eq!(m.occlusion_strength, 0.5);
+        assert_eq!(m.map(MapSlot::Roughness), Some(&MapSource::File(AssetPath::File("/x/orm.png".into()))));
+        assert_eq!(m.map(MapSlot::Roughness), m.map(MapSlot::Occlusion));
+        assert_eq!(m.map_mask().count_ones(), 4);
+        // The table form round-trips through TOML as written.
+        let text = toml::to_string(&d).unwrap();
+        assert!(text.contains("channel = \"g\""), "{text}");
+        assert_eq!(toml::from_str::<MaterialDesc>(&text).unwrap(), d);
+    }
+
+    #[test]
+    fn map_layout_mistakes_are_reported_by_key() {
+        let e = desc("roughness_map = { path = \"orm.png\", channel = \"x\" }\n").unwrap_err();
+        assert!(e.contains("m.toml:1") && e.contains("unknown variant `x`"), "{e}");
+        let e = desc("roughness_map = { path = \"orm.png\", chanel = \"g\" }\n").unwrap_err();
+        assert!(e.contains("unknown field `chanel`"), "{e}");
+        let e = desc("albedo_map = { path = \"a.png\", channel = \"g\" }\n").unwrap_err();
+        assert!(e.contains("albedo_map") && e.contains("applies only to"), "{e}");
+    }
 }

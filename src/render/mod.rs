@@ -321,6 +321,11 @@ impl Renderer {
         &self.shaders
     }
 
+    /// Whether the adapter filters anisotropically (else `render.anisotropy` is clamped to 1).
+    pub fn anisotropic_filtering(&self) -> bool {
+        self.ctx.adapter.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::ANISOTROPIC_FILTERING)
+    }
+
     /// Pipeline variants of the lighting pass built so far.
     pub fn forward_variant_count(&self) -> usize {
         self.forward.variant_count()
@@ -658,6 +663,7 @@ impl Renderer {
             }
         }
         let items = self.draw_items(scene);
+        let anisotropy = if self.anisotropic_filtering() { settings.anisotropy } else { 1 };
 
         // Resources first: meshes, maps and pipeline variants, so that a failure allocates nothing.
         let mut keys = Vec::with_capacity(items.len());
@@ -740,7 +746,9 @@ impl Renderer {
         for (((item, key), buf), views) in items.iter().zip(&keys).zip(&self.object_uniforms).zip(&views) {
             let refs: Vec<(MapSlot, &wgpu::TextureView)> = views.iter().map(|(s, v)| (*s, v)).collect();
             let layout = self.forward.variant(&self.ctx.device, &self.shaders, *key)?.object_layout.clone();
-            let sampler = self.forward.sampler(&self.ctx.device, SamplerKey { desc: item.sampler, anisotropy: 8 });
+            let mut desc = item.sampler;
+            desc.mip_nearest |= settings.mip_filter == pbr_forward::MipFilter::Nearest;
+            let sampler = self.forward.sampler(&self.ctx.device, SamplerKey { desc, anisotropy });
             object_binds.push(self.forward.object_bind_group(&self.ctx.device, *key, &layout, buf, &sampler, &refs));
         }
 

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::assets::{AssetError, AssetPath, DEFAULT_SCENE};
 use crate::material::{Material, MaterialDesc, MaterialError, load_material};
 use crate::render::passes::bloom::BloomSettings;
-use crate::render::passes::pbr_forward::{BrdfModel, PbrForwardSettings};
+use crate::render::passes::pbr_forward::{BrdfModel, MipFilter, PbrForwardSettings};
 use crate::render::passes::shafts::ShaftsSettings;
 use crate::render::passes::tonemap::{TonemapSettings, Tonemapper};
 use crate::toml_doc::{DocError, Override, TomlDoc};
@@ -268,6 +268,11 @@ pub struct RenderDesc {
     pub msaa: u32,
     /// Segments around a built-in sphere or torus (default: 128). Valid range: [8, 1024].
     pub sphere_segments: u32,
+    /// Maximum anisotropy of material-map sampling (default: 16). Valid range: [1, 16]; clamped
+    /// to 1 where the adapter has no anisotropic filtering.
+    pub anisotropy: u16,
+    /// Mip filtering of material maps (default: `linear`). Valid: linear, nearest.
+    pub mip_filter: MipFilter,
 }
 
 impl Default for RenderDesc {
@@ -279,13 +284,20 @@ impl Default for RenderDesc {
             brdf: f.brdf,
             msaa: f.msaa,
             sphere_segments: crate::mesh::DEFAULT_SPHERE_SEGMENTS,
+            anisotropy: f.anisotropy,
+            mip_filter: f.mip_filter,
         }
     }
 }
 
 impl RenderDesc {
     pub fn forward_settings(&self) -> PbrForwardSettings {
-        PbrForwardSettings { brdf: self.brdf, msaa: self.msaa }
+        PbrForwardSettings {
+            brdf: self.brdf,
+            msaa: self.msaa,
+            anisotropy: self.anisotropy,
+            mip_filter: self.mip_filter,
+        }
     }
 }
 
@@ -606,14 +618,12 @@ impl Scene {
             let m = &obj.material;
             let mut inline = m.desc.clone();
             inline.name = Some(m.name.clone());
-            let rebase = |p: &Option<String>| -> Option<String> {
-                p.as_ref().map(|p| m.base.join(p).map(|a| a.relative_to(dir)).unwrap_or_else(|_| p.clone()))
-            };
-            inline.albedo_map = rebase(&inline.albedo_map);
-            inline.roughness_map = rebase(&inline.roughness_map);
-            inline.metallic_map = rebase(&inline.metallic_map);
-            inline.normal_map = rebase(&inline.normal_map);
-            inline.emissive_map = rebase(&inline.emissive_map);
+            for field in inline.map_fields_mut() {
+                if let Some(map) = field {
+                    let p = map.path().to_string();
+                    *map = map.with_path(m.base.join(&p).map(|a| a.relative_to(dir)).unwrap_or(p));
+                }
+            }
             o.material = Some(MaterialRef::Inline(inline));
         }
         desc

@@ -44,6 +44,17 @@ impl BrdfModel {
     }
 }
 
+/// How material maps blend between mip levels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MipFilter {
+    /// Trilinear: blend the two nearest levels.
+    #[default]
+    Linear,
+    /// Take the nearest level (cheaper, shows level seams).
+    Nearest,
+}
+
 /// Settings of the lighting pass (set in a scene's `[render]` table).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PbrForwardSettings {
@@ -51,15 +62,25 @@ pub struct PbrForwardSettings {
     pub brdf: BrdfModel,
     /// Samples per pixel for multisample anti-aliasing (default: 1). Valid: 1 or 4.
     pub msaa: u32,
+    /// Maximum anisotropy of material-map sampling, 1 (off) to 16 (default: 16). Clamped to 1
+    /// on adapters without anisotropic filtering, and used only by samplers whose filters are
+    /// all linear (a glTF sampler asking for nearest gets none).
+    pub anisotropy: u16,
+    /// Mip filtering of material maps (default: linear). `nearest` also overrides glTF samplers.
+    pub mip_filter: MipFilter,
 }
 
 impl PbrForwardSettings {
-    pub const DEFAULT: PbrForwardSettings = PbrForwardSettings { brdf: BrdfModel::Standard, msaa: 1 };
+    pub const DEFAULT: PbrForwardSettings =
+        PbrForwardSettings { brdf: BrdfModel::Standard, msaa: 1, anisotropy: 16, mip_filter: MipFilter::Linear };
 
     pub fn problems(&self) -> Vec<(String, String)> {
         let mut out = Vec::new();
         if !matches!(self.msaa, 1 | 4) {
             out.push(("msaa".into(), format!("must be 1 or 4, got {}", self.msaa)));
+        }
+        if !(1..=16).contains(&self.anisotropy) {
+            out.push(("anisotropy".into(), format!("must be in [1, 16], got {}", self.anisotropy)));
         }
         out
     }
