@@ -21,6 +21,7 @@ pub static BUILTIN: &[(&str, &[u8])] = &[
     ("assets/textures/tiles_roughness.png", include_bytes!("../assets/textures/tiles_roughness.png")),
     ("assets/textures/tiles_metallic.png", include_bytes!("../assets/textures/tiles_metallic.png")),
     ("assets/textures/tiles_normal.png", include_bytes!("../assets/textures/tiles_normal.png")),
+    ("assets/models/bunny.glb", include_bytes!("../assets/models/bunny.glb")),
 ];
 
 /// Prefix that names an embedded asset in a file: `builtin:materials/gold.toml`. Settings files
