@@ -328,3 +328,27 @@ fn settings_of_the_embedded_scene_render_from_any_folder() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(read_exr(&first.path().join("scene.exr")).unwrap(), read_exr(&second.path().join("scene.exr")).unwrap());
 }
+
+#[test]
+fn render_draws_a_gltf_model_with_its_materials_and_reports_material_warnings() {
+    let dir = tempfile::tempdir().unwrap();
+    let cube = support::repo().join("assets/models/textured_cube.gltf");
+    let scene = format!(
+        "[camera]\nposition = [3.0, 2.0, 4.0]\n[[lights]]\nposition = [2.0, 3.0, 3.0]\nintensity = 30.0\n\
+         [[objects]]\nmesh = {:?}\n[[objects]]\nmesh = \"sphere\"\ntranslation = [2.0, 0.0, 0.0]\n\
+         material = {{ metallic = 0.5 }}\n",
+        cube.display().to_string()
+    );
+    std::fs::write(dir.path().join("s.toml"), scene).unwrap();
+    let o = kiln(&["render", "s.toml", "--out", "out", "--size", "48x32"], dir.path());
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("warning: material `objects[1]`: metallic = 0.5 is neither near 0 nor near 1"), "{err}");
+    let r = report(&dir.path().join("out"));
+    let warnings = r["material_warnings"].as_array().unwrap();
+    assert_eq!(warnings.len(), 1, "the cube's own material is clean: {warnings:?}");
+    // The settings file keeps the model's own materials (no `material` key written for it).
+    let settings = std::fs::read_to_string(dir.path().join("out/settings.toml")).unwrap();
+    let desc: toml::Table = toml::from_str(&settings).unwrap();
+    assert!(desc["objects"][0].get("material").is_none(), "{settings}");
+}

@@ -251,5 +251,8 @@ pub fn render(args: &RenderArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()
     for t in bad {
         eprintln!("warning: {} has {} non-finite texels", t.name, t.nonfinite_texels.unwrap_or(0));
     }
+    for w in &summary.report.material_warnings {
+        eprintln!("warning: {w}");
+    }
     Ok(())
 }

@@ -155,6 +155,7 @@ pub fn export_frame(
     std::fs::write(&path, text).map_err(|e| write_err(&path, e))?;
     files.push(path);
 
+    report.material_warnings = scene.material_warnings();
     let path = dir.join("report.json");
     std::fs::write(&path, serde_json::to_string_pretty(&report).expect("report serialises"))
         .map_err(|e| write_err(&path, e))?;

@@ -5,6 +5,8 @@
 //! multiplies the map, as glTF's factors do. Map paths resolve against the file that names them.
 //! No `wgpu` here: the renderer turns a [`Material`] into GPU resources.
 
+pub mod lint;
+
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};

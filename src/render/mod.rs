@@ -96,6 +96,8 @@ pub struct FrameReport {
     pub passes: Vec<PassReport>,
     pub targets: Vec<TargetReport>,
     pub total_target_bytes: u64,
+    /// Lint of the scene's materials; filled in by whoever runs it (`kiln render` does).
+    pub material_warnings: Vec<crate::material::lint::MaterialWarning>,
 }
 
 /// A pass whose shader failed to rebuild: it keeps rendering with its last good pipelines.
@@ -1082,6 +1084,7 @@ impl Renderer {
             passes: reports,
             targets: target_reports,
             total_target_bytes,
+            material_warnings: Vec::new(),
         };
         Ok(Frame { targets, report, exposure, display_hdr })
     }

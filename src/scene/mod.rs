@@ -660,6 +660,46 @@ impl Scene {
         dirs
     }
 
+    /// Lint of every material the scene draws (each once): its own materials, and the glTF
+    /// materials of models drawn with them. A model or map that fails to load is skipped here;
+    /// rendering reports it.
+    pub fn material_warnings(&self) -> Vec<crate::material::lint::MaterialWarning> {
+        use crate::material::MapSource;
+        let mut out = Vec::new();
+        let mut done: Vec<(String, AssetPath)> = Vec::new();
+        let mut once = |m: &Material, load: &dyn Fn(&MapSource) -> Option<(Vec<u8>, image::DynamicImage)>| {
+            let id = (m.name.clone(), m.base.clone());
+            if !done.contains(&id) {
+                done.push(id);
+                out.extend(crate::material::lint::lint(m, load));
+            }
+        };
+        let from_file = |s: &MapSource| match s {
+            MapSource::File(p) => {
+                let bytes = p.read_bytes().ok()?;
+                let img = image::load_from_memory(&bytes).ok()?;
+                Some((bytes, img))
+            }
+            MapSource::Gltf { .. } => None,
+        };
+        for o in &self.objects {
+            match (&o.mesh, o.model_materials) {
+                (MeshRef::Gltf(p), true) => {
+                    let Ok(model) = crate::gltf_import::load_model(p) else { continue };
+                    let from_model = |s: &MapSource| match s {
+                        MapSource::Gltf { image, .. } => model.images.get(*image)?.clone().map(|img| (Vec::new(), img)),
+                        MapSource::File(_) => None,
+                    };
+                    for m in &model.materials {
+                        once(m, &from_model);
+                    }
+                }
+                _ => once(&o.material, &from_file),
+            }
+        }
+        out
+    }
+
     pub fn brdf(&self) -> BrdfModel {
         self.desc.render.brdf
     }
