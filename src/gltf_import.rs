@@ -93,10 +93,13 @@ pub struct Model {
     pub lights: Vec<ModelLight>,
     /// Point and line primitives that were skipped.
     pub skipped_primitives: Vec<String>,
+    /// Files besides the model that it read (external buffers and images): a change to any of
+    /// them invalidates the model.
+    pub files: Vec<PathBuf>,
 }
 
 impl Model {
-    /// Vertices over every mesh (each instance counted once per mesh it draws: no).
+    /// Vertices over every mesh, each mesh counted once however many nodes draw it.
     pub fn vertex_count(&self) -> usize {
         self.meshes.iter().map(|m| m.mesh.vertices.len()).sum()
     }
@@ -320,7 +323,18 @@ fn check_ranges(doc: &gltf::Document, buffers: &[Vec<u8>]) -> Result<(), String>
         let elem = component_size(a.data_type()) * component_count(a.dimensions());
         if let Some(v) = a.view() {
             let stride = v.stride().unwrap_or(elem);
-            let need = if a.count() == 0 { 0 } else { a.offset() + stride * (a.count() - 1) + elem };
+            if stride < elem {
+                return Err(format!(
+                    "accessor {}: bufferView {} has byteStride {stride}, less than the {elem}-byte element",
+                    a.index(),
+                    v.index()
+                ));
+            }
+            let need = if a.count() == 0 {
+                0
+            } else {
+                a.offset().saturating_add(stride.saturating_mul(a.count() - 1)).saturating_add(elem)
+            };
             if need > v.length() {
                 return Err(format!(
                     "accessor {} needs {need} bytes of bufferView {}, which has {}",
@@ -331,17 +345,17 @@ fn check_ranges(doc: &gltf::Document, buffers: &[Vec<u8>]) -> Result<(), String>
             }
         }
         if let Some(s) = a.sparse() {
-            let idx_size = match s.indices().index_type() {
+            let idx_size: usize = match s.indices().index_type() {
                 gltf::accessor::sparse::IndexType::U8 => 1,
                 gltf::accessor::sparse::IndexType::U16 => 2,
                 gltf::accessor::sparse::IndexType::U32 => 4,
             };
             let iv = s.indices().view();
-            if s.indices().offset() + idx_size * s.count() > iv.length() {
+            if s.indices().offset().saturating_add(idx_size.saturating_mul(s.count())) > iv.length() {
                 return Err(format!("accessor {}: sparse indices overrun bufferView {}", a.index(), iv.index()));
             }
             let vv = s.values().view();
-            if s.values().offset() + elem * s.count() > vv.length() {
+            if s.values().offset().saturating_add(elem.saturating_mul(s.count())) > vv.length() {
                 return Err(format!("accessor {}: sparse values overrun bufferView {}", a.index(), vv.index()));
             }
         }
@@ -514,8 +528,9 @@ fn convert_material(m: &gltf::Material, model: &AssetPath, warnings: &mut Vec<St
     out
 }
 
-/// Reads `uri` (a data URI or a path relative to `base`), with a message naming it.
-fn read_uri(uri: &str, base: Option<&Path>, what: &str) -> Result<Vec<u8>, String> {
+/// Reads `uri` (a data URI or a path relative to `base`), with a message naming it; a file read
+/// is added to `files`.
+fn read_uri(uri: &str, base: Option<&Path>, what: &str, files: &mut Vec<PathBuf>) -> Result<Vec<u8>, String> {
     if !uri.starts_with("data:") {
         let Some(base) = base else {
             return Err(format!("{what} names the file `{uri}`, but the model is not on disk to resolve it against"));
@@ -525,6 +540,7 @@ fn read_uri(uri: &str, base: Option<&Path>, what: &str) -> Result<Vec<u8>, Strin
         if !file.is_file() {
             return Err(format!("{what} `{uri}` not found (looked for {})", file.display()));
         }
+        files.push(file.clone());
         return std::fs::read(&file).map_err(|e| format!("{what} `{uri}`: {e}"));
     }
     gltf::buffer::Data::from_source(gltf::buffer::Source::Uri(uri), base.or(Some(Path::new("."))))
@@ -582,6 +598,7 @@ pub fn load_model(path: &AssetPath) -> Result<Model, GltfError> {
     check_references(&root).map_err(err)?;
     let doc = gltf::Document::from_json(root.clone()).map_err(|e| err(e.to_string()))?;
 
+    let mut files = Vec::new();
     let mut buffers = Vec::new();
     for b in doc.buffers() {
         let what = format!("buffer {}", b.index());
@@ -589,7 +606,7 @@ pub fn load_model(path: &AssetPath) -> Result<Model, GltfError> {
             gltf::buffer::Source::Bin => blob
                 .take()
                 .ok_or_else(|| err(format!("{what} refers to the .glb's binary chunk, but the file has none")))?,
-            gltf::buffer::Source::Uri(uri) => read_uri(uri, base_dir.as_deref(), &what).map_err(err)?,
+            gltf::buffer::Source::Uri(uri) => read_uri(uri, base_dir.as_deref(), &what, &mut files).map_err(err)?,
         };
         if data.len() < b.length() {
             return Err(err(format!(
@@ -628,7 +645,9 @@ pub fn load_model(path: &AssetPath) -> Result<Model, GltfError> {
                 gltf::image::Source::View { view, .. } => {
                     buffers[view.buffer().index()][view.offset()..view.offset() + view.length()].to_vec()
                 }
-                gltf::image::Source::Uri { uri, .. } => read_uri(uri, base_dir.as_deref(), &what).map_err(err)?,
+                gltf::image::Source::Uri { uri, .. } => {
+                    read_uri(uri, base_dir.as_deref(), &what, &mut files).map_err(err)?
+                }
             };
             let decoded =
                 image::load_from_memory(&encoded).map_err(|e| err(format!("{what} cannot be decoded: {e}")))?;
@@ -638,7 +657,7 @@ pub fn load_model(path: &AssetPath) -> Result<Model, GltfError> {
 
     let scene =
         doc.default_scene().or_else(|| doc.scenes().next()).ok_or_else(|| err("the file has no scene".into()))?;
-    let mut model = Model { materials, images, ..Default::default() };
+    let mut model = Model { materials, images, files, ..Default::default() };
     // (mesh index, primitive index) -> index into model.meshes
     let mut built: std::collections::HashMap<(usize, usize), usize> = Default::default();
     let mut stack: Vec<(gltf::Node, Mat4)> = scene.nodes().map(|n| (n, Mat4::IDENTITY)).collect();

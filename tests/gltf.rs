@@ -511,3 +511,24 @@ fn importing_from_a_builtin_mesh_or_a_model_without_a_camera_is_an_error() {
     .to_string();
     assert!(e.contains("import_camera") && e.contains("no perspective camera"), "{e}");
 }
+
+#[test]
+fn changing_an_image_a_model_names_reloads_the_model() {
+    let (dir, path) = edited_copy("textured_cube.gltf", |_| {});
+    let text = format!(
+        "[camera]\nposition = [0.0, 0.0, 5.0]\n[environment]\nambient = [0.5, 0.5, 0.5]\n[[objects]]\nmesh = {:?}\n",
+        path.display().to_string()
+    );
+    let scene = support::scene(&text);
+    let mut r = support::renderer();
+    let (before, _, _) = support::render(&mut r, &scene, 32, 32);
+    let albedo = dir.path().join("textured_cube_albedo.png");
+    image::RgbaImage::from_pixel(32, 32, image::Rgba([0, 0, 255, 255])).save(&albedo).unwrap();
+    // Not invalidated yet: the cached model and textures keep rendering the old image.
+    let (cached, _, _) = support::render(&mut r, &scene, 32, 32);
+    assert_eq!(before.texels, cached.texels);
+    r.invalidate_file(&albedo);
+    let (after, _, _) = support::render(&mut r, &scene, 32, 32);
+    let c = after.get(16, 16);
+    assert!(c[2] > 2.0 * c[0] && c[2] > 2.0 * c[1], "the new blue albedo shows: {c:?}");
+}

@@ -347,7 +347,14 @@ impl Renderer {
             MeshKey::Gltf(a, _) => other(a),
             MeshKey::Builtin(..) => true,
         });
-        self.models.retain(|a, _| other(a));
+        let read = |m: &LoadedModel| m.model.files.iter().any(|f| std::path::absolute(f).is_ok_and(|f| f == abs));
+        let stale: Vec<AssetPath> =
+            self.models.iter().filter(|(a, m)| !other(a) || read(m)).map(|(a, _)| a.clone()).collect();
+        for a in stale {
+            self.models.remove(&a);
+            self.meshes.retain(|key, _| !matches!(key, MeshKey::Gltf(p, _) if *p == a));
+            self.textures.retain(|source| !matches!(source, MapSource::Gltf { model, .. } if *model == a));
+        }
     }
 
     /// Passes running on their last good pipelines because their shader failed to rebuild.

@@ -80,6 +80,11 @@ impl TextureCache {
         before - self.textures.len()
     }
 
+    /// Keeps only the textures whose source `keep` accepts.
+    pub fn retain(&mut self, mut keep: impl FnMut(&MapSource) -> bool) {
+        self.textures.retain(|(source, _), _| keep(source));
+    }
+
     pub fn len(&self) -> usize {
         self.textures.len()
     }
