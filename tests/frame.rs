@@ -297,3 +297,36 @@ fn anisotropy_is_range_checked_and_both_settings_round_trip() {
     assert_eq!((again.desc.render.anisotropy, again.desc.render.mip_filter), (4, scene.desc.render.mip_filter));
     assert_eq!(support::scene("").desc.render.anisotropy, 16);
 }
+
+#[test]
+fn float_maps_are_linear_in_every_slot_and_keep_values_above_one() {
+    // An EXR is linear: as albedo it must not be sRGB-decoded, as emission it must not clamp at 1.
+    let dir = tempfile::tempdir().unwrap();
+    let exr = |name: &str, v: f32| {
+        let img = image::Rgb32FImage::from_pixel(4, 4, image::Rgb([v, v, v]));
+        image::DynamicImage::ImageRgb32F(img).save(dir.path().join(name)).unwrap();
+    };
+    exr("albedo.exr", 0.5);
+    exr("emissive.exr", 4.0);
+    let wall = |material: String| {
+        support::scene(&format!(
+            "[[objects]]\nmesh = \"plane\"\nrotation_deg = [90.0, 0.0, 0.0]\nscale = 10.0\nmaterial = {material}\n\
+             [environment]\nambient = [1.0, 1.0, 1.0]\n"
+        ))
+    };
+    let d = dir.path().display().to_string();
+    let mut r = support::renderer();
+    let (mapped, _, _) =
+        support::render(&mut r, &wall(format!("{{ albedo_map = \"{d}/albedo.exr\", roughness = 1.0 }}")), 8, 8);
+    let (constant, _, _) = support::render(&mut r, &wall("{ albedo = [0.5, 0.5, 0.5], roughness = 1.0 }".into()), 8, 8);
+    let (a, b) = (mapped.get(4, 4)[0], constant.get(4, 4)[0]);
+    assert!((a - b).abs() < 2e-3 * b, "EXR albedo 0.5 renders {a}, constant 0.5 renders {b}");
+    let (glow, _, _) = support::render(
+        &mut r,
+        &wall(format!("{{ albedo = [0.0, 0.0, 0.0], emissive_map = \"{d}/emissive.exr\" }}")),
+        8,
+        8,
+    );
+    let e = glow.get(4, 4)[0];
+    assert!((4.0..4.1).contains(&e), "EXR emission 4 renders {e} (ambient adds a little specular)");
+}

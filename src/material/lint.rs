@@ -5,7 +5,8 @@
 //! - **albedo tagged linear, looking sRGB**: the file says its values are linear (EXR/HDR, or a
 //!   PNG whose `gAMA` chunk is 1.0) but their mean is above 0.3. Linear-light albedos of real
 //!   materials average well below that (charcoal 0.04, grass 0.2, fresh snow 0.8 is the rare
-//!   exception), sRGB-encoded ones around 0.4–0.6. Kiln decodes every albedo map as sRGB.
+//!   exception), sRGB-encoded ones around 0.4–0.6. (Kiln reads float images as linear and
+//!   8/16-bit albedo images as sRGB, whatever a PNG's `gAMA` says.)
 //! - **metallic not near 0 or 1**: more than 10% of the metallic map's texels (in its channel),
 //!   or the constant, lie in (0.1, 0.9). Real surfaces are metal or not; in-between values only
 //!   belong at transitions and under dirt.
@@ -122,7 +123,10 @@ pub fn integrability_errors(img: &DynamicImage) -> (f64, f64, f64) {
 
 /// The warnings for `m`. `load` gives the encoded bytes and decoded image of a map; a map that
 /// cannot be loaded is skipped here (rendering reports it as an error).
-pub fn lint(m: &Material, load: &dyn Fn(&MapSource) -> Option<(Vec<u8>, DynamicImage)>) -> Vec<MaterialWarning> {
+/// Gives a map's encoded bytes and decoded image, or `None` when it cannot be read.
+pub type MapLoader<'a> = dyn Fn(&MapSource) -> Option<(Vec<u8>, DynamicImage)> + 'a;
+
+pub fn lint(m: &Material, load: &MapLoader) -> Vec<MaterialWarning> {
     let mut out = Vec::new();
     let warn = |out: &mut Vec<MaterialWarning>, slot: Option<MapSlot>, message: String| {
         out.push(MaterialWarning { material: m.name.clone(), map: slot.map(|s| s.key().to_string()), message });
@@ -152,7 +156,7 @@ pub fn lint(m: &Material, load: &dyn Fn(&MapSource) -> Option<(Vec<u8>, DynamicI
                             Some(*slot),
                             format!(
                                 "the file is tagged linear but its values look sRGB-encoded (mean {mean:.2} > 0.3); \
-                                 Kiln decodes albedo maps as sRGB"
+                                 check how it was exported"
                             ),
                         );
                     }

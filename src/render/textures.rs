@@ -1,4 +1,9 @@
 //! Material maps on the GPU: decoded with `image`, mipmapped, uploaded once and cached.
+//!
+//! Integer images (PNG, JPEG; 8 or 16 bits) in a colour slot (albedo, emissive) are sRGB-encoded
+//! and stored as `Rgba8UnormSrgb`; in a data slot as `Rgba8Unorm`. Float images (EXR, HDR) hold
+//! linear values whatever the slot, and are stored as `Rgba16Float`, so an emissive EXR keeps
+//! values above 1.
 
 use std::collections::HashMap;
 
@@ -40,9 +45,25 @@ fn srgb_from_linear(c: f32) -> f32 {
     if c <= 0.0031308 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
 }
 
-/// The mip chain as RGBA8, each level filtered from the full image in linear light.
+/// Whether the decoded image holds float (linear, possibly > 1) values.
+fn is_float(img: &DynamicImage) -> bool {
+    matches!(img, DynamicImage::ImageRgb32F(_) | DynamicImage::ImageRgba32F(_))
+}
+
+/// The mip chain as RGBA8 (or RGBA16F for float images), each level filtered from the full
+/// image in linear light.
 fn mip_chain(img: &DynamicImage, srgb: bool) -> Vec<(u32, u32, Vec<u8>)> {
+    let float = is_float(img);
+    let srgb = srgb && !float;
     let mut linear: Rgba32FImage = img.to_rgba32f();
+    if float {
+        // Non-finite or negative texels would poison every mip level above them.
+        for p in linear.pixels_mut() {
+            for c in &mut p.0 {
+                *c = if c.is_finite() { c.clamp(0.0, crate::render::passes::pbr_forward::F16_MAX) } else { 0.0 };
+            }
+        }
+    }
     if srgb {
         for p in linear.pixels_mut() {
             for c in &mut p.0[..3] {
@@ -57,6 +78,11 @@ fn mip_chain(img: &DynamicImage, srgb: bool) -> Vec<(u32, u32, Vec<u8>)> {
         let (w, h) = ((w0 >> level).max(1), (h0 >> level).max(1));
         let scaled =
             if level == 0 { linear.clone() } else { image::imageops::resize(&linear, w, h, FilterType::Triangle) };
+        if float {
+            let halves: Vec<half::f16> = scaled.pixels().flat_map(|p| p.0.map(half::f16::from_f32)).collect();
+            out.push((w, h, bytemuck::cast_slice(&halves).to_vec()));
+            continue;
+        }
         let bytes = scaled
             .pixels()
             .flat_map(|p| {
@@ -123,7 +149,14 @@ impl TextureCache {
             let img = decode()?;
             let mips = mip_chain(&img, srgb);
             let (w, h) = (mips[0].0, mips[0].1);
-            let format = if srgb { wgpu::TextureFormat::Rgba8UnormSrgb } else { wgpu::TextureFormat::Rgba8Unorm };
+            let format = if is_float(&img) {
+                wgpu::TextureFormat::Rgba16Float
+            } else if srgb {
+                wgpu::TextureFormat::Rgba8UnormSrgb
+            } else {
+                wgpu::TextureFormat::Rgba8Unorm
+            };
+            let texel_bytes = if is_float(&img) { 8 } else { 4 };
             let texture = device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(&format!("map:{}", source.display_path().display())),
                 size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
@@ -143,7 +176,11 @@ impl TextureCache {
                         aspect: wgpu::TextureAspect::All,
                     },
                     data,
-                    wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * lw), rows_per_image: Some(*lh) },
+                    wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(texel_bytes * lw),
+                        rows_per_image: Some(*lh),
+                    },
                     wgpu::Extent3d { width: *lw, height: *lh, depth_or_array_layers: 1 },
                 );
             }
