@@ -532,3 +532,24 @@ fn changing_an_image_a_model_names_reloads_the_model() {
     let c = after.get(16, 16);
     assert!(c[2] > 2.0 * c[0] && c[2] > 2.0 * c[1], "the new blue albedo shows: {c:?}");
 }
+
+#[test]
+fn real_models_render_with_their_own_materials_with_and_without_msaa() {
+    let mut r = support::renderer();
+    for (file, camera_z) in
+        [("ship/craft_speederD.gltf", 4.0), ("GltfPrimitives/gltf_primitives.glb", 8.0), ("cube/cube.gltf", 6.0)]
+    {
+        for msaa in ["1", "4"] {
+            let text = format!(
+                "[camera]\nposition = [1.0, 1.5, {camera_z}]\n[environment]\nambient = [0.2, 0.2, 0.2]\n\
+                 [[lights]]\nposition = [2.0, 3.0, 4.0]\n[render]\nmsaa = {msaa}\n[[objects]]\nmesh = {:?}\n",
+                sample(file).display().to_string()
+            );
+            let (hdr, ldr, report) = support::render(&mut r, &support::scene(&text), 64, 64);
+            assert_eq!(hdr.nonfinite_texels() + ldr.nonfinite_texels(), 0, "{file}");
+            let covered = hdr.texels.iter().filter(|t| t[3] > 0.0).count();
+            assert!(covered > 64, "{file} (msaa {msaa}) covers only {covered} pixels");
+            assert!(report.passes[0].enabled);
+        }
+    }
+}
