@@ -208,6 +208,11 @@ fn check_references(root: &gltf::json::Root) -> Result<(), String> {
     for (ii, i) in root.images.iter().enumerate() {
         if let Some(v) = &i.buffer_view {
             check(format!("image {ii} bufferView"), v.value(), root.buffer_views.len(), "bufferView")?;
+            if i.mime_type.is_none() {
+                return Err(format!("image {ii} is stored in a bufferView but has no mimeType"));
+            }
+        } else if i.uri.is_none() {
+            return Err(format!("image {ii} has neither a uri nor a bufferView"));
         }
     }
     for (ti, t) in root.textures.iter().enumerate() {

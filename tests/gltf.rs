@@ -553,3 +553,28 @@ fn real_models_render_with_their_own_materials_with_and_without_msaa() {
         }
     }
 }
+
+#[test]
+fn corrupted_and_truncated_files_never_panic() {
+    // Every prefix (in 13-byte steps) and every single-byte corruption (in 7-byte steps) of a
+    // .glb and of a .gltf either loads or is an error naming the file.
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["embedded_textures.glb", "two_nodes.gltf"] {
+        let bytes = std::fs::read(model_path(name)).unwrap();
+        let path = dir.path().join(name);
+        let mut variants: Vec<Vec<u8>> = (0..bytes.len()).step_by(13).map(|n| bytes[..n].to_vec()).collect();
+        for i in (0..bytes.len()).step_by(7) {
+            for v in [b'9', 0xff] {
+                let mut b = bytes.clone();
+                b[i] = v;
+                variants.push(b);
+            }
+        }
+        for b in variants {
+            std::fs::write(&path, &b).unwrap();
+            if let Err(e) = load_model(&AssetPath::File(path.clone())) {
+                assert!(e.to_string().contains(name), "{e}");
+            }
+        }
+    }
+}
