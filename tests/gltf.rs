@@ -578,3 +578,16 @@ fn corrupted_and_truncated_files_never_panic() {
         }
     }
 }
+
+#[test]
+fn an_imported_camera_is_checked_like_a_written_one() {
+    let (_dir, path) = edited_copy("two_nodes.gltf", |j| {
+        j["cameras"][0]["perspective"]["yfov"] = serde_json::json!(3.2);
+    });
+    let text = format!("[[objects]]\nmesh = {:?}\nimport_camera = true\n", path.display().to_string());
+    let e = kiln::scene::Scene::from_text(AssetPath::File(support::repo().join("s.toml")), &text, &[])
+        .err()
+        .expect("a 183° camera was accepted")
+        .to_string();
+    assert!(e.contains("two_nodes.gltf") && e.contains("camera.fov_y_deg") && e.contains("(0, 180)"), "{e}");
+}

@@ -569,6 +569,19 @@ impl Scene {
                 })?;
                 desc.camera = crate::gltf_import::camera_desc(cam, world);
             }
+            // What a model brings is checked like what a file says.
+            if let Some((k, msg)) =
+                desc.problems().into_iter().find(|(k, _)| k.starts_with("camera") || k.starts_with("lights"))
+            {
+                return Err(SceneError::Model {
+                    at: source.display_path(),
+                    key: key.clone(),
+                    inner: crate::gltf_import::GltfError {
+                        path: base.join(&desc.objects[i].mesh)?.display_path().display().to_string(),
+                        message: format!("the imported {k} {msg}"),
+                    },
+                });
+            }
         }
         let mut objects = Vec::with_capacity(desc.objects.len());
         for (i, o) in desc.objects.iter().enumerate() {
