@@ -591,3 +591,20 @@ fn an_imported_camera_is_checked_like_a_written_one() {
         .to_string();
     assert!(e.contains("two_nodes.gltf") && e.contains("camera.fov_y_deg") && e.contains("(0, 180)"), "{e}");
 }
+
+#[test]
+fn a_broken_model_is_not_reread_every_frame_until_a_file_changes() {
+    let (dir, path) = edited_copy("textured_cube.gltf", |_| {});
+    let bin = dir.path().join("textured_cube.bin");
+    let saved = std::fs::read(&bin).unwrap();
+    std::fs::remove_file(&bin).unwrap();
+    let scene = support::scene(&format!("[[objects]]\nmesh = {:?}\n", path.display().to_string()));
+    let mut r = support::renderer();
+    assert!(r.render(&scene, 16, 16).is_err());
+    // The .bin is back, but nothing said so: the failure is remembered.
+    std::fs::write(&bin, &saved).unwrap();
+    let e = r.render(&scene, 16, 16).err().expect("re-read without a change notice").to_string();
+    assert!(e.contains("textured_cube.bin"), "{e}");
+    r.invalidate_file(&bin);
+    support::render(&mut r, &scene, 16, 16);
+}

@@ -201,6 +201,9 @@ pub struct Renderer {
     object_uniforms: Vec<wgpu::Buffer>,
     meshes: HashMap<MeshKey, GpuMesh>,
     models: HashMap<AssetPath, LoadedModel>,
+    /// Models that failed to load, so that a broken file is not re-read every frame; cleared
+    /// by [`Renderer::invalidate_file`].
+    failed_models: HashMap<AssetPath, crate::gltf_import::GltfError>,
     textures: TextureCache,
     targets: HashMap<String, (TargetKey, wgpu::Texture)>,
     /// Targets used by the frame being recorded, in allocation order.
@@ -302,6 +305,7 @@ impl Renderer {
             object_uniforms: Vec::new(),
             meshes: HashMap::new(),
             models: HashMap::new(),
+            failed_models: HashMap::new(),
             textures: TextureCache::default(),
             targets: HashMap::new(),
             frame_targets: Vec::new(),
@@ -341,6 +345,8 @@ impl Renderer {
     /// Forgets every texture and mesh read from `path` (it changed on disk).
     pub fn invalidate_file(&mut self, path: &std::path::Path) {
         self.textures.invalidate(path);
+        // Any change may be the fix (a model's missing .bin appearing): retry failed models.
+        self.failed_models.clear();
         let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
         let other = |a: &AssetPath| a.disk_path().and_then(|p| std::path::absolute(p).ok()).is_none_or(|p| p != abs);
         self.meshes.retain(|key, _| match key {
@@ -483,8 +489,13 @@ impl Renderer {
 
     /// The glTF model at `path`, loaded on first use.
     fn model(&mut self, path: &AssetPath) -> Result<&LoadedModel, RenderError> {
+        if let Some(e) = self.failed_models.get(path) {
+            return Err(e.clone().into());
+        }
         if !self.models.contains_key(path) {
-            let model = crate::gltf_import::load_model(path)?;
+            let model = crate::gltf_import::load_model(path).inspect_err(|e| {
+                self.failed_models.insert(path.clone(), e.clone());
+            })?;
             let centres = model
                 .meshes
                 .iter()
