@@ -665,7 +665,10 @@ pub fn load_model(path: &AssetPath) -> Result<Model, GltfError> {
     let mut model = Model { materials, images, files, ..Default::default() };
     // (mesh index, primitive index) -> index into model.meshes
     let mut built: std::collections::HashMap<(usize, usize), usize> = Default::default();
+    // Depth first in file order (the stack is filled in reverse), so "the first camera" and the
+    // draw order follow the file.
     let mut stack: Vec<(gltf::Node, Mat4)> = scene.nodes().map(|n| (n, Mat4::IDENTITY)).collect();
+    stack.reverse();
     let mut visited = 0usize;
     while let Some((node, parent)) = stack.pop() {
         visited += 1;
@@ -681,7 +684,8 @@ pub fn load_model(path: &AssetPath) -> Result<Model, GltfError> {
             return Err(err(format!("{node_name} has a non-finite transform")));
         }
         let world = parent * local;
-        for child in node.children() {
+        let children: Vec<gltf::Node> = node.children().collect();
+        for child in children.into_iter().rev() {
             stack.push((child, world));
         }
         if let Some(cam) = node.camera()

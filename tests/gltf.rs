@@ -130,7 +130,11 @@ fn two_node_hierarchy_composes_transforms_and_keeps_material_slots() {
     let m = model("two_nodes.gltf");
     assert_eq!(m.meshes.len(), 3, "two meshes, three primitives");
     let nodes: Vec<(&str, usize)> = m.instances.iter().map(|i| (i.node.as_str(), i.mesh)).collect();
-    assert_eq!(nodes.len(), 3);
+    assert_eq!(
+        nodes.iter().map(|n| n.0).collect::<Vec<_>>(),
+        ["node `parent`", "node `child`", "node `child`"],
+        "file order"
+    );
     let by_name = |name: &str| m.meshes.iter().position(|x| x.name == name).unwrap_or_else(|| panic!("no {name}"));
     let triangle = by_name("mesh `triangle` primitive 0");
     let quad = by_name("mesh `quad_and_triangle` primitive 0");
