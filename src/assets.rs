@@ -13,6 +13,7 @@ pub static BUILTIN: &[(&str, &[u8])] = &[
     ("assets/scenes/hard_cases.toml", include_bytes!("../assets/scenes/hard_cases.toml")),
     ("assets/scenes/bench_spheres.toml", include_bytes!("../assets/scenes/bench_spheres.toml")),
     ("assets/scenes/bench_grazing.toml", include_bytes!("../assets/scenes/bench_grazing.toml")),
+    ("assets/scenes/bench_textured.toml", include_bytes!("../assets/scenes/bench_textured.toml")),
     ("materials/gold.toml", include_bytes!("../materials/gold.toml")),
     ("materials/copper.toml", include_bytes!("../materials/copper.toml")),
     ("materials/rough_plastic.toml", include_bytes!("../materials/rough_plastic.toml")),
@@ -23,6 +24,7 @@ pub static BUILTIN: &[(&str, &[u8])] = &[
     ("assets/textures/tiles_roughness.png", include_bytes!("../assets/textures/tiles_roughness.png")),
     ("assets/textures/tiles_metallic.png", include_bytes!("../assets/textures/tiles_metallic.png")),
     ("assets/textures/tiles_normal.png", include_bytes!("../assets/textures/tiles_normal.png")),
+    ("assets/models/bunny.glb", include_bytes!("../assets/models/bunny.glb")),
 ];
 
 /// Prefix that names an embedded asset in a file: `builtin:materials/gold.toml`. Settings files

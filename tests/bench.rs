@@ -18,7 +18,16 @@ fn quick_bench_writes_a_report_with_finite_errors_and_a_plot() {
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.path().join("report.json")).unwrap()).unwrap();
     let rows = report["rows"].as_array().unwrap();
-    for knob in ["brdf", "hdr_format", "msaa", "tessellation", "bloom_gaussian", "bloom_pyramid", "shaft_samples"] {
+    for knob in [
+        "brdf",
+        "hdr_format",
+        "msaa",
+        "tessellation",
+        "texture_filter",
+        "bloom_gaussian",
+        "bloom_pyramid",
+        "shaft_samples",
+    ] {
         assert!(rows.iter().any(|r| r["knob"] == knob), "no {knob} row");
     }
     for r in rows {
@@ -57,7 +66,7 @@ fn quick_bench_writes_a_report_with_finite_errors_and_a_plot() {
     let md = std::fs::read_to_string(out.path().join("report.md")).unwrap();
     assert!(md.contains("| bloom | gaussian") && md.contains("| brdf | spheres | standard"), "{md}");
     let plot = image::open(out.path().join("speed_vs_error.png")).unwrap();
-    assert_eq!((plot.width(), plot.height()), (1800, 900));
+    assert_eq!((plot.width(), plot.height()), (1650, 1250));
     // Something was drawn on the white page: the axes, points and text.
     let dark = plot.to_luma8().pixels().filter(|p| p[0] < 128).count();
     assert!(dark > 10_000, "only {dark} dark pixels in the plot");

@@ -163,7 +163,7 @@ fn material_without_maps_binds_no_textures() {
     let lib = support::shaders();
     assert_eq!(bindings(&lib, &[]), (0, 0), "the constants-only variant declares textures");
     let all: Vec<&str> = MapSlot::ALL.iter().map(|s| s.define()).chain(["ANY_MAP"]).collect();
-    assert_eq!(bindings(&lib, &all), (5, 1));
+    assert_eq!(bindings(&lib, &all), (MapSlot::ALL.len(), 1));
     assert_eq!(bindings(&lib, &["ANY_MAP", "ROUGHNESS_MAP"]), (1, 1));
 }
 
@@ -217,4 +217,116 @@ fn seed_model_highlights_do_not_sharpen() {
     };
     let (standard, seed) = (peak("standard"), peak("seed"));
     assert!(standard > 10.0 * seed, "standard peak {standard}, seed peak {seed}");
+}
+
+#[test]
+fn the_variant_key_alone_decides_what_the_shader_binds() {
+    // For every map set and alpha mode: the composed shader declares exactly the textures of the
+    // key's slots at their bindings, a sampler only when there is a map, and nothing else.
+    use kiln::material::AlphaMode;
+    use kiln::render::passes::pbr_forward::{BrdfModel, Culling, VariantKey};
+    let lib = support::shaders();
+    for map_mask in 0..(1u32 << MapSlot::ALL.len()) {
+        for alpha in [AlphaMode::Opaque, AlphaMode::Mask, AlphaMode::Blend] {
+            let key = VariantKey { map_mask, brdf: BrdfModel::Standard, msaa: 1, alpha, culling: Culling::None };
+            let s = lib.load("pbr_forward.wgsl", &key.defines()).unwrap();
+            let mut textures = Vec::new();
+            let mut samplers = 0;
+            for (_, g) in s.module.global_variables.iter() {
+                match s.module.types[g.ty].inner {
+                    naga::TypeInner::Image { .. } => textures.push(g.binding.as_ref().unwrap().binding),
+                    naga::TypeInner::Sampler { .. } => samplers += 1,
+                    _ => {}
+                }
+            }
+            textures.sort();
+            let slots: Vec<MapSlot> = key.slots().collect();
+            let expected: Vec<u32> =
+                slots.iter().map(|s| 2 + MapSlot::ALL.iter().position(|x| x == s).unwrap() as u32).collect();
+            assert_eq!(textures, expected, "mask {map_mask:#b} {alpha:?}");
+            assert_eq!(samplers, (map_mask != 0) as usize, "mask {map_mask:#b} {alpha:?}");
+        }
+    }
+}
+
+/// A tiled floor seen at a grazing angle: where mip selection and anisotropy show.
+const GRAZING_FLOOR: &str = r#"
+[camera]
+position = [0.0, 0.25, 4.0]
+target = [0.0, 0.0, -6.0]
+[environment]
+ambient = [0.3, 0.3, 0.3]
+[[objects]]
+mesh = "plane"
+scale = 8.0
+material = { albedo_map = "assets/textures/tiles_albedo.png", uv_scale = [8.0, 8.0] }
+"#;
+
+#[test]
+fn anisotropy_and_mip_filter_settings_reach_the_sampler() {
+    let mut r = support::renderer();
+    let mut render = |over: &[&str]| {
+        let (_, ldr, _) = support::render(&mut r, &support::scene_with(GRAZING_FLOOR, over), 96, 48);
+        support::to_rgba8(&ldr)
+    };
+    let aniso16 = render(&[]);
+    let aniso1 = render(&["render.anisotropy=1"]);
+    let nearest = render(&["render.mip_filter=\"nearest\""]);
+    assert!(support::flip_mean(&aniso16, &nearest) > 0.0, "nearest mip selection changed nothing");
+    let r2 = support::renderer();
+    if r2.anisotropic_filtering() {
+        assert!(support::flip_mean(&aniso16, &aniso1) > 0.0, "anisotropy 16 and 1 render the same");
+    } else {
+        assert_eq!(aniso16, aniso1, "without anisotropic filtering the setting must clamp to 1");
+    }
+}
+
+#[test]
+fn anisotropy_is_range_checked_and_both_settings_round_trip() {
+    let source = kiln::assets::AssetPath::File(support::repo().join("s.toml"));
+    for bad in ["0", "17"] {
+        let e = kiln::scene::Scene::from_text(source.clone(), &format!("[render]\nanisotropy = {bad}\n"), &[])
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("render.anisotropy") && e.contains("[1, 16]"), "{e}");
+    }
+    let scene = support::scene("[render]\nanisotropy = 4\nmip_filter = \"nearest\"\n");
+    let text = toml::to_string(&scene.resolved_desc(&support::repo())).unwrap();
+    let again = support::scene(&text);
+    assert_eq!((again.desc.render.anisotropy, again.desc.render.mip_filter), (4, scene.desc.render.mip_filter));
+    assert_eq!(support::scene("").desc.render.anisotropy, 16);
+}
+
+#[test]
+fn float_maps_are_linear_in_every_slot_and_keep_values_above_one() {
+    // An EXR is linear: as albedo it must not be sRGB-decoded, as emission it must not clamp at 1.
+    let dir = tempfile::tempdir().unwrap();
+    let exr = |name: &str, v: f32| {
+        let img = image::Rgb32FImage::from_pixel(4, 4, image::Rgb([v, v, v]));
+        image::DynamicImage::ImageRgb32F(img).save(dir.path().join(name)).unwrap();
+    };
+    exr("albedo.exr", 0.5);
+    exr("emissive.exr", 4.0);
+    let wall = |material: String| {
+        support::scene(&format!(
+            "[[objects]]\nmesh = \"plane\"\nrotation_deg = [90.0, 0.0, 0.0]\nscale = 10.0\nmaterial = {material}\n\
+             [environment]\nambient = [1.0, 1.0, 1.0]\n"
+        ))
+    };
+    let d = dir.path().display().to_string();
+    let mut r = support::renderer();
+    let (mapped, _, _) =
+        support::render(&mut r, &wall(format!("{{ albedo_map = \"{d}/albedo.exr\", roughness = 1.0 }}")), 8, 8);
+    let (constant, _, _) = support::render(&mut r, &wall("{ albedo = [0.5, 0.5, 0.5], roughness = 1.0 }".into()), 8, 8);
+    let (a, b) = (mapped.get(4, 4)[0], constant.get(4, 4)[0]);
+    assert!((a - b).abs() < 2e-3 * b, "EXR albedo 0.5 renders {a}, constant 0.5 renders {b}");
+    let (glow, _, _) = support::render(
+        &mut r,
+        &wall(format!("{{ albedo = [0.0, 0.0, 0.0], emissive_map = \"{d}/emissive.exr\" }}")),
+        8,
+        8,
+    );
+    let e = glow.get(4, 4)[0];
+    assert!((4.0..4.1).contains(&e), "EXR emission 4 renders {e} (ambient adds a little specular)");
 }

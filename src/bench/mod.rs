@@ -21,6 +21,7 @@ use serde::Serialize;
 
 mod lighting;
 mod plot;
+mod textures;
 
 use crate::render::passes::bloom::{BloomMethod, Resolution};
 use crate::render::{Frame, GpuContext, ImageF32, Renderer};
@@ -290,8 +291,8 @@ pub fn run_reload(args: &BenchArgs, edits: usize) -> anyhow::Result<Vec<ReloadSa
 /// One measured setting.
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchRow {
-    /// The knob this row varies: brdf, hdr_format, msaa, tessellation, bloom_gaussian,
-    /// bloom_pyramid, shaft_samples or shaft_resolution. Rows of one knob and scene share one
+    /// The knob this row varies: brdf, hdr_format, msaa, tessellation, texture_filter,
+    /// bloom_gaussian, bloom_pyramid, shaft_samples or shaft_resolution. Rows of one knob and scene share one
     /// reference, so their errors compare.
     pub knob: String,
     /// The built-in scene it was measured on.
@@ -562,7 +563,9 @@ pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchR
         + resolutions.len() * (pass_counts.len() + 1)
         + shaft_settings.len()
         + shaft_references
-        + lighting_scenes * (1 + lighting::settings(args.quick).len());
+        + lighting_scenes * (1 + lighting::settings(args.quick).len())
+        + 1
+        + textures::settings().len();
     let progress = Progress::new(steps as u64);
     let step = |msg: &str| progress.step(msg);
 
@@ -699,6 +702,7 @@ pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchR
 
     // The lighting knobs, against the f64 ray tracer.
     rows.extend(lighting::run(&mut r, w, h, frames, args.quick, &progress)?);
+    rows.extend(textures::run(&mut r, w, h, frames, &progress)?);
     progress.finish();
 
     mark_pareto_fronts(&mut rows);

@@ -7,17 +7,18 @@ use plotters::prelude::*;
 use crate::bench::{BenchReport, BenchRow, front_error};
 
 /// The order of the panels.
-const KNOBS: [&str; 8] = [
+const KNOBS: [&str; 9] = [
     "brdf",
     "hdr_format",
     "msaa",
     "tessellation",
+    "texture_filter",
     "bloom_gaussian",
     "bloom_pyramid",
     "shaft_samples",
     "shaft_resolution",
 ];
-const SIZE: (u32, u32) = (1800, 900);
+const SIZE: (u32, u32) = (1650, 1250);
 const FONT: &str = "kiln-sans";
 
 fn scene_colour(i: usize) -> RGBColor {
@@ -33,7 +34,7 @@ fn draw(report: &BenchReport, root: &DrawingArea<BitMapBackend, plotters::coord:
     );
     let (top, body) = root.split_vertically(40);
     top.draw(&Text::new(title, (20, 10), (FONT, 20).into_font())).map_err(e)?;
-    for (area, knob) in body.split_evenly((2, 4)).iter().zip(KNOBS) {
+    for (area, knob) in body.split_evenly((3, 3)).iter().zip(KNOBS) {
         let rows: Vec<&BenchRow> = report.rows.iter().filter(|r| r.knob == knob).collect();
         if rows.is_empty() {
             continue;

@@ -5,6 +5,8 @@
 //! multiplies the map, as glTF's factors do. Map paths resolve against the file that names them.
 //! No `wgpu` here: the renderer turns a [`Material`] into GPU resources.
 
+pub mod lint;
+
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -29,22 +31,22 @@ pub struct MaterialDesc {
     pub albedo: Option<[f32; 3]>,
     /// Base colour map, sRGB-encoded image.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub albedo_map: Option<String>,
+    pub albedo_map: Option<MapDesc>,
     /// Perceptual roughness in [0, 1]; α = roughness² (default: 0.5, or 1 as a factor on the map).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub roughness: Option<f32>,
-    /// Perceptual roughness map, linear, red channel.
+    /// Perceptual roughness map, linear, red channel unless `channel` names another.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub roughness_map: Option<String>,
+    pub roughness_map: Option<MapDesc>,
     /// Metalness in [0, 1] (default: 0, or 1 as a factor on the map).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub metallic: Option<f32>,
-    /// Metalness map, linear, red channel.
+    /// Metalness map, linear, red channel unless `channel` names another.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub metallic_map: Option<String>,
+    pub metallic_map: Option<MapDesc>,
     /// Tangent-space normal map, linear, OpenGL convention (+Y up).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub normal_map: Option<String>,
+    pub normal_map: Option<MapDesc>,
     /// Scale of the normal map's XY perturbation (default: 1). Valid range: [0, 10].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub normal_scale: Option<f32>,
@@ -56,13 +58,84 @@ pub struct MaterialDesc {
     pub emissive: Option<[f32; 3]>,
     /// Emission map, sRGB-encoded image.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub emissive_map: Option<String>,
+    pub emissive_map: Option<MapDesc>,
+    /// Ambient-occlusion map, linear, red channel unless `channel` names another; scales the
+    /// ambient term only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub occlusion_map: Option<MapDesc>,
+    /// How much of the occlusion map applies, in [0, 1] (default: 1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub occlusion_strength: Option<f32>,
     /// Sample `roughness_map` (default: true). Off uses the constant: the seed's key 3.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub use_roughness_map: Option<bool>,
     /// Sample `metallic_map` (default: true). Off uses the constant: the seed's key 4.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub use_metallic_map: Option<bool>,
+}
+
+/// A map as written in a material file: a path (`"maps/r.png"`), or a table naming the channel
+/// that holds the value (`{ path = "maps/orm.png", channel = "g" }`), so packed ORM textures work.
+/// `channel` applies to the single-value maps: roughness, metallic and occlusion.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum MapDesc {
+    Path(String),
+    Layout(MapLayout),
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MapLayout {
+    /// Image path, relative to the material file.
+    pub path: String,
+    /// `r`, `g`, `b` or `a` (default: `r`; a grey single-channel image has the value in all three).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub channel: Option<Channel>,
+}
+
+// By hand rather than `untagged`, so that a mistake inside the table is reported as itself.
+impl<'de> Deserialize<'de> for MapDesc {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct MapVisitor;
+        impl<'de> serde::de::Visitor<'de> for MapVisitor {
+            type Value = MapDesc;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an image path or a table { path = \"...\", channel = \"r\" | \"g\" | \"b\" | \"a\" }")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<MapDesc, E> {
+                Ok(MapDesc::Path(v.to_string()))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<MapDesc, A::Error> {
+                MapLayout::deserialize(serde::de::value::MapAccessDeserializer::new(map)).map(MapDesc::Layout)
+            }
+        }
+        d.deserialize_any(MapVisitor)
+    }
+}
+
+impl MapDesc {
+    pub fn path(&self) -> &str {
+        match self {
+            MapDesc::Path(p) => p,
+            MapDesc::Layout(l) => &l.path,
+        }
+    }
+
+    pub fn channel(&self) -> Option<Channel> {
+        match self {
+            MapDesc::Path(_) => None,
+            MapDesc::Layout(l) => l.channel,
+        }
+    }
+
+    /// The same map with its path replaced.
+    pub fn with_path(&self, path: String) -> MapDesc {
+        match self {
+            MapDesc::Path(_) => MapDesc::Path(path),
+            MapDesc::Layout(l) => MapDesc::Layout(MapLayout { path, channel: l.channel }),
+        }
+    }
 }
 
 /// The maps a material can have; also the bits of a pipeline variant key.
@@ -73,11 +146,19 @@ pub enum MapSlot {
     Metallic,
     Normal,
     Emissive,
+    /// Ambient occlusion (glTF `occlusionTexture`), linear; scales the ambient term only.
+    Occlusion,
 }
 
 impl MapSlot {
-    pub const ALL: [MapSlot; 5] =
-        [MapSlot::Albedo, MapSlot::Roughness, MapSlot::Metallic, MapSlot::Normal, MapSlot::Emissive];
+    pub const ALL: [MapSlot; 6] = [
+        MapSlot::Albedo,
+        MapSlot::Roughness,
+        MapSlot::Metallic,
+        MapSlot::Normal,
+        MapSlot::Emissive,
+        MapSlot::Occlusion,
+    ];
 
     /// Colour maps are sRGB-encoded; data maps are linear.
     pub fn is_srgb(self) -> bool {
@@ -91,6 +172,7 @@ impl MapSlot {
             MapSlot::Metallic => "metallic_map",
             MapSlot::Normal => "normal_map",
             MapSlot::Emissive => "emissive_map",
+            MapSlot::Occlusion => "occlusion_map",
         }
     }
 
@@ -102,8 +184,96 @@ impl MapSlot {
             MapSlot::Metallic => "METALLIC_MAP",
             MapSlot::Normal => "NORMAL_MAP",
             MapSlot::Emissive => "EMISSIVE_MAP",
+            MapSlot::Occlusion => "OCCLUSION_MAP",
         }
     }
+}
+
+/// Where a map's pixels come from.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum MapSource {
+    /// An image file named by a material file.
+    File(AssetPath),
+    /// Image `image` of the glTF file `model`: embedded in it, or a file it names. The renderer
+    /// decodes it when it loads the model.
+    Gltf { model: AssetPath, image: usize },
+}
+
+impl MapSource {
+    /// The path as a user would recognise it (a glTF image is shown as `model.glb#image2`).
+    pub fn display_path(&self) -> std::path::PathBuf {
+        match self {
+            MapSource::File(p) => p.display_path(),
+            MapSource::Gltf { model, image } => {
+                let mut s = model.display_path().into_os_string();
+                s.push(format!("#image{image}"));
+                s.into()
+            }
+        }
+    }
+
+    /// The file on disk whose change invalidates this map.
+    pub fn disk_path(&self) -> Option<std::path::PathBuf> {
+        match self {
+            MapSource::File(p) => p.disk_path(),
+            MapSource::Gltf { model, .. } => model.disk_path(),
+        }
+    }
+}
+
+/// Which channel of a map holds a scalar parameter (packed ORM textures).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Channel {
+    #[default]
+    R,
+    G,
+    B,
+    A,
+}
+
+impl Channel {
+    /// A mask whose dot product with an RGBA sample picks this channel.
+    pub fn mask(self) -> [f32; 4] {
+        let mut m = [0.0; 4];
+        m[self as usize] = 1.0;
+        m
+    }
+}
+
+/// How a material's coverage is used (glTF `alphaMode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AlphaMode {
+    /// Alpha is ignored; the surface is fully opaque.
+    #[default]
+    Opaque,
+    /// Fragments with alpha below `alpha_cutoff` are discarded, the rest are opaque.
+    Mask,
+    /// Alpha-blended over what is behind it (drawn after the opaque objects, back to front).
+    Blend,
+}
+
+/// Texture addressing outside [0, 1].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Wrap {
+    #[default]
+    Repeat,
+    MirroredRepeat,
+    ClampToEdge,
+}
+
+/// How a material's maps are sampled (glTF samplers). Filters are linear unless `nearest`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct SamplerDesc {
+    pub wrap_u: Wrap,
+    pub wrap_v: Wrap,
+    /// Magnification filter is nearest-neighbour.
+    pub mag_nearest: bool,
+    /// Minification filter is nearest-neighbour.
+    pub min_nearest: bool,
+    /// Mip levels are chosen nearest rather than blended.
+    pub mip_nearest: bool,
 }
 
 /// A material with defaults applied and map paths resolved. This is what the renderer reads.
@@ -117,7 +287,26 @@ pub struct Material {
     pub uv_scale: [f32; 2],
     pub emissive: [f32; 3],
     /// Maps that will be sampled (absent, or switched off by `use_*_map`, means not sampled).
-    pub maps: Vec<(MapSlot, AssetPath)>,
+    pub maps: Vec<(MapSlot, MapSource)>,
+    /// Base colour alpha factor in [0, 1] (default: 1); used by `Mask` and `Blend`.
+    pub alpha: f32,
+    pub alpha_mode: AlphaMode,
+    /// `Mask` discards fragments whose alpha is below this (default: 0.5, glTF's default).
+    pub alpha_cutoff: f32,
+    /// Back faces are shaded with their own side's normal; when false they are culled
+    /// (default: true for material files, glTF's `doubleSided` for glTF materials).
+    pub double_sided: bool,
+    /// Strength of the occlusion map in [0, 1] (default: 1).
+    pub occlusion_strength: f32,
+    /// Texture-coordinate transform applied to every map: uv' = offset + R(rotation)·(uv·scale)
+    /// (KHR_texture_transform; `uv_scale` is the scale). Offset in UV units, rotation radians.
+    pub uv_offset: [f32; 2],
+    pub uv_rotation: f32,
+    /// The channel of the roughness, metallic and occlusion maps that holds the value.
+    pub roughness_channel: Channel,
+    pub metallic_channel: Channel,
+    pub occlusion_channel: Channel,
+    pub sampler: SamplerDesc,
     /// The description it came from, with map paths as written.
     pub desc: MaterialDesc,
     /// The folder the map paths resolve against.
@@ -134,7 +323,7 @@ pub enum MaterialError {
 
 impl Material {
     /// The map in `slot`, if it is sampled.
-    pub fn map(&self, slot: MapSlot) -> Option<&AssetPath> {
+    pub fn map(&self, slot: MapSlot) -> Option<&MapSource> {
         self.maps.iter().find(|(s, _)| *s == slot).map(|(_, p)| p)
     }
 
@@ -145,14 +334,28 @@ impl Material {
 }
 
 impl MaterialDesc {
-    fn map_path(&self, slot: MapSlot) -> Option<&String> {
+    /// The map description in `slot`, if sampled.
+    pub fn map_desc(&self, slot: MapSlot) -> Option<&MapDesc> {
         match slot {
             MapSlot::Albedo => self.albedo_map.as_ref(),
             MapSlot::Roughness => self.roughness_map.as_ref().filter(|_| self.use_roughness_map.unwrap_or(true)),
             MapSlot::Metallic => self.metallic_map.as_ref().filter(|_| self.use_metallic_map.unwrap_or(true)),
             MapSlot::Normal => self.normal_map.as_ref(),
             MapSlot::Emissive => self.emissive_map.as_ref(),
+            MapSlot::Occlusion => self.occlusion_map.as_ref(),
         }
+    }
+
+    /// Every map field, for rewriting paths.
+    pub fn map_fields_mut(&mut self) -> [&mut Option<MapDesc>; 6] {
+        [
+            &mut self.albedo_map,
+            &mut self.roughness_map,
+            &mut self.metallic_map,
+            &mut self.normal_map,
+            &mut self.emissive_map,
+            &mut self.occlusion_map,
+        ]
     }
 
     /// Range checks, as (key, message) pairs; keys are relative to the material.
@@ -175,6 +378,19 @@ impl MaterialDesc {
         }
         if let Some(m) = self.metallic {
             unit("metallic", m);
+        }
+        if let Some(s) = self.occlusion_strength {
+            unit("occlusion_strength", s);
+        }
+        for (key, map) in
+            [("albedo_map", &self.albedo_map), ("normal_map", &self.normal_map), ("emissive_map", &self.emissive_map)]
+        {
+            if let Some(c) = map.as_ref().and_then(MapDesc::channel) {
+                out.push((
+                    format!("{key}.channel"),
+                    format!("`{c:?}`: a channel applies only to roughness_map, metallic_map and occlusion_map"),
+                ));
+            }
         }
         if let Some(s) = self.normal_scale {
             if !s.is_finite() || !(0.0..=10.0).contains(&s) {
@@ -200,8 +416,8 @@ impl MaterialDesc {
     pub fn resolve(&self, fallback_name: &str, base: &AssetPath) -> Result<Material, AssetError> {
         let mut maps = Vec::new();
         for slot in MapSlot::ALL {
-            if let Some(p) = self.map_path(slot) {
-                maps.push((slot, base.join(p)?));
+            if let Some(m) = self.map_desc(slot) {
+                maps.push((slot, MapSource::File(base.join(m.path())?)));
             }
         }
         let has = |slot: MapSlot| maps.iter().any(|(s, _)| *s == slot);
@@ -215,6 +431,17 @@ impl MaterialDesc {
             uv_scale: self.uv_scale.unwrap_or([1.0; 2]),
             emissive: self.emissive.unwrap_or(if has(MapSlot::Emissive) { [1.0; 3] } else { [0.0; 3] }),
             maps,
+            alpha: 1.0,
+            alpha_mode: AlphaMode::Opaque,
+            alpha_cutoff: 0.5,
+            double_sided: true,
+            occlusion_strength: self.occlusion_strength.unwrap_or(1.0),
+            uv_offset: [0.0; 2],
+            uv_rotation: 0.0,
+            roughness_channel: self.roughness_map.as_ref().and_then(MapDesc::channel).unwrap_or_default(),
+            metallic_channel: self.metallic_map.as_ref().and_then(MapDesc::channel).unwrap_or_default(),
+            occlusion_channel: self.occlusion_map.as_ref().and_then(MapDesc::channel).unwrap_or_default(),
+            sampler: SamplerDesc::default(),
             desc: self.clone(),
             base: base.clone(),
         })
@@ -232,4 +459,51 @@ pub fn load_material(path: &AssetPath) -> Result<Material, MaterialError> {
     }
     let stem = Path::new(&display).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     Ok(desc.resolve(&stem, &path.parent())?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn desc(text: &str) -> Result<MaterialDesc, String> {
+        let doc = TomlDoc::parse(Path::new("m.toml"), text).map_err(|e| e.to_string())?;
+        let d: MaterialDesc = doc.deserialize().map_err(|e| e.to_string())?;
+        match d.problems().into_iter().next() {
+            Some((key, msg)) => Err(doc.error(Some(&key), msg).to_string()),
+            None => Ok(d),
+        }
+    }
+
+    #[test]
+    fn a_map_names_the_channel_that_holds_its_value() {
+        let d = desc(
+            "roughness_map = { path = \"orm.png\", channel = \"g\" }\n\
+             metallic_map = { path = \"orm.png\", channel = \"b\" }\n\
+             occlusion_map = \"orm.png\"\nocclusion_strength = 0.5\nalbedo_map = \"albedo.png\"\n",
+        )
+        .unwrap();
+        let m = d.resolve("m", &AssetPath::File("/x".into())).unwrap();
+        assert_eq!(
+            (m.roughness_channel, m.metallic_channel, m.occlusion_channel),
+            (Channel::G, Channel::B, Channel::R)
+        );
+        assert_eq!(m.occlusion_strength, 0.5);
+        assert_eq!(m.map(MapSlot::Roughness), Some(&MapSource::File(AssetPath::File("/x/orm.png".into()))));
+        assert_eq!(m.map(MapSlot::Roughness), m.map(MapSlot::Occlusion));
+        assert_eq!(m.map_mask().count_ones(), 4);
+        // The table form round-trips through TOML as written.
+        let text = toml::to_string(&d).unwrap();
+        assert!(text.contains("channel = \"g\""), "{text}");
+        assert_eq!(toml::from_str::<MaterialDesc>(&text).unwrap(), d);
+    }
+
+    #[test]
+    fn map_layout_mistakes_are_reported_by_key() {
+        let e = desc("roughness_map = { path = \"orm.png\", channel = \"x\" }\n").unwrap_err();
+        assert!(e.contains("m.toml:1") && e.contains("unknown variant `x`"), "{e}");
+        let e = desc("roughness_map = { path = \"orm.png\", chanel = \"g\" }\n").unwrap_err();
+        assert!(e.contains("unknown field `chanel`"), "{e}");
+        let e = desc("albedo_map = { path = \"a.png\", channel = \"g\" }\n").unwrap_err();
+        assert!(e.contains("albedo_map") && e.contains("applies only to"), "{e}");
+    }
 }

@@ -29,6 +29,8 @@ pub enum ContextError {
 pub fn optional_features() -> wgpu::Features {
     wgpu::Features::TIMESTAMP_QUERY
         | wgpu::Features::FLOAT32_FILTERABLE
+        // Blending (glTF BLEND materials) into an Rgba32Float lighting target.
+        | wgpu::Features::FLOAT32_BLENDABLE
         // Multisampling an Rgba32Float lighting target is an adapter-specific capability.
         | wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES
 }
@@ -102,6 +104,22 @@ impl GpuContext {
             format.guaranteed_format_features(features).flags
         };
         flags.sample_count_supported(samples) && flags.contains(wgpu::TextureFormatFeatureFlags::MULTISAMPLE_RESOLVE)
+    }
+
+    /// Whether a render target of `format` can be blended into.
+    pub fn can_blend(&self, format: wgpu::TextureFormat) -> bool {
+        let features = self.device.features();
+        let flags = if features.contains(wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES) {
+            self.adapter.get_texture_format_features(format).flags
+        } else {
+            format.guaranteed_format_features(features).flags
+        };
+        let float32 = matches!(
+            format,
+            wgpu::TextureFormat::R32Float | wgpu::TextureFormat::Rg32Float | wgpu::TextureFormat::Rgba32Float
+        );
+        flags.contains(wgpu::TextureFormatFeatureFlags::BLENDABLE)
+            && (!float32 || features.contains(wgpu::Features::FLOAT32_BLENDABLE))
     }
 
     /// Blocks until all submitted work is done.

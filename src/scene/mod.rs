@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::assets::{AssetError, AssetPath, DEFAULT_SCENE};
 use crate::material::{Material, MaterialDesc, MaterialError, load_material};
 use crate::render::passes::bloom::BloomSettings;
-use crate::render::passes::pbr_forward::{BrdfModel, HdrFormat, PbrForwardSettings};
+use crate::render::passes::pbr_forward::{BrdfModel, HdrFormat, MipFilter, PbrForwardSettings};
 use crate::render::passes::shafts::ShaftsSettings;
 use crate::render::passes::tonemap::{TonemapSettings, Tonemapper};
 use crate::toml_doc::{DocError, Override, TomlDoc};
@@ -169,8 +169,10 @@ pub struct ObjectDesc {
     pub name: Option<String>,
     /// `sphere` (radius 1), `cube` (edge 2), `plane` (2×2 in XZ, facing +Y), `torus` (radii 1 and 0.35), or a `.gltf`/`.glb` path.
     pub mesh: String,
-    /// Material file path, or an inline table.
-    pub material: MaterialRef,
+    /// Material file path, or an inline table (default: 0.8 grey for built-in meshes). For a
+    /// glTF model it replaces every material of the model; without it the model's own are used.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub material: Option<MaterialRef>,
     /// World-space translation, metres.
     pub translation: [f32; 3],
     /// Rotation, degrees about X, then Y, then Z.
@@ -179,6 +181,14 @@ pub struct ObjectDesc {
     pub scale: Scale,
     /// Counts as a light source for effects that need one, such as sun shafts (default: false).
     pub emitter: bool,
+    /// glTF only: add the model's `KHR_lights_punctual` point lights to `[[lights]]`, placed by
+    /// this object's transform; glTF intensity (candela) is taken as W/sr (default: false).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub import_lights: bool,
+    /// glTF only: the model's first perspective camera, placed by this object's transform,
+    /// replaces `[camera]` (default: false).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub import_camera: bool,
 }
 
 impl Default for ObjectDesc {
@@ -186,11 +196,13 @@ impl Default for ObjectDesc {
         ObjectDesc {
             name: None,
             mesh: "sphere".into(),
-            material: MaterialRef::default(),
+            material: None,
             translation: [0.0; 3],
             rotation_deg: [0.0; 3],
             scale: Scale::default(),
             emitter: false,
+            import_lights: false,
+            import_camera: false,
         }
     }
 }
@@ -260,6 +272,11 @@ pub struct RenderDesc {
     /// rgba32_float for reference work (no f16 quantisation; twice the bytes; with MSAA only
     /// where the adapter can multisample it).
     pub hdr_format: HdrFormat,
+    /// Maximum anisotropy of material-map sampling (default: 16). Valid range: [1, 16]; clamped
+    /// to 1 where the adapter has no anisotropic filtering.
+    pub anisotropy: u16,
+    /// Mip filtering of material maps (default: `linear`). Valid: linear, nearest.
+    pub mip_filter: MipFilter,
 }
 
 impl Default for RenderDesc {
@@ -272,13 +289,21 @@ impl Default for RenderDesc {
             msaa: f.msaa,
             sphere_segments: crate::mesh::DEFAULT_SPHERE_SEGMENTS,
             hdr_format: f.hdr_format,
+            anisotropy: f.anisotropy,
+            mip_filter: f.mip_filter,
         }
     }
 }
 
 impl RenderDesc {
     pub fn forward_settings(&self) -> PbrForwardSettings {
-        PbrForwardSettings { brdf: self.brdf, msaa: self.msaa, hdr_format: self.hdr_format }
+        PbrForwardSettings {
+            brdf: self.brdf,
+            msaa: self.msaa,
+            hdr_format: self.hdr_format,
+            anisotropy: self.anisotropy,
+            mip_filter: self.mip_filter,
+        }
     }
 }
 
@@ -330,6 +355,9 @@ pub struct Object {
     pub name: String,
     pub mesh: MeshRef,
     pub material: Material,
+    /// A glTF object without a `material` key: its primitives use the model's own materials
+    /// (and `material` is unused).
+    pub model_materials: bool,
     pub world_from_local: Mat4,
     pub emitter: bool,
 }
@@ -353,6 +381,9 @@ pub enum SceneError {
     /// A material failed to load. `at` is where the scene names it (file, line, key).
     #[error("{}{}: key `{key}`: {inner}", at.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
     Material { at: std::path::PathBuf, line: Option<usize>, key: String, inner: MaterialError },
+    /// A glTF model whose cameras or lights the scene imports failed to load.
+    #[error("{}: key `{key}`: {inner}", at.display())]
+    Model { at: std::path::PathBuf, key: String, inner: crate::gltf_import::GltfError },
 }
 
 fn check_finite(out: &mut Vec<(String, String)>, key: &str, values: &[f32]) {
@@ -435,7 +466,11 @@ impl SceneDesc {
                     ));
                 }
             }
-            if let MaterialRef::Inline(m) = &o.material {
+            if (o.import_lights || o.import_camera) && BuiltinMesh::from_name(&o.mesh).is_some() {
+                let key = if o.import_lights { "import_lights" } else { "import_camera" };
+                out.push((k(key), format!("needs a glTF mesh; `{}` is built in", o.mesh)));
+            }
+            if let Some(MaterialRef::Inline(m)) = &o.material {
                 for (mk, msg) in m.problems() {
                     out.push((format!("objects[{i}].material.{mk}"), msg));
                 }
@@ -497,9 +532,63 @@ impl Scene {
         })
     }
 
-    /// Resolves a checked description: loads materials and resolves mesh paths.
-    pub fn from_desc(source: AssetPath, desc: SceneDesc) -> Result<Scene, SceneError> {
+    /// Resolves a checked description: loads materials, resolves mesh paths, and adds the
+    /// cameras and lights that objects import from their glTF models (into `desc`, so the
+    /// settings file lists them explicitly).
+    pub fn from_desc(source: AssetPath, mut desc: SceneDesc) -> Result<Scene, SceneError> {
         let base = source.parent();
+        for i in 0..desc.objects.len() {
+            let o = &desc.objects[i];
+            if !(o.import_lights || o.import_camera) {
+                continue;
+            }
+            let key = format!("objects[{i}].mesh");
+            let model = crate::gltf_import::load_model(&base.join(&o.mesh)?).map_err(|inner| SceneError::Model {
+                at: source.display_path(),
+                key: key.clone(),
+                inner,
+            })?;
+            let world = o.world_from_local();
+            let (import_lights, import_camera) = (o.import_lights, o.import_camera);
+            if import_lights {
+                for l in &model.lights {
+                    desc.lights.push(LightDesc {
+                        position: world.transform_point3(l.position).into(),
+                        color: l.color,
+                        intensity: l.intensity,
+                        range: l.range,
+                        ..LightDesc::default()
+                    });
+                }
+            }
+            if import_camera {
+                let cam = model.cameras.first().ok_or_else(|| SceneError::Model {
+                    at: source.display_path(),
+                    key: format!("objects[{i}].import_camera"),
+                    inner: crate::gltf_import::GltfError {
+                        path: base
+                            .join(&desc.objects[i].mesh)
+                            .map(|p| p.display_path().display().to_string())
+                            .unwrap_or_default(),
+                        message: "the model has no perspective camera".into(),
+                    },
+                })?;
+                desc.camera = crate::gltf_import::camera_desc(cam, world);
+            }
+            // What a model brings is checked like what a file says.
+            if let Some((k, msg)) =
+                desc.problems().into_iter().find(|(k, _)| k.starts_with("camera") || k.starts_with("lights"))
+            {
+                return Err(SceneError::Model {
+                    at: source.display_path(),
+                    key: key.clone(),
+                    inner: crate::gltf_import::GltfError {
+                        path: base.join(&desc.objects[i].mesh)?.display_path().display().to_string(),
+                        message: format!("the imported {k} {msg}"),
+                    },
+                });
+            }
+        }
         let mut objects = Vec::with_capacity(desc.objects.len());
         for (i, o) in desc.objects.iter().enumerate() {
             let key = format!("objects[{i}].material");
@@ -509,7 +598,8 @@ impl Scene {
                 key: key.clone(),
                 inner: e,
             };
-            let material = match &o.material {
+            let default = MaterialRef::default();
+            let material = match o.material.as_ref().unwrap_or(&default) {
                 MaterialRef::Path(p) => load_material(&base.join(p)?).map_err(wrap)?,
                 MaterialRef::Inline(m) => m.resolve(&format!("objects[{i}]"), &base).map_err(|e| wrap(e.into()))?,
             };
@@ -519,6 +609,7 @@ impl Scene {
             };
             objects.push(Object {
                 name: o.name.clone().unwrap_or_else(|| format!("{}#{i}", o.mesh)),
+                model_materials: matches!(mesh, MeshRef::Gltf(_)) && o.material.is_none(),
                 mesh,
                 material,
                 world_from_local: o.world_from_local(),
@@ -534,21 +625,25 @@ impl Scene {
         let mut desc = self.desc.clone();
         desc.provenance = None;
         for (o, obj) in desc.objects.iter_mut().zip(&self.objects) {
-            let m = &obj.material;
-            let mut inline = m.desc.clone();
-            inline.name = Some(m.name.clone());
-            let rebase = |p: &Option<String>| -> Option<String> {
-                p.as_ref().map(|p| m.base.join(p).map(|a| a.relative_to(dir)).unwrap_or_else(|_| p.clone()))
-            };
-            inline.albedo_map = rebase(&inline.albedo_map);
-            inline.roughness_map = rebase(&inline.roughness_map);
-            inline.metallic_map = rebase(&inline.metallic_map);
-            inline.normal_map = rebase(&inline.normal_map);
-            inline.emissive_map = rebase(&inline.emissive_map);
-            o.material = MaterialRef::Inline(inline);
+            // Imported cameras and lights are already in the description.
+            o.import_lights = false;
+            o.import_camera = false;
             if let MeshRef::Gltf(p) = &obj.mesh {
                 o.mesh = p.relative_to(dir);
             }
+            if obj.model_materials {
+                continue;
+            }
+            let m = &obj.material;
+            let mut inline = m.desc.clone();
+            inline.name = Some(m.name.clone());
+            for field in inline.map_fields_mut() {
+                if let Some(map) = field {
+                    let p = map.path().to_string();
+                    *map = map.with_path(m.base.join(&p).map(|a| a.relative_to(dir)).unwrap_or(p));
+                }
+            }
+            o.material = Some(MaterialRef::Inline(inline));
         }
         desc
     }
@@ -568,7 +663,7 @@ impl Scene {
         };
         let mut files = vec![self.source.disk_path()];
         for (o, d) in self.objects.iter().zip(&self.desc.objects) {
-            if let MaterialRef::Path(p) = &d.material {
+            if let Some(MaterialRef::Path(p)) = &d.material {
                 files.push(self.source.parent().join(p).ok().and_then(|a| a.disk_path()));
             }
             files.extend(o.material.maps.iter().map(|(_, m)| m.disk_path()));
@@ -582,6 +677,46 @@ impl Scene {
             }
         }
         dirs
+    }
+
+    /// Lint of every material the scene draws (each once): its own materials, and the glTF
+    /// materials of models drawn with them. A model or map that fails to load is skipped here;
+    /// rendering reports it.
+    pub fn material_warnings(&self) -> Vec<crate::material::lint::MaterialWarning> {
+        use crate::material::MapSource;
+        let mut out = Vec::new();
+        let mut done: Vec<(String, AssetPath)> = Vec::new();
+        let mut once = |m: &Material, load: &dyn Fn(&MapSource) -> Option<(Vec<u8>, image::DynamicImage)>| {
+            let id = (m.name.clone(), m.base.clone());
+            if !done.contains(&id) {
+                done.push(id);
+                out.extend(crate::material::lint::lint(m, load));
+            }
+        };
+        let from_file = |s: &MapSource| match s {
+            MapSource::File(p) => {
+                let bytes = p.read_bytes().ok()?;
+                let img = image::load_from_memory(&bytes).ok()?;
+                Some((bytes, img))
+            }
+            MapSource::Gltf { .. } => None,
+        };
+        for o in &self.objects {
+            match (&o.mesh, o.model_materials) {
+                (MeshRef::Gltf(p), true) => {
+                    let Ok(model) = crate::gltf_import::load_model(p) else { continue };
+                    let from_model = |s: &MapSource| match s {
+                        MapSource::Gltf { image, .. } => model.images.get(*image)?.clone().map(|img| (Vec::new(), img)),
+                        MapSource::File(_) => None,
+                    };
+                    for m in &model.materials {
+                        once(m, &from_model);
+                    }
+                }
+                _ => once(&o.material, &from_file),
+            }
+        }
+        out
     }
 
     pub fn brdf(&self) -> BrdfModel {
