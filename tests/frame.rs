@@ -224,11 +224,18 @@ fn the_variant_key_alone_decides_what_the_shader_binds() {
     // For every map set and alpha mode: the composed shader declares exactly the textures of the
     // key's slots at their bindings, a sampler only when there is a map, and nothing else.
     use kiln::material::AlphaMode;
-    use kiln::render::passes::pbr_forward::{BrdfModel, Culling, VariantKey};
+    use kiln::render::passes::pbr_forward::{BrdfModel, Culling, HdrFormat, VariantKey};
     let lib = support::shaders();
     for map_mask in 0..(1u32 << MapSlot::ALL.len()) {
         for alpha in [AlphaMode::Opaque, AlphaMode::Mask, AlphaMode::Blend] {
-            let key = VariantKey { map_mask, brdf: BrdfModel::Standard, msaa: 1, alpha, culling: Culling::None };
+            let key = VariantKey {
+                map_mask,
+                brdf: BrdfModel::Standard,
+                msaa: 1,
+                hdr_format: HdrFormat::Rgba16Float,
+                alpha,
+                culling: Culling::None,
+            };
             let s = lib.load("pbr_forward.wgsl", &key.defines()).unwrap();
             let mut textures = Vec::new();
             let mut samplers = 0;
