@@ -18,9 +18,9 @@ fn main() -> ExitCode {
         }
         Some(Command::Bench(args)) => kiln::bench::run(args, cli.shaders.as_ref()).map(|_| ()),
         None => kiln::app::run(kiln::app::Options {
-            scene: cli.scene.clone(),
+            scene: cli.scene.clone().or(cli.scene_flag.clone()),
             shaders: cli.shaders.clone(),
-            smoke_frames: cli.smoke_frames,
+            exit_after_frames: cli.exit_after_frames,
             debounce: std::time::Duration::from_millis(cli.debounce_ms),
             screenshot: cli.screenshot.clone(),
         }),

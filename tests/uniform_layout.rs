@@ -77,3 +77,20 @@ fn vertex_layout_matches_the_pipeline() {
     assert_eq!(offset_of!(kiln::mesh::Vertex, tangent), 24);
     assert_eq!(offset_of!(kiln::mesh::Vertex, uv), 40);
 }
+
+#[test]
+fn inspect_uniforms_match_wgsl() {
+    use kiln::render::passes::inspect::gpu_data::InspectUniforms;
+    let t = wgsl_layout("inspect.wgsl", "InspectUniforms");
+    assert_eq!(t.0 as usize, size_of::<InspectUniforms>());
+    for (wgsl, rust) in [
+        ("flags", offset_of!(InspectUniforms, flags)),
+        ("range_min", offset_of!(InspectUniforms, range_min)),
+        ("range_max", offset_of!(InspectUniforms, range_max)),
+        ("nan_color", offset_of!(InspectUniforms, nan_color)),
+        ("pos_inf_color", offset_of!(InspectUniforms, pos_inf_color)),
+        ("neg_inf_color", offset_of!(InspectUniforms, neg_inf_color)),
+    ] {
+        assert_eq!(offset(&t, wgsl), rust, "InspectUniforms.{wgsl}");
+    }
+}

@@ -1,20 +1,35 @@
 //! The workbench window (egui). The only module that knows egui.
 //!
-//! The renderer runs on eframe's own wgpu device; the viewport shows the `final` target at the
-//! viewport's physical pixel size through `register_native_texture`. The app repaints only when
-//! something changed (a parameter, the camera), so an idle workbench uses no CPU.
+//! The renderer runs on eframe's own wgpu device; the viewport shows the `final` target (or the
+//! inspector's view of any other target) at the viewport's physical pixel size through
+//! `register_native_texture`. The app repaints only when something changed (a parameter, the
+//! camera, a file, an export in flight), so an idle workbench uses no CPU; "continuous" repaints
+//! every frame for timing.
+//!
+//! [`Workbench`] holds all state and draws itself into any `egui::Ui`, so tests drive it with
+//! egui_kittest exactly as eframe does.
 
-use std::path::PathBuf;
+pub mod camera;
+pub mod crash;
+pub mod document;
+pub mod export;
+pub mod inspector;
+pub mod picking;
+pub mod undo;
+
+mod panels;
+mod viewport;
+
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use eframe::egui;
-use glam::Vec3;
 
-use crate::render::passes::bloom::{BloomMethod, Resolution};
-use crate::render::passes::pbr_forward::BrdfModel;
-use crate::render::passes::tonemap::Tonemapper;
-use crate::render::{FrameReport, GpuContext, Renderer};
-use crate::scene::Scene;
+use crate::render::{Frame, GpuContext, Renderer};
+use crate::scene::{CameraDesc, Scene};
+use camera::Orbit;
+use document::Params;
+use undo::UndoStack;
 
 /// How to open the workbench.
 #[derive(Debug, Clone, Default)]
@@ -23,16 +38,21 @@ pub struct Options {
     pub scene: Option<PathBuf>,
     /// Shader folder overriding ./shaders and the embedded shaders.
     pub shaders: Option<PathBuf>,
-    /// Close after this many frames (smoke tests).
-    pub smoke_frames: Option<u32>,
-    /// With `smoke_frames`: save a screenshot of the window here before closing.
+    /// Close after this many frames have been drawn (screenshots, smoke tests).
+    pub exit_after_frames: Option<u32>,
+    /// Save a screenshot of the whole window here when `exit_after_frames` is reached.
     pub screenshot: Option<PathBuf>,
     /// Hot reload: quiet time after the last file event before a change is applied.
     pub debounce: std::time::Duration,
 }
 
+/// Frames drawn before a screenshot when `--screenshot` is given without `--exit-after-frames`:
+/// the first frame lays the panels out, the second shows the rendered viewport in them.
+pub const DEFAULT_SCREENSHOT_FRAMES: u32 = 3;
+
 /// Opens the workbench.
 pub fn run(opts: Options) -> anyhow::Result<()> {
+    crash::install_panic_hook();
     let scene = Scene::load(opts.scene.as_deref(), &[])?;
     let mut setup = egui_wgpu::WgpuSetupCreateNew::without_display_handle();
     setup.device_descriptor = Arc::new(|adapter| wgpu::DeviceDescriptor {
@@ -54,7 +74,10 @@ pub fn run(opts: Options) -> anyhow::Result<()> {
     }
     let options = eframe::NativeOptions {
         renderer: eframe::Renderer::Wgpu,
-        viewport: egui::ViewportBuilder::default().with_inner_size([1280.0, 800.0]).with_title("Kiln"),
+        viewport: egui::ViewportBuilder::default()
+            .with_inner_size([1280.0, 800.0])
+            .with_title("Kiln")
+            .with_drag_and_drop(true),
         wgpu_options: egui_wgpu::WgpuConfiguration {
             wgpu_setup: egui_wgpu::WgpuSetup::CreateNew(setup),
             ..Default::default()
@@ -63,17 +86,16 @@ pub fn run(opts: Options) -> anyhow::Result<()> {
     };
     let shader_dir = opts.shaders.clone();
     let debounce = opts.debounce;
-    let smoke = opts.smoke_frames.map(|frames| Smoke { frames, screenshot: opts.screenshot.clone(), requested: false });
+    let frames = opts.exit_after_frames.or(opts.screenshot.as_ref().map(|_| DEFAULT_SCREENSHOT_FRAMES));
+    let exit = frames.map(|frames| ExitAfter { frames, screenshot: opts.screenshot.clone(), requested: false });
+    let path = opts.scene.clone();
     eframe::run_native(
         "Kiln",
         options,
         Box::new(move |cc| {
-            let state = cc.wgpu_render_state.as_ref().ok_or("Kiln needs eframe's wgpu renderer")?;
-            let ctx =
-                GpuContext::from_parts(Arc::new(state.adapter.clone()), state.device.clone(), state.queue.clone());
-            let renderer = Renderer::new(ctx, crate::cli::shader_library(shader_dir.as_ref()))?;
-            let mut app = Workbench::new(scene, renderer);
-            app.smoke = smoke;
+            let mut app =
+                Workbench::from_creation_context(cc, scene, path, crate::cli::shader_library(shader_dir.as_ref()))?;
+            app.exit_after = exit;
             app.start_watching(&cc.egui_ctx, debounce);
             Ok(Box::new(app))
         }),
@@ -81,36 +103,8 @@ pub fn run(opts: Options) -> anyhow::Result<()> {
     .map_err(|e| anyhow::anyhow!("cannot open the workbench window: {e}"))
 }
 
-/// Orbit camera state derived from the scene camera.
-struct Orbit {
-    target: Vec3,
-    distance: f32,
-    yaw: f32,
-    pitch: f32,
-}
-
-impl Orbit {
-    fn from_scene(scene: &Scene) -> Self {
-        let c = &scene.desc.camera;
-        let offset = Vec3::from(c.position) - Vec3::from(c.target);
-        let distance = offset.length().max(1e-3);
-        Orbit {
-            target: Vec3::from(c.target),
-            distance,
-            yaw: offset.x.atan2(offset.z),
-            pitch: (offset.y / distance).clamp(-1.0, 1.0).asin(),
-        }
-    }
-
-    fn position(&self) -> Vec3 {
-        let (sy, cy) = self.yaw.sin_cos();
-        let (sp, cp) = self.pitch.sin_cos();
-        self.target + self.distance * Vec3::new(sy * cp, sp, cy * cp)
-    }
-}
-
-/// A smoke run: draw some frames, optionally save a screenshot, close.
-struct Smoke {
+/// Draw some frames, optionally save a screenshot, close.
+struct ExitAfter {
     frames: u32,
     screenshot: Option<PathBuf>,
     requested: bool,
@@ -126,43 +120,136 @@ struct ReloadStatus {
     first_frame_pending: bool,
 }
 
-pub struct Workbench {
-    smoke: Option<Smoke>,
-    watcher: Option<crate::shaders::watcher::FileWatcher>,
-    reload: ReloadStatus,
-    scene: Scene,
-    renderer: Renderer,
-    orbit: Orbit,
-    selected: usize,
+/// The export panel's fields and the export in flight.
+struct ExportPanel {
+    width: u32,
+    height: u32,
+    dir: String,
+    all_buffers: bool,
+    job: Option<export::ExportJob>,
+    /// A previous export's renderer, reused until shaders reload.
+    renderer: Option<Renderer>,
+    status: Option<Result<String, String>>,
+}
+
+/// The viewport's texture and the frame it shows.
+#[derive(Default)]
+struct ViewportState {
     texture: Option<(egui::TextureId, [u32; 2])>,
-    report: Option<FrameReport>,
+    frame: Option<Frame>,
+    /// Counts rendered frames, so the inspector knows when its readback is stale.
+    frame_id: u64,
     error: Option<String>,
+}
+
+/// The workbench: every piece of state the window shows, independent of eframe.
+pub struct Workbench {
+    pub scene: Scene,
+    renderer: Renderer,
+    pub orbit: Orbit,
+    /// The camera as loaded or saved: what "reset camera" returns to.
+    home: CameraDesc,
+    /// The object whose material the Material panel edits.
+    pub selected: usize,
+    /// The file the scene was loaded from or saved to.
+    path: Option<PathBuf>,
+    /// What was last loaded or saved, to mark unsaved changes.
+    saved: (Params, CameraDesc),
+    undo: UndoStack<Params>,
+    viewport: ViewportState,
+    pub inspector: inspector::Inspector,
+    export: ExportPanel,
+    /// The path field of the File panel (open / save as).
+    path_field: String,
+    /// A load or save problem, shown until the next success.
+    file_error: Option<String>,
+    reload: ReloadStatus,
+    watcher: Option<crate::shaders::watcher::FileWatcher>,
+    exit_after: Option<ExitAfter>,
+    /// Re-render and repaint every frame (for timing).
+    pub continuous: bool,
     dirty: bool,
     overlay: Option<(String, f64)>,
+    title: String,
+    /// UI passes drawn, for the HUD and tests.
+    pub frames_drawn: u64,
 }
 
 impl Workbench {
-    pub fn new(scene: Scene, renderer: Renderer) -> Self {
-        let orbit = Orbit::from_scene(&scene);
+    /// A workbench on `renderer`'s device.
+    pub fn new(scene: Scene, path: Option<PathBuf>, renderer: Renderer) -> Self {
+        let orbit = Orbit::from_camera(&scene.desc.camera);
+        let saved = (Params::of(&scene), scene.desc.camera.clone());
+        let (width, height) = (scene.desc.render.width, scene.desc.render.height);
         Workbench {
-            smoke: None,
-            watcher: None,
-            reload: ReloadStatus::default(),
+            undo: UndoStack::new(saved.0.clone(), 200),
+            home: scene.desc.camera.clone(),
+            path_field: path.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "scene.toml".into()),
             scene,
             renderer,
             orbit,
             selected: 0,
-            texture: None,
-            report: None,
-            error: None,
+            path,
+            saved,
+            viewport: ViewportState::default(),
+            inspector: inspector::Inspector::default(),
+            export: ExportPanel {
+                width,
+                height,
+                dir: "kiln-export".into(),
+                all_buffers: true,
+                job: None,
+                renderer: None,
+                status: None,
+            },
+            file_error: None,
+            reload: ReloadStatus::default(),
+            watcher: None,
+            exit_after: None,
+            continuous: false,
             dirty: true,
             overlay: None,
+            title: String::new(),
+            frames_drawn: 0,
         }
+    }
+
+    /// A workbench on eframe's own wgpu device (a window, or egui_kittest's wgpu harness).
+    pub fn from_creation_context(
+        cc: &eframe::CreationContext<'_>,
+        scene: Scene,
+        path: Option<PathBuf>,
+        shaders: crate::shaders::ShaderLibrary,
+    ) -> Result<Self, Box<dyn std::error::Error + Send + Sync>> {
+        let state = cc.wgpu_render_state.as_ref().ok_or("Kiln needs eframe's wgpu renderer")?;
+        let ctx = GpuContext::from_parts(Arc::new(state.adapter.clone()), state.device.clone(), state.queue.clone());
+        let renderer = Renderer::new(ctx, shaders)?;
+        Ok(Workbench::new(scene, path, renderer))
+    }
+
+    pub fn renderer(&self) -> &Renderer {
+        &self.renderer
+    }
+
+    /// The frame the viewport shows.
+    pub fn frame(&self) -> Option<&Frame> {
+        self.viewport.frame.as_ref()
+    }
+
+    /// How many frames have been rendered.
+    pub fn frames_rendered(&self) -> u64 {
+        self.viewport.frame_id
+    }
+
+    /// The window title: the scene's file, `*` while it has unsaved changes.
+    pub fn title(&self) -> String {
+        let unsaved = Params::of(&self.scene) != self.saved.0 || self.scene.desc.camera != self.saved.1;
+        document::title(self.path.as_deref(), &self.scene.source.display_path().display().to_string(), unsaved)
     }
 
     /// Watches the shader folder (when shaders come from disk), the scene's folder and the
     /// folders of its materials and maps.
-    fn start_watching(&mut self, ctx: &egui::Context, debounce: std::time::Duration) {
+    pub fn start_watching(&mut self, ctx: &egui::Context, debounce: std::time::Duration) {
         let mut dirs: Vec<PathBuf> =
             self.renderer.shaders().root().and_then(|r| std::path::absolute(r).ok()).into_iter().collect();
         for d in self.scene.watch_dirs() {
@@ -177,6 +264,161 @@ impl Workbench {
                 self.reload.watched = dirs;
             }
             Err(e) => self.reload.error = Some(e.to_string()),
+        }
+    }
+
+    /// Re-renders on the next pass.
+    fn changed(&mut self) {
+        self.dirty = true;
+    }
+
+    fn show_overlay(&mut self, ui: &egui::Ui, text: String) {
+        self.overlay = Some((text, ui.input(|i| i.time) + 1.5));
+        self.dirty = true;
+    }
+
+    fn toggle(&mut self, ui: &egui::Ui, what: &str, on: bool) {
+        self.show_overlay(ui, format!("{what}: {}", if on { "on" } else { "off" }));
+    }
+
+    /// Loads a scene file (TOML) or a glTF model (shown alone on the default stage); on failure
+    /// the current scene stays and the error is shown.
+    pub fn open(&mut self, ctx: &egui::Context, path: &Path) {
+        let lower = path.to_string_lossy().to_ascii_lowercase();
+        let loaded = if lower.ends_with(".gltf") || lower.ends_with(".glb") {
+            self.scene_for_model(path)
+        } else {
+            Scene::load(Some(path), &[]).map_err(|e| e.to_string())
+        };
+        match loaded {
+            Ok(scene) => {
+                // A model must also be readable as a mesh before it replaces the scene.
+                if let Some(e) = scene.objects.iter().find_map(|o| match &o.mesh {
+                    crate::scene::MeshRef::Gltf(p) => crate::gltf_import::load_mesh(p).err(),
+                    _ => None,
+                }) {
+                    self.file_error = Some(format!("{e} (the current scene stays)"));
+                    return;
+                }
+                let is_scene = !(lower.ends_with(".gltf") || lower.ends_with(".glb"));
+                self.path = is_scene.then(|| path.to_path_buf());
+                self.replace_scene(scene);
+                self.path_field = path.display().to_string();
+                self.file_error = None;
+                let debounce = crate::shaders::watcher::DEFAULT_DEBOUNCE;
+                self.start_watching(ctx, debounce);
+            }
+            Err(e) => self.file_error = Some(format!("{e} (the current scene stays)")),
+        }
+    }
+
+    /// A scene holding one glTF model, with the current scene's camera, lights and settings.
+    fn scene_for_model(&self, path: &Path) -> Result<Scene, String> {
+        let mut desc = self.scene.desc.clone();
+        let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+        desc.objects = vec![crate::scene::ObjectDesc {
+            name: path.file_stem().map(|s| s.to_string_lossy().into_owned()),
+            mesh: abs.display().to_string(),
+            ..Default::default()
+        }];
+        let source = crate::assets::AssetPath::File(abs.with_extension("toml"));
+        Scene::from_desc(source, desc).map_err(|e| e.to_string())
+    }
+
+    fn replace_scene(&mut self, scene: Scene) {
+        self.orbit = Orbit::from_camera(&scene.desc.camera);
+        self.home = scene.desc.camera.clone();
+        self.saved = (Params::of(&scene), scene.desc.camera.clone());
+        self.undo.reset(self.saved.0.clone());
+        self.selected = 0;
+        self.scene = scene;
+        self.changed();
+    }
+
+    /// Saves the scene (camera included) to `path`, the format `kiln render` reads.
+    pub fn save(&mut self, path: &Path) {
+        self.orbit.write_to(&mut self.scene.desc.camera);
+        match document::save_scene(&self.scene, path) {
+            Ok(()) => {
+                self.path = Some(path.to_path_buf());
+                self.saved = (Params::of(&self.scene), self.scene.desc.camera.clone());
+                self.home = self.scene.desc.camera.clone();
+                self.file_error = None;
+            }
+            Err(e) => self.file_error = Some(e.to_string()),
+        }
+    }
+
+    pub fn undo(&mut self) -> bool {
+        match self.undo.undo(&Params::of(&self.scene)) {
+            Some(p) => {
+                p.apply(&mut self.scene);
+                self.changed();
+                true
+            }
+            None => false,
+        }
+    }
+
+    pub fn redo(&mut self) -> bool {
+        match self.undo.redo(&Params::of(&self.scene)) {
+            Some(p) => {
+                p.apply(&mut self.scene);
+                self.changed();
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Starts an export of the current view at the export panel's size.
+    pub fn start_export(&mut self, ctx: &egui::Context, dir: PathBuf) {
+        if self.export.job.is_some() {
+            return;
+        }
+        self.orbit.write_to(&mut self.scene.desc.camera);
+        let request = export::ExportRequest {
+            scene: self.scene.clone(),
+            width: self.export.width,
+            height: self.export.height,
+            dir,
+            all_buffers: self.export.all_buffers,
+        };
+        let waker = ctx.clone();
+        self.export.status = None;
+        self.export.job = Some(export::start(
+            request,
+            self.renderer.context().clone(),
+            self.renderer.shaders().clone(),
+            self.export.renderer.take(),
+            move || waker.request_repaint(),
+        ));
+    }
+
+    /// Whether an export is running.
+    pub fn exporting(&self) -> bool {
+        self.export.job.is_some()
+    }
+
+    fn poll_export(&mut self, ui: &egui::Ui) {
+        let Some(job) = &mut self.export.job else { return };
+        match job.take_result() {
+            None => ui.ctx().request_repaint_after(std::time::Duration::from_millis(100)),
+            Some((result, renderer)) => {
+                let secs = job.started.elapsed().as_secs_f64();
+                let dir = job.request_dir.clone();
+                let (w, h) = job.size;
+                self.export.job = None;
+                self.export.renderer = renderer;
+                self.export.status = Some(match result {
+                    Ok(summary) => Ok(format!(
+                        "wrote {} files at {w}×{h} to {} in {secs:.1} s",
+                        summary.files.len(),
+                        dir.display()
+                    )),
+                    Err(e) => Err(e),
+                });
+            }
         }
     }
 
@@ -212,12 +454,14 @@ impl Workbench {
                 r.pipelines_ms
             ));
             self.reload.first_frame_pending = true;
+            self.export.renderer = None;
         }
         let other: Vec<&PathBuf> = changed.iter().filter(|p| !p.extension().is_some_and(|e| e == "wgsl")).collect();
         if !other.is_empty() {
             for p in &other {
                 self.renderer.invalidate_file(p);
             }
+            self.export.renderer = None;
             let path = self.scene.source.disk_path();
             match Scene::load(path.as_deref(), &[]) {
                 Ok(mut s) => {
@@ -237,53 +481,42 @@ impl Workbench {
         self.dirty = true;
     }
 
-    fn render_viewport(&mut self, frame: &mut eframe::Frame, size: [u32; 2]) {
-        let Some(state) = frame.wgpu_render_state() else { return };
-        self.scene.desc.camera.position = self.orbit.position().to_array();
-        self.scene.desc.camera.target = self.orbit.target.to_array();
-        let started = std::time::Instant::now();
-        match self.renderer.render(&self.scene, size[0], size[1]) {
-            Ok(f) => {
-                if std::mem::take(&mut self.reload.first_frame_pending) {
-                    if let Some(last) = &mut self.reload.last {
-                        last.push_str(&format!(", first frame {:.0} ms", started.elapsed().as_secs_f64() * 1e3));
-                    }
-                }
-                let view = f.target("final").expect("final").texture.create_view(&Default::default());
-                let mut egui_renderer = state.renderer.write();
-                match self.texture {
-                    Some((id, _)) => egui_renderer.update_egui_texture_from_wgpu_texture(
-                        &state.device,
-                        &view,
-                        wgpu::FilterMode::Nearest,
-                        id,
-                    ),
-                    None => {
-                        let id = egui_renderer.register_native_texture(&state.device, &view, wgpu::FilterMode::Nearest);
-                        self.texture = Some((id, size));
-                    }
-                }
-                if let Some(t) = &mut self.texture {
-                    t.1 = size;
-                }
-                self.report = Some(f.report);
-                self.error = None;
-            }
-            // Keep showing the last good frame; say what went wrong.
-            Err(e) => self.error = Some(e.to_string()),
-        }
-    }
-
-    fn toggle(&mut self, ui: &egui::Ui, what: &str, on: bool) {
-        self.overlay = Some((format!("{what}: {}", if on { "on" } else { "off" }), ui.input(|i| i.time) + 1.5));
-        self.dirty = true;
+    /// Rebuilds every shader now (the Shaders panel's button).
+    pub fn reload_shaders(&mut self) {
+        let r = self.renderer.reload_shaders();
+        self.reload.last = Some(format!(
+            "shaders: {} rebuilt, {} kept their last good version; validate {:.1} ms, pipelines {:.1} ms",
+            r.rebuilt.len(),
+            r.failed.len(),
+            r.validate_ms,
+            r.pipelines_ms
+        ));
+        self.export.renderer = None;
+        self.reload.first_frame_pending = true;
+        self.changed();
     }
 
     fn keys(&mut self, ui: &egui::Ui) {
+        // Undo and redo work from anywhere but a text field, which has its own undo.
         if ui.ctx().egui_wants_keyboard_input() {
             return;
         }
-        let pressed = |k| ui.input(|i| i.key_pressed(k));
+        let redo = ui.input_mut(|i| {
+            i.consume_shortcut(&egui::KeyboardShortcut::new(
+                egui::Modifiers::COMMAND | egui::Modifiers::SHIFT,
+                egui::Key::Z,
+            ))
+        });
+        let undo =
+            ui.input_mut(|i| i.consume_shortcut(&egui::KeyboardShortcut::new(egui::Modifiers::COMMAND, egui::Key::Z)));
+        if redo {
+            let done = self.redo();
+            self.show_overlay(ui, if done { "redo".into() } else { "nothing to redo".into() });
+        } else if undo {
+            let done = self.undo();
+            self.show_overlay(ui, if done { "undo".into() } else { "nothing to undo".into() });
+        }
+        let pressed = |k| ui.input(|i| i.key_pressed(k) && !i.modifiers.command);
         if pressed(egui::Key::Num1) {
             self.scene.desc.post.hdr = !self.scene.desc.post.hdr;
             let on = self.scene.desc.post.hdr;
@@ -308,249 +541,139 @@ impl Workbench {
                     let flag = if roughness { &mut d.use_roughness_map } else { &mut d.use_metallic_map };
                     let on = !flag.unwrap_or(true);
                     *flag = Some(on);
-                    if let Ok(m) = d.resolve(&o.material.name, &o.material.base) {
+                    document::sync_material_desc(&mut o.material);
+                    if let Ok(m) = o.material.desc.resolve(&o.material.name, &o.material.base) {
                         o.material = m;
                     }
                     self.toggle(ui, if roughness { "roughness map" } else { "metallic map" }, on);
                 }
             }
         }
+        if pressed(egui::Key::F) {
+            self.frame_scene();
+            self.show_overlay(ui, "framed the scene".into());
+        }
+        if pressed(egui::Key::Home) {
+            self.reset_camera();
+            self.show_overlay(ui, "camera reset".into());
+        }
         // WASD moves the orbit target in the view plane; Q/E down and up; Shift is faster.
         let dt = ui.input(|i| i.stable_dt).min(0.1);
         let speed = if ui.input(|i| i.modifiers.shift) { 4.0 } else { 1.0 } * self.orbit.distance * dt;
         let forward = (self.orbit.target - self.orbit.position()).normalize_or_zero();
-        let right = forward.cross(Vec3::Y).normalize_or_zero();
-        let mut moved = Vec3::ZERO;
+        let right = forward.cross(glam::Vec3::Y).normalize_or_zero();
+        let mut moved = glam::Vec3::ZERO;
         for (k, dir) in [
             (egui::Key::W, forward),
             (egui::Key::S, -forward),
             (egui::Key::D, right),
             (egui::Key::A, -right),
-            (egui::Key::E, Vec3::Y),
-            (egui::Key::Q, -Vec3::Y),
+            (egui::Key::E, glam::Vec3::Y),
+            (egui::Key::Q, -glam::Vec3::Y),
         ] {
-            if ui.input(|i| i.key_down(k)) {
+            if ui.input(|i| i.key_down(k) && !i.modifiers.command) {
                 moved += dir;
             }
         }
-        if moved != Vec3::ZERO {
+        if moved != glam::Vec3::ZERO {
             self.orbit.target += moved * speed;
             self.dirty = true;
             ui.ctx().request_repaint();
         }
     }
 
-    fn side_panel(&mut self, ui: &mut egui::Ui) {
-        let mut changed = false;
-        ui.heading("Post");
-        let post = &mut self.scene.desc.post;
-        changed |= ui.checkbox(&mut post.hdr, "HDR (1)").changed();
-        changed |= ui.add(egui::Slider::new(&mut post.exposure_ev, -10.0..=10.0).text("exposure (EV)")).changed();
-        egui::ComboBox::from_label("tone mapper").selected_text(format!("{:?}", post.tonemap)).show_ui(ui, |ui| {
-            for t in Tonemapper::ALL {
-                changed |= ui.selectable_value(&mut post.tonemap, t, format!("{t:?}")).changed();
-            }
+    /// F: the whole scene fills the view.
+    pub fn frame_scene(&mut self) {
+        if let Some((center, radius)) = camera::scene_bounds(&self.scene) {
+            self.orbit.frame_sphere(center, radius, self.scene.desc.camera.fov_y_deg);
+            self.changed();
+        }
+    }
+
+    /// Back to the camera as loaded or last saved.
+    pub fn reset_camera(&mut self) {
+        self.orbit = Orbit::from_camera(&self.home);
+        self.changed();
+    }
+
+    /// Draws the whole workbench into `ui`, rendering the viewport with `frame`'s wgpu state.
+    pub fn draw(&mut self, ui: &mut egui::Ui, wgpu: Option<&egui_wgpu::RenderState>) {
+        self.frames_drawn += 1;
+        self.poll_files(ui);
+        self.poll_export(ui);
+        self.dropped_files(ui);
+        self.keys(ui);
+        egui::Panel::top("menu").show(ui, |ui| self.menu_bar(ui));
+        egui::Panel::right("controls").default_size(320.0).show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| self.side_panel(ui));
         });
-        let resolution_combo = |ui: &mut egui::Ui, id: &str, value: &mut Resolution| {
-            let mut changed = false;
-            egui::ComboBox::from_id_salt(id).selected_text(format!("{value:?}")).show_ui(ui, |ui| {
-                for r in [Resolution::Full, Resolution::Half, Resolution::Quarter] {
-                    changed |= ui.selectable_value(value, r, format!("{r:?}")).changed();
+        egui::CentralPanel::default().show(ui, |ui| self.viewport(ui, wgpu));
+        // One undo step per settled edit: a slider drag records when the button is released.
+        let editing = ui.input(|i| i.pointer.any_down());
+        self.undo.observe(&Params::of(&self.scene), editing);
+        if self.dirty || self.continuous {
+            ui.ctx().request_repaint();
+        }
+        let title = self.title();
+        if title != self.title {
+            ui.ctx().send_viewport_cmd(egui::ViewportCommand::Title(title.clone()));
+            self.title = title;
+        }
+        self.exit_step(ui);
+    }
+
+    fn dropped_files(&mut self, ui: &egui::Ui) {
+        let dropped: Vec<PathBuf> = ui.input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).collect());
+        for path in dropped {
+            let lower = path.to_string_lossy().to_ascii_lowercase();
+            if [".toml", ".gltf", ".glb"].iter().any(|e| lower.ends_with(e)) {
+                self.open(ui.ctx(), &path);
+            } else {
+                self.file_error =
+                    Some(format!("{}: only .toml scenes and .gltf/.glb models open here", path.display()));
+            }
+        }
+    }
+
+    fn exit_step(&mut self, ui: &egui::Ui) {
+        let Some(exit) = &mut self.exit_after else { return };
+        ui.ctx().request_repaint();
+        // Count only frames that show a rendered viewport.
+        if self.viewport.texture.is_some() && exit.frames > 0 {
+            exit.frames -= 1;
+            return;
+        }
+        if exit.frames > 0 || exit.requested {
+            return;
+        }
+        exit.requested = true;
+        let ctx = ui.ctx().clone();
+        match exit.screenshot.clone() {
+            Some(path) => ui.ctx().request_screenshot(move |image| {
+                let [w, h] = image.size;
+                let bytes: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
+                match image::RgbaImage::from_raw(w as u32, h as u32, bytes).map(|img| img.save(&path)) {
+                    Some(Ok(())) => eprintln!("saved a {w}x{h} screenshot to {}", path.display()),
+                    Some(Err(e)) => eprintln!("error: {}: {e}", path.display()),
+                    None => eprintln!("error: the screenshot has an unexpected size {w}x{h}"),
                 }
-            });
-            changed
-        };
-        ui.collapsing("Bloom (2)", |ui| {
-            let b = &mut post.bloom;
-            changed |= ui.checkbox(&mut b.enabled, "enabled").changed();
-            egui::ComboBox::from_label("method").selected_text(format!("{:?}", b.method)).show_ui(ui, |ui| {
-                for m in [BloomMethod::Gaussian, BloomMethod::Pyramid] {
-                    changed |= ui.selectable_value(&mut b.method, m, format!("{m:?}")).changed();
-                }
-            });
-            changed |= ui
-                .add(egui::Slider::new(&mut b.threshold, 0.0..=10.0).text("threshold"))
-                .on_hover_text("max channel after exposure")
-                .changed();
-            changed |= ui
-                .add(egui::Slider::new(&mut b.knee, 0.0..=2.0).text("knee"))
-                .on_hover_text("0 is the seed's hard step")
-                .changed();
-            changed |= ui.add(egui::Slider::new(&mut b.blur_passes, 0..=32).text("blur passes (H+V)")).changed();
-            changed |= ui.add(egui::Slider::new(&mut b.levels, 1..=10).text("pyramid levels")).changed();
-            changed |= ui.add(egui::Slider::new(&mut b.intensity, 0.0..=4.0).text("intensity")).changed();
-            changed |= resolution_combo(ui, "bloom_resolution", &mut b.resolution);
-        });
-        ui.collapsing("Sun shafts (5)", |ui| {
-            let s = &mut post.shafts;
-            changed |= ui.checkbox(&mut s.enabled, "enabled").changed();
-            changed |= ui.add(egui::Slider::new(&mut s.samples, 1..=256).text("samples")).changed();
-            changed |= ui
-                .add(egui::Slider::new(&mut s.density, 0.0..=2.0).text("density"))
-                .on_hover_text("fraction of the way to the light")
-                .changed();
-            changed |= ui.add(egui::Slider::new(&mut s.weight, 0.0..=1.0).text("weight")).changed();
-            changed |=
-                ui.add(egui::Slider::new(&mut s.decay, 0.8..=1.0).text("decay")).on_hover_text("per sample").changed();
-            changed |= ui.add(egui::Slider::new(&mut s.exposure, 0.0..=2.0).text("exposure")).changed();
-            changed |= ui.checkbox(&mut s.jitter, "jitter").changed();
-            changed |= resolution_combo(ui, "shafts_resolution", &mut s.resolution);
-        });
-        ui.separator();
-        ui.heading("Lighting");
-        let r = &mut self.scene.desc.render;
-        egui::ComboBox::from_label("BRDF").selected_text(format!("{:?}", r.brdf)).show_ui(ui, |ui| {
-            for m in BrdfModel::ALL {
-                changed |= ui.selectable_value(&mut r.brdf, m, format!("{m:?}")).changed();
-            }
-        });
-        let mut msaa4 = r.msaa == 4;
-        if ui.checkbox(&mut msaa4, "4× MSAA").changed() {
-            r.msaa = if msaa4 { 4 } else { 1 };
-            changed = true;
-        }
-        ui.separator();
-        ui.heading("Material");
-        egui::ComboBox::from_label("object")
-            .selected_text(self.scene.objects.get(self.selected).map(|o| o.name.clone()).unwrap_or_default())
-            .show_ui(ui, |ui| {
-                for (i, o) in self.scene.objects.iter().enumerate() {
-                    ui.selectable_value(&mut self.selected, i, &o.name);
-                }
-            });
-        if let Some(o) = self.scene.objects.get_mut(self.selected) {
-            let m = &mut o.material;
-            ui.label(format!("material: {}", m.name));
-            changed |= ui.color_edit_button_rgb(&mut m.albedo).changed();
-            changed |= ui.add(egui::Slider::new(&mut m.roughness, 0.0..=1.0).text("roughness (perceptual)")).changed();
-            changed |= ui.add(egui::Slider::new(&mut m.metallic, 0.0..=1.0).text("metallic")).changed();
-            for (slot, path) in &m.maps {
-                ui.small(format!("{}: {}", slot.key(), path.display_path().display()));
-            }
-        }
-        ui.separator();
-        if let Some(r) = &self.report {
-            ui.heading("Frame");
-            ui.small(&r.adapter);
-            ui.small(format!(
-                "{}×{} px, {:.1} MiB of targets",
-                r.width,
-                r.height,
-                r.total_target_bytes as f64 / 1048576.0
-            ));
-            for p in &r.passes {
-                match &p.reason {
-                    Some(why) => ui.small(format!("{}: skipped, {why}", p.name)),
-                    None => {
-                        let gpu = p.gpu_ms.map(|g| format!("{g:.2} ms GPU · ")).unwrap_or_default();
-                        ui.small(format!("{}: {gpu}{:.2} ms CPU", p.name, p.cpu_ms))
-                    }
-                };
-            }
-        }
-        if let Some(e) = &self.error {
-            ui.colored_label(egui::Color32::LIGHT_RED, e);
-        }
-        ui.separator();
-        ui.heading("Files");
-        for d in &self.reload.watched {
-            ui.small(format!("watching {}", d.display()));
-        }
-        if let Some(last) = &self.reload.last {
-            ui.small(last);
-        }
-        if let Some(e) = &self.reload.error {
-            ui.colored_label(egui::Color32::LIGHT_RED, e);
-        }
-        for s in self.renderer.stale_shaders() {
-            ui.colored_label(egui::Color32::YELLOW, format!("{} is stale (last good pipeline in use):", s.pass));
-            ui.label(egui::RichText::new(&s.message).monospace().small());
-        }
-        if ui.button("Reload shaders").clicked() {
-            self.renderer.reload_shaders();
-            changed = true;
-        }
-        if changed {
-            self.dirty = true;
+                ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            }),
+            None => ctx.send_viewport_cmd(egui::ViewportCommand::Close),
         }
     }
 }
 
 impl eframe::App for Workbench {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
-        self.poll_files(ui);
-        self.keys(ui);
-        egui::Panel::right("controls").default_size(300.0).show(ui, |ui| {
-            egui::ScrollArea::vertical().show(ui, |ui| self.side_panel(ui));
-        });
-        egui::CentralPanel::default().show(ui, |ui| {
-            let avail = ui.available_size();
-            let ppp = ui.ctx().pixels_per_point();
-            let size = [(avail.x * ppp).round().max(1.0) as u32, (avail.y * ppp).round().max(1.0) as u32];
-            if self.dirty || self.texture.map(|t| t.1) != Some(size) {
-                self.render_viewport(frame, size);
-                self.dirty = false;
-            }
-            if let Some((id, _)) = self.texture {
-                let response =
-                    ui.add(egui::Image::new(egui::load::SizedTexture::new(id, avail)).sense(egui::Sense::drag()));
-                if response.dragged_by(egui::PointerButton::Primary) {
-                    let d = response.drag_delta();
-                    self.orbit.yaw -= d.x * 0.01;
-                    self.orbit.pitch = (self.orbit.pitch + d.y * 0.01).clamp(-1.5, 1.5);
-                    self.dirty = true;
-                }
-                let scroll = ui.input(|i| i.smooth_scroll_delta.y);
-                if response.hovered() && scroll != 0.0 {
-                    self.orbit.distance = (self.orbit.distance * (1.0 - scroll * 0.002)).clamp(0.05, 1e4);
-                    self.dirty = true;
-                }
-                if let Some((text, until)) = &self.overlay {
-                    if ui.input(|i| i.time) < *until {
-                        ui.put(
-                            egui::Rect::from_min_size(
-                                response.rect.min + egui::vec2(12.0, 12.0),
-                                egui::vec2(240.0, 24.0),
-                            ),
-                            egui::Label::new(egui::RichText::new(text).strong().color(egui::Color32::WHITE)),
-                        );
-                        ui.ctx().request_repaint_after(std::time::Duration::from_millis(200));
-                    }
-                }
-            }
-        });
-        if self.dirty {
-            ui.ctx().request_repaint();
-        }
-        self.smoke_step(ui);
+        let state = frame.wgpu_render_state().cloned();
+        self.draw(ui, state.as_ref());
     }
-}
 
-impl Workbench {
-    fn smoke_step(&mut self, ui: &egui::Ui) {
-        let Some(smoke) = &mut self.smoke else { return };
-        ui.ctx().request_repaint();
-        if smoke.frames > 0 {
-            smoke.frames -= 1;
-            return;
-        }
-        if smoke.requested {
-            return;
-        }
-        smoke.requested = true;
-        let ctx = ui.ctx().clone();
-        match smoke.screenshot.clone() {
-            Some(path) => ui.ctx().request_screenshot(move |image| {
-                let [w, h] = image.size;
-                let bytes: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
-                match image::RgbaImage::from_raw(w as u32, h as u32, bytes).map(|img| img.save(&path)) {
-                    Some(Ok(())) => {}
-                    Some(Err(e)) => log::error!("{}: {e}", path.display()),
-                    None => log::error!("screenshot has an unexpected size {w}x{h}"),
-                }
-                ctx.send_viewport_cmd(egui::ViewportCommand::Close);
-            }),
-            None => ctx.send_viewport_cmd(egui::ViewportCommand::Close),
+    fn on_exit(&mut self) {
+        // An export in flight finishes writing rather than leaving half a bundle.
+        if let Some(job) = self.export.job.take() {
+            let _ = job.wait();
         }
     }
 }

@@ -22,11 +22,15 @@ pub struct Cli {
     pub command: Option<Command>,
     /// Scene to open in the workbench (default: the built-in default scene).
     pub scene: Option<PathBuf>,
-    /// Close the workbench after this many frames (for smoke tests).
-    #[arg(long, hide = true)]
-    pub smoke_frames: Option<u32>,
-    /// With --smoke-frames: save a screenshot of the window here before closing.
-    #[arg(long, hide = true)]
+    /// Scene to open in the workbench, as an option (same as the positional SCENE).
+    #[arg(long = "scene", value_name = "SCENE", conflicts_with = "scene")]
+    pub scene_flag: Option<PathBuf>,
+    /// Close the workbench after this many frames showing the rendered viewport (scripts, CI).
+    #[arg(long, alias = "smoke-frames", value_name = "N")]
+    pub exit_after_frames: Option<u32>,
+    /// Save a PNG screenshot of the whole window, then close: after --exit-after-frames frames,
+    /// or after 3 when that is not given.
+    #[arg(long, value_name = "PNG")]
     pub screenshot: Option<PathBuf>,
 }
 

@@ -76,8 +76,31 @@ pub fn export_frame(
     dir: &Path,
     all_buffers: bool,
 ) -> Result<ExportSummary, ExportError> {
+    export_frame_with_progress(renderer, scene, frame, dir, all_buffers, &mut |_, _| {})
+}
+
+/// The files [`export_frame`] writes for `frame`: for a progress bar's total.
+pub fn bundle_file_count(frame: &Frame, all_buffers: bool) -> usize {
+    // final.png, final.exr, scene.exr, settings.toml, report.json.
+    5 + if all_buffers { frame.targets.iter().filter(|t| t.readable).count() } else { 0 }
+}
+
+/// [`export_frame`], calling `progress(files written, files in all)` after each file.
+pub fn export_frame_with_progress(
+    renderer: &Renderer,
+    scene: &Scene,
+    frame: &Frame,
+    dir: &Path,
+    all_buffers: bool,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<ExportSummary, ExportError> {
     std::fs::create_dir_all(dir).map_err(|e| write_err(dir, e))?;
+    let total = bundle_file_count(frame, all_buffers);
     let mut files = Vec::new();
+    let mut wrote = |files: &mut Vec<PathBuf>, path: PathBuf| {
+        files.push(path);
+        progress(files.len(), total);
+    };
     let mut report = frame.report.clone();
     let hdr_target = frame.target("scene_hdr").expect("every frame has scene_hdr");
     let display_target = frame.target(&frame.display_hdr).expect("the tone mapper's input is a frame target");
@@ -87,7 +110,7 @@ pub fn export_frame(
 
     let path = dir.join("final.png");
     write_png(&path, &ldr)?;
-    files.push(path);
+    wrote(&mut files, path);
     let path = dir.join("final.exr");
     let display = if frame.display_hdr == "scene_hdr" {
         hdr.clone()
@@ -99,7 +122,7 @@ pub fn export_frame(
         t[3] = 1.0;
     }
     write_exr(&path, &exposed)?;
-    files.push(path);
+    wrote(&mut files, path);
     // scene_hdr is pre-exposed; dividing the exposure back out gives scene units.
     let inv = 1.0 / frame.exposure;
     let scene_img = ImageF32 {
@@ -109,7 +132,7 @@ pub fn export_frame(
     };
     let path = dir.join("scene.exr");
     write_exr(&path, &scene_img)?;
-    files.push(path);
+    wrote(&mut files, path);
 
     let buffers_dir = dir.join("buffers");
     if all_buffers {
@@ -129,7 +152,7 @@ pub fn export_frame(
         if all_buffers {
             let path = buffers_dir.join(format!("{}.exr", t.name));
             write_exr(&path, &img)?;
-            files.push(path);
+            wrote(&mut files, path);
         }
     }
 
@@ -153,11 +176,11 @@ pub fn export_frame(
         toml::to_string(&desc).map_err(|e| write_err(&path, e))?
     );
     std::fs::write(&path, text).map_err(|e| write_err(&path, e))?;
-    files.push(path);
+    wrote(&mut files, path);
 
     let path = dir.join("report.json");
     std::fs::write(&path, serde_json::to_string_pretty(&report).expect("report serialises"))
         .map_err(|e| write_err(&path, e))?;
-    files.push(path);
+    wrote(&mut files, path);
     Ok(ExportSummary { files, report })
 }

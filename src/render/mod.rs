@@ -36,6 +36,7 @@ use crate::shaders::{ShaderError, ShaderLibrary};
 pub use context::{ContextError, GpuContext};
 use passes::bloom::{self, BloomPass, StepKind};
 use passes::composite::{self, CompositeKey, CompositePass};
+use passes::inspect::{InspectPass, InspectSettings};
 use passes::pbr_forward::{self, PbrForwardPass, VariantKey, gpu_data as fwd};
 use passes::shafts::{self, ShaftsPass};
 use passes::tonemap::{self, TonemapPass};
@@ -54,6 +55,8 @@ pub enum RenderError {
     Readback(#[from] ReadbackError),
     #[error("the scene has {0} lights; the lighting pass takes at most {max}", max = pbr_forward::MAX_LIGHTS)]
     TooManyLights(usize),
+    #[error("target `{0}` cannot be inspected: it is multisampled or a depth buffer")]
+    NotInspectable(String),
     #[error("GPU error during {stage}: {message}")]
     Gpu { stage: &'static str, message: String },
 }
@@ -198,6 +201,8 @@ pub struct Renderer {
     bloom_uniforms: Vec<wgpu::Buffer>,
     shafts: ShaftsPass,
     composite: CompositePass,
+    /// Not part of the frame: the workbench's view of one target.
+    inspect: InspectPass,
     /// Texels written into `scene_hdr` after the lighting pass of the next frame (tests, hard cases).
     injection: Vec<([u32; 2], [f32; 4])>,
     /// Passes running on their last good pipelines since a failed reload.
@@ -228,6 +233,7 @@ impl Renderer {
         let bloom = BloomPass::new(device, &shaders)?;
         let shafts = ShaftsPass::new(device, &shaders, &forward.frame_layout)?;
         let composite = CompositePass::new(device);
+        let inspect = InspectPass::new(device, &shaders)?;
         let frame_uniforms = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("pbr_forward::frame"),
             size: std::mem::size_of::<fwd::FrameUniforms>() as u64,
@@ -273,6 +279,7 @@ impl Renderer {
             bloom_uniforms: Vec::new(),
             shafts,
             composite,
+            inspect,
             injection: Vec::new(),
             stale: Vec::new(),
         })
@@ -294,6 +301,20 @@ impl Renderer {
     /// Reads back a target of the last frame as f32 RGBA.
     pub fn read_target(&self, target: &FrameTarget) -> Result<ImageF32, ReadbackError> {
         readback::read_texture(&self.ctx, &target.texture)
+    }
+
+    /// Draws the inspector's view of `target` (Rgba8Unorm, the target's size); see
+    /// [`passes::inspect`]. The returned texture is reused by the next call of the same size.
+    pub fn inspect(&mut self, target: &FrameTarget, settings: &InspectSettings) -> Result<wgpu::Texture, RenderError> {
+        if !target.readable {
+            return Err(RenderError::NotInspectable(target.name.clone()));
+        }
+        let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let texture = self.inspect.run(&self.ctx, &target.texture, settings);
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(RenderError::Gpu { stage: "inspecting", message: e.to_string() });
+        }
+        Ok(texture)
     }
 
     /// Forgets every texture and mesh read from `path` (it changed on disk).
@@ -358,6 +379,10 @@ impl Renderer {
         }
         report.validate_ms = ms_since(validate_start);
         let pipelines_start = Instant::now();
+        // The inspector is no pass of the frame, but it reloads like one.
+        let rebuild_inspect = changed
+            .is_none_or(|files| files.iter().any(|f| shaders.files_of("inspect.wgsl").contains(f)))
+            || self.stale.iter().any(|s| s.pass == "inspect");
         let mut settle = |pass: &str, outcome: Result<(), String>, report: &mut ReloadReport| {
             self.stale.retain(|s| s.pass != pass);
             match outcome {
@@ -394,6 +419,11 @@ impl Renderer {
             let tonemap = attempt(&device, || TonemapPass::new(&device, &shaders));
             let outcome = tonemap.map(|p| self.tonemap = p);
             settle("tonemap", outcome, &mut report);
+        }
+        if rebuild_inspect {
+            let inspect = attempt(&device, || InspectPass::new(&device, &shaders));
+            let outcome = inspect.map(|p| self.inspect = p);
+            settle("inspect", outcome, &mut report);
         }
         report.pipelines_ms = ms_since(pipelines_start);
         report.ms = ms_since(start);

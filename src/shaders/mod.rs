@@ -20,6 +20,7 @@ pub static EMBEDDED: &[(&str, &str)] = &[
     ("color.wgsl", include_str!("../../shaders/color.wgsl")),
     ("composite.wgsl", include_str!("../../shaders/composite.wgsl")),
     ("fullscreen.wgsl", include_str!("../../shaders/fullscreen.wgsl")),
+    ("inspect.wgsl", include_str!("../../shaders/inspect.wgsl")),
     ("numeric.wgsl", include_str!("../../shaders/numeric.wgsl")),
     ("pbr_forward.wgsl", include_str!("../../shaders/pbr_forward.wgsl")),
     ("scene_types.wgsl", include_str!("../../shaders/scene_types.wgsl")),

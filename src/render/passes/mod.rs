@@ -2,6 +2,7 @@
 
 pub mod bloom;
 pub mod composite;
+pub mod inspect;
 pub mod pbr_forward;
 pub mod shafts;
 pub mod tonemap;

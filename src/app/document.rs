@@ -1,0 +1,103 @@
+//! The document: the scene file the workbench edits, what an undo step snapshots, and saving.
+
+use std::path::{Path, PathBuf};
+
+use crate::material::Material;
+use crate::scene::{CameraDesc, Scene, SceneDesc};
+
+/// Every parameter the panels edit: the scene description (camera aside, which is not an undo
+/// step) and each object's material. Undo snapshots this; saving writes it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Params {
+    pub desc: SceneDesc,
+    pub materials: Vec<Material>,
+}
+
+impl Params {
+    pub fn of(scene: &Scene) -> Self {
+        let mut desc = scene.desc.clone();
+        desc.camera = CameraDesc::default();
+        Params { desc, materials: scene.objects.iter().map(|o| o.material.clone()).collect() }
+    }
+
+    /// Puts these parameters back into `scene`, keeping its camera.
+    pub fn apply(&self, scene: &mut Scene) {
+        let camera = scene.desc.camera.clone();
+        scene.desc = self.desc.clone();
+        scene.desc.camera = camera;
+        for (o, m) in scene.objects.iter_mut().zip(&self.materials) {
+            o.material = m.clone();
+        }
+    }
+}
+
+/// Writes a material's edited constants back into its description, which is what saving and
+/// exporting write (`Scene::resolved_desc` inlines descriptions).
+pub fn sync_material_desc(m: &mut Material) {
+    m.desc.albedo = Some(m.albedo);
+    m.desc.roughness = Some(m.roughness);
+    m.desc.metallic = Some(m.metallic);
+    m.desc.emissive = Some(m.emissive);
+    m.desc.normal_scale = Some(m.normal_scale);
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SaveError {
+    #[error("{path}: {message}")]
+    Write { path: PathBuf, message: String },
+}
+
+/// The scene TOML of `scene` as it would be saved to `path`: the format `kiln render` reads,
+/// materials inlined and every path rewritten to resolve from the file's folder.
+pub fn scene_toml(scene: &Scene, path: &Path) -> Result<String, SaveError> {
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let desc = scene.resolved_desc(dir);
+    let body =
+        toml::to_string(&desc).map_err(|e| SaveError::Write { path: path.to_path_buf(), message: e.to_string() })?;
+    Ok(format!(
+        "# Saved by the Kiln workbench from {}. `kiln render` and `kiln` read it.\n{body}",
+        scene.source.display_path().display()
+    ))
+}
+
+/// Saves `scene` to `path`.
+pub fn save_scene(scene: &Scene, path: &Path) -> Result<(), SaveError> {
+    let text = scene_toml(scene, path)?;
+    std::fs::write(path, text).map_err(|e| SaveError::Write { path: path.to_path_buf(), message: e.to_string() })
+}
+
+/// The window title: the file name, with `*` while there are unsaved changes.
+pub fn title(path: Option<&Path>, source: &str, unsaved: bool) -> String {
+    let name = path
+        .and_then(|p| p.file_name())
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| source.to_string());
+    format!("{}{name} — Kiln", if unsaved { "*" } else { "" })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_title_marks_unsaved_changes() {
+        assert_eq!(title(Some(Path::new("/a/b/scene.toml")), "x", false), "scene.toml — Kiln");
+        assert_eq!(title(Some(Path::new("/a/b/scene.toml")), "x", true), "*scene.toml — Kiln");
+        assert_eq!(title(None, "default scene", true), "*default scene — Kiln");
+    }
+
+    #[test]
+    fn params_apply_keeps_the_camera_and_restores_materials() {
+        let text =
+            "[camera]\nposition = [1.0, 2.0, 3.0]\n[[objects]]\nmesh = \"sphere\"\nmaterial = { roughness = 0.2 }\n";
+        let mut scene = Scene::from_text(crate::assets::AssetPath::File("t.toml".into()), text, &[]).unwrap();
+        let before = Params::of(&scene);
+        scene.objects[0].material.roughness = 0.9;
+        scene.desc.post.exposure_ev = 2.0;
+        scene.desc.camera.position = [5.0, 5.0, 5.0];
+        before.apply(&mut scene);
+        assert_eq!(scene.objects[0].material.roughness, 0.2);
+        assert_eq!(scene.desc.post.exposure_ev, 0.0);
+        assert_eq!(scene.desc.camera.position, [5.0, 5.0, 5.0], "the camera is not a parameter edit");
+    }
+}

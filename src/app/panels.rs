@@ -1,0 +1,528 @@
+//! The panels: menu bar (file, undo, camera, continuous), scene, material, post, bloom, shafts,
+//! lighting, inspector, export, shaders, frame and files.
+//!
+//! Every slider shows its unit and a tooltip, and a double-click resets it to the format's default
+//! (the value a scene file gets when it leaves the key out).
+
+use std::fmt::Display;
+use std::ops::RangeInclusive;
+
+use eframe::egui;
+
+use super::Workbench;
+use super::document::sync_material_desc;
+use crate::material::{DEFAULT_ALBEDO, DEFAULT_ROUGHNESS};
+use crate::render::passes::bloom::{BloomMethod, BloomSettings, Resolution};
+use crate::render::passes::pbr_forward::BrdfModel;
+use crate::render::passes::shafts::ShaftsSettings;
+use crate::render::passes::tonemap::Tonemapper;
+use crate::scene::{LightDesc, PostDesc};
+
+/// A slider with its unit and tooltip; double-click resets it to `default`. Returns whether it changed.
+pub fn param<N: egui::emath::Numeric + Display>(
+    ui: &mut egui::Ui,
+    value: &mut N,
+    range: RangeInclusive<N>,
+    label: &str,
+    unit: &str,
+    tip: &str,
+    default: N,
+) -> bool {
+    let mut slider = egui::Slider::new(value, range).text(label);
+    if !unit.is_empty() {
+        slider = slider.suffix(format!(" {unit}"));
+    }
+    let response = ui.add(slider);
+    let unit_text = if unit.is_empty() { String::new() } else { format!(" {unit}") };
+    let response = response.on_hover_text(format!("{tip}\nDefault: {default}{unit_text}. Double-click to reset."));
+    let mut changed = response.changed();
+    if response.double_clicked() {
+        *value = default;
+        changed = true;
+    }
+    changed
+}
+
+/// A linear-RGB colour button. egui writes its colour back converted even when nothing was
+/// picked, which would count as an edit; this writes only a real change.
+pub fn color_edit(ui: &mut egui::Ui, value: &mut [f32; 3]) -> egui::Response {
+    let mut copy = *value;
+    let response = ui.color_edit_button_rgb(&mut copy);
+    if response.changed() {
+        *value = copy;
+    }
+    response
+}
+
+fn resolution_combo(ui: &mut egui::Ui, id: &str, value: &mut Resolution) -> bool {
+    let mut changed = false;
+    egui::ComboBox::from_label(id).selected_text(format!("{value:?}")).show_ui(ui, |ui| {
+        for r in [Resolution::Full, Resolution::Half, Resolution::Quarter] {
+            changed |= ui.selectable_value(value, r, format!("{r:?}")).changed();
+        }
+    });
+    changed
+}
+
+impl Workbench {
+    pub(super) fn menu_bar(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal_wrapped(|ui| {
+            ui.add(egui::TextEdit::singleline(&mut self.path_field).desired_width(260.0).hint_text("scene.toml"))
+                .on_hover_text("Scene (.toml) or model (.gltf/.glb) to open, or where to save. Files can also be dropped on the window.");
+            if ui.button("Open").on_hover_text("Load the file named on the left").clicked() {
+                let path = std::path::PathBuf::from(self.path_field.trim());
+                self.open(ui.ctx(), &path);
+            }
+            if ui.button("Save").on_hover_text("Write the scene TOML (kiln render reads it) to the file named on the left").clicked() {
+                let path = std::path::PathBuf::from(self.path_field.trim());
+                self.save(&path);
+            }
+            ui.separator();
+            if ui.add_enabled(self.undo.can_undo(), egui::Button::new("Undo")).on_hover_text("Ctrl+Z").clicked() {
+                self.undo();
+            }
+            if ui.add_enabled(self.undo.can_redo(), egui::Button::new("Redo")).on_hover_text("Ctrl+Shift+Z").clicked() {
+                self.redo();
+            }
+            ui.separator();
+            if ui.button("Frame scene").on_hover_text("F").clicked() {
+                self.frame_scene();
+            }
+            if ui.button("Reset camera").on_hover_text("Home: the camera as loaded or last saved").clicked() {
+                self.reset_camera();
+            }
+            ui.checkbox(&mut self.continuous, "continuous")
+                .on_hover_text("Render every frame, for timing. Off: render only when something changed.");
+        });
+        if let Some(e) = &self.file_error {
+            ui.colored_label(egui::Color32::LIGHT_RED, e);
+        }
+    }
+
+    pub(super) fn side_panel(&mut self, ui: &mut egui::Ui) {
+        let mut changed = false;
+        egui::CollapsingHeader::new("Scene").default_open(true).show(ui, |ui| changed |= self.scene_panel(ui));
+        egui::CollapsingHeader::new("Material").default_open(true).show(ui, |ui| changed |= self.material_panel(ui));
+        egui::CollapsingHeader::new("Post").default_open(true).show(ui, |ui| changed |= self.post_panel(ui));
+        egui::CollapsingHeader::new("Bloom (2)").show(ui, |ui| changed |= self.bloom_panel(ui));
+        egui::CollapsingHeader::new("Sun shafts (5)").show(ui, |ui| changed |= self.shafts_panel(ui));
+        egui::CollapsingHeader::new("Lighting").show(ui, |ui| changed |= self.lighting_panel(ui));
+        egui::CollapsingHeader::new("Inspector").show(ui, |ui| self.inspector_panel(ui));
+        egui::CollapsingHeader::new("Export reference").show(ui, |ui| self.export_panel(ui));
+        egui::CollapsingHeader::new(self.shaders_heading()).id_salt("shaders").show(ui, |ui| self.shaders_panel(ui));
+        // Closed by default: its numbers change every frame.
+        egui::CollapsingHeader::new("Frame").show(ui, |ui| self.frame_panel(ui));
+        if changed {
+            self.changed();
+        }
+    }
+
+    fn scene_panel(&mut self, ui: &mut egui::Ui) -> bool {
+        let mut changed = false;
+        ui.label("Objects (click one here or in the viewport)");
+        for (i, o) in self.scene.objects.iter().enumerate() {
+            ui.selectable_value(&mut self.selected, i, &o.name);
+        }
+        ui.separator();
+        let defaults = LightDesc::default();
+        let mut remove = None;
+        for (i, l) in self.scene.desc.lights.iter_mut().enumerate() {
+            egui::CollapsingHeader::new(format!("Light {i}")).id_salt(("light", i)).show(ui, |ui| {
+                ui.horizontal(|ui| {
+                    ui.label("position (m)");
+                    for c in &mut l.position {
+                        changed |= ui.add(egui::DragValue::new(c).speed(0.02)).changed();
+                    }
+                });
+                ui.horizontal(|ui| {
+                    ui.label("colour (linear)");
+                    changed |= color_edit(ui, &mut l.color).changed();
+                });
+                changed |= param(
+                    ui,
+                    &mut l.intensity,
+                    0.0..=1000.0,
+                    "intensity",
+                    "W/sr",
+                    "radiant intensity; irradiance falls off as I/d²",
+                    defaults.intensity,
+                );
+                changed |= param(
+                    ui,
+                    &mut l.range,
+                    0.0..=100.0,
+                    "range",
+                    "m",
+                    "0 is unbounded; otherwise a smooth window reaching 0 at the range",
+                    defaults.range,
+                );
+                changed |= ui
+                    .checkbox(&mut l.emitter, "emitter")
+                    .on_hover_text("draw the light as a glowing sphere (a source for sun shafts)")
+                    .changed();
+                changed |= param(
+                    ui,
+                    &mut l.emitter_radius,
+                    0.001..=1.0,
+                    "emitter radius",
+                    "m",
+                    "radius of the emitter sphere",
+                    defaults.emitter_radius,
+                );
+                if ui.button("Remove light").clicked() {
+                    remove = Some(i);
+                }
+            });
+        }
+        if let Some(i) = remove {
+            self.scene.desc.lights.remove(i);
+            changed = true;
+        }
+        if self.scene.desc.lights.len() < crate::render::passes::pbr_forward::MAX_LIGHTS
+            && ui.button("Add light").clicked()
+        {
+            self.scene.desc.lights.push(LightDesc { position: [2.0, 2.0, 2.0], ..Default::default() });
+            changed = true;
+        }
+        changed
+    }
+
+    fn material_panel(&mut self, ui: &mut egui::Ui) -> bool {
+        let mut changed = false;
+        let Some(o) = self.scene.objects.get_mut(self.selected) else {
+            ui.label("the scene has no objects");
+            return false;
+        };
+        ui.label(format!("{} — material {}", o.name, o.material.name));
+        let m = &mut o.material;
+        ui.horizontal(|ui| {
+            ui.label("albedo (linear RGB)");
+            changed |= ui
+                .color_edit_button_rgb(&mut m.albedo)
+                .on_hover_text(format!("base colour; default {DEFAULT_ALBEDO:?}"))
+                .changed();
+        });
+        changed |= param(
+            ui,
+            &mut m.roughness,
+            0.0..=1.0,
+            "roughness",
+            "",
+            "perceptual roughness; α = roughness²; multiplies the map when there is one",
+            DEFAULT_ROUGHNESS,
+        );
+        changed |= param(
+            ui,
+            &mut m.metallic,
+            0.0..=1.0,
+            "metallic",
+            "",
+            "metalness; multiplies the map when there is one",
+            0.0,
+        );
+        ui.horizontal(|ui| {
+            ui.label("emissive (W/(sr·m²))");
+            for c in &mut m.emissive {
+                changed |= ui.add(egui::DragValue::new(c).speed(0.05).range(0.0..=1e4)).changed();
+            }
+        });
+        changed |= param(
+            ui,
+            &mut m.normal_scale,
+            0.0..=10.0,
+            "normal scale",
+            "",
+            "scale of the normal map's XY perturbation",
+            1.0,
+        );
+        let mut use_rough = m.desc.use_roughness_map.unwrap_or(true);
+        let mut use_metal = m.desc.use_metallic_map.unwrap_or(true);
+        let mut maps_changed = false;
+        if m.desc.roughness_map.is_some() {
+            maps_changed |= ui.checkbox(&mut use_rough, "roughness map (3)").changed();
+        }
+        if m.desc.metallic_map.is_some() {
+            maps_changed |= ui.checkbox(&mut use_metal, "metallic map (4)").changed();
+        }
+        if changed || maps_changed {
+            sync_material_desc(m);
+        }
+        if maps_changed {
+            m.desc.use_roughness_map = Some(use_rough);
+            m.desc.use_metallic_map = Some(use_metal);
+            if let Ok(resolved) = m.desc.resolve(&m.name, &m.base) {
+                *m = resolved;
+            }
+            changed = true;
+        }
+        for (slot, path) in &m.maps {
+            let missing = path.disk_path().is_some_and(|p| !p.exists());
+            let text = format!("{}: {}", slot.key(), path.display_path().display());
+            if missing {
+                ui.colored_label(egui::Color32::YELLOW, format!("{text} (missing on disk)"));
+            } else {
+                ui.small(text);
+            }
+        }
+        // Warnings the material module reports.
+        for (key, message) in m.desc.problems() {
+            ui.colored_label(egui::Color32::YELLOW, format!("{key}: {message}"));
+        }
+        changed
+    }
+
+    fn post_panel(&mut self, ui: &mut egui::Ui) -> bool {
+        let mut changed = false;
+        let d = PostDesc::default();
+        let post = &mut self.scene.desc.post;
+        changed |= ui
+            .checkbox(&mut post.hdr, "HDR (1)")
+            .on_hover_text("off: clamp and quantise to 8 bits before tone mapping, as without a float target")
+            .changed();
+        changed |= param(
+            ui,
+            &mut post.exposure_ev,
+            -10.0..=10.0,
+            "exposure",
+            "EV",
+            "radiance × 2^EV before tone mapping",
+            d.exposure_ev,
+        );
+        egui::ComboBox::from_label("tone mapper").selected_text(format!("{:?}", post.tonemap)).show_ui(ui, |ui| {
+            for t in Tonemapper::ALL {
+                changed |= ui.selectable_value(&mut post.tonemap, t, format!("{t:?}")).changed();
+            }
+        });
+        changed
+    }
+
+    fn bloom_panel(&mut self, ui: &mut egui::Ui) -> bool {
+        let mut changed = false;
+        let d = BloomSettings::DEFAULT;
+        let b = &mut self.scene.desc.post.bloom;
+        changed |= ui.checkbox(&mut b.enabled, "enabled").changed();
+        egui::ComboBox::from_label("method").selected_text(format!("{:?}", b.method)).show_ui(ui, |ui| {
+            for m in [BloomMethod::Gaussian, BloomMethod::Pyramid] {
+                changed |= ui.selectable_value(&mut b.method, m, format!("{m:?}")).changed();
+            }
+        });
+        changed |= param(
+            ui,
+            &mut b.threshold,
+            0.0..=10.0,
+            "threshold",
+            "",
+            "brightness (max channel, after exposure) where bloom starts",
+            d.threshold,
+        );
+        changed |=
+            param(ui, &mut b.knee, 0.0..=2.0, "knee", "", "width of the soft knee; 0 is the seed's hard step", d.knee);
+        changed |= param(
+            ui,
+            &mut b.blur_passes,
+            0..=32,
+            "blur passes",
+            "H+V",
+            "Gaussian: σ = 1.69·√passes texels",
+            d.blur_passes,
+        );
+        changed |= param(ui, &mut b.levels, 1..=10, "pyramid levels", "", "Pyramid: downsampled levels", d.levels);
+        changed |=
+            param(ui, &mut b.intensity, 0.0..=4.0, "intensity", "×", "multiplier of the blurred image", d.intensity);
+        changed |= resolution_combo(ui, "bloom resolution", &mut b.resolution);
+        changed
+    }
+
+    fn shafts_panel(&mut self, ui: &mut egui::Ui) -> bool {
+        let mut changed = false;
+        let d = ShaftsSettings::DEFAULT;
+        let s = &mut self.scene.desc.post.shafts;
+        changed |= ui.checkbox(&mut s.enabled, "enabled").on_hover_text("runs when an emitter is in view").changed();
+        changed |= param(
+            ui,
+            &mut s.samples,
+            1..=256,
+            "samples",
+            "per ray",
+            "samples along each ray toward the emitter",
+            d.samples,
+        );
+        changed |= param(
+            ui,
+            &mut s.density,
+            0.0..=2.0,
+            "density",
+            "",
+            "fraction of the pixel-to-emitter segment marched",
+            d.density,
+        );
+        changed |= param(ui, &mut s.weight, 0.0..=1.0, "weight", "", "weight of each sample", d.weight);
+        changed |=
+            param(ui, &mut s.decay, 0.8..=1.0, "decay", "per sample", "exponential falloff along the ray", d.decay);
+        changed |= param(
+            ui,
+            &mut s.exposure,
+            0.0..=2.0,
+            "exposure",
+            "×",
+            "scale of the result, added after exposure",
+            d.exposure,
+        );
+        changed |= ui
+            .checkbox(&mut s.jitter, "jitter")
+            .on_hover_text("jitter each march start: noise instead of banding")
+            .changed();
+        changed |= resolution_combo(ui, "shafts resolution", &mut s.resolution);
+        changed
+    }
+
+    fn lighting_panel(&mut self, ui: &mut egui::Ui) -> bool {
+        let mut changed = false;
+        let r = &mut self.scene.desc.render;
+        egui::ComboBox::from_label("BRDF").selected_text(format!("{:?}", r.brdf)).show_ui(ui, |ui| {
+            for m in BrdfModel::ALL {
+                changed |= ui.selectable_value(&mut r.brdf, m, format!("{m:?}")).changed();
+            }
+        });
+        let mut msaa4 = r.msaa == 4;
+        if ui.checkbox(&mut msaa4, "4× MSAA").changed() {
+            r.msaa = if msaa4 { 4 } else { 1 };
+            changed = true;
+        }
+        let e = &mut self.scene.desc.environment;
+        ui.horizontal(|ui| {
+            ui.label("ambient (linear)");
+            changed |= ui
+                .color_edit_button_rgb(&mut e.ambient)
+                .on_hover_text("radiance arriving from every direction")
+                .changed();
+            ui.label("background");
+            changed |= color_edit(ui, &mut e.background).changed();
+        });
+        changed
+    }
+
+    fn inspector_panel(&mut self, ui: &mut egui::Ui) {
+        let targets: Vec<(String, String, bool)> = self
+            .viewport
+            .frame
+            .as_ref()
+            .map(|f| {
+                f.targets
+                    .iter()
+                    .filter(|t| t.readable)
+                    .map(|t| {
+                        let tex = &t.texture;
+                        let linear = tex.format() != crate::render::passes::tonemap::OUTPUT_FORMAT;
+                        (t.name.clone(), format!("{:?}, {}×{}", tex.format(), tex.width(), tex.height()), linear)
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        let before = (self.inspector.target.clone(), self.inspector.settings);
+        self.inspector.ui(ui, &targets);
+        if (self.inspector.target.clone(), self.inspector.settings) != before {
+            ui.ctx().request_repaint();
+        }
+    }
+
+    fn export_panel(&mut self, ui: &mut egui::Ui) {
+        ui.label("Writes what `kiln render --buffers` writes: PNG, EXR, every buffer, settings.toml, report.json.");
+        ui.horizontal(|ui| {
+            ui.label("size (px)");
+            ui.add(egui::DragValue::new(&mut self.export.width).range(1..=16384));
+            ui.label("×");
+            ui.add(egui::DragValue::new(&mut self.export.height).range(1..=16384));
+        });
+        ui.horizontal(|ui| {
+            ui.label("folder");
+            ui.text_edit_singleline(&mut self.export.dir);
+        });
+        ui.checkbox(&mut self.export.all_buffers, "every buffer (buffers/*.exr)");
+        match &self.export.job {
+            Some(job) => {
+                let f = job.fraction();
+                let text =
+                    if f == 0.0 { "rendering…".to_string() } else { format!("writing files… {:.0} %", f * 100.0) };
+                ui.add(egui::ProgressBar::new(f).text(text));
+            }
+            None => {
+                if ui.button("Export").clicked() {
+                    let dir = std::path::PathBuf::from(self.export.dir.trim());
+                    self.start_export(ui.ctx(), dir);
+                }
+            }
+        }
+        match &self.export.status {
+            Some(Ok(s)) => {
+                ui.small(s);
+            }
+            Some(Err(e)) => {
+                ui.colored_label(egui::Color32::LIGHT_RED, e);
+            }
+            None => {}
+        }
+    }
+
+    fn shaders_heading(&self) -> String {
+        let stale = self.renderer.stale_shaders().len();
+        if stale > 0 { format!("Shaders — {stale} STALE") } else { "Shaders".into() }
+    }
+
+    fn shaders_panel(&mut self, ui: &mut egui::Ui) {
+        for d in &self.reload.watched {
+            ui.small(format!("watching {}", d.display()));
+        }
+        if let Some(last) = &self.reload.last {
+            ui.small(format!("last reload: {last}"));
+        }
+        if let Some(e) = &self.reload.error {
+            ui.colored_label(egui::Color32::LIGHT_RED, e);
+        }
+        let stale = self.renderer.stale_shaders();
+        if stale.is_empty() {
+            ui.small("no diagnostics: every pass runs its current shader");
+        }
+        for s in stale {
+            ui.horizontal(|ui| {
+                ui.label(
+                    egui::RichText::new(" STALE ")
+                        .strong()
+                        .background_color(egui::Color32::from_rgb(150, 110, 0))
+                        .color(egui::Color32::BLACK),
+                )
+                .on_hover_text("this pass keeps rendering with its last good pipeline");
+                ui.label(egui::RichText::new(&s.pass).strong());
+            });
+            // file:line:col: error: message, then the source line with a caret under the column.
+            ui.label(egui::RichText::new(s.message.trim_end()).monospace().small());
+        }
+        if ui.button("Reload shaders").clicked() {
+            self.reload_shaders();
+        }
+    }
+
+    fn frame_panel(&mut self, ui: &mut egui::Ui) {
+        let Some(f) = &self.viewport.frame else { return };
+        let r = &f.report;
+        ui.small(&r.adapter);
+        ui.small(format!(
+            "{}×{} px, {:.1} MiB of targets, timing: {}",
+            r.width,
+            r.height,
+            r.total_target_bytes as f64 / 1048576.0,
+            r.timing
+        ));
+        let total_cpu: f64 = r.passes.iter().map(|p| p.cpu_ms).sum();
+        ui.small(format!("frame: {total_cpu:.2} ms CPU"));
+        for p in &r.passes {
+            match &p.reason {
+                Some(why) => ui.small(format!("{}: skipped, {why}", p.name)),
+                None => {
+                    let gpu = p.gpu_ms.map(|g| format!("{g:.2} ms GPU · ")).unwrap_or_default();
+                    ui.small(format!("{}: {gpu}{:.2} ms CPU", p.name, p.cpu_ms))
+                }
+            };
+        }
+    }
+}

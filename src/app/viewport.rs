@@ -1,0 +1,193 @@
+//! The viewport: the rendered frame (or the inspector's view of one target), camera input,
+//! picking, the texel probe and the change overlay.
+
+use eframe::egui;
+
+use super::Workbench;
+use super::inspector::texel_at;
+
+impl Workbench {
+    /// Renders the scene at `size` physical pixels into the viewport texture.
+    fn render_viewport(&mut self, wgpu: &egui_wgpu::RenderState, size: [u32; 2]) {
+        self.orbit.write_to(&mut self.scene.desc.camera);
+        let started = std::time::Instant::now();
+        match self.renderer.render(&self.scene, size[0], size[1]) {
+            Ok(f) => {
+                if std::mem::take(&mut self.reload.first_frame_pending) {
+                    if let Some(last) = &mut self.reload.last {
+                        last.push_str(&format!(", first frame {:.0} ms", started.elapsed().as_secs_f64() * 1e3));
+                    }
+                }
+                let view = f.target("final").expect("every frame has final").texture.create_view(&Default::default());
+                self.viewport.texture = Some((register(wgpu, self.viewport.texture.map(|t| t.0), &view), size));
+                self.viewport.frame = Some(f);
+                self.viewport.frame_id += 1;
+                self.viewport.error = None;
+            }
+            // Keep showing the last good frame; say what went wrong.
+            Err(e) => self.viewport.error = Some(e.to_string()),
+        }
+    }
+
+    /// Brings the inspector's view and readback up to date with the current frame. Returns the
+    /// texture to show instead of `final`, if a target is being inspected.
+    fn update_inspector(&mut self, ui: &egui::Ui, wgpu: &egui_wgpu::RenderState) -> Option<egui::TextureId> {
+        let name = self.inspector.target.clone()?;
+        let frame = self.viewport.frame.as_ref()?;
+        let Some(target) = frame.target(&name).cloned() else {
+            // The target is gone (its pass was switched off): back to the normal view.
+            self.inspector.target = None;
+            return None;
+        };
+        let id = self.viewport.frame_id;
+        let now = std::time::Instant::now();
+        if self.inspector.readback_stale(id, &name) {
+            if self.inspector.readback_due(now) {
+                match self.renderer.read_target(&target) {
+                    Ok(img) => self.inspector.store(id, &name, img, now),
+                    Err(e) => self.viewport.error = Some(e.to_string()),
+                }
+            } else {
+                ui.ctx().request_repaint_after(super::inspector::READBACK_INTERVAL);
+            }
+        }
+        let wanted = (id, name.clone(), self.inspector.settings);
+        if self.inspector.shown.as_ref() != Some(&wanted) || self.inspector.texture.is_none() {
+            match self.renderer.inspect(&target, &self.inspector.settings) {
+                Ok(texture) => {
+                    let view = texture.create_view(&Default::default());
+                    self.inspector.texture = Some(register(wgpu, self.inspector.texture, &view));
+                    self.inspector.shown = Some(wanted);
+                }
+                Err(e) => {
+                    self.viewport.error = Some(e.to_string());
+                    return None;
+                }
+            }
+        }
+        self.inspector.texture
+    }
+
+    pub(super) fn viewport(&mut self, ui: &mut egui::Ui, wgpu: Option<&egui_wgpu::RenderState>) {
+        let avail = ui.available_size();
+        let ppp = ui.ctx().pixels_per_point();
+        let size = [(avail.x * ppp).round().max(1.0) as u32, (avail.y * ppp).round().max(1.0) as u32];
+        let Some(wgpu) = wgpu else {
+            ui.label("no wgpu device: the viewport needs eframe's wgpu renderer");
+            return;
+        };
+        if self.dirty || self.continuous || self.viewport.texture.map(|t| t.1) != Some(size) {
+            self.render_viewport(wgpu, size);
+            self.dirty = false;
+        }
+        let inspected = self.update_inspector(ui, wgpu);
+        let Some((final_id, _)) = self.viewport.texture else {
+            if let Some(e) = &self.viewport.error {
+                ui.colored_label(egui::Color32::LIGHT_RED, e);
+            }
+            return;
+        };
+        let id = inspected.unwrap_or(final_id);
+        let response =
+            ui.add(egui::Image::new(egui::load::SizedTexture::new(id, avail)).sense(egui::Sense::click_and_drag()));
+        self.viewport_input(ui, &response);
+        self.probe(ui, &response);
+        let painter = ui.painter_at(response.rect);
+        let mut y = response.rect.top() + 8.0;
+        let mut line = |text: &str, colour: egui::Color32| {
+            painter.text(
+                egui::pos2(response.rect.left() + 10.0, y),
+                egui::Align2::LEFT_TOP,
+                text,
+                egui::FontId::proportional(15.0),
+                colour,
+            );
+            y += 20.0;
+        };
+        if let Some(name) = &self.inspector.target {
+            line(&format!("inspecting {name}"), egui::Color32::from_rgb(255, 220, 120));
+        }
+        if let Some(e) = &self.viewport.error {
+            line(&format!("{e} (showing the last good frame)"), egui::Color32::LIGHT_RED);
+        }
+        if let Some((text, until)) = &self.overlay {
+            if ui.input(|i| i.time) < *until {
+                line(text, egui::Color32::WHITE);
+                ui.ctx().request_repaint_after(std::time::Duration::from_millis(200));
+            } else {
+                self.overlay = None;
+            }
+        }
+    }
+
+    fn viewport_input(&mut self, ui: &egui::Ui, response: &egui::Response) {
+        if response.dragged_by(egui::PointerButton::Primary) {
+            let d = response.drag_delta();
+            self.orbit.orbit(d.x, d.y);
+            self.changed();
+        }
+        if response.dragged_by(egui::PointerButton::Secondary) {
+            let d = response.drag_delta();
+            self.orbit.look(d.x, d.y);
+            self.changed();
+        }
+        let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+        if response.hovered() && scroll != 0.0 {
+            self.orbit.zoom(scroll);
+            self.changed();
+        }
+        if response.clicked() {
+            if let Some(pos) = response.interact_pointer_pos() {
+                let uv = (pos - response.rect.min) / response.rect.size();
+                let aspect = response.rect.width() / response.rect.height().max(1.0);
+                let (origin, dir) =
+                    super::picking::camera_ray(&self.scene.desc.camera, aspect, glam::Vec2::new(uv.x, uv.y));
+                if let Some((i, _)) = super::picking::pick(&self.scene, origin, dir) {
+                    if i != self.selected {
+                        self.selected = i;
+                        let name = self.scene.objects[i].name.clone();
+                        self.show_overlay(ui, format!("selected {name}"));
+                    }
+                }
+            }
+        }
+    }
+
+    /// The inspector's probe: which texel of the inspected target is under the cursor.
+    fn probe(&mut self, ui: &egui::Ui, response: &egui::Response) {
+        let Some(r) = &self.inspector.readback else { return };
+        if self.inspector.target.is_none() {
+            return;
+        }
+        let hovered = response.hover_pos().and_then(|p| {
+            let uv = (p - response.rect.min) / response.rect.size();
+            texel_at(uv, r.image.width, r.image.height)
+        });
+        if hovered != self.inspector.hovered {
+            self.inspector.hovered = hovered;
+            ui.ctx().request_repaint();
+        }
+        if let Some([x, y]) = hovered {
+            let t = r.image.get(x, y);
+            response.clone().on_hover_text_at_pointer(
+                egui::RichText::new(format!(
+                    "{} ({x}, {y})\nR {:e}\nG {:e}\nB {:e}\nA {:e}",
+                    r.target, t[0], t[1], t[2], t[3]
+                ))
+                .monospace(),
+            );
+        }
+    }
+}
+
+/// Points egui texture `id` at `view`, or registers a new one.
+fn register(wgpu: &egui_wgpu::RenderState, id: Option<egui::TextureId>, view: &wgpu::TextureView) -> egui::TextureId {
+    let mut renderer = wgpu.renderer.write();
+    match id {
+        Some(id) => {
+            renderer.update_egui_texture_from_wgpu_texture(&wgpu.device, view, wgpu::FilterMode::Nearest, id);
+            id
+        }
+        None => renderer.register_native_texture(&wgpu.device, view, wgpu::FilterMode::Nearest),
+    }
+}
