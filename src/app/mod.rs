@@ -140,6 +140,8 @@ struct ViewportState {
     /// Counts rendered frames, so the inspector knows when its readback is stale.
     frame_id: u64,
     error: Option<String>,
+    /// Where the viewport image was drawn, in points.
+    rect: Option<egui::Rect>,
 }
 
 /// The workbench: every piece of state the window shows, independent of eframe.
@@ -154,7 +156,7 @@ pub struct Workbench {
     /// The file the scene was loaded from or saved to.
     path: Option<PathBuf>,
     /// What was last loaded or saved, to mark unsaved changes.
-    saved: (Params, CameraDesc),
+    saved: (Params, Orbit),
     undo: UndoStack<Params>,
     viewport: ViewportState,
     pub inspector: inspector::Inspector,
@@ -179,7 +181,7 @@ impl Workbench {
     /// A workbench on `renderer`'s device.
     pub fn new(scene: Scene, path: Option<PathBuf>, renderer: Renderer) -> Self {
         let orbit = Orbit::from_camera(&scene.desc.camera);
-        let saved = (Params::of(&scene), scene.desc.camera.clone());
+        let saved = (Params::of(&scene), orbit);
         let (width, height) = (scene.desc.render.width, scene.desc.render.height);
         Workbench {
             undo: UndoStack::new(saved.0.clone(), 200),
@@ -236,6 +238,16 @@ impl Workbench {
         self.viewport.frame.as_ref()
     }
 
+    /// Where the viewport image was last drawn, in points.
+    pub fn viewport_rect(&self) -> Option<egui::Rect> {
+        self.viewport.rect
+    }
+
+    /// Whether there are steps to undo.
+    pub fn can_undo(&self) -> bool {
+        self.undo.can_undo()
+    }
+
     /// How many frames have been rendered.
     pub fn frames_rendered(&self) -> u64 {
         self.viewport.frame_id
@@ -243,7 +255,7 @@ impl Workbench {
 
     /// The window title: the scene's file, `*` while it has unsaved changes.
     pub fn title(&self) -> String {
-        let unsaved = Params::of(&self.scene) != self.saved.0 || self.scene.desc.camera != self.saved.1;
+        let unsaved = Params::of(&self.scene) != self.saved.0 || self.orbit != self.saved.1;
         document::title(self.path.as_deref(), &self.scene.source.display_path().display().to_string(), unsaved)
     }
 
@@ -328,7 +340,7 @@ impl Workbench {
     fn replace_scene(&mut self, scene: Scene) {
         self.orbit = Orbit::from_camera(&scene.desc.camera);
         self.home = scene.desc.camera.clone();
-        self.saved = (Params::of(&scene), scene.desc.camera.clone());
+        self.saved = (Params::of(&scene), self.orbit);
         self.undo.reset(self.saved.0.clone());
         self.selected = 0;
         self.scene = scene;
@@ -341,7 +353,7 @@ impl Workbench {
         match document::save_scene(&self.scene, path) {
             Ok(()) => {
                 self.path = Some(path.to_path_buf());
-                self.saved = (Params::of(&self.scene), self.scene.desc.camera.clone());
+                self.saved = (Params::of(&self.scene), self.orbit);
                 self.home = self.scene.desc.camera.clone();
                 self.file_error = None;
             }

@@ -130,8 +130,8 @@ impl Workbench {
             egui::CollapsingHeader::new(format!("Light {i}")).id_salt(("light", i)).show(ui, |ui| {
                 ui.horizontal(|ui| {
                     ui.label("position (m)");
-                    for c in &mut l.position {
-                        changed |= ui.add(egui::DragValue::new(c).speed(0.02)).changed();
+                    for (c, name) in l.position.iter_mut().zip(["x ", "y ", "z "]) {
+                        changed |= ui.add(egui::DragValue::new(c).speed(0.02).prefix(name)).changed();
                     }
                 });
                 ui.horizontal(|ui| {
@@ -197,8 +197,7 @@ impl Workbench {
         let m = &mut o.material;
         ui.horizontal(|ui| {
             ui.label("albedo (linear RGB)");
-            changed |= ui
-                .color_edit_button_rgb(&mut m.albedo)
+            changed |= color_edit(ui, &mut m.albedo)
                 .on_hover_text(format!("base colour; default {DEFAULT_ALBEDO:?}"))
                 .changed();
         });
@@ -222,8 +221,8 @@ impl Workbench {
         );
         ui.horizontal(|ui| {
             ui.label("emissive (W/(sr·m²))");
-            for c in &mut m.emissive {
-                changed |= ui.add(egui::DragValue::new(c).speed(0.05).range(0.0..=1e4)).changed();
+            for (c, name) in m.emissive.iter_mut().zip(["R ", "G ", "B "]) {
+                changed |= ui.add(egui::DragValue::new(c).speed(0.05).range(0.0..=1e4).prefix(name)).changed();
             }
         });
         changed |= param(
@@ -392,10 +391,7 @@ impl Workbench {
         let e = &mut self.scene.desc.environment;
         ui.horizontal(|ui| {
             ui.label("ambient (linear)");
-            changed |= ui
-                .color_edit_button_rgb(&mut e.ambient)
-                .on_hover_text("radiance arriving from every direction")
-                .changed();
+            changed |= color_edit(ui, &mut e.ambient).on_hover_text("radiance arriving from every direction").changed();
             ui.label("background");
             changed |= color_edit(ui, &mut e.background).changed();
         });
@@ -430,13 +426,12 @@ impl Workbench {
         ui.label("Writes what `kiln render --buffers` writes: PNG, EXR, every buffer, settings.toml, report.json.");
         ui.horizontal(|ui| {
             ui.label("size (px)");
-            ui.add(egui::DragValue::new(&mut self.export.width).range(1..=16384));
-            ui.label("×");
-            ui.add(egui::DragValue::new(&mut self.export.height).range(1..=16384));
+            ui.add(egui::DragValue::new(&mut self.export.width).range(1..=16384).prefix("width "));
+            ui.add(egui::DragValue::new(&mut self.export.height).range(1..=16384).prefix("height "));
         });
         ui.horizontal(|ui| {
-            ui.label("folder");
-            ui.text_edit_singleline(&mut self.export.dir);
+            let label = ui.label("folder");
+            ui.text_edit_singleline(&mut self.export.dir).labelled_by(label.id);
         });
         ui.checkbox(&mut self.export.all_buffers, "every buffer (buffers/*.exr)");
         match &self.export.job {

@@ -90,6 +90,7 @@ impl Workbench {
         let id = inspected.unwrap_or(final_id);
         let response =
             ui.add(egui::Image::new(egui::load::SizedTexture::new(id, avail)).sense(egui::Sense::click_and_drag()));
+        self.viewport.rect = Some(response.rect);
         self.viewport_input(ui, &response);
         self.probe(ui, &response);
         let painter = ui.painter_at(response.rect);

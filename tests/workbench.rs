@@ -1,0 +1,202 @@
+//! The workbench UI driven through egui_kittest on a wgpu device (lavapipe here): the same
+//! `Workbench` eframe runs, drawing into a test harness, with real renders in its viewport.
+
+mod support;
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use kiln::app::Workbench;
+use kiln::render::ImageF32;
+use kiln::scene::Scene;
+use kiln::shaders::ShaderLibrary;
+
+fn scene_path() -> std::path::PathBuf {
+    support::repo().join("tests/scenes/workbench.toml")
+}
+
+fn harness_with(shaders: ShaderLibrary) -> Harness<'static, Workbench> {
+    let scene = Scene::load(Some(&scene_path()), &[]).unwrap_or_else(|e| panic!("{e}"));
+    let mut h = Harness::builder().wgpu().with_size(egui::vec2(900.0, 640.0)).build_eframe(move |cc| {
+        Workbench::from_creation_context(cc, scene, Some(scene_path()), shaders)
+            .unwrap_or_else(|e| panic!("the workbench needs a wgpu adapter: {e}"))
+    });
+    h.run_steps(3);
+    assert!(h.state().frames_rendered() > 0, "the viewport never rendered");
+    h
+}
+
+fn harness() -> Harness<'static, Workbench> {
+    harness_with(support::shaders())
+}
+
+fn roughness_slider<'a>(h: &'a Harness<'_, Workbench>) -> egui_kittest::Node<'a> {
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "roughness")
+}
+
+fn final_image(h: &Harness<'_, Workbench>) -> ImageF32 {
+    let app = h.state();
+    let frame = app.frame().expect("a rendered frame");
+    app.renderer().read_target(frame.target("final").unwrap()).unwrap()
+}
+
+fn mean_abs_difference(a: &ImageF32, b: &ImageF32) -> f64 {
+    assert_eq!((a.width, a.height), (b.width, b.height), "the viewport changed size");
+    let sum: f64 =
+        a.texels.iter().zip(&b.texels).map(|(x, y)| (0..3).map(|c| (x[c] - y[c]).abs() as f64).sum::<f64>()).sum();
+    sum / (a.texels.len() * 3) as f64
+}
+
+#[test]
+fn moving_the_roughness_slider_changes_the_material_and_the_rendered_viewport() {
+    let mut h = harness();
+    assert_eq!(h.state().scene.objects[h.state().selected].name, "red plastic");
+    let before = final_image(&h);
+    let rendered = h.state().frames_rendered();
+    roughness_slider(&h).set_value_accesskit(0.95);
+    h.run_steps(3);
+    let app = h.state();
+    let m = &app.scene.objects[app.selected].material;
+    assert!((m.roughness - 0.95).abs() < 1e-6, "roughness is {}", m.roughness);
+    assert_eq!(m.desc.roughness, Some(m.roughness), "the edit reaches what saving and exporting write");
+    assert!(app.frames_rendered() > rendered, "no new frame was rendered");
+    let after = final_image(&h);
+    let diff = mean_abs_difference(&before, &after);
+    // A highlight spreading from roughness 0.45 to 0.95 changes the sphere's pixels clearly; an
+    // unchanged render would give 0.
+    assert!(diff > 1e-3, "the viewport did not change (mean |Δ| = {diff})");
+}
+
+#[test]
+fn key_2_toggles_bloom_in_the_settings_and_in_the_frame() {
+    let mut h = harness();
+    assert!(h.state().scene.desc.post.bloom.enabled);
+    let bloom_ran = |h: &Harness<'_, Workbench>| {
+        h.state().frame().unwrap().report.passes.iter().any(|p| p.name == "bloom" && p.enabled)
+    };
+    assert!(bloom_ran(&h));
+    h.key_press(egui::Key::Num2);
+    h.run_steps(3);
+    assert!(!h.state().scene.desc.post.bloom.enabled);
+    assert!(!bloom_ran(&h), "the frame still ran bloom");
+    h.key_press(egui::Key::Num2);
+    h.run_steps(3);
+    assert!(h.state().scene.desc.post.bloom.enabled);
+    assert!(bloom_ran(&h));
+}
+
+#[test]
+fn keys_do_nothing_while_a_text_field_has_focus() {
+    let mut h = harness();
+    // The path field of the menu bar.
+    h.get_by_role(egui::accesskit::Role::TextInput).focus();
+    h.run_steps(1);
+    h.key_press(egui::Key::Num2);
+    h.run_steps(2);
+    assert!(h.state().scene.desc.post.bloom.enabled, "key 2 reached the scene through a text field");
+}
+
+#[test]
+fn selecting_an_object_switches_the_material_panel() {
+    let mut h = harness();
+    assert!(h.query_by_label("red plastic — material red plastic").is_some());
+    h.get_by_label("copper").click();
+    h.run_steps(2);
+    assert_eq!(h.state().selected, 1);
+    assert!(h.query_by_label("copper — material copper").is_some(), "the material panel still shows the old object");
+    // The roughness slider now edits copper, and leaves red plastic alone.
+    roughness_slider(&h).set_value_accesskit(0.1);
+    h.run_steps(2);
+    let objects = &h.state().scene.objects;
+    assert!((objects[1].material.roughness - 0.1).abs() < 1e-6);
+    assert!((objects[0].material.roughness - 0.45).abs() < 1e-6);
+}
+
+#[test]
+fn clicking_in_the_viewport_selects_the_object_under_the_cursor() {
+    let mut h = harness();
+    let rect = h.state().viewport_rect().expect("the viewport was drawn");
+    // Project the centre of object 1 (copper) through the scene camera.
+    let app = h.state();
+    let cam = &app.scene.desc.camera;
+    let aspect = rect.width() / rect.height();
+    let centre = app.scene.objects[1].world_from_local.transform_point3(glam::Vec3::ZERO);
+    let clip = cam.clip_from_view(aspect) * cam.view_from_world() * centre.extend(1.0);
+    let ndc = clip.truncate() / clip.w;
+    let pos =
+        egui::pos2(rect.left() + (ndc.x * 0.5 + 0.5) * rect.width(), rect.top() + (0.5 - ndc.y * 0.5) * rect.height());
+    assert_eq!(h.state().selected, 0);
+    h.hover_at(pos);
+    h.event(egui::Event::PointerButton {
+        pos,
+        button: egui::PointerButton::Primary,
+        pressed: true,
+        modifiers: Default::default(),
+    });
+    h.event(egui::Event::PointerButton {
+        pos,
+        button: egui::PointerButton::Primary,
+        pressed: false,
+        modifiers: Default::default(),
+    });
+    h.run_steps(2);
+    assert_eq!(h.state().selected, 1, "the click at {pos:?} did not select copper");
+}
+
+#[test]
+fn undo_and_redo_restore_a_slider_edit_and_the_title_marks_unsaved_changes() {
+    let mut h = harness();
+    assert_eq!(h.state().title(), "workbench.toml — Kiln");
+    roughness_slider(&h).set_value_accesskit(0.8);
+    h.run_steps(2);
+    assert!(h.state().can_undo());
+    assert_eq!(h.state().title(), "*workbench.toml — Kiln");
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run_steps(2);
+    assert!((h.state().scene.objects[0].material.roughness - 0.45).abs() < 1e-6, "undo did not restore 0.45");
+    assert_eq!(h.state().title(), "workbench.toml — Kiln", "back to the saved state");
+    h.key_press_modifiers(egui::Modifiers::COMMAND | egui::Modifiers::SHIFT, egui::Key::Z);
+    h.run_steps(2);
+    assert!((h.state().scene.objects[0].material.roughness - 0.8).abs() < 1e-6, "redo did not bring 0.8 back");
+}
+
+#[test]
+fn the_shader_panel_lists_an_injected_diagnostic_with_a_stale_badge() {
+    let dir = support::shader_copy();
+    let mut h = harness_with(ShaderLibrary::with_root(dir.path()));
+    let path = dir.path().join("tonemap.wgsl");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let broken = text.replacen("let mapped = ", "let mapped = undefined_function_x(c) + ", 1);
+    assert_ne!(broken, text, "the injection point moved");
+    std::fs::write(&path, broken).unwrap();
+    h.get_by_label("Shaders").click();
+    h.run_steps(2);
+    h.get_by_label("Reload shaders").click();
+    h.run_steps(3);
+    assert_eq!(h.state().renderer().stale_shaders().len(), 1);
+    // The section heading counts stale passes and the pass carries a badge.
+    assert_eq!(h.query_all_by_label_contains("STALE").count(), 2, "no stale badge");
+    let diag = h.query_by_label_contains("tonemap.wgsl:").expect("no diagnostic in the shader panel");
+    let text = format!("{diag:?}");
+    assert!(text.contains("undefined_function_x"), "the diagnostic does not name the problem: {text}");
+    assert!(text.contains('^'), "no caret under the column: {text}");
+    // The viewport keeps rendering with the last good pipeline.
+    assert!(h.state().frame().is_some());
+}
+
+#[test]
+fn the_inspector_shows_a_chosen_target_and_probes_its_float_values() {
+    let mut h = harness();
+    h.get_by_label("Inspector").click();
+    h.run_steps(2);
+    h.state_mut().inspector.target = Some("scene_hdr".into());
+    h.run_steps(3);
+    let app = h.state();
+    let r = app.inspector.readback.as_ref().expect("the inspector read the target back");
+    assert_eq!(r.target, "scene_hdr");
+    let frame = app.frame().unwrap();
+    let direct = app.renderer().read_target(frame.target("scene_hdr").unwrap()).unwrap();
+    assert_eq!(r.image, direct, "the probe's texels are the target's own f32 values");
+    let (lo, hi) = r.stats.range.unwrap();
+    assert_eq!((app.inspector.settings.min, app.inspector.settings.max), (lo, hi), "auto range follows the image");
+    assert!(h.query_by_label_contains("finite range").is_some());
+}
