@@ -124,7 +124,10 @@ fn save_then_load_gives_the_same_scene_and_the_same_export() {
     for (l, e) in loaded.objects.iter().zip(&edited.objects) {
         assert_eq!(l.name, e.name);
         let (lm, em) = (&l.material, &e.material);
-        assert_eq!((lm.albedo, lm.roughness, lm.metallic, lm.emissive), (em.albedo, em.roughness, em.metallic, em.emissive));
+        assert_eq!(
+            (lm.albedo, lm.roughness, lm.metallic, lm.emissive),
+            (em.albedo, em.roughness, em.metallic, em.emissive)
+        );
         assert_eq!(l.world_from_local, e.world_from_local);
     }
 
@@ -148,7 +151,8 @@ fn save_then_load_gives_the_same_scene_and_the_same_export() {
 #[test]
 fn an_export_at_an_impossible_size_reports_an_error() {
     let tmp = tempfile::tempdir().unwrap();
-    let request = ExportRequest { scene: test_scene(), width: 0, height: 10, dir: tmp.path().join("x"), all_buffers: false };
+    let request =
+        ExportRequest { scene: test_scene(), width: 0, height: 10, dir: tmp.path().join("x"), all_buffers: false };
     let (result, _) = export::start(request, support::gpu(), support::shaders(), None, || {}).wait();
     let e = result.unwrap_err();
     assert!(e.contains("0×10"), "{e}");
