@@ -200,3 +200,75 @@ fn the_inspector_shows_a_chosen_target_and_probes_its_float_values() {
     assert_eq!((app.inspector.settings.min, app.inspector.settings.max), (lo, hi), "auto range follows the image");
     assert!(h.query_by_label_contains("finite range").is_some());
 }
+
+#[derive(Debug)]
+struct Dropped(std::path::PathBuf);
+
+impl egui::DroppedFile for Dropped {
+    fn path(&self) -> &std::path::Path {
+        &self.0
+    }
+    fn bytes(&self) -> Result<Vec<u8>, String> {
+        std::fs::read(&self.0).map_err(|e| e.to_string())
+    }
+}
+
+fn object_names(h: &Harness<'_, Workbench>) -> Vec<String> {
+    h.state().scene.objects.iter().map(|o| o.name.clone()).collect()
+}
+
+#[test]
+fn a_broken_scene_file_shows_its_error_and_the_last_good_scene_stays() {
+    let mut h = harness();
+    let tmp = tempfile::tempdir().unwrap();
+    let bad = tmp.path().join("bad.toml");
+    std::fs::write(&bad, "[camera]\nfov_y_deg = 500.0\n").unwrap();
+    let before = object_names(&h);
+    let ctx = h.ctx.clone();
+    h.state_mut().open(&ctx, &bad);
+    h.run_steps(2);
+    let e = h.state().file_error().expect("no error shown").to_string();
+    assert!(e.contains("bad.toml:2") && e.contains("fov_y_deg"), "{e}");
+    assert_eq!(object_names(&h), before);
+    assert!(h.query_by_label_contains("the current scene stays").is_some(), "the error is not on screen");
+    assert_eq!(h.state().title(), "workbench.toml — Kiln");
+}
+
+#[test]
+fn a_bad_gltf_dropped_on_the_window_is_reported_and_a_good_one_opens() {
+    let mut h = harness();
+    let tmp = tempfile::tempdir().unwrap();
+    let bad = tmp.path().join("broken.glb");
+    std::fs::write(&bad, b"this is not a glTF file").unwrap();
+    let before = object_names(&h);
+    h.input_mut().dropped_files.push(std::sync::Arc::new(Dropped(bad)));
+    h.run_steps(2);
+    let e = h.state().file_error().expect("no error shown").to_string();
+    assert!(e.contains("broken.glb"), "{e}");
+    assert_eq!(object_names(&h), before, "a bad model replaced the scene");
+
+    let good = support::repo().join("../shared/gltf-samples/cube/cube.gltf");
+    assert!(good.is_file(), "{} is missing", good.display());
+    h.input_mut().dropped_files.push(std::sync::Arc::new(Dropped(good)));
+    h.run_steps(3);
+    assert_eq!(h.state().file_error(), None);
+    assert_eq!(object_names(&h), vec!["cube".to_string()]);
+    assert!(h.state().frame().is_some());
+}
+
+#[test]
+fn saving_writes_a_scene_kiln_render_reads_and_clears_the_unsaved_marker() {
+    let mut h = harness();
+    roughness_slider(&h).set_value_accesskit(0.7);
+    h.run_steps(2);
+    assert!(h.state().title().starts_with('*'));
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("saved.toml");
+    h.state_mut().save(&path);
+    h.run_steps(1);
+    assert_eq!(h.state().file_error(), None);
+    assert_eq!(h.state().title(), "saved.toml — Kiln");
+    let loaded = Scene::load(Some(&path), &[]).unwrap_or_else(|e| panic!("{e}"));
+    assert!((loaded.objects[0].material.roughness - 0.7).abs() < 1e-6);
+    assert_eq!(loaded.desc.camera, h.state().scene.desc.camera, "the camera is saved with the scene");
+}

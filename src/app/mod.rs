@@ -243,6 +243,11 @@ impl Workbench {
         self.viewport.rect
     }
 
+    /// The last load or save problem, shown in the menu bar.
+    pub fn file_error(&self) -> Option<&str> {
+        self.file_error.as_deref()
+    }
+
     /// Whether there are steps to undo.
     pub fn can_undo(&self) -> bool {
         self.undo.can_undo()

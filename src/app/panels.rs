@@ -69,6 +69,22 @@ impl Workbench {
         ui.horizontal_wrapped(|ui| {
             ui.add(egui::TextEdit::singleline(&mut self.path_field).desired_width(260.0).hint_text("scene.toml"))
                 .on_hover_text("Scene (.toml) or model (.gltf/.glb) to open, or where to save. Files can also be dropped on the window.");
+            if ui.button("Open…").on_hover_text("Choose a scene or model in the system's file dialog (xdg-desktop-portal on Linux)").clicked() {
+                let picked = rfd::FileDialog::new()
+                    .add_filter("Kiln scene or glTF model", &["toml", "gltf", "glb"])
+                    .set_directory(std::env::current_dir().unwrap_or_default())
+                    .pick_file();
+                if let Some(path) = picked {
+                    self.open(ui.ctx(), &path);
+                }
+            }
+            if ui.button("Save as…").on_hover_text("Choose where to save the scene in the system's file dialog").clicked() {
+                let picked = rfd::FileDialog::new().add_filter("Kiln scene", &["toml"]).set_file_name("scene.toml").save_file();
+                if let Some(path) = picked {
+                    self.path_field = path.display().to_string();
+                    self.save(&path);
+                }
+            }
             if ui.button("Open").on_hover_text("Load the file named on the left").clicked() {
                 let path = std::path::PathBuf::from(self.path_field.trim());
                 self.open(ui.ctx(), &path);
