@@ -272,3 +272,33 @@ fn saving_writes_a_scene_kiln_render_reads_and_clears_the_unsaved_marker() {
     assert!((loaded.objects[0].material.roughness - 0.7).abs() < 1e-6);
     assert_eq!(loaded.desc.camera, h.state().scene.desc.camera, "the camera is saved with the scene");
 }
+
+#[test]
+fn an_idle_workbench_stops_rendering_and_continuous_mode_renders_every_frame() {
+    let mut h = harness();
+    // Settles: no repaint is requested once the first frames are drawn.
+    h.try_run().expect("an idle workbench keeps requesting repaints");
+    let rendered = h.state().frames_rendered();
+    h.run_steps(5);
+    assert_eq!(h.state().frames_rendered(), rendered, "an idle workbench rendered again");
+
+    h.state_mut().continuous = true;
+    h.run_steps(5);
+    assert!(h.state().frames_rendered() >= rendered + 5, "continuous mode did not render every frame");
+    assert!(h.try_run().is_err(), "continuous mode stopped repainting");
+}
+
+#[test]
+fn frame_and_reset_camera_move_the_view_and_come_back() {
+    let mut h = harness();
+    let home = h.state().orbit;
+    h.key_press(egui::Key::F);
+    h.run_steps(2);
+    let framed = h.state().orbit;
+    assert_ne!(framed, home, "F did not move the camera");
+    // Framing puts the centre of every object's bounds at the target.
+    assert!(framed.target.y.abs() < 1.0 && framed.distance > 1.0, "{framed:?}");
+    h.key_press(egui::Key::Home);
+    h.run_steps(2);
+    assert_eq!(h.state().orbit, home);
+}

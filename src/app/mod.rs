@@ -485,6 +485,9 @@ impl Workbench {
                     // The camera stays; the files win for everything else.
                     s.desc.camera = self.scene.desc.camera.clone();
                     self.scene = s;
+                    // The files on disk are now the document: nothing unsaved, nothing to undo.
+                    self.saved.0 = Params::of(&self.scene);
+                    self.undo.reset(self.saved.0.clone());
                     self.reload.error = None;
                     summary.push(format!("scene and materials reloaded ({} files)", other.len()));
                 }

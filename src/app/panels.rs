@@ -205,6 +205,13 @@ impl Workbench {
 
     fn material_panel(&mut self, ui: &mut egui::Ui) -> bool {
         let mut changed = false;
+        // The BRDF model is the scene's ([render] brdf), chosen here next to the parameters it shapes.
+        let r = &mut self.scene.desc.render;
+        egui::ComboBox::from_label("BRDF model").selected_text(format!("{:?}", r.brdf)).show_ui(ui, |ui| {
+            for m in BrdfModel::ALL {
+                changed |= ui.selectable_value(&mut r.brdf, m, format!("{m:?}")).changed();
+            }
+        });
         let Some(o) = self.scene.objects.get_mut(self.selected) else {
             ui.label("the scene has no objects");
             return false;
@@ -394,11 +401,6 @@ impl Workbench {
     fn lighting_panel(&mut self, ui: &mut egui::Ui) -> bool {
         let mut changed = false;
         let r = &mut self.scene.desc.render;
-        egui::ComboBox::from_label("BRDF").selected_text(format!("{:?}", r.brdf)).show_ui(ui, |ui| {
-            for m in BrdfModel::ALL {
-                changed |= ui.selectable_value(&mut r.brdf, m, format!("{m:?}")).changed();
-            }
-        });
         let mut msaa4 = r.msaa == 4;
         if ui.checkbox(&mut msaa4, "4× MSAA").changed() {
             r.msaa = if msaa4 { 4 } else { 1 };
