@@ -168,8 +168,12 @@ fn the_shader_panel_lists_an_injected_diagnostic_with_a_stale_badge() {
     let broken = text.replacen("let mapped = ", "let mapped = undefined_function_x(c) + ", 1);
     assert_ne!(broken, text, "the injection point moved");
     std::fs::write(&path, broken).unwrap();
+    h.get_by_label("Shaders").scroll_to_me();
+    h.run_steps(1);
     h.get_by_label("Shaders").click();
     h.run_steps(2);
+    h.get_by_label("Reload shaders").scroll_to_me();
+    h.run_steps(1);
     h.get_by_label("Reload shaders").click();
     h.run_steps(3);
     assert_eq!(h.state().renderer().stale_shaders().len(), 1);
@@ -186,6 +190,8 @@ fn the_shader_panel_lists_an_injected_diagnostic_with_a_stale_badge() {
 #[test]
 fn the_inspector_shows_a_chosen_target_and_probes_its_float_values() {
     let mut h = harness();
+    h.get_by_label("Inspector").scroll_to_me();
+    h.run_steps(1);
     h.get_by_label("Inspector").click();
     h.run_steps(2);
     h.state_mut().inspector.target = Some("scene_hdr".into());
