@@ -114,9 +114,9 @@ impl Stats {
         for t in &img.texels {
             if t.iter().any(|c| c.is_nan()) {
                 s.nan += 1;
-            } else if t.iter().any(|c| *c == f32::INFINITY) {
+            } else if t.contains(&f32::INFINITY) {
                 s.pos_inf += 1;
-            } else if t.iter().any(|c| *c == f32::NEG_INFINITY) {
+            } else if t.contains(&f32::NEG_INFINITY) {
                 s.neg_inf += 1;
             }
         }
@@ -188,11 +188,11 @@ impl Inspector {
     /// Stores texels read back from `target` of frame `frame_id`; with auto range, the range follows.
     pub fn store(&mut self, frame_id: u64, target: &str, image: ImageF32, now: Instant) {
         let stats = Stats::new(&image, self.settings.channel);
-        if self.auto_range {
-            if let Some((lo, hi)) = stats.range {
-                self.settings.min = lo;
-                self.settings.max = hi;
-            }
+        if self.auto_range
+            && let Some((lo, hi)) = stats.range
+        {
+            self.settings.min = lo;
+            self.settings.max = hi;
         }
         let histogram = Histogram::new(&image, self.histogram_mode, (self.settings.min, self.settings.max));
         self.readback = Some(Readback { frame_id, target: target.to_string(), image, stats, histogram });

@@ -473,7 +473,7 @@ impl Workbench {
             self.reload.first_frame_pending = true;
             self.export.renderer = None;
         }
-        let other: Vec<&PathBuf> = changed.iter().filter(|p| !p.extension().is_some_and(|e| e == "wgsl")).collect();
+        let other: Vec<&PathBuf> = changed.iter().filter(|p| p.extension().is_none_or(|e| e != "wgsl")).collect();
         if !other.is_empty() {
             for p in &other {
                 self.renderer.invalidate_file(p);
@@ -555,18 +555,18 @@ impl Workbench {
             self.toggle(ui, "sun shafts", on);
         }
         for (key, roughness) in [(egui::Key::Num3, true), (egui::Key::Num4, false)] {
-            if pressed(key) {
-                if let Some(o) = self.scene.objects.get_mut(self.selected) {
-                    let d = &mut o.material.desc;
-                    let flag = if roughness { &mut d.use_roughness_map } else { &mut d.use_metallic_map };
-                    let on = !flag.unwrap_or(true);
-                    *flag = Some(on);
-                    document::sync_material_desc(&mut o.material);
-                    if let Ok(m) = o.material.desc.resolve(&o.material.name, &o.material.base) {
-                        o.material = m;
-                    }
-                    self.toggle(ui, if roughness { "roughness map" } else { "metallic map" }, on);
+            if pressed(key)
+                && let Some(o) = self.scene.objects.get_mut(self.selected)
+            {
+                let d = &mut o.material.desc;
+                let flag = if roughness { &mut d.use_roughness_map } else { &mut d.use_metallic_map };
+                let on = !flag.unwrap_or(true);
+                *flag = Some(on);
+                document::sync_material_desc(&mut o.material);
+                if let Ok(m) = o.material.desc.resolve(&o.material.name, &o.material.base) {
+                    o.material = m;
                 }
+                self.toggle(ui, if roughness { "roughness map" } else { "metallic map" }, on);
             }
         }
         if pressed(egui::Key::F) {

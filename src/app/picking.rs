@@ -92,10 +92,10 @@ pub fn pick(scene: &Scene, origin: Vec3, dir: Vec3) -> Option<(usize, f32)> {
             }
         };
         // t is in the local ray's parameter, which is the world ray's too (same affine map).
-        if let Some(t) = t {
-            if best.is_none_or(|(_, bt)| t < bt) {
-                best = Some((i, t));
-            }
+        if let Some(t) = t
+            && best.is_none_or(|(_, bt)| t < bt)
+        {
+            best = Some((i, t));
         }
     }
     best

@@ -13,10 +13,10 @@ impl Workbench {
         let started = std::time::Instant::now();
         match self.renderer.render(&self.scene, size[0], size[1]) {
             Ok(f) => {
-                if std::mem::take(&mut self.reload.first_frame_pending) {
-                    if let Some(last) = &mut self.reload.last {
-                        last.push_str(&format!(", first frame {:.0} ms", started.elapsed().as_secs_f64() * 1e3));
-                    }
+                if std::mem::take(&mut self.reload.first_frame_pending)
+                    && let Some(last) = &mut self.reload.last
+                {
+                    last.push_str(&format!(", first frame {:.0} ms", started.elapsed().as_secs_f64() * 1e3));
                 }
                 let view = f.target("final").expect("every frame has final").texture.create_view(&Default::default());
                 self.viewport.texture = Some((register(wgpu, self.viewport.texture.map(|t| t.0), &view), size));
@@ -137,19 +137,19 @@ impl Workbench {
             self.orbit.zoom(scroll);
             self.changed();
         }
-        if response.clicked() {
-            if let Some(pos) = response.interact_pointer_pos() {
-                let uv = (pos - response.rect.min) / response.rect.size();
-                let aspect = response.rect.width() / response.rect.height().max(1.0);
-                let (origin, dir) =
-                    super::picking::camera_ray(&self.scene.desc.camera, aspect, glam::Vec2::new(uv.x, uv.y));
-                if let Some((i, _)) = super::picking::pick(&self.scene, origin, dir) {
-                    if i != self.selected {
-                        self.selected = i;
-                        let name = self.scene.objects[i].name.clone();
-                        self.show_overlay(ui, format!("selected {name}"));
-                    }
-                }
+        if response.clicked()
+            && let Some(pos) = response.interact_pointer_pos()
+        {
+            let uv = (pos - response.rect.min) / response.rect.size();
+            let aspect = response.rect.width() / response.rect.height().max(1.0);
+            let (origin, dir) =
+                super::picking::camera_ray(&self.scene.desc.camera, aspect, glam::Vec2::new(uv.x, uv.y));
+            if let Some((i, _)) = super::picking::pick(&self.scene, origin, dir)
+                && i != self.selected
+            {
+                self.selected = i;
+                let name = self.scene.objects[i].name.clone();
+                self.show_overlay(ui, format!("selected {name}"));
             }
         }
     }
