@@ -308,3 +308,34 @@ fn frame_and_reset_camera_move_the_view_and_come_back() {
     h.run_steps(2);
     assert_eq!(h.state().orbit, home);
 }
+
+#[test]
+fn an_export_runs_while_the_window_keeps_drawing_and_reports_where_it_wrote() {
+    let mut h = harness();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("bundle");
+    // Large enough that writing every buffer takes many UI frames on lavapipe.
+    h.state_mut().set_export_options(1280, 720, true);
+    let ctx = h.ctx.clone();
+    h.state_mut().start_export(&ctx, dir.clone());
+    assert!(h.state().exporting());
+    let drawn = h.state().frames_drawn;
+    h.run_steps(3);
+    assert!(h.state().frames_drawn >= drawn + 3, "the window stopped drawing during the export");
+    // Then wait for it, drawing as the window would.
+    let mut steps = 0;
+    while h.state().exporting() {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        h.step();
+        steps += 1;
+        assert!(steps < 2400, "the export did not finish in two minutes");
+    }
+    let status = h.state().export_status().expect("no export status").clone();
+    let message = status.unwrap_or_else(|e| panic!("export failed: {e}"));
+    assert!(message.contains("1280×720") && message.contains("bundle"), "{message}");
+    for f in ["final.png", "final.exr", "scene.exr", "settings.toml", "report.json", "buffers/scene_hdr.exr"] {
+        assert!(dir.join(f).is_file(), "{f} is missing");
+    }
+    let png = image::open(dir.join("final.png")).unwrap();
+    assert_eq!((png.width(), png.height()), (1280, 720), "the export took the window's size");
+}

@@ -170,6 +170,8 @@ pub struct Workbench {
     exit_after: Option<ExitAfter>,
     /// Re-render and repaint every frame (for timing).
     pub continuous: bool,
+    /// Frame time, per-pass times, resolution and adapter over the viewport.
+    pub hud: bool,
     dirty: bool,
     overlay: Option<(String, f64)>,
     title: String,
@@ -209,6 +211,7 @@ impl Workbench {
             watcher: None,
             exit_after: None,
             continuous: false,
+            hud: false,
             dirty: true,
             overlay: None,
             title: String::new(),
@@ -410,6 +413,18 @@ impl Workbench {
             self.export.renderer.take(),
             move || waker.request_repaint(),
         ));
+    }
+
+    /// The export panel's size and whether it writes every buffer.
+    pub fn set_export_options(&mut self, width: u32, height: u32, all_buffers: bool) {
+        self.export.width = width;
+        self.export.height = height;
+        self.export.all_buffers = all_buffers;
+    }
+
+    /// The last export's outcome, as the export panel shows it.
+    pub fn export_status(&self) -> Option<&Result<String, String>> {
+        self.export.status.as_ref()
     }
 
     /// Whether an export is running.

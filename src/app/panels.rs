@@ -107,6 +107,7 @@ impl Workbench {
             if ui.button("Reset camera").on_hover_text("Home: the camera as loaded or last saved").clicked() {
                 self.reset_camera();
             }
+            ui.checkbox(&mut self.hud, "HUD").on_hover_text("frame time, per-pass times, resolution and adapter over the viewport");
             ui.checkbox(&mut self.continuous, "continuous")
                 .on_hover_text("Render every frame, for timing. Off: render only when something changed.");
         });

@@ -111,6 +111,9 @@ impl Workbench {
         if let Some(e) = &self.viewport.error {
             line(&format!("{e} (showing the last good frame)"), egui::Color32::LIGHT_RED);
         }
+        if self.hud {
+            self.draw_hud(&painter, response.rect);
+        }
         if let Some((text, until)) = &self.overlay {
             if ui.input(|i| i.time) < *until {
                 line(text, egui::Color32::WHITE);
@@ -119,6 +122,28 @@ impl Workbench {
                 self.overlay = None;
             }
         }
+    }
+
+    /// The HUD, bottom-left: frame time with its per-pass breakdown, resolution, adapter.
+    fn draw_hud(&self, painter: &egui::Painter, rect: egui::Rect) {
+        let Some(f) = &self.viewport.frame else { return };
+        let r = &f.report;
+        let total: f64 = r.passes.iter().map(|p| p.gpu_ms.unwrap_or(p.cpu_ms)).sum();
+        let source = if r.timing == "gpu_timestamps" { "GPU" } else { "CPU wall" };
+        let mut lines = vec![format!("{total:.2} ms ({source})  {}×{} px  {}", r.width, r.height, r.adapter)];
+        for p in r.passes.iter().filter(|p| p.enabled) {
+            lines.push(format!("  {:<12} {:>7.2} ms", p.name, p.gpu_ms.unwrap_or(p.cpu_ms)));
+        }
+        let text = lines.join("\n");
+        let font = egui::FontId::monospace(12.0);
+        let galley = painter.layout_no_wrap(text, font, egui::Color32::WHITE);
+        let pos = egui::pos2(rect.left() + 10.0, rect.bottom() - 10.0 - galley.size().y);
+        painter.rect_filled(
+            egui::Rect::from_min_size(pos, galley.size()).expand(4.0),
+            3.0,
+            egui::Color32::from_black_alpha(160),
+        );
+        painter.galley(pos, galley, egui::Color32::WHITE);
     }
 
     fn viewport_input(&mut self, ui: &egui::Ui, response: &egui::Response) {
