@@ -233,8 +233,9 @@ fn an_edit_rebuilds_only_the_passes_that_import_the_file() {
     assert_eq!(report.rebuilt, ["pbr_forward"], "only the lighting pass imports brdf.wgsl");
     let mut rebuilt = r.reload_shaders_for(Some(&names(&["numeric.wgsl"]))).rebuilt;
     rebuilt.sort();
-    // numeric.wgsl is imported by brdf.wgsl (so pbr_forward), bloom, composite and tonemap.
-    assert_eq!(rebuilt, ["bloom", "composite", "pbr_forward", "tonemap"]);
+    // numeric.wgsl is imported by brdf.wgsl (so pbr_forward), bloom, composite, tonemap and the
+    // workbench's inspect pass.
+    assert_eq!(rebuilt, ["bloom", "composite", "inspect", "pbr_forward", "tonemap"]);
     assert!(r.reload_shaders_for(Some(&names(&["unrelated.wgsl"]))).rebuilt.is_empty());
 }
 
