@@ -205,6 +205,15 @@ fn the_inspector_shows_a_chosen_target_and_probes_its_float_values() {
     let (lo, hi) = r.stats.range.unwrap();
     assert_eq!((app.inspector.settings.min, app.inspector.settings.max), (lo, hi), "auto range follows the image");
     assert!(h.query_by_label_contains("finite range").is_some());
+
+    // Hovering the middle of the viewport probes the middle texel of the target.
+    let rect = h.state().viewport_rect().unwrap();
+    let (w, hgt) = (direct.width, direct.height);
+    h.hover_at(rect.center());
+    h.run_steps(2);
+    let [x, y] = h.state().inspector.hovered.expect("no texel under the cursor");
+    assert!(x.abs_diff(w / 2) <= 1 && y.abs_diff(hgt / 2) <= 1, "probed ({x}, {y}) of {w}×{hgt}");
+    assert!(h.query_by_label(&format!("texel ({x}, {y})")).is_some(), "the probe is not shown");
 }
 
 #[derive(Debug)]

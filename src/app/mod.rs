@@ -167,6 +167,8 @@ pub struct Workbench {
     file_error: Option<String>,
     reload: ReloadStatus,
     watcher: Option<crate::shaders::watcher::FileWatcher>,
+    /// Hot reload's debounce, kept for the watcher of a scene opened later.
+    debounce: std::time::Duration,
     exit_after: Option<ExitAfter>,
     /// Re-render and repaint every frame (for timing).
     pub continuous: bool,
@@ -209,6 +211,7 @@ impl Workbench {
             file_error: None,
             reload: ReloadStatus::default(),
             watcher: None,
+            debounce: crate::shaders::watcher::DEFAULT_DEBOUNCE,
             exit_after: None,
             continuous: false,
             hud: false,
@@ -270,6 +273,7 @@ impl Workbench {
     /// Watches the shader folder (when shaders come from disk), the scene's folder and the
     /// folders of its materials and maps.
     pub fn start_watching(&mut self, ctx: &egui::Context, debounce: std::time::Duration) {
+        self.debounce = debounce;
         let mut dirs: Vec<PathBuf> =
             self.renderer.shaders().root().and_then(|r| std::path::absolute(r).ok()).into_iter().collect();
         for d in self.scene.watch_dirs() {
@@ -325,8 +329,7 @@ impl Workbench {
                 self.replace_scene(scene);
                 self.path_field = path.display().to_string();
                 self.file_error = None;
-                let debounce = crate::shaders::watcher::DEFAULT_DEBOUNCE;
-                self.start_watching(ctx, debounce);
+                self.start_watching(ctx, self.debounce);
             }
             Err(e) => self.file_error = Some(format!("{e} (the current scene stays)")),
         }

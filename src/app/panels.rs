@@ -18,6 +18,10 @@ use crate::render::passes::shafts::ShaftsSettings;
 use crate::render::passes::tonemap::Tonemapper;
 use crate::scene::{LightDesc, PostDesc};
 
+/// Cancelled, or no dialog could open: rfd cannot tell the two apart.
+const NO_FILE_CHOSEN: &str = "no file chosen. Without xdg-desktop-portal no file dialog opens on Linux: \
+                              type a path in the field and press Open or Save, or drop a file on the window";
+
 /// A slider with its unit and tooltip; double-click resets it to `default`. Returns whether it changed.
 pub fn param<N: egui::emath::Numeric + Display>(
     ui: &mut egui::Ui,
@@ -74,15 +78,19 @@ impl Workbench {
                     .add_filter("Kiln scene or glTF model", &["toml", "gltf", "glb"])
                     .set_directory(std::env::current_dir().unwrap_or_default())
                     .pick_file();
-                if let Some(path) = picked {
-                    self.open(ui.ctx(), &path);
+                match picked {
+                    Some(path) => self.open(ui.ctx(), &path),
+                    None => self.file_error = Some(NO_FILE_CHOSEN.into()),
                 }
             }
             if ui.button("Save as…").on_hover_text("Choose where to save the scene in the system's file dialog").clicked() {
                 let picked = rfd::FileDialog::new().add_filter("Kiln scene", &["toml"]).set_file_name("scene.toml").save_file();
-                if let Some(path) = picked {
-                    self.path_field = path.display().to_string();
-                    self.save(&path);
+                match picked {
+                    Some(path) => {
+                        self.path_field = path.display().to_string();
+                        self.save(&path);
+                    }
+                    None => self.file_error = Some(NO_FILE_CHOSEN.into()),
                 }
             }
             if ui.button("Open").on_hover_text("Load the file named on the left").clicked() {
