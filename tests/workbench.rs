@@ -15,9 +15,13 @@ fn scene_path() -> std::path::PathBuf {
 }
 
 fn harness_with(shaders: ShaderLibrary) -> Harness<'static, Workbench> {
-    let scene = Scene::load(Some(&scene_path()), &[]).unwrap_or_else(|e| panic!("{e}"));
+    harness_on(scene_path(), shaders)
+}
+
+fn harness_on(path: std::path::PathBuf, shaders: ShaderLibrary) -> Harness<'static, Workbench> {
+    let scene = Scene::load(Some(&path), &[]).unwrap_or_else(|e| panic!("{e}"));
     let mut h = Harness::builder().wgpu().with_size(egui::vec2(900.0, 640.0)).build_eframe(move |cc| {
-        Workbench::from_creation_context(cc, scene, Some(scene_path()), shaders)
+        Workbench::from_creation_context(cc, scene, Some(path), shaders)
             .unwrap_or_else(|e| panic!("the workbench needs a wgpu adapter: {e}"))
     });
     h.run_steps(3);
@@ -347,4 +351,20 @@ fn an_export_runs_while_the_window_keeps_drawing_and_reports_where_it_wrote() {
     }
     let png = image::open(dir.join("final.png")).unwrap();
     assert_eq!((png.width(), png.height()), (1280, 720), "the export took the window's size");
+}
+
+#[test]
+fn ctrl_s_saves_the_scene_over_its_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("copy.toml");
+    std::fs::copy(scene_path(), &path).unwrap();
+    let mut h = harness_on(path.clone(), support::shaders());
+    roughness_slider(&h).set_value_accesskit(0.6);
+    h.run_steps(2);
+    assert_eq!(h.state().title(), "*copy.toml — Kiln");
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::S);
+    h.run_steps(2);
+    assert_eq!(h.state().title(), "copy.toml — Kiln");
+    let loaded = Scene::load(Some(&path), &[]).unwrap_or_else(|e| panic!("{e}"));
+    assert!((loaded.objects[0].material.roughness - 0.6).abs() < 1e-6);
 }

@@ -497,8 +497,13 @@ impl Workbench {
                 self.renderer.invalidate_file(p);
             }
             self.export.renderer = None;
+            // A model opened on its own has no scene file: its description is rebuilt instead.
             let path = self.scene.source.disk_path();
-            match Scene::load(path.as_deref(), &[]) {
+            let reloaded = match &path {
+                Some(p) if !p.exists() => Scene::from_desc(self.scene.source.clone(), self.scene.desc.clone()),
+                _ => Scene::load(path.as_deref(), &[]),
+            };
+            match reloaded {
                 Ok(mut s) => {
                     // The camera stays; the files win for everything else.
                     s.desc.camera = self.scene.desc.camera.clone();
@@ -547,6 +552,17 @@ impl Workbench {
         });
         let undo =
             ui.input_mut(|i| i.consume_shortcut(&egui::KeyboardShortcut::new(egui::Modifiers::COMMAND, egui::Key::Z)));
+        let save =
+            ui.input_mut(|i| i.consume_shortcut(&egui::KeyboardShortcut::new(egui::Modifiers::COMMAND, egui::Key::S)));
+        if save {
+            let path = PathBuf::from(self.path_field.trim());
+            self.save(&path);
+            let text = match &self.file_error {
+                None => format!("saved {}", path.display()),
+                Some(_) => "not saved: see the menu bar".to_string(),
+            };
+            self.show_overlay(ui, text);
+        }
         if redo {
             let done = self.redo();
             self.show_overlay(ui, if done { "redo".into() } else { "nothing to redo".into() });
@@ -646,8 +662,9 @@ impl Workbench {
             egui::ScrollArea::vertical().show(ui, |ui| self.side_panel(ui));
         });
         egui::CentralPanel::default().show(ui, |ui| self.viewport(ui, wgpu));
-        // One undo step per settled edit: a slider drag records when the button is released.
-        let editing = ui.input(|i| i.pointer.any_down());
+        // One undo step per settled edit: a slider drag records when the button is released, a
+        // typed value when its field loses focus.
+        let editing = ui.input(|i| i.pointer.any_down()) || ui.ctx().egui_wants_keyboard_input();
         self.undo.observe(&Params::of(&self.scene), editing);
         if self.dirty || self.continuous {
             ui.ctx().request_repaint();
