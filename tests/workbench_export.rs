@@ -154,7 +154,7 @@ fn an_export_at_an_impossible_size_reports_an_error() {
     let request =
         ExportRequest { scene: test_scene(), width: 0, height: 10, dir: tmp.path().join("x"), all_buffers: false };
     let (result, _) = export::start(request, support::gpu(), support::shaders(), None, || {}).wait();
-    let e = result.unwrap_err();
+    let e = result.unwrap_err().to_string();
     assert!(e.contains("0×10"), "{e}");
     assert!(!tmp.path().join("x").exists(), "a failed export left files");
 }

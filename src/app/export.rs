@@ -11,8 +11,8 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::thread::JoinHandle;
 
-use crate::export::ExportSummary;
-use crate::render::{GpuContext, Renderer};
+use crate::export::{ExportError, ExportSummary};
+use crate::render::{GpuContext, RenderError, Renderer};
 use crate::scene::Scene;
 use crate::shaders::ShaderLibrary;
 
@@ -37,7 +37,22 @@ pub struct Progress {
     pub total: AtomicUsize,
 }
 
-type Outcome = (Result<ExportSummary, String>, Option<Renderer>);
+#[derive(Debug, thiserror::Error)]
+pub enum ExportJobError {
+    #[error("{0}×{1} is outside 1..=16384 pixels")]
+    Size(u32, u32),
+    #[error(transparent)]
+    Render(#[from] RenderError),
+    #[error(transparent)]
+    Export(#[from] ExportError),
+    #[error("the export thread panicked (see the crash report named on stderr)")]
+    Panicked,
+    #[error("the export's result was already taken")]
+    Taken,
+}
+
+/// The export's result, and its renderer for the next export (none if it could not be built).
+pub type Outcome = (Result<ExportSummary, ExportJobError>, Option<Renderer>);
 
 pub struct ExportJob {
     pub request_dir: PathBuf,
@@ -67,7 +82,7 @@ pub fn start(
                 Some(r) => r,
                 None => match Renderer::new(ctx, shaders) {
                     Ok(r) => r,
-                    Err(e) => return (Err(e.to_string()), None),
+                    Err(e) => return (Err(e.into()), None),
                 },
             };
             let result = run(&mut renderer, &request, &shared, &on_progress);
@@ -82,13 +97,13 @@ fn run(
     request: &ExportRequest,
     progress: &Progress,
     on_progress: &dyn Fn(),
-) -> Result<ExportSummary, String> {
+) -> Result<ExportSummary, ExportJobError> {
     let (w, h) = (request.width, request.height);
     if !(1..=16384).contains(&w) || !(1..=16384).contains(&h) {
-        return Err(format!("{w}×{h} is outside 1..=16384 pixels"));
+        return Err(ExportJobError::Size(w, h));
     }
-    let frame = renderer.render(&request.scene, w, h).map_err(|e| e.to_string())?;
-    crate::export::export_frame_with_progress(
+    let frame = renderer.render(&request.scene, w, h)?;
+    Ok(crate::export::export_frame_with_progress(
         renderer,
         &request.scene,
         &frame,
@@ -99,8 +114,7 @@ fn run(
             progress.written.store(written, Ordering::Relaxed);
             on_progress();
         },
-    )
-    .map_err(|e| e.to_string())
+    )?)
 }
 
 impl ExportJob {
@@ -120,14 +134,14 @@ impl ExportJob {
             return None;
         }
         let handle = self.handle.take()?;
-        Some(handle.join().unwrap_or_else(|_| (Err("the export thread panicked".into()), None)))
+        Some(handle.join().unwrap_or_else(|_| (Err(ExportJobError::Panicked), None)))
     }
 
     /// Blocks until the export is done (tests, and closing the window mid-export).
     pub fn wait(mut self) -> Outcome {
         match self.handle.take() {
-            Some(h) => h.join().unwrap_or_else(|_| (Err("the export thread panicked".into()), None)),
-            None => (Err("the result was already taken".into()), None),
+            Some(h) => h.join().unwrap_or_else(|_| (Err(ExportJobError::Panicked), None)),
+            None => (Err(ExportJobError::Taken), None),
         }
     }
 }

@@ -451,7 +451,7 @@ impl Workbench {
                         summary.files.len(),
                         dir.display()
                     )),
-                    Err(e) => Err(e),
+                    Err(e) => Err(e.to_string()),
                 });
             }
         }
