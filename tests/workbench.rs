@@ -368,3 +368,22 @@ fn ctrl_s_saves_the_scene_over_its_file() {
     let loaded = Scene::load(Some(&path), &[]).unwrap_or_else(|e| panic!("{e}"));
     assert!((loaded.objects[0].material.roughness - 0.6).abs() < 1e-6);
 }
+
+#[test]
+fn editing_a_light_in_the_scene_panel_changes_the_render() {
+    let mut h = harness();
+    let mean =
+        |img: &ImageF32| img.texels.iter().map(|t| (t[0] + t[1] + t[2]) as f64).sum::<f64>() / img.texels.len() as f64;
+    let before = mean(&final_image(&h));
+    h.get_by_label("Light 0").click();
+    h.run_steps(2);
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "intensity").set_value_accesskit(0.0);
+    h.run_steps(3);
+    assert_eq!(h.state().scene.desc.lights[0].intensity, 0.0);
+    let after = mean(&final_image(&h));
+    // Only ambient light is left: the image is clearly darker.
+    assert!(after < 0.8 * before, "mean brightness {before} → {after}");
+    h.get_by_label("emitter").click();
+    h.run_steps(2);
+    assert!(!h.state().scene.desc.lights[0].emitter, "the emitter checkbox did not reach the light");
+}

@@ -267,7 +267,9 @@ impl Workbench {
     /// The window title: the scene's file, `*` while it has unsaved changes.
     pub fn title(&self) -> String {
         let unsaved = Params::of(&self.scene) != self.saved.0 || self.orbit != self.saved.1;
-        document::title(self.path.as_deref(), &self.scene.source.display_path().display().to_string(), unsaved)
+        let source = self.scene.source.display_path();
+        let name = source.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into());
+        document::title(self.path.as_deref(), &name, unsaved)
     }
 
     /// Watches the shader folder (when shaders come from disk), the scene's folder and the
