@@ -387,3 +387,26 @@ fn editing_a_light_in_the_scene_panel_changes_the_render() {
     h.run_steps(2);
     assert!(!h.state().scene.desc.lights[0].emitter, "the emitter checkbox did not reach the light");
 }
+
+#[test]
+fn the_material_panel_lists_the_selected_materials_lint_warnings() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("lint.toml");
+    std::fs::write(
+        &path,
+        "[camera]\nposition = [0.0, 0.0, 4.0]\n[[lights]]\nposition = [2.0, 2.0, 3.0]\nintensity = 10.0\n\
+         [[objects]]\nname = \"half metal\"\nmesh = \"sphere\"\n\
+         material = { name = \"half metal\", albedo = [0.8, 0.8, 0.8], metallic = 0.5 }\n\
+         [[objects]]\nname = \"clean\"\nmesh = \"sphere\"\ntranslation = [2.5, 0.0, 0.0]\n\
+         material = { name = \"clean\", albedo = [0.8, 0.8, 0.8], metallic = 0.0 }\n",
+    )
+    .unwrap();
+    let mut h = harness_on(path, support::shaders());
+    assert_eq!(h.state().lint.len(), 1, "{:?}", h.state().lint);
+    assert!(h.query_by_label_contains("neither near 0 nor near 1").is_some(), "the warning is not shown");
+    // Another object's material has no warning, and the panel shows none.
+    h.get_by_label("clean").click();
+    h.run_steps(2);
+    assert_eq!(h.state().selected, 1);
+    assert!(h.query_by_label_contains("neither near 0 nor near 1").is_none());
+}

@@ -179,6 +179,9 @@ pub struct Workbench {
     title: String,
     /// UI passes drawn, for the HUD and tests.
     pub frames_drawn: u64,
+    /// The material lint of the scene as loaded (maps are read to compute it, so it is refreshed
+    /// when the scene or its files change, never per frame).
+    pub lint: Vec<crate::material::lint::MaterialWarning>,
 }
 
 impl Workbench {
@@ -187,7 +190,9 @@ impl Workbench {
         let orbit = Orbit::from_camera(&scene.desc.camera);
         let saved = (Params::of(&scene), orbit);
         let (width, height) = (scene.desc.render.width, scene.desc.render.height);
+        let lint = scene.material_warnings();
         Workbench {
+            lint,
             undo: UndoStack::new(saved.0.clone(), 200),
             home: scene.desc.camera.clone(),
             path_field: path.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "scene.toml".into()),
@@ -356,6 +361,7 @@ impl Workbench {
         self.saved = (Params::of(&scene), self.orbit);
         self.undo.reset(self.saved.0.clone());
         self.selected = 0;
+        self.lint = scene.material_warnings();
         self.scene = scene;
         self.changed();
     }
@@ -509,6 +515,7 @@ impl Workbench {
                 Ok(mut s) => {
                     // The camera stays; the files win for everything else.
                     s.desc.camera = self.scene.desc.camera.clone();
+                    self.lint = s.material_warnings();
                     self.scene = s;
                     // The files on disk are now the document: nothing unsaved, nothing to undo.
                     self.saved.0 = Params::of(&self.scene);

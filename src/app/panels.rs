@@ -13,7 +13,7 @@ use super::Workbench;
 use super::document::sync_material_desc;
 use crate::material::{DEFAULT_ALBEDO, DEFAULT_ROUGHNESS};
 use crate::render::passes::bloom::{BloomMethod, BloomSettings, Resolution};
-use crate::render::passes::pbr_forward::BrdfModel;
+use crate::render::passes::pbr_forward::{BrdfModel, HdrFormat, MipFilter};
 use crate::render::passes::shafts::ShaftsSettings;
 use crate::render::passes::tonemap::Tonemapper;
 use crate::scene::{LightDesc, PostDesc};
@@ -295,6 +295,14 @@ impl Workbench {
                 ui.small(text);
             }
         }
+        // The lint of the material as loaded (albedo looking sRGB, metallic not near 0 or 1, …).
+        for w in self.lint.iter().filter(|w| w.material == m.name) {
+            let text = match &w.map {
+                Some(map) => format!("warning: {map}: {}", w.message),
+                None => format!("warning: {}", w.message),
+            };
+            ui.colored_label(egui::Color32::YELLOW, text);
+        }
         // Warnings the material module reports.
         for (key, message) in m.desc.problems() {
             ui.colored_label(egui::Color32::YELLOW, format!("{key}: {message}"));
@@ -415,6 +423,32 @@ impl Workbench {
             r.msaa = if msaa4 { 4 } else { 1 };
             changed = true;
         }
+        egui::ComboBox::from_label("HDR target")
+            .selected_text(format!("{:?}", r.hdr_format))
+            .show_ui(ui, |ui| {
+                for f in HdrFormat::ALL {
+                    changed |= ui.selectable_value(&mut r.hdr_format, f, format!("{f:?}")).changed();
+                }
+            })
+            .response
+            .on_hover_text("storage of the lighting target: Rgba32Float removes f16 rounding for twice the bytes");
+        changed |= ui
+            .add(egui::Slider::new(&mut r.sphere_segments, 8..=1024).logarithmic(true).text("sphere segments"))
+            .on_hover_text("tessellation of built-in spheres and tori (default 128); see kiln bench for its error")
+            .changed();
+        changed |= ui
+            .add(egui::Slider::new(&mut r.anisotropy, 1..=16).text("anisotropy"))
+            .on_hover_text("maximum anisotropy of material-map sampling (default 16; 1 = off)")
+            .changed();
+        egui::ComboBox::from_label("mip filter")
+            .selected_text(format!("{:?}", r.mip_filter))
+            .show_ui(ui, |ui| {
+                for f in [MipFilter::Linear, MipFilter::Nearest] {
+                    changed |= ui.selectable_value(&mut r.mip_filter, f, format!("{f:?}")).changed();
+                }
+            })
+            .response
+            .on_hover_text("linear blends two mip levels (trilinear); nearest takes one");
         let e = &mut self.scene.desc.environment;
         ui.horizontal(|ui| {
             ui.label("ambient (linear)");
