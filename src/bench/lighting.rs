@@ -15,7 +15,7 @@
 //!   supersampled reference tone-mapped by the same GPU pass (`Renderer::replace_lighting`), so
 //!   the two differ by the lighting alone, as a viewer sees it.
 
-use crate::bench::{BenchRow, Progress, percentile};
+use crate::bench::{BenchRow, Progress, time_interleaved};
 use crate::reference::render as reference;
 use crate::render::passes::pbr_forward::{BrdfModel, HdrFormat};
 use crate::render::{Frame, ImageF32, Renderer};
@@ -24,6 +24,9 @@ use crate::scene::{RenderDesc, Scene};
 /// The built-in analytic scenes the lighting knobs are measured on.
 pub const SCENES: [(&str, &str); 2] =
     [("spheres", "assets/scenes/bench_spheres.toml"), ("grazing", "assets/scenes/bench_grazing.toml")];
+
+/// The lighting knobs, in the order they are measured.
+pub const KNOBS: [&str; 4] = ["brdf", "hdr_format", "msaa", "tessellation"];
 
 /// One setting of one knob: its label and how it changes the scene's render settings.
 pub struct Setting {
@@ -139,47 +142,46 @@ pub fn run(
         progress.step(&format!("{scene_name}: f64 reference at {w}×{h} (1 and 16 samples per pixel)"));
         let refs = reference_for(r, &base, w, h)?;
         let all = vec![true; (w * h) as usize];
-        for setting in settings(quick) {
-            progress.step(&format!("{scene_name}: {} {}", setting.knob, setting.label));
-            let mut scene = base.clone();
-            (setting.apply)(&mut scene.desc.render);
-            if scene.desc.render.msaa > 1
-                && !r.context().can_multisample(scene.desc.render.hdr_format.texture_format(), scene.desc.render.msaa)
-            {
-                continue;
+        let all_settings = settings(quick);
+        for knob in KNOBS {
+            let mut group: Vec<(&Setting, Scene)> = Vec::new();
+            for setting in all_settings.iter().filter(|s| s.knob == knob) {
+                let mut scene = base.clone();
+                (setting.apply)(&mut scene.desc.render);
+                let rd = &scene.desc.render;
+                if rd.msaa > 1 && !r.context().can_multisample(rd.hdr_format.texture_format(), rd.msaa) {
+                    continue;
+                }
+                group.push((setting, scene));
             }
-            r.render(&scene, w, h)?;
-            let mut times = Vec::with_capacity(frames as usize);
-            let mut last = None;
-            for _ in 0..frames.max(1) {
-                let f = r.render(&scene, w, h)?;
-                let p = &f.report.passes[0];
-                times.push(p.gpu_ms.unwrap_or(p.cpu_ms));
-                last = Some(f);
+            progress.step(&format!("{scene_name}: timing {} {knob} settings, interleaved", group.len()));
+            let scenes: Vec<&Scene> = group.iter().map(|(_, s)| s).collect();
+            let times = time_interleaved(r, &scenes, w, h, frames, "pbr_forward")?;
+            for ((setting, scene), (median, p90)) in group.into_iter().zip(times) {
+                progress.step(&format!("{scene_name}: {} {}", setting.knob, setting.label));
+                let frame = r.render(&scene, w, h)?;
+                let hdr = radiance(r, &frame, &scene)?;
+                let interior = reference::compare(&hdr, &refs.centre, &refs.interior);
+                let whole = reference::compare(&hdr, &refs.supersampled, &all);
+                let flip = flip_mean(&refs.final_image, &final_rgba8(r, &frame)?);
+                rows.push(BenchRow {
+                    knob: setting.knob.into(),
+                    scene: scene_name.into(),
+                    pass: "pbr_forward".into(),
+                    setting: setting.label.clone(),
+                    median_ms: median,
+                    p90_ms: p90,
+                    timing: frame.report.timing.clone(),
+                    rel_rmse: interior.rel_rmse,
+                    max_abs_error: interior.max_abs,
+                    rel_rmse_all_pixels: Some(whole.rel_rmse),
+                    flip_mean: Some(flip),
+                    energy_ratio: Some(interior.energy_ratio),
+                    reference: "f64 ray tracer: pixel centres (interior); 4×4 box (all pixels, FLIP)".into(),
+                    target_bytes: frame.report.targets.iter().map(|t| t.bytes).sum(),
+                    pareto: false,
+                });
             }
-            let frame = last.expect("at least one frame");
-            times.sort_by(f64::total_cmp);
-            let hdr = radiance(r, &frame, &scene)?;
-            let interior = reference::compare(&hdr, &refs.centre, &refs.interior);
-            let whole = reference::compare(&hdr, &refs.supersampled, &all);
-            let flip = flip_mean(&refs.final_image, &final_rgba8(r, &frame)?);
-            rows.push(BenchRow {
-                knob: setting.knob.into(),
-                scene: scene_name.into(),
-                pass: "pbr_forward".into(),
-                setting: setting.label,
-                median_ms: percentile(&times, 0.5),
-                p90_ms: percentile(&times, 0.9),
-                timing: frame.report.timing.clone(),
-                rel_rmse: interior.rel_rmse,
-                max_abs_error: interior.max_abs,
-                rel_rmse_all_pixels: Some(whole.rel_rmse),
-                flip_mean: Some(flip),
-                energy_ratio: Some(interior.energy_ratio),
-                reference: "f64 ray tracer: pixel centres (interior); 4×4 box (all pixels, FLIP)".into(),
-                target_bytes: frame.report.targets.iter().map(|t| t.bytes).sum(),
-                pareto: false,
-            });
         }
     }
     Ok(rows)

@@ -394,26 +394,36 @@ impl Progress {
     }
 }
 
-/// Renders `scene` once to warm up, then `frames` times; the median and p90 of `pass`.
-fn time_pass(
+/// Times `pass` for every scene of one knob: one warm-up frame each, then `frames` rounds of
+/// one frame of every scene, so that a slow drift of the machine (another process, the CPU's
+/// clock) falls on every setting alike and their times compare. The median and p90 per scene.
+pub(crate) fn time_interleaved(
     r: &mut Renderer,
-    scene: &Scene,
+    scenes: &[&Scene],
     w: u32,
     h: u32,
     frames: u32,
     pass: &str,
-) -> anyhow::Result<(f64, f64, String, Frame)> {
-    let mut last = r.render(scene, w, h)?;
-    let mut times = Vec::new();
-    for _ in 0..frames.max(1) {
-        last = r.render(scene, w, h)?;
-        let p = last.report.passes.iter().find(|p| p.name == pass).expect("pass in report");
-        anyhow::ensure!(p.enabled, "{pass} did not run: {:?}", p.reason);
-        times.push(p.gpu_ms.unwrap_or(p.cpu_ms));
+) -> anyhow::Result<Vec<(f64, f64)>> {
+    for s in scenes {
+        r.render(s, w, h)?;
     }
-    times.sort_by(f64::total_cmp);
-    let timing = last.report.timing.clone();
-    Ok((percentile(&times, 0.5), percentile(&times, 0.9), timing, last))
+    let mut times = vec![Vec::with_capacity(frames as usize); scenes.len()];
+    for _ in 0..frames.max(1) {
+        for (s, t) in scenes.iter().zip(&mut times) {
+            let f = r.render(s, w, h)?;
+            let p = f.report.passes.iter().find(|p| p.name == pass).expect("pass in report");
+            anyhow::ensure!(p.enabled, "{pass} did not run: {:?}", p.reason);
+            t.push(p.gpu_ms.unwrap_or(p.cpu_ms));
+        }
+    }
+    Ok(times
+        .into_iter()
+        .map(|mut t| {
+            t.sort_by(f64::total_cmp);
+            (percentile(&t, 0.5), percentile(&t, 0.9))
+        })
+        .collect())
 }
 
 /// Bilinear sample with clamp-to-edge at texel centres, as the GPU samplers do.
@@ -560,11 +570,13 @@ pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchR
     let shaft_references = if args.quick { 1 } else { 2 };
     let lighting_scenes = if args.quick { 1 } else { lighting::SCENES.len() };
     let steps = 1
+        + 1
         + resolutions.len() * (pass_counts.len() + 1)
+        + 1
         + shaft_settings.len()
         + shaft_references
-        + lighting_scenes * (1 + lighting::settings(args.quick).len())
-        + 1
+        + lighting_scenes * (1 + lighting::KNOBS.len() + lighting::settings(args.quick).len())
+        + 2
         + textures::settings().len();
     let progress = Progress::new(steps as u64);
     let step = |msg: &str| progress.step(msg);
@@ -604,54 +616,60 @@ pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchR
         scene
     };
     let levels = base.desc.post.bloom.levels;
+    let mut bloom_settings = Vec::new();
     for method in [BloomMethod::Gaussian, BloomMethod::Pyramid] {
         for &resolution in resolutions {
             for &passes in if method == BloomMethod::Gaussian { pass_counts } else { &[0u32][..] } {
-                let scene = bloom_scene(method, resolution, passes, levels);
-                let b = scene.desc.post.bloom.clone();
-                let setting = match method {
-                    BloomMethod::Gaussian => format!("gaussian, {resolution:?}, {passes} passes").to_lowercase(),
-                    BloomMethod::Pyramid => format!("pyramid, {resolution:?}, {levels} levels").to_lowercase(),
-                };
-                step(&format!("bloom {setting}"));
-                let (median, p90, timing, frame) = time_pass(&mut r, &scene, w, h, frames, "bloom")?;
-                let gpu = bloom_result(&r, &frame, &b, w, h)?;
-                let (reference, name) = match method {
-                    BloomMethod::Gaussian => {
-                        let hdr = read(&r, &frame, "scene_hdr")?;
-                        let bright = bright_pass(&hdr, b.threshold as f64, b.knee as f64);
-                        let sigma = (2.8536 * passes as f64).sqrt() * resolution.divisor() as f64;
-                        (gaussian_blur(&bright, w, h, sigma), format!("f64 Gaussian, σ = {sigma:.2} px"))
-                    }
-                    BloomMethod::Pyramid => {
-                        let extra = resolution.divisor().trailing_zeros();
-                        let full = bloom_scene(method, Resolution::Full, 0, levels + extra);
-                        let f = r.render(&full, w, h)?;
-                        let reference = bloom_result(&r, &f, &full.desc.post.bloom, w, h)?;
-                        (reference, format!("full-resolution pyramid, {} levels", levels + extra))
-                    }
-                };
-                let (rel_rmse, max_abs_error) = errors(&gpu, &reference);
-                rows.push(BenchRow {
-                    // The two methods are measured against different references, so each is a knob.
-                    knob: if method == BloomMethod::Gaussian { "bloom_gaussian" } else { "bloom_pyramid" }.into(),
-                    scene: "default".into(),
-                    pass: "bloom".into(),
-                    setting,
-                    median_ms: median,
-                    p90_ms: p90,
-                    timing,
-                    rel_rmse,
-                    max_abs_error,
-                    rel_rmse_all_pixels: None,
-                    flip_mean: None,
-                    energy_ratio: None,
-                    reference: name,
-                    target_bytes: post_bytes(&frame, "bloom_"),
-                    pareto: false,
-                });
+                bloom_settings.push((method, resolution, passes, bloom_scene(method, resolution, passes, levels)));
             }
         }
+    }
+    step(&format!("bloom: timing {} settings, interleaved", bloom_settings.len()));
+    let scenes: Vec<&Scene> = bloom_settings.iter().map(|s| &s.3).collect();
+    let times = time_interleaved(&mut r, &scenes, w, h, frames, "bloom")?;
+    for ((method, resolution, passes, scene), (median, p90)) in bloom_settings.into_iter().zip(times) {
+        let b = scene.desc.post.bloom.clone();
+        let setting = match method {
+            BloomMethod::Gaussian => format!("gaussian, {resolution:?}, {passes} passes").to_lowercase(),
+            BloomMethod::Pyramid => format!("pyramid, {resolution:?}, {levels} levels").to_lowercase(),
+        };
+        step(&format!("bloom {setting}"));
+        let frame = r.render(&scene, w, h)?;
+        let gpu = bloom_result(&r, &frame, &b, w, h)?;
+        let (reference, name) = match method {
+            BloomMethod::Gaussian => {
+                let hdr = read(&r, &frame, "scene_hdr")?;
+                let bright = bright_pass(&hdr, b.threshold as f64, b.knee as f64);
+                let sigma = (2.8536 * passes as f64).sqrt() * resolution.divisor() as f64;
+                (gaussian_blur(&bright, w, h, sigma), format!("f64 Gaussian, σ = {sigma:.2} px"))
+            }
+            BloomMethod::Pyramid => {
+                let extra = resolution.divisor().trailing_zeros();
+                let full = bloom_scene(method, Resolution::Full, 0, levels + extra);
+                let f = r.render(&full, w, h)?;
+                let reference = bloom_result(&r, &f, &full.desc.post.bloom, w, h)?;
+                (reference, format!("full-resolution pyramid, {} levels", levels + extra))
+            }
+        };
+        let (rel_rmse, max_abs_error) = errors(&gpu, &reference);
+        rows.push(BenchRow {
+            // The two methods are measured against different references, so each is a knob.
+            knob: if method == BloomMethod::Gaussian { "bloom_gaussian" } else { "bloom_pyramid" }.into(),
+            scene: "default".into(),
+            pass: "bloom".into(),
+            setting,
+            median_ms: median,
+            p90_ms: p90,
+            timing: frame.report.timing.clone(),
+            rel_rmse,
+            max_abs_error,
+            rel_rmse_all_pixels: None,
+            flip_mean: None,
+            energy_ratio: None,
+            reference: name,
+            target_bytes: post_bytes(&frame, "bloom_"),
+            pareto: false,
+        });
     }
 
     // Sun shafts.
@@ -667,8 +685,13 @@ pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchR
         s.resolution = resolution;
         scene
     };
+    step(&format!("shafts: timing {} settings, interleaved", shaft_settings.len()));
+    let scenes: Vec<Scene> = shaft_settings.iter().map(|s| shaft_scene(s.1, s.2)).collect();
+    let times = time_interleaved(&mut r, &scenes.iter().collect::<Vec<_>>(), w, h, frames, "shafts")?;
     let mut references: Vec<(Resolution, Vec<[f64; 3]>)> = Vec::new();
-    for (knob, samples, resolution, against) in shaft_settings {
+    for (((knob, samples, resolution, against), scene), (median, p90)) in
+        shaft_settings.into_iter().zip(&scenes).zip(times)
+    {
         if !references.iter().any(|(r, _)| *r == against) {
             step(&format!("shafts reference: 4096 samples, {against:?}").to_lowercase());
             let frame = r.render(&shaft_scene(4096, against), w, h)?;
@@ -677,8 +700,7 @@ pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchR
         let reference = &references.iter().find(|(r, _)| *r == against).expect("computed above").1;
         let setting = format!("{samples} samples, {resolution:?}").to_lowercase();
         step(&format!("shafts {setting}"));
-        let (median, p90, timing, frame) =
-            time_pass(&mut r, &shaft_scene(samples, resolution), w, h, frames, "shafts")?;
+        let frame = r.render(scene, w, h)?;
         let gpu = upsample(&read(&r, &frame, "shafts")?, w, h);
         let (rel_rmse, max_abs_error) = errors(&gpu, reference);
         rows.push(BenchRow {
@@ -688,7 +710,7 @@ pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchR
             setting,
             median_ms: median,
             p90_ms: p90,
-            timing,
+            timing: frame.report.timing.clone(),
             rel_rmse,
             max_abs_error,
             rel_rmse_all_pixels: None,

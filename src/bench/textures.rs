@@ -10,7 +10,7 @@
 //! the knob shows. The error is over every pixel of the frame.
 
 use crate::bench::lighting::{final_rgba8, flip_mean};
-use crate::bench::{BenchRow, Progress, percentile};
+use crate::bench::{BenchRow, Progress, time_interleaved};
 use crate::reference::render as reference;
 use crate::render::passes::pbr_forward::MipFilter;
 use crate::render::{ImageF32, Renderer};
@@ -71,22 +71,20 @@ pub fn run(r: &mut Renderer, w: u32, h: u32, frames: u32, progress: &Progress) -
     let all = vec![true; (w * h) as usize];
     let anisotropic = r.anisotropic_filtering();
     let mut rows = Vec::new();
-    for (label, mip_filter, anisotropy) in settings() {
+    let scenes: Vec<Scene> = settings()
+        .into_iter()
+        .map(|(_, mip_filter, anisotropy)| {
+            let mut scene = base.clone();
+            scene.desc.render.mip_filter = mip_filter;
+            scene.desc.render.anisotropy = anisotropy;
+            scene
+        })
+        .collect();
+    progress.step(&format!("textured: timing {} settings, interleaved", scenes.len()));
+    let times = time_interleaved(r, &scenes.iter().collect::<Vec<_>>(), w, h, frames, "pbr_forward")?;
+    for (((label, _, anisotropy), scene), (median, p90)) in settings().into_iter().zip(&scenes).zip(times) {
         progress.step(&format!("textured: {label}"));
-        let mut scene = base.clone();
-        scene.desc.render.mip_filter = mip_filter;
-        scene.desc.render.anisotropy = anisotropy;
-        r.render(&scene, w, h)?;
-        let mut times = Vec::new();
-        let mut last = None;
-        for _ in 0..frames.max(1) {
-            let f = r.render(&scene, w, h)?;
-            let p = &f.report.passes[0];
-            times.push(p.gpu_ms.unwrap_or(p.cpu_ms));
-            last = Some(f);
-        }
-        let frame = last.expect("at least one frame");
-        times.sort_by(f64::total_cmp);
+        let frame = r.render(scene, w, h)?;
         let c = reference::compare(&hdr(r, &frame)?, &reference_hdr, &all);
         let flip = flip_mean(&reference_final, &final_rgba8(r, &frame)?);
         rows.push(BenchRow {
@@ -98,8 +96,8 @@ pub fn run(r: &mut Renderer, w: u32, h: u32, frames: u32, progress: &Progress) -
             } else {
                 label.to_string()
             },
-            median_ms: percentile(&times, 0.5),
-            p90_ms: percentile(&times, 0.9),
+            median_ms: median,
+            p90_ms: p90,
             timing: frame.report.timing.clone(),
             rel_rmse: c.rel_rmse,
             max_abs_error: c.max_abs,
