@@ -65,6 +65,12 @@ fn quick_bench_writes_a_report_with_finite_errors_and_a_plot() {
     assert!(passes.contains(&"pbr_forward") && passes.contains(&"tonemap"), "{passes:?}");
     let md = std::fs::read_to_string(out.path().join("report.md")).unwrap();
     assert!(md.contains("| bloom | gaussian") && md.contains("| brdf | spheres | standard"), "{md}");
+    // --replot redraws the same tables from report.json alone.
+    std::fs::remove_file(out.path().join("report.md")).unwrap();
+    let o =
+        Command::new(env!("CARGO_BIN_EXE_kiln")).args(["bench", "--replot", "--out"]).arg(out.path()).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(std::fs::read_to_string(out.path().join("report.md")).unwrap(), md);
     let plot = image::open(out.path().join("speed_vs_error.png")).unwrap();
     assert_eq!((plot.width(), plot.height()), (1650, 1250));
     // Something was drawn on the white page: the axes, points and text.

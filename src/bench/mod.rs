@@ -44,6 +44,10 @@ pub struct BenchArgs {
     /// Render every hard case of the stability suite and count non-finite texels per target.
     #[arg(long)]
     pub hard_cases: bool,
+    /// Redraw report.md and speed_vs_error.png from the report.json already in `--out`, without
+    /// measuring anything.
+    #[arg(long)]
+    pub replot: bool,
     /// Measure hot-reload latency instead: write → watcher → rebuild → first frame, over many
     /// edits of a shader at 640×360.
     #[arg(long)]
@@ -289,7 +293,7 @@ pub fn run_reload(args: &BenchArgs, edits: usize) -> anyhow::Result<Vec<ReloadSa
 }
 
 /// One measured setting.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct BenchRow {
     /// The knob this row varies: brdf, hdr_format, msaa, tessellation, texture_filter,
     /// bloom_gaussian, bloom_pyramid, shaft_samples or shaft_resolution. Rows of one knob and scene share one
@@ -323,14 +327,14 @@ pub struct BenchRow {
 }
 
 /// One pass of the default scene's frame, warmed up.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct PassTiming {
     pub pass: String,
     pub median_ms: f64,
     pub p90_ms: f64,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct BenchReport {
     pub adapter: String,
     pub width: u32,
@@ -539,6 +543,17 @@ fn post_bytes(f: &Frame, prefix: &str) -> u64 {
     f.report.targets.iter().filter(|t| t.name.starts_with(prefix)).map(|t| t.bytes).sum()
 }
 
+/// `kiln bench --replot`: report.md and the plot again from an existing report.json.
+pub fn replot(args: &BenchArgs) -> anyhow::Result<BenchReport> {
+    let path = args.out.join("report.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let report: BenchReport = serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    std::fs::write(args.out.join("report.md"), markdown(&report))?;
+    plot::speed_vs_error(&report, &args.out.join("speed_vs_error.png"))?;
+    eprintln!("bench: redrew report.md and speed_vs_error.png in {}", args.out.display());
+    Ok(report)
+}
+
 /// Runs the bench and writes `report.md` and `report.json` into `args.out`.
 pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchReport> {
     let started = std::time::Instant::now();
@@ -648,7 +663,8 @@ pub fn run(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<BenchR
                 let full = bloom_scene(method, Resolution::Full, 0, levels + extra);
                 let f = r.render(&full, w, h)?;
                 let reference = bloom_result(&r, &f, &full.desc.post.bloom, w, h)?;
-                (reference, format!("full-resolution pyramid, {} levels", levels + extra))
+                let name = format!("full-resolution pyramid, {} levels", levels + extra);
+                (reference, if extra == 0 { format!("{name} (this setting itself)") } else { name })
             }
         };
         let (rel_rmse, max_abs_error) = errors(&gpu, &reference);

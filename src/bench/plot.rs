@@ -49,7 +49,8 @@ fn draw(report: &BenchReport, root: &DrawingArea<BitMapBackend, plotters::coord:
         let (y0, y1) = ys.iter().fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
         let pad = ((x1 - x0) * 0.15).max(x1 * 0.05).max(0.1);
         let x_range = (x0 - pad).max(0.0)..(x1 + pad * 2.5);
-        let y_range = (y0 / 2.0)..(y1 * 2.0);
+        // A decade of headroom above the highest point keeps the legend off the data.
+        let y_range = (y0 / 2.0)..(y1 * 12.0);
         let unit = if rows[0].pass == "pbr_forward" { "lighting pass" } else { rows[0].pass.as_str() };
         let mut chart = ChartBuilder::on(area)
             .caption(format!("{knob} ({unit})"), (FONT, 18))
