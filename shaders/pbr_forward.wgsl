@@ -75,10 +75,55 @@ fn safe_normalize(v: vec3f, fallback: vec3f) -> vec3f {
     return select(fallback, v * inverseSqrt(len_sq), len_sq > 1e-20);
 }
 
+// A built-in sphere's facets lie inside the sphere they tessellate, and their interpolated
+// normal is the sphere's normal at the facet point, not where the view ray meets the sphere: a
+// normal error of about h²/8 (h the edge angle) that a sharp GGX peak magnifies by ~2/α. With
+// `analytic_sphere` the view ray through the fragment is intersected with the exact unit sphere
+// in its local space, and the hit point and normal there are shaded instead. Every facet point
+// is inside the sphere, so the ray always meets it; the facet is kept where it would not.
+struct ShadingPoint {
+    position: vec3f,
+    normal: vec3f,
+}
+
+fn sphere_point(world_position: vec3f, world_normal: vec3f) -> ShadingPoint {
+    var p: ShadingPoint;
+    p.position = world_position;
+    p.normal = world_normal;
+    if object.analytic_sphere == 0.0 {
+        return p;
+    }
+    let o = (object.local_from_world * vec4f(frame.camera_position, 1.0)).xyz;
+    let d = (object.local_from_world * vec4f(world_position - frame.camera_position, 0.0)).xyz;
+    // |o + t·d|² = 1, with t = 1 at the facet point.
+    let a = dot(d, d);
+    let b = dot(o, d);
+    let c = dot(o, o) - 1.0;
+    let disc = b * b - a * c;
+    if a <= 0.0 || disc < 0.0 {
+        return p;
+    }
+    let root = sqrt(disc);
+    // The nearer hit in front of the camera; from inside the sphere, the far one.
+    var t = (-b - root) / a;
+    if t <= 0.0 {
+        t = (-b + root) / a;
+    }
+    if t <= 0.0 {
+        return p;
+    }
+    let local = o + t * d;
+    p.position = (object.world_from_local * vec4f(local, 1.0)).xyz;
+    p.normal = (object.normal_from_local * vec4f(local, 0.0)).xyz;
+    return p;
+}
+
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @location(0) vec4f {
-    let v = safe_normalize(frame.camera_position - in.world_position, vec3f(0.0, 0.0, 1.0));
-    var n = safe_normalize(in.world_normal, v);
+    let shading = sphere_point(in.world_position, in.world_normal);
+    let world_position = shading.position;
+    let v = safe_normalize(frame.camera_position - world_position, vec3f(0.0, 0.0, 1.0));
+    var n = safe_normalize(shading.normal, v);
     // Double-sided: a back face is shaded with its own side's normal. A mirroring transform
     // reverses the winding on screen, so the object tells which side is its front.
     if front_facing != (object.winding >= 0.0) {
@@ -127,7 +172,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     let count = min(frame.light_count, MAX_LIGHTS);
     for (var i = 0u; i < count; i++) {
         let light = frame.lights[i];
-        radiance += point_light_radiance(BRDF_MODEL, n, v, in.world_position, surface,
+        radiance += point_light_radiance(BRDF_MODEL, n, v, world_position, surface,
                                          light.position, light.intensity, light.range);
     }
     // Pre-expose, then keep the stored value finite and within f16 whatever the inputs did.

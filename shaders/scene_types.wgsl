@@ -55,5 +55,13 @@ struct ObjectUniforms {
     roughness_channel: vec4f,
     metallic_channel: vec4f,
     occlusion_channel: vec4f,
+    // The inverse of world_from_local.
+    local_from_world: mat4x4f,
+    // 1 when the mesh tessellates the unit sphere and the lighting pass intersects the exact
+    // sphere per fragment (render.analytic_spheres), else 0.
+    analytic_sphere: f32,
+    _pad0: f32,
+    _pad1: f32,
+    _pad2: f32,
 }
 

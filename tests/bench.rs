@@ -23,6 +23,7 @@ fn quick_bench_writes_a_report_with_finite_errors_and_a_plot() {
         "hdr_format",
         "msaa",
         "tessellation",
+        "sphere_shading",
         "texture_filter",
         "bloom_gaussian",
         "bloom_pyramid",
@@ -55,7 +56,16 @@ fn quick_bench_writes_a_report_with_finite_errors_and_a_plot() {
     let f = |r: &serde_json::Value, key: &str| r[key].as_f64().unwrap();
     // Properties of the reference comparison that a wrong reference or a mislabelled row breaks.
     assert!(f(find("brdf", "seed"), "rel_rmse") > 2.0 * f(find("brdf", "standard"), "rel_rmse"));
-    assert!(f(find("tessellation", "16 segments"), "rel_rmse") > f(find("tessellation", "128 segments"), "rel_rmse"));
+    // Fewer segments move the silhouette (all pixels); the analytic sphere removes the facets'
+    // shading error inside it.
+    assert!(
+        f(find("tessellation", "16 segments"), "rel_rmse_all_pixels")
+            > f(find("tessellation", "128 segments"), "rel_rmse_all_pixels")
+    );
+    assert!(
+        f(find("sphere_shading", "facets, 128 segments"), "rel_rmse")
+            > f(find("sphere_shading", "analytic, 128 segments"), "rel_rmse")
+    );
     assert!(f(find("msaa", "4×"), "rel_rmse_all_pixels") < f(find("msaa", "1×"), "rel_rmse_all_pixels"));
     // More samples approach the 4096-sample reference.
     let shafts: Vec<f64> =
@@ -72,7 +82,7 @@ fn quick_bench_writes_a_report_with_finite_errors_and_a_plot() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(std::fs::read_to_string(out.path().join("report.md")).unwrap(), md);
     let plot = image::open(out.path().join("speed_vs_error.png")).unwrap();
-    assert_eq!((plot.width(), plot.height()), (1650, 1250));
+    assert_eq!((plot.width(), plot.height()), (2000, 1250));
     // Something was drawn on the white page: the axes, points and text.
     let dark = plot.to_luma8().pixels().filter(|p| p[0] < 128).count();
     assert!(dark > 10_000, "only {dark} dark pixels in the plot");

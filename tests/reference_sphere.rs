@@ -112,8 +112,47 @@ material = { albedo = [0.8, 0.5, 0.3], roughness = 0.5, metallic = 0.0 }
 
 #[test]
 fn sphere_under_one_light_matches_the_f64_reference() {
+    // Analytic spheres (the default) are shaded where the view ray meets the exact sphere, so
+    // no tessellation term applies.
     let run = run("sphere, one light", SPHERE, 160, 160);
-    assert_within("sphere, one light", &run, true);
+    assert_within("sphere, one light", &run, false);
+}
+
+#[test]
+fn faceted_sphere_errs_by_its_tessellation_and_stays_within_its_bound() {
+    let text = format!("{SPHERE}\n[render]\nanalytic_spheres = false\n");
+    let faceted = run("sphere, facets shaded", &text, 160, 160);
+    assert_within("sphere, facets shaded", &faceted, true);
+    let analytic = run("sphere, analytic", SPHERE, 160, 160);
+    assert!(
+        faceted.comparison.rel_rmse > 1.5 * analytic.comparison.rel_rmse,
+        "shading the facets ({:.3e}) should err visibly more than the exact sphere ({:.3e})",
+        faceted.comparison.rel_rmse,
+        analytic.comparison.rel_rmse
+    );
+}
+
+#[test]
+fn analytic_sphere_of_16_segments_shades_to_f16_precision_inside_its_facets() {
+    // 16 segments: the facets' normals are off by up to (π/16)²/8 = 4.8e-3 rad, which would
+    // cost ~4% at the GGX peak. Intersecting the exact sphere removes that; only the polygonal
+    // silhouette is left, which lies up to r·(1 − cos(π/16)) = 1.5 px inside the true one here.
+    let text = format!("{SPHERE}\n[render]\nsphere_segments = 16\n");
+    let scene = support::scene(&text);
+    let (w, h) = (160, 160);
+    let mut renderer = support::renderer();
+    let (gpu, _, _) = support::render(&mut renderer, &scene, w, h);
+    let reference = rr::render(&scene, w, h, 1).unwrap();
+    let interior = rr::silhouette_mask(&scene, w, h).unwrap();
+    // Compare where the polygon covers the pixel; the ring it leaves uncovered is the silhouette
+    // error, bounded here by 2πR·2 px.
+    let covered: Vec<bool> = interior.iter().zip(&gpu.texels).map(|(m, t)| *m && t[3] == 1.0).collect();
+    let ring = interior.iter().zip(&covered).filter(|(m, c)| **m && !**c).count();
+    assert!(ring < (2.0 * std::f64::consts::PI * 77.1 * 2.0) as usize, "{ring} interior pixels uncovered");
+    let c = rr::compare(&gpu, &reference, &covered);
+    let tol = tolerance(&reference, &covered, false);
+    eprintln!("16-segment analytic sphere: {} px, relative RMSE {:.3e} (tolerance {tol:.3e})", c.pixels, c.rel_rmse);
+    assert!(c.rel_rmse <= tol, "relative RMSE {:.3e} exceeds {tol:.3e}", c.rel_rmse);
 }
 
 #[test]

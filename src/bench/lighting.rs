@@ -1,8 +1,9 @@
-//! The lighting knobs of `kiln bench`: BRDF model, HDR target format, MSAA and sphere
-//! tessellation, each measured against the f64 reference ray tracer (`crate::reference`).
+//! The lighting knobs of `kiln bench`: BRDF model, HDR target format, MSAA, sphere tessellation
+//! and sphere shading (facets or the analytic sphere), each measured against the f64 reference
+//! ray tracer (`crate::reference`).
 //!
 //! Every knob is varied alone from the scene's own settings (standard BRDF, Rgba16Float, no
-//! MSAA, 128 segments). Three errors are measured per setting:
+//! MSAA, 128 segments, analytic spheres). Three errors are measured per setting:
 //!
 //! * **rel. RMSE (interior)**: linear HDR `scene_hdr` (divided by the exposure) against the
 //!   reference sampled once at each pixel centre, where the rasteriser samples, over the pixels
@@ -26,7 +27,7 @@ pub const SCENES: [(&str, &str); 2] =
     [("spheres", "assets/scenes/bench_spheres.toml"), ("grazing", "assets/scenes/bench_grazing.toml")];
 
 /// The lighting knobs, in the order they are measured.
-pub const KNOBS: [&str; 4] = ["brdf", "hdr_format", "msaa", "tessellation"];
+pub const KNOBS: [&str; 5] = ["brdf", "hdr_format", "msaa", "tessellation", "sphere_shading"];
 
 /// One setting of one knob: its label and how it changes the scene's render settings.
 pub struct Setting {
@@ -59,6 +60,19 @@ pub fn settings(quick: bool) -> Vec<Setting> {
             label: format!("{s} segments"),
             apply: Box::new(move |r| r.sphere_segments = s),
         });
+    }
+    let segments: &[u32] = if quick { &[128] } else { &[16, 128, 512] };
+    for &s in segments {
+        for analytic in [false, true] {
+            out.push(Setting {
+                knob: "sphere_shading",
+                label: format!("{}, {s} segments", if analytic { "analytic" } else { "facets" }),
+                apply: Box::new(move |r| {
+                    r.sphere_segments = s;
+                    r.analytic_spheres = analytic;
+                }),
+            });
+        }
     }
     out
 }

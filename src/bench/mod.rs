@@ -295,7 +295,7 @@ pub fn run_reload(args: &BenchArgs, edits: usize) -> anyhow::Result<Vec<ReloadSa
 /// One measured setting.
 #[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct BenchRow {
-    /// The knob this row varies: brdf, hdr_format, msaa, tessellation, texture_filter,
+    /// The knob this row varies: brdf, hdr_format, msaa, tessellation, sphere_shading, texture_filter,
     /// bloom_gaussian, bloom_pyramid, shaft_samples or shaft_resolution. Rows of one knob and scene share one
     /// reference, so their errors compare.
     pub knob: String,

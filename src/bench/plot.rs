@@ -7,18 +7,19 @@ use plotters::prelude::*;
 use crate::bench::{BenchReport, BenchRow, front_error};
 
 /// The order of the panels.
-const KNOBS: [&str; 9] = [
+const KNOBS: [&str; 10] = [
     "brdf",
     "hdr_format",
     "msaa",
     "tessellation",
+    "sphere_shading",
     "texture_filter",
     "bloom_gaussian",
     "bloom_pyramid",
     "shaft_samples",
     "shaft_resolution",
 ];
-const SIZE: (u32, u32) = (1650, 1250);
+const SIZE: (u32, u32) = (2000, 1250);
 const FONT: &str = "kiln-sans";
 
 fn scene_colour(i: usize) -> RGBColor {
@@ -34,7 +35,7 @@ fn draw(report: &BenchReport, root: &DrawingArea<BitMapBackend, plotters::coord:
     );
     let (top, body) = root.split_vertically(40);
     top.draw(&Text::new(title, (20, 10), (FONT, 20).into_font())).map_err(e)?;
-    for (area, knob) in body.split_evenly((3, 3)).iter().zip(KNOBS) {
+    for (area, knob) in body.split_evenly((3, 4)).iter().zip(KNOBS) {
         let rows: Vec<&BenchRow> = report.rows.iter().filter(|r| r.knob == knob).collect();
         if rows.is_empty() {
             continue;
@@ -87,6 +88,7 @@ fn draw(report: &BenchReport, root: &DrawingArea<BitMapBackend, plotters::coord:
             for r in group {
                 let style = if r.pareto { colour.filled() } else { colour.stroke_width(2) };
                 let label = r.setting.replace(" segments", "").replace(" passes", "p").replace(" samples", "s");
+                let label = if r.knob == "sphere_shading" { label.replace("analytic", "an.") } else { label };
                 chart
                     .draw_series(std::iter::once(
                         EmptyElement::at((r.median_ms, front_error(r)))

@@ -669,6 +669,11 @@ impl Renderer {
                 Vec3::ZERO,
             ));
         }
+        if scene.desc.render.analytic_spheres {
+            for item in items.iter_mut().filter(|i| matches!(i.mesh, MeshKey::Builtin(BuiltinMesh::Sphere, _))) {
+                item.uniforms.analytic_sphere = 1.0;
+            }
+        }
         // Opaque and masked first, in scene order; then blended, farthest first.
         let eye = Vec3::from(scene.desc.camera.position);
         let (mut blended, mut out): (Vec<DrawItem>, Vec<DrawItem>) =

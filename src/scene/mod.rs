@@ -268,6 +268,10 @@ pub struct RenderDesc {
     pub msaa: u32,
     /// Segments around a built-in sphere or torus (default: 128). Valid range: [8, 1024].
     pub sphere_segments: u32,
+    /// Shade built-in spheres at the exact sphere: the lighting pass intersects the view ray
+    /// with the analytic sphere per fragment, so the facets' normal error disappears and only
+    /// the silhouette shows the tessellation (default: true).
+    pub analytic_spheres: bool,
     /// Storage of the lighting target (default: `rgba16_float`). Valid: rgba16_float, or
     /// rgba32_float for reference work (no f16 quantisation; twice the bytes; with MSAA only
     /// where the adapter can multisample it).
@@ -288,6 +292,7 @@ impl Default for RenderDesc {
             brdf: f.brdf,
             msaa: f.msaa,
             sphere_segments: crate::mesh::DEFAULT_SPHERE_SEGMENTS,
+            analytic_spheres: true,
             hdr_format: f.hdr_format,
             anisotropy: f.anisotropy,
             mip_filter: f.mip_filter,

@@ -190,6 +190,12 @@ pub mod gpu_data {
         pub roughness_channel: [f32; 4],
         pub metallic_channel: [f32; 4],
         pub occlusion_channel: [f32; 4],
+        /// The inverse of `world_from_local`, for the analytic sphere.
+        pub local_from_world: [[f32; 4]; 4],
+        /// 1: the mesh tessellates the unit sphere, and the fragment shader intersects the
+        /// exact sphere instead of shading the facet (`render.analytic_spheres`); else 0.
+        pub analytic_sphere: f32,
+        pub _pad: [f32; 3],
     }
 
     impl ObjectUniforms {
@@ -217,6 +223,9 @@ pub mod gpu_data {
                 roughness_channel: m.roughness_channel.mask(),
                 metallic_channel: m.metallic_channel.mask(),
                 occlusion_channel: m.occlusion_channel.mask(),
+                local_from_world: world_from_local.inverse().to_cols_array_2d(),
+                analytic_sphere: 0.0,
+                _pad: [0.0; 3],
             }
         }
     }
