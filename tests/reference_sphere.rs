@@ -19,7 +19,9 @@
 //!   the energy ratio sits ~3.6e-4 below 1. Truncation errs by up to a full spacing, hence 2⁻¹⁰.
 //! * **f32 shading**, 1e-4: the bound that tests/brdf.rs establishes for the shipped BRDF away
 //!   from its guards (measured there: ≤ 6e-5).
-//! * **Tessellation**, for the built-in sphere only. Its vertex normals are its positions, so the
+//! * **Tessellation**, for a built-in sphere shaded at its facets (`analytic_spheres = false`;
+//!   by default the lighting pass intersects the exact sphere and the term does not apply).
+//!   Its vertex normals are its positions, so the
 //!   GPU shades a point of a flat triangle with the normal through that point, while the
 //!   reference shades the sphere where the ray meets it; the two normals differ by about the
 //!   triangle's sagitta, 1 − cos(h/2) ≈ h²/8 = 3.0e-4 rad for the 128-segment edge angle
@@ -224,14 +226,14 @@ fn metal_ellipsoid_cube_and_emitter_under_two_lights_match_the_f64_reference() {
     let name = "ellipsoid, cube, emitter, two lights";
     let run = run(name, TWO_LIGHTS, 192, 144);
     // The emitter's radiance (12/(π·0.15²) = 170) dwarfs the lit surfaces (~1), so each is
-    // compared on its own; the ellipsoid's sagitta is at most 1/0.75 of the unit sphere's, within
-    // the tessellation term's margin (2.4e-3 against 1.1e-3 measured on the sphere).
+    // compared on its own. The ellipsoid and the emitter are analytic spheres under their
+    // transforms, so no tessellation term applies to them either.
     let cov = rr::coverage(&support::scene(TWO_LIGHTS), 192, 144).unwrap();
     let on = |f: &dyn Fn(usize) -> bool| -> Vec<bool> {
         cov.iter().map(|c| matches!(c, PixelCoverage::Interior(id) if f(id.primitive))).collect()
     };
     for (part, mask, tessellated) in
-        [("ellipsoid", on(&|p| p == 0), true), ("cube", on(&|p| p == 1), false), ("emitter", on(&|p| p == 2), true)]
+        [("ellipsoid", on(&|p| p == 0), false), ("cube", on(&|p| p == 1), false), ("emitter", on(&|p| p == 2), false)]
     {
         let c = rr::compare(&run.gpu, &run.reference, &mask);
         let tol = tolerance(&run.reference, &mask, tessellated);
@@ -242,7 +244,7 @@ fn metal_ellipsoid_cube_and_emitter_under_two_lights_match_the_f64_reference() {
         assert!(c.pixels >= 20, "{part}: {} px in the mask", c.pixels);
         assert!(c.rel_rmse <= tol, "{name}, {part}: relative RMSE {:.3e} exceeds {tol:.3e}", c.rel_rmse);
     }
-    assert_within(name, &run, true);
+    assert_within(name, &run, false);
     // Three faces of the cube are in view and in the mask.
     let mut faces: Vec<u8> = cov
         .iter()
@@ -364,6 +366,6 @@ fn mirrored_objects_are_shaded_on_their_outer_side() {
         let text = SPHERE.replace("mesh = \"sphere\"", &format!("mesh = \"sphere\"\nscale = {scale}"));
         let name = format!("sphere, scale {scale}");
         let run = run(&name, &text, 96, 96);
-        assert_within(&name, &run, true);
+        assert_within(&name, &run, false);
     }
 }
