@@ -16,8 +16,9 @@
 //!   supersampled reference tone-mapped by the same GPU pass (`Renderer::replace_lighting`), so
 //!   the two differ by the lighting alone, as a viewer sees it.
 
-use crate::bench::{BenchRow, Progress, time_interleaved};
+use crate::bench::{BenchRow, Progress, stored_as_scene_hdr, time_interleaved};
 use crate::reference::render as reference;
+use crate::reference::render::flip_mean;
 use crate::render::passes::pbr_forward::{BrdfModel, HdrFormat};
 use crate::render::{Frame, ImageF32, Renderer};
 use crate::scene::{RenderDesc, Scene};
@@ -88,39 +89,19 @@ struct Reference {
 /// The tone-mapped `final` target as 8-bit RGBA (as stored: sRGB-encoded).
 pub fn final_rgba8(r: &Renderer, f: &Frame) -> anyhow::Result<image::RgbaImage> {
     let t = f.target("final").ok_or_else(|| anyhow::anyhow!("the frame has no final target"))?;
-    let img = r.read_target(t)?;
-    let bytes = img.texels.iter().flat_map(|t| t.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)).collect();
-    image::RgbaImage::from_raw(img.width, img.height, bytes).ok_or_else(|| anyhow::anyhow!("final target size"))
-}
-
-/// Mean FLIP between two sRGB images of the same size (RGB only).
-pub fn flip_mean(reference: &image::RgbaImage, test: &image::RgbaImage) -> f64 {
-    let (w, h) = reference.dimensions();
-    let rgb = |img: &image::RgbaImage| img.pixels().flat_map(|p| [p[0], p[1], p[2]]).collect::<Vec<u8>>();
-    let r = nv_flip::FlipImageRgb8::with_data(w, h, &rgb(reference));
-    let t = nv_flip::FlipImageRgb8::with_data(w, h, &rgb(test));
-    let err = nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
-    nv_flip::FlipPool::from_image(&err).mean() as f64
+    Ok(r.read_target(t)?.to_rgba8())
 }
 
 fn reference_for(r: &mut Renderer, scene: &Scene, w: u32, h: u32) -> anyhow::Result<Reference> {
     let centre = reference::render(scene, w, h, 1)?;
     let supersampled = reference::render(scene, w, h, 4)?;
     let interior = reference::silhouette_mask(scene, w, h)?;
-    // Tone-map the reference with the GPU's own pass: pre-expose and clamp as the lighting pass
-    // stores its output, then let the frame run on it.
-    let exposure = crate::render::exposure_multiplier(scene.desc.post.exposure_ev);
-    let max = scene.desc.render.hdr_format.output_max();
-    let exposed = ImageF32 {
-        width: w,
-        height: h,
-        texels: supersampled
-            .texels
-            .iter()
-            .map(|t| [t[0], t[1], t[2]].map(|v| (v * exposure).clamp(0.0, max)))
-            .map(|[r, g, b]| [r, g, b, 1.0])
-            .collect(),
-    };
+    // Tone-map the reference with the GPU's own pass: stored as the lighting pass stores its
+    // output, then the frame runs on it.
+    let mut exposed = stored_as_scene_hdr(&supersampled, scene);
+    for t in &mut exposed.texels {
+        t[3] = 1.0;
+    }
     r.replace_lighting(exposed);
     let frame = r.render(scene, w, h)?;
     let final_image = final_rgba8(r, &frame)?;

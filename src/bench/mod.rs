@@ -170,6 +170,20 @@ pub fn run_hard_cases(args: &BenchArgs) -> anyhow::Result<Vec<HardCase>> {
     Ok(out)
 }
 
+/// Scene-unit radiance as the lighting pass stores it in `scene_hdr`: pre-exposed, and clamped
+/// to [0, the format's largest value].
+pub(crate) fn stored_as_scene_hdr(radiance: &ImageF32, scene: &Scene) -> ImageF32 {
+    let exposure = crate::render::exposure_multiplier(scene.desc.post.exposure_ev);
+    let max = scene.desc.render.hdr_format.output_max();
+    let mut out = radiance.clone();
+    for t in &mut out.texels {
+        for c in &mut t[..3] {
+            *c = (*c * exposure).clamp(0.0, max);
+        }
+    }
+    out
+}
+
 /// A hard case's lighting target against the f64 reference (see [`HardCase::rel_rmse`]).
 fn hard_case_error(
     r: &Renderer,
@@ -179,14 +193,7 @@ fn hard_case_error(
 ) -> anyhow::Result<(f64, f64)> {
     let gpu = read(r, f, "scene_hdr")?;
     let (w, h) = (gpu.width, gpu.height);
-    let exposure = crate::render::exposure_multiplier(scene.desc.post.exposure_ev);
-    let max = scene.desc.render.hdr_format.output_max();
-    let mut reference = crate::reference::render::render(scene, w, h, 1)?;
-    for t in &mut reference.texels {
-        for c in &mut t[..3] {
-            *c = (*c * exposure).clamp(0.0, max);
-        }
-    }
+    let reference = stored_as_scene_hdr(&crate::reference::render::render(scene, w, h, 1)?, scene);
     let mut mask = crate::reference::render::silhouette_mask(scene, w, h)?;
     for (p, _) in injected {
         mask[(p[1] * w + p[0]) as usize] = false;

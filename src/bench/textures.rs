@@ -9,9 +9,10 @@
 //! (normal and roughness maps shade non-linearly); the differences between settings are what
 //! the knob shows. The error is over every pixel of the frame.
 
-use crate::bench::lighting::{final_rgba8, flip_mean};
+use crate::bench::lighting::final_rgba8;
 use crate::bench::{BenchRow, Progress, time_interleaved};
 use crate::reference::render as reference;
+use crate::reference::render::flip_mean;
 use crate::render::passes::pbr_forward::MipFilter;
 use crate::render::{ImageF32, Renderer};
 use crate::scene::Scene;

@@ -54,11 +54,7 @@ pub fn read_exr(path: &Path) -> Result<ImageF32, String> {
 
 /// Writes an image already holding display-encoded values in [0, 1] as 8-bit RGBA PNG.
 pub fn write_png(path: &Path, img: &ImageF32) -> Result<(), ExportError> {
-    let bytes: Vec<u8> = img.texels.iter().flat_map(|t| t.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8)).collect();
-    image::RgbaImage::from_raw(img.width, img.height, bytes)
-        .expect("size matches")
-        .save(path)
-        .map_err(|e| write_err(path, e))
+    img.to_rgba8().save(path).map_err(|e| write_err(path, e))
 }
 
 /// What `kiln render` wrote, and the report it wrote.

@@ -479,6 +479,17 @@ pub fn compare(actual: &ImageF32, reference: &ImageF32, mask: &[bool]) -> Compar
     Comparison { pixels, rel_rmse: (sq / n).sqrt() / (sum_b / n), max_abs, energy_ratio: sum_a / sum_b }
 }
 
+/// Mean FLIP (Andersson et al. 2020, NVIDIA's perceptual difference) between two sRGB images of
+/// the same size, RGB only: 0 is identical, 1 maximally different.
+pub fn flip_mean(reference: &image::RgbaImage, test: &image::RgbaImage) -> f64 {
+    let (w, h) = reference.dimensions();
+    let rgb = |img: &image::RgbaImage| img.pixels().flat_map(|p| [p[0], p[1], p[2]]).collect::<Vec<u8>>();
+    let r = nv_flip::FlipImageRgb8::with_data(w, h, &rgb(reference));
+    let t = nv_flip::FlipImageRgb8::with_data(w, h, &rgb(test));
+    let err = nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+    nv_flip::FlipPool::from_image(&err).mean() as f64
+}
+
 /// √(mean((a − b)²)) / mean(b) over `mask`.
 pub fn relative_rmse(actual: &ImageF32, reference: &ImageF32, mask: &[bool]) -> f64 {
     compare(actual, reference, mask).rel_rmse

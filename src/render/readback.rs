@@ -19,6 +19,12 @@ pub struct ImageF32 {
 }
 
 impl ImageF32 {
+    /// 8-bit RGBA of values already display-encoded in [0, 1] (clamped, rounded), as PNG stores them.
+    pub fn to_rgba8(&self) -> image::RgbaImage {
+        let bytes = self.texels.iter().flat_map(|t| t.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8)).collect();
+        image::RgbaImage::from_raw(self.width, self.height, bytes).expect("texels match the size")
+    }
+
     pub fn get(&self, x: u32, y: u32) -> [f32; 4] {
         self.texels[(y * self.width + x) as usize]
     }

@@ -66,19 +66,13 @@ pub fn render(
 }
 
 pub fn to_rgba8(img: &ImageF32) -> image::RgbaImage {
-    let bytes = img.texels.iter().flat_map(|t| t.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8)).collect();
-    image::RgbaImage::from_raw(img.width, img.height, bytes).unwrap()
+    img.to_rgba8()
 }
 
 /// Mean FLIP error between two sRGB images (0 = identical, 1 = maximally different).
 pub fn flip_mean(reference: &image::RgbaImage, test: &image::RgbaImage) -> f32 {
     assert_eq!(reference.dimensions(), test.dimensions(), "image sizes differ");
-    let (w, h) = reference.dimensions();
-    let rgb = |img: &image::RgbaImage| img.pixels().flat_map(|p| [p[0], p[1], p[2]]).collect::<Vec<u8>>();
-    let r = nv_flip::FlipImageRgb8::with_data(w, h, &rgb(reference));
-    let t = nv_flip::FlipImageRgb8::with_data(w, h, &rgb(test));
-    let err = nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
-    nv_flip::FlipPool::from_image(&err).mean()
+    kiln::reference::render::flip_mean(reference, test) as f32
 }
 
 /// Compares `actual` with `tests/golden/<name>.png` by mean FLIP. `UPDATE_GOLDEN=1` rewrites the
