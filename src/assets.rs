@@ -29,6 +29,9 @@ pub static BUILTIN: &[(&str, &[u8])] = &[
     ("assets/environments/studio.exr", include_bytes!("../assets/environments/studio.exr")),
     ("assets/environments/park.exr", include_bytes!("../assets/environments/park.exr")),
     ("assets/environments/apartment.exr", include_bytes!("../assets/environments/apartment.exr")),
+    ("shaders/user/vignette.wgsl", include_bytes!("../shaders/user/vignette.wgsl")),
+    ("shaders/user/chromatic_aberration.wgsl", include_bytes!("../shaders/user/chromatic_aberration.wgsl")),
+    ("shaders/user/sharpen.wgsl", include_bytes!("../shaders/user/sharpen.wgsl")),
 ];
 
 /// Prefix that names an embedded asset in a file: `builtin:materials/gold.toml`. Settings files

@@ -510,7 +510,8 @@ impl Workbench {
                 _ => Scene::load(path.as_deref(), &[]),
             };
             match reloaded {
-                Ok(mut s) => {
+                Ok(s) => {
+                    let mut s = s.with_last_good_user_shaders(&self.scene);
                     // The camera stays; the files win for everything else.
                     s.desc.camera = self.scene.desc.camera.clone();
                     self.lint = s.material_warnings();
@@ -526,6 +527,15 @@ impl Workbench {
                     summary.push("the scene kept its last good state".into());
                 }
             }
+        }
+        if !applied.scene_needs_reload() && applied.user_shaders_need_refresh() && !self.scene.user_passes.is_empty() {
+            // The user's edits stay: only the shaders are read again.
+            self.scene.refresh_user_passes();
+            let stale = self.scene.user_pass_errors().len();
+            summary.push(format!(
+                "user passes: {} read again, {stale} kept their last good version",
+                self.scene.user_passes.len()
+            ));
         }
         self.reload.last = Some(format!("{} — {:.0} ms", summary.join("; "), started.elapsed().as_secs_f64() * 1e3));
         self.dirty = true;

@@ -66,7 +66,7 @@ pub fn resolution_combo(ui: &mut egui::Ui, id: &str, value: &mut Resolution) -> 
 /// `[post]` without its effects: HDR, exposure and the tone mapper.
 pub fn post_ui(ui: &mut egui::Ui, post: &mut PostSettings) -> bool {
     let d = PostSettings::DEFAULT;
-    let PostSettings { hdr, exposure_ev, tonemap, bloom: _, shafts: _ } = post;
+    let PostSettings { hdr, exposure_ev, tonemap, bloom: _, shafts: _, passes: _ } = post;
     let mut changed = ui
         .checkbox(hdr, "HDR (1)")
         .on_hover_text("off: clamp and quantise to 8 bits before tone mapping, as without a float target")
@@ -150,6 +150,8 @@ pub fn lighting_ui(ui: &mut egui::Ui, render: &mut RenderSettings, environment: 
         irradiance,
         dfg_size,
         multiscatter,
+        // Shown with the user passes, the shaders that read it.
+        time: _,
     } = render;
     let mut changed = false;
     changed |= ui

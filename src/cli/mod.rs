@@ -141,6 +141,51 @@ pub fn check(args: &CheckArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> 
     }
     let mut failures = 0;
     let mut checked = 0;
+    // User shaders: the files given that are user passes, and with no paths every `.wgsl` of
+    // the library folder's `user/`.
+    let mut user_files: Vec<PathBuf> = Vec::new();
+    if args.paths.is_empty() {
+        if let Some(root) = groups[0].0.root() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(root.join("user"))
+                .map(|d| {
+                    d.filter_map(|e| e.ok())
+                        .map(|e| e.path())
+                        .filter(|p| p.extension().is_some_and(|x| x == "wgsl"))
+                        .collect()
+                })
+                .unwrap_or_default();
+            found.sort();
+            user_files.extend(found);
+        }
+    } else {
+        groups.retain(|(lib, names)| {
+            let path = lib.root().map(|r| r.join(&names[0])).unwrap_or_default();
+            let text = std::fs::read_to_string(&path).unwrap_or_default();
+            let is_user = crate::shaders::user::is_user_post(&text);
+            if is_user {
+                user_files.push(path);
+            }
+            !is_user
+        });
+    }
+    let library = ShaderLibrary::from_dir_or_cwd(shaders.map(PathBuf::as_path));
+    for path in &user_files {
+        checked += 1;
+        match crate::shaders::user::load_post(&library, &crate::assets::AssetPath::File(path.clone())) {
+            Ok(s) => {
+                let fields = s.params.as_ref().map_or(0, |p| p.fields.len());
+                eprintln!(
+                    "{}: a post pass with {fields} param(s) and {} named input(s)",
+                    path.display(),
+                    s.inputs.len()
+                );
+            }
+            Err(e) => {
+                failures += 1;
+                println!("{e}");
+            }
+        }
+    }
     for (lib, names) in &groups {
         for name in names {
             checked += 1;
@@ -257,9 +302,14 @@ pub fn watch(args: &WatchArgs, shaders: Option<&PathBuf>, debounce: std::time::D
         }
         if applied.scene_needs_reload() {
             match Scene::load(args.render.scene.as_deref(), &ov) {
-                Ok(s) => scene = s,
+                Ok(s) => scene = s.with_last_good_user_shaders(&scene),
                 Err(e) => println!("error: {e} (the last good scene keeps rendering)"),
             }
+        } else if applied.user_shaders_need_refresh() && !scene.user_passes.is_empty() {
+            scene.refresh_user_passes();
+        }
+        for e in scene.user_pass_errors() {
+            println!("{e} (the pass keeps its last good version)");
         }
         match render_once(&mut renderer, &scene) {
             Ok(()) => {}
@@ -273,6 +323,14 @@ pub fn watch(args: &WatchArgs, shaders: Option<&PathBuf>, debounce: std::time::D
 /// `kiln render`.
 pub fn render(args: &RenderArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> {
     let scene = Scene::load(args.scene.as_deref(), &overrides(args))?;
+    if let Some(e) = scene.user_pass_errors().first() {
+        anyhow::bail!("{e}");
+    }
+    for p in &scene.user_passes {
+        for w in &p.warnings {
+            eprintln!("warning: {w}");
+        }
+    }
     let ctx = GpuContext::new_headless()?;
     let mut renderer = Renderer::new(ctx, ShaderLibrary::from_dir_or_cwd(shaders.map(PathBuf::as_path)))?;
     let (w, h) = (scene.desc.render.width, scene.desc.render.height);
@@ -282,10 +340,10 @@ pub fn render(args: &RenderArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()
     println!("rendered {} at {w}x{h} on {}", scene.source.display_path().display(), summary.report.adapter);
     for p in &summary.report.passes {
         match &p.reason {
-            Some(why) => println!("  {:<12} skipped: {why}", p.name),
+            Some(why) => println!("  {:<20} skipped: {why}", p.name),
             None => {
                 let gpu = p.gpu_ms.map(|g| format!("{g:.2} ms GPU, ")).unwrap_or_default();
-                println!("  {:<12} {gpu}{:.2} ms CPU", p.name, p.cpu_ms);
+                println!("  {:<20} {gpu}{:.2} ms CPU", p.name, p.cpu_ms);
             }
         }
     }

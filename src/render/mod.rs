@@ -118,7 +118,8 @@ impl Renderer {
         let passes = PassId::ALL.iter().map(|id| id.create(&gpu)).collect::<Result<Vec<_>, _>>()?;
         let inspect = InspectPass::new(device, &shaders)?;
         let environment = EnvironmentGpu::new(device, &shaders)?;
-        let timestamps = ctx.timestamps.then(|| Timestamps::new(device, PassId::ALL.len()));
+        let timestamps =
+            ctx.timestamps.then(|| Timestamps::new(device, PassId::ALL.len() + passes::user_post::MAX_USER_PASSES));
         Ok(Renderer {
             ctx,
             shaders,
@@ -295,7 +296,47 @@ impl Renderer {
         }
         let targets = self.targets.allocate(&self.ctx.device, &plan);
         let mut reports = Vec::with_capacity(plan.passes.len());
+        // The timestamp slot of each report: a pass's index, then one per user pass after them.
+        let mut slots = Vec::with_capacity(plan.passes.len());
+        let mut next_step_slot = PassId::ALL.len();
         for (pass, planned) in self.passes.iter().zip(&plan.passes) {
+            let run = |record: &dyn Fn(
+                &mut wgpu::CommandEncoder,
+                timestamps::PassTimestamps<'_>,
+            ) -> Result<(), RenderError>,
+                       label: &str,
+                       slot: usize|
+             -> Result<f64, RenderError> {
+                let start = Instant::now();
+                let mut encoder =
+                    self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(label) });
+                record(&mut encoder, Timestamps::for_pass(self.timestamps.as_ref(), slot))?;
+                self.ctx.queue.submit([encoder.finish()]);
+                self.ctx.wait_idle();
+                Ok(ms_since(start))
+            };
+            if planned.runs() && !planned.steps.is_empty() {
+                for step in &planned.steps {
+                    let mut report = PassReport {
+                        name: step.name.clone(),
+                        enabled: step.runs(),
+                        reason: step.skipped.clone(),
+                        gpu_ms: None,
+                        cpu_ms: 0.0,
+                    };
+                    if step.runs() && next_step_slot < PassId::ALL.len() + passes::user_post::MAX_USER_PASSES {
+                        let slot = next_step_slot;
+                        next_step_slot += 1;
+                        report.cpu_ms =
+                            run(&|e, ts| pass.record_step(&frame, &targets, step, e, ts), &step.name, slot)?;
+                        slots.push(Some(slot));
+                    } else {
+                        slots.push(None);
+                    }
+                    reports.push(report);
+                }
+                continue;
+            }
             let mut report = PassReport {
                 name: planned.id.name().to_string(),
                 enabled: planned.runs(),
@@ -304,20 +345,17 @@ impl Renderer {
                 cpu_ms: 0.0,
             };
             if planned.runs() {
-                let start = Instant::now();
-                let label = Some(planned.id.name());
-                let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label });
-                let timestamps = Timestamps::for_pass(self.timestamps.as_ref(), planned.id.index());
-                pass.record(&frame, &targets, &mut encoder, timestamps)?;
-                self.ctx.queue.submit([encoder.finish()]);
-                self.ctx.wait_idle();
-                report.cpu_ms = ms_since(start);
+                let slot = planned.id.index();
+                report.cpu_ms = run(&|e, ts| pass.record(&frame, &targets, e, ts), planned.id.name(), slot)?;
+                slots.push(Some(slot));
+            } else {
+                slots.push(None);
             }
             reports.push(report);
         }
         if let Some(gpu) = self.timestamps.as_ref().and_then(|t| t.read(&self.ctx)) {
-            for (r, ms) in reports.iter_mut().zip(gpu) {
-                r.gpu_ms = r.enabled.then_some(ms);
+            for (r, slot) in reports.iter_mut().zip(&slots) {
+                r.gpu_ms = slot.and_then(|s| gpu.get(s).copied()).filter(|_| r.enabled);
             }
         }
         let mut frame = self.frame(&plan, &targets, reports, scene);

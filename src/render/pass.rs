@@ -7,7 +7,7 @@ use crate::image_f32::ImageF32;
 use crate::render::RenderError;
 use crate::render::context::GpuContext;
 use crate::render::environment::LightingBindings;
-use crate::render::plan::FramePlan;
+use crate::render::plan::{FramePlan, PlannedStep};
 use crate::render::scene_gpu::Geometry;
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
@@ -60,6 +60,19 @@ pub trait FramePass: Send {
         encoder: &mut wgpu::CommandEncoder,
         timestamps: PassTimestamps,
     ) -> Result<(), RenderError>;
+
+    /// Records one step of a pass that plans steps (the user passes); the renderer submits,
+    /// waits and times each step on its own.
+    fn record_step(
+        &self,
+        _frame: &FrameInputs,
+        _targets: &TargetViews,
+        _step: &PlannedStep,
+        _encoder: &mut wgpu::CommandEncoder,
+        _timestamps: PassTimestamps,
+    ) -> Result<(), RenderError> {
+        Ok(())
+    }
 
     /// The pass rebuilt from the current shader files, with every variant it has built so far.
     /// On error the old pass keeps rendering.

@@ -109,6 +109,31 @@ pub struct PlannedPass {
     /// says: what `kiln bench` measures its time per fetch by. `None` for passes that rasterise
     /// geometry.
     pub fetches: Option<u64>,
+    /// A pass that runs several user passes (`[[post.passes]]`) plans each as a step, reported
+    /// and timed on its own; empty for the built-in passes.
+    pub steps: Vec<PlannedStep>,
+}
+
+/// One user pass inside a planned pass.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannedStep {
+    /// Its name in reports: the user pass's name.
+    pub name: String,
+    /// Index into `scene.user_passes`.
+    pub index: usize,
+    /// Why it does not run; `None` when it runs.
+    pub skipped: Option<String>,
+    /// Its chain input.
+    pub input: String,
+    pub reads: Vec<String>,
+    /// What it writes (one target).
+    pub output: String,
+}
+
+impl PlannedStep {
+    pub fn runs(&self) -> bool {
+        self.skipped.is_none()
+    }
 }
 
 impl PlannedPass {
@@ -135,14 +160,23 @@ pub struct FramePlan {
     pub targets: Vec<PlannedTarget>,
     /// The HDR image after the last HDR pass: what the tone mapper reads.
     pub display_hdr: String,
+    /// The display-encoded image of the chain after the tone mapper: `final`.
+    pub display_ldr: String,
     outputs: Vec<Published>,
 }
 
 impl FramePlan {
     /// Plans every pass of [`PassId::ALL`] for `scene` seen through `view`.
     pub fn new(scene: &Scene, view: FrameView) -> FramePlan {
-        let mut b =
-            PlanBuilder { scene, view, hdr: String::new(), outputs: Vec::new(), current: None, targets: Vec::new() };
+        let mut b = PlanBuilder {
+            scene,
+            view,
+            hdr: String::new(),
+            ldr: String::new(),
+            outputs: Vec::new(),
+            current: None,
+            targets: Vec::new(),
+        };
         let mut passes = Vec::with_capacity(PassId::ALL.len());
         for &id in PassId::ALL {
             b.current = Some(PlannedPass {
@@ -152,10 +186,11 @@ impl FramePlan {
                 reads: vec![],
                 writes: vec![],
                 fetches: None,
+                steps: vec![],
             });
             let targets_before = b.targets.len();
             let outputs_before = b.outputs.len();
-            let hdr_before = b.hdr.clone();
+            let (hdr_before, ldr_before) = (b.hdr.clone(), b.ldr.clone());
             id.plan(&mut b);
             let mut pass = b.current.take().expect("set above");
             if pass.skipped.is_some() {
@@ -163,9 +198,11 @@ impl FramePlan {
                 b.targets.truncate(targets_before);
                 b.outputs.truncate(outputs_before);
                 b.hdr = hdr_before;
+                b.ldr = ldr_before;
                 pass.reads.clear();
                 pass.writes.clear();
                 pass.fetches = None;
+                pass.steps.clear();
             } else {
                 for name in pass.reads.iter().chain(&pass.writes) {
                     if let Some(t) = b.targets.iter_mut().find(|t| t.name == *name) {
@@ -175,7 +212,7 @@ impl FramePlan {
             }
             passes.push(pass);
         }
-        FramePlan { view, passes, targets: b.targets, display_hdr: b.hdr, outputs: b.outputs }
+        FramePlan { view, passes, targets: b.targets, display_hdr: b.hdr, display_ldr: b.ldr, outputs: b.outputs }
     }
 
     pub fn pass(&self, id: PassId) -> &PlannedPass {
@@ -218,6 +255,7 @@ pub struct PlanBuilder<'a> {
     pub scene: &'a Scene,
     pub view: FrameView,
     hdr: String,
+    ldr: String,
     outputs: Vec<Published>,
     current: Option<PlannedPass>,
     targets: Vec<PlannedTarget>,
@@ -272,6 +310,55 @@ impl PlanBuilder<'_> {
         if msaa > 1 {
             self.write("scene_hdr_msaa", TargetDesc::attachment(format, size, msaa));
         }
+    }
+
+    /// Starts a step of this pass (a user pass): what follows until the next step is its.
+    pub fn step(&mut self, name: impl Into<String>, index: usize) {
+        let input = String::new();
+        self.pass().steps.push(PlannedStep {
+            name: name.into(),
+            index,
+            skipped: None,
+            input,
+            reads: vec![],
+            output: String::new(),
+        });
+    }
+
+    /// The current step does not run, and why.
+    pub fn skip_step(&mut self, reason: impl Into<String>) {
+        if let Some(s) = self.pass().steps.last_mut() {
+            s.skipped = Some(reason.into());
+        }
+    }
+
+    /// The current step reads `input` as its chain input, reads `reads` by name, and writes
+    /// `output` (allocated as `desc`).
+    pub fn step_io(&mut self, input: &str, reads: &[String], output: &str, desc: TargetDesc) {
+        self.read(input);
+        for r in reads {
+            self.read(r.as_str());
+        }
+        self.write(output, desc);
+        let step = self.pass().steps.last_mut().expect("a step was started");
+        step.input = input.to_string();
+        step.reads = reads.to_vec();
+        step.output = output.to_string();
+    }
+
+    /// Whether an earlier pass (or this one) has planned target `name`.
+    pub fn has_target(&self, name: &str) -> bool {
+        self.targets.iter().any(|t| t.name == name)
+    }
+
+    /// The display-encoded image of the chain so far (empty before the tone mapper).
+    pub fn ldr(&self) -> &str {
+        &self.ldr
+    }
+
+    /// From this pass on, `name` is the display-encoded image of the chain.
+    pub fn set_ldr(&mut self, name: impl Into<String>) {
+        self.ldr = name.into();
     }
 
     /// Texels of a target planned so far (0 when there is none).

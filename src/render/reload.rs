@@ -39,19 +39,30 @@ impl Renderer {
     /// reloads its scene when [`FileChanges::scene_needs_reload`] says so.
     pub fn apply_file_changes(&mut self, changed: &[PathBuf]) -> FileChanges {
         let is_shader = |p: &PathBuf| p.extension().is_some_and(|e| e == "wgsl");
+        // A library shader is a file of the library's folder (or, with the embedded library, one
+        // of its names); any other `.wgsl` file is a user's.
+        let root = self.shaders.root().map(|r| std::path::absolute(r).unwrap_or_else(|_| r.to_path_buf()));
+        let in_library = |p: &PathBuf| {
+            let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            match (&root, p.parent()) {
+                (Some(root), Some(dir)) => std::path::absolute(dir).is_ok_and(|d| d == *root),
+                _ => crate::shaders::EMBEDDED.iter().any(|(n, _)| *n == name),
+            }
+        };
         let shader_names: Vec<String> = changed
             .iter()
-            .filter(|p| is_shader(p))
+            .filter(|p| is_shader(p) && in_library(p))
             .filter_map(|p| p.file_name())
             .map(|n| n.to_string_lossy().into_owned())
             .collect();
+        let user_shaders: Vec<PathBuf> = changed.iter().filter(|p| is_shader(p) && !in_library(p)).cloned().collect();
         let shaders = (!shader_names.is_empty()).then(|| self.reload_shaders_for(Some(&shader_names)));
         let assets: Vec<PathBuf> = changed.iter().filter(|p| !is_shader(p)).cloned().collect();
         for p in &assets {
             self.scene_gpu.invalidate_file(p);
             self.environment.invalidate_file(p);
         }
-        FileChanges { shaders, assets }
+        FileChanges { shaders, assets, user_shaders }
     }
 
     /// Re-reads every shader and rebuilds every pass.

@@ -80,11 +80,19 @@ pub struct FileChanges {
     /// Every other file (a scene, material, map, model or buffer): its cached GPU copies are
     /// gone, and the caller reloads the scene that names it, with its own policy.
     pub assets: Vec<std::path::PathBuf>,
+    /// `.wgsl` files outside the shader library's folder: user shaders and their imports.
+    pub user_shaders: Vec<std::path::PathBuf>,
 }
 
 impl FileChanges {
     pub fn scene_needs_reload(&self) -> bool {
         !self.assets.is_empty()
+    }
+
+    /// Whether a `.wgsl` file changed, so that the scene's user passes, which compose Kiln's
+    /// prelude and may import its library, are read again ([`crate::scene::Scene::refresh_user_passes`]).
+    pub fn user_shaders_need_refresh(&self) -> bool {
+        self.shaders.is_some() || !self.user_shaders.is_empty()
     }
 }
 

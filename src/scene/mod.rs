@@ -6,6 +6,7 @@
 //! [`Scene`] and never the TOML.
 
 use std::path::Path;
+use std::sync::Arc;
 
 use glam::{EulerRot, Mat4, Quat, Vec3};
 use serde::{Deserialize, Serialize};
@@ -13,6 +14,7 @@ use serde::{Deserialize, Serialize};
 use crate::assets::{AssetError, AssetPath, DEFAULT_SCENE};
 use crate::material::{Material, MaterialDesc, MaterialError, load_material};
 use crate::settings::{BloomSettings, BrdfModel, PostSettings, RenderSettings, ShaftsSettings};
+use crate::shaders::user::UserPostShader;
 use crate::toml_doc::{DocError, Override, TomlDoc};
 
 /// `[camera]`: a pinhole camera looking from `position` at `target`.
@@ -382,7 +384,30 @@ pub struct Scene {
     pub objects: Vec<Object>,
     /// `environment.map`, resolved against the scene file.
     pub environment_map: Option<AssetPath>,
+    /// `[[post.passes]]`, resolved: one per entry of `desc.post.passes`, in its order.
+    pub user_passes: Vec<UserPass>,
 }
+
+/// A `[[post.passes]]` entry with its shader resolved and checked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UserPass {
+    /// Its output target's name, unique in the frame.
+    pub name: String,
+    /// `shader`, resolved against the scene file.
+    pub path: AssetPath,
+    /// The last version of the file that validated; `None` until one has.
+    pub shader: Option<Arc<UserPostShader>>,
+    /// Why the file on disk does not validate now, with its file, line and column: the pass is
+    /// stale and runs `shader`, its last good version, or is skipped when there is none.
+    pub error: Option<String>,
+    /// Values the file gives for fields the shader does not have (ignored, and kept, so that
+    /// renaming a field back restores them).
+    pub warnings: Vec<String>,
+}
+
+/// Target names of the built-in passes, which a user pass cannot take.
+pub const RESERVED_TARGETS: &[&str] =
+    &["scene_hdr", "scene_hdr_msaa", "depth", "post_hdr", "final", "tonemapped", "input", "frame", "params"];
 
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
@@ -544,12 +569,16 @@ impl Scene {
         if let Some((key, msg)) = desc.problems().into_iter().next() {
             return Err(doc.error(Some(&key), msg).into());
         }
-        Self::from_desc(source, desc).map_err(|e| match e {
+        let scene = Self::from_desc(source, desc).map_err(|e| match e {
             SceneError::Material { at, key, inner, .. } => {
                 SceneError::Material { line: crate::toml_doc::line_of_key(text, &key), at, key, inner }
             }
             other => other,
-        })
+        })?;
+        if let Some((key, msg)) = scene.user_param_problems().into_iter().next() {
+            return Err(doc.error(Some(&key), msg).into());
+        }
+        Ok(scene)
     }
 
     /// Resolves a checked description: loads materials, resolves mesh paths, and adds the
@@ -637,7 +666,91 @@ impl Scene {
             });
         }
         let environment_map = desc.environment.map.as_deref().map(|m| base.join(m)).transpose()?;
-        Ok(Scene { source, desc, objects, environment_map })
+        let names = crate::settings::user_pass::unique_names(&desc.post.passes, RESERVED_TARGETS);
+        let mut user_passes = Vec::with_capacity(names.len());
+        for (p, name) in desc.post.passes.iter().zip(names) {
+            user_passes.push(UserPass {
+                name,
+                path: base.join(&p.shader)?,
+                shader: None,
+                error: None,
+                warnings: vec![],
+            });
+        }
+        let mut scene = Scene { source, desc, objects, environment_map, user_passes };
+        scene.refresh_user_passes();
+        Ok(scene)
+    }
+
+    /// Reads and checks every user pass's shader again (a `.wgsl` file changed). A file that
+    /// does not validate keeps its last good version running and records why.
+    pub fn refresh_user_passes(&mut self) {
+        let library = crate::shaders::ShaderLibrary::from_working_dir();
+        for (pass, desc) in self.user_passes.iter_mut().zip(&self.desc.post.passes) {
+            match crate::shaders::user::load_post(&library, &pass.path) {
+                Ok(s) => {
+                    if pass.shader.as_ref().is_none_or(|old| **old != s) {
+                        pass.shader = Some(Arc::new(s));
+                    }
+                    pass.error = None;
+                }
+                Err(e) => pass.error = Some(e.to_string()),
+            }
+            pass.warnings = match pass.shader.as_ref().and_then(|s| s.params.as_ref()) {
+                Some(layout) => desc
+                    .params
+                    .keys()
+                    .filter(|k| !layout.fields.iter().any(|f| f.name == **k))
+                    .map(|k| {
+                        format!(
+                            "params.{k}: {} has no field `{k}`; the value is ignored",
+                            pass.path.display_path().display()
+                        )
+                    })
+                    .collect(),
+                None => vec![],
+            };
+        }
+    }
+
+    /// This scene, a reload of `previous`: a user pass whose file does not validate now runs the
+    /// last good version `previous` had of the same file.
+    pub fn with_last_good_user_shaders(mut self, previous: &Scene) -> Scene {
+        for pass in self.user_passes.iter_mut().filter(|p| p.shader.is_none()) {
+            if let Some(old) = previous.user_passes.iter().find(|o| o.path == pass.path) {
+                pass.shader = old.shader.clone();
+            }
+        }
+        self
+    }
+
+    /// Values of user params that their shader's fields refuse, as (key, message): a value with
+    /// the wrong number of components or outside the field's `@range`.
+    pub fn user_param_problems(&self) -> Vec<(String, String)> {
+        let mut out = Vec::new();
+        for (i, (pass, desc)) in self.user_passes.iter().zip(&self.desc.post.passes).enumerate() {
+            let Some(layout) = pass.shader.as_ref().and_then(|s| s.params.as_ref()) else { continue };
+            for f in &layout.fields {
+                let Some(v) = desc.params.get(&f.name) else { continue };
+                let key = format!("post.passes[{i}].params.{}", f.name);
+                if v.0.len() != f.ty.components() {
+                    out.push((key, format!("the field is {} numbers, got {}", f.ty.components(), v.0.len())));
+                } else if let Some((lo, hi)) = f.range
+                    && v.0.iter().any(|x| *x < lo || *x > hi)
+                {
+                    out.push((key, format!("must be in [{lo}, {hi}] (its @range), got {:?}", v.0)));
+                }
+            }
+        }
+        out
+    }
+
+    /// Every user pass whose shader does not validate now, as `name: error`.
+    pub fn user_pass_errors(&self) -> Vec<String> {
+        self.user_passes
+            .iter()
+            .filter_map(|p| p.error.as_ref().map(|e| format!("post pass `{}`: {e}", p.name)))
+            .collect()
     }
 
     /// The fully resolved description for a settings file written into `dir`: materials inlined,
@@ -647,6 +760,17 @@ impl Scene {
         desc.provenance = None;
         if let Some(map) = &self.environment_map {
             desc.environment.map = Some(map.relative_to(dir));
+        }
+        // Every field's value is written, defaults included, so the bundle does not depend on
+        // the file's @default staying as it is.
+        for (p, pass) in desc.post.passes.iter_mut().zip(&self.user_passes) {
+            p.shader = pass.path.relative_to(dir);
+            p.name = Some(pass.name.clone());
+            if let Some(layout) = pass.shader.as_ref().and_then(|s| s.params.as_ref()) {
+                for f in &layout.fields {
+                    p.params.entry(f.name.clone()).or_insert_with(|| crate::settings::ParamValue(f.default.clone()));
+                }
+            }
         }
         for (o, obj) in desc.objects.iter_mut().zip(&self.objects) {
             // Imported cameras and lights are already in the description.
@@ -687,6 +811,10 @@ impl Scene {
         };
         let mut files = vec![self.source.disk_path()];
         files.push(self.environment_map.as_ref().and_then(AssetPath::disk_path));
+        for p in &self.user_passes {
+            files.push(p.path.disk_path());
+            files.extend(p.shader.iter().flat_map(|s| s.files.iter().cloned().map(Some)));
+        }
         for (o, d) in self.objects.iter().zip(&self.desc.objects) {
             if let Some(MaterialRef::Path(p)) = &d.material {
                 files.push(self.source.parent().join(p).ok().and_then(|a| a.disk_path()));

@@ -8,6 +8,7 @@ pub mod bloom;
 pub mod lighting;
 pub mod shafts;
 pub mod tonemap;
+pub mod user_pass;
 
 use serde::{Deserialize, Serialize};
 
@@ -15,6 +16,7 @@ pub use bloom::{BloomMethod, BloomSettings};
 pub use lighting::{BrdfModel, F16_MAX, HdrFormat, IrradianceMethod, MipFilter};
 pub use shafts::ShaftsSettings;
 pub use tonemap::Tonemapper;
+pub use user_pass::{ParamValue, PassStage, UserPassDesc};
 
 /// A problem with a setting: the key (relative to its table) and what is wrong.
 pub type Problem = (String, String);
@@ -94,6 +96,10 @@ pub struct RenderSettings {
     /// single-scattering albedo (Fdez-Agüera 2019; Filament's `energyCompensation`). Not applied
     /// to `brdf = "seed"`, whose lobe is not normalised.
     pub multiscatter: bool,
+    /// Time in seconds that user shaders see (`frame.time`, `in.time`) (default: 0). The
+    /// workbench's continuous mode advances it; a render bundle records it, so an animated
+    /// shader reproduces. Valid range: [0, 1e6].
+    pub time: f32,
 }
 
 impl RenderSettings {
@@ -112,6 +118,7 @@ impl RenderSettings {
         irradiance: IrradianceMethod::Sh,
         dfg_size: 64,
         multiscatter: true,
+        time: 0.0,
     };
 
     /// Every problem as (key, message), keys relative to `[render]`.
@@ -131,6 +138,7 @@ impl RenderSettings {
             irradiance: _,
             dfg_size,
             multiscatter: _,
+            time,
         } = self;
         let mut out = Vec::new();
         for (name, v) in [("width", width), ("height", height)] {
@@ -152,6 +160,9 @@ impl RenderSettings {
         }
         if !(1..=4096).contains(environment_samples) {
             out.push(("environment_samples".into(), format!("must be in [1, 4096], got {environment_samples}")));
+        }
+        if !(time.is_finite() && (0.0..=1e6).contains(time)) {
+            out.push(("time".into(), format!("must be in [0, 1e6] seconds, got {time}")));
         }
         if !(8..=512).contains(dfg_size) {
             out.push(("dfg_size".into(), format!("must be in [8, 512] texels, got {dfg_size}")));
@@ -182,6 +193,9 @@ pub struct PostSettings {
     pub bloom: BloomSettings,
     /// `[post.shafts]`; `preset = "sanglard" | "default"` fills in the keys not given.
     pub shafts: ShaftsSettings,
+    /// `[[post.passes]]`: the user's own post passes, in frame order within their stage.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub passes: Vec<UserPassDesc>,
 }
 
 impl PostSettings {
@@ -191,6 +205,7 @@ impl PostSettings {
         tonemap: Tonemapper::Aces,
         bloom: BloomSettings::DEFAULT,
         shafts: ShaftsSettings::DEFAULT,
+        passes: Vec::new(),
     };
 
     /// 2^EV: what the lighting pass multiplies radiance by (pre-exposure).
@@ -200,7 +215,7 @@ impl PostSettings {
 
     /// Every problem as (key, message), keys relative to `[post]`.
     pub fn problems(&self) -> Vec<Problem> {
-        let PostSettings { hdr: _, exposure_ev, tonemap: _, bloom, shafts } = self;
+        let PostSettings { hdr: _, exposure_ev, tonemap: _, bloom, shafts, passes } = self;
         let mut out = Vec::new();
         if !exposure_ev.is_finite() {
             out.push(("exposure_ev".into(), format!("must be a finite number, got {exposure_ev}")));
@@ -209,6 +224,9 @@ impl PostSettings {
         }
         out.extend(bloom.problems().into_iter().map(|(k, m)| (format!("bloom.{k}"), m)));
         out.extend(shafts.problems().into_iter().map(|(k, m)| (format!("shafts.{k}"), m)));
+        for (i, p) in passes.iter().enumerate() {
+            out.extend(p.problems().into_iter().map(|(k, m)| (format!("passes[{i}].{k}"), m)));
+        }
         out
     }
 }

@@ -7,6 +7,7 @@
 
 pub mod params;
 mod preprocess;
+pub mod user;
 pub mod watcher;
 
 use std::path::{Path, PathBuf};
@@ -63,12 +64,16 @@ pub enum ShaderError {
     NotFound { name: String, root: Option<PathBuf> },
     #[error("cannot read shader {path}: {message}")]
     Read { path: PathBuf, message: String },
+    /// Several problems at once (the annotations of a `struct Params`), each located.
+    #[error("{}", .0.iter().map(ToString::to_string).collect::<Vec<_>>().join("\n"))]
+    Diagnostics(Vec<ShaderDiagnostic>),
 }
 
 impl ShaderError {
     pub fn diagnostic(&self) -> Option<&ShaderDiagnostic> {
         match self {
             ShaderError::Diagnostic(d) => Some(d),
+            ShaderError::Diagnostics(d) => d.first(),
             _ => None,
         }
     }
@@ -159,12 +164,12 @@ impl ShaderLibrary {
     /// Composes `name` with its imports under `defines`, then parses and validates it with naga.
     pub fn load(&self, name: &str, defines: &[&str]) -> Result<ValidatedShader, ShaderError> {
         let composed = preprocess::compose(name, defines, &mut |n| self.read(n))?;
-        let module = naga::front::wgsl::parse_str(&composed.text).map_err(|e| {
-            let loc = e.location(&composed.text);
-            ShaderError::Diagnostic(
-                composed.diagnostic(loc.map(|l| (l.line_number, l.line_position)), e.message().to_string()),
-            )
-        })?;
+        self.validate(name, composed)
+    }
+
+    /// Parses and validates composed text with naga, locating any error in its original file.
+    pub fn validate(&self, name: &str, composed: ComposedSource) -> Result<ValidatedShader, ShaderError> {
+        let module = Self::parse(&composed)?;
         let mut validator = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), self.capabilities);
         let info = validator.validate(&module).map_err(|e| {
             let loc = e.location(&composed.text);
@@ -178,6 +183,17 @@ impl ShaderLibrary {
             ShaderError::Diagnostic(composed.diagnostic(loc.map(|l| (l.line_number, l.line_position)), message))
         })?;
         Ok(ValidatedShader { name: name.into(), composed, module, info })
+    }
+
+    /// Parses composed text with naga, without validating it (struct layouts are known after
+    /// parsing), locating any error in its original file.
+    pub fn parse(composed: &ComposedSource) -> Result<naga::Module, ShaderError> {
+        naga::front::wgsl::parse_str(&composed.text).map_err(|e| {
+            let loc = e.location(&composed.text);
+            ShaderError::Diagnostic(
+                composed.diagnostic(loc.map(|l| (l.line_number, l.line_position)), e.message().to_string()),
+            )
+        })
     }
 
     /// Every shader file name: the `.wgsl` files of the root folder, or the embedded ones.

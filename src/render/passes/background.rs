@@ -82,7 +82,12 @@ impl BackgroundPass {
         }
     }
 
-    fn build(&self, device: &wgpu::Device, key: BackgroundKey, lighting_layout: &wgpu::BindGroupLayout) -> wgpu::RenderPipeline {
+    fn build(
+        &self,
+        device: &wgpu::Device,
+        key: BackgroundKey,
+        lighting_layout: &wgpu::BindGroupLayout,
+    ) -> wgpu::RenderPipeline {
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("background"),
             bind_group_layouts: &[Some(&self.frame_layout), Some(lighting_layout)],
@@ -144,7 +149,10 @@ impl FramePass for BackgroundPass {
                 view,
                 depth_slice: None,
                 resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                    store: wgpu::StoreOp::Store,
+                },
             })],
             depth_stencil_attachment: None,
             timestamp_writes: timestamps.whole(),

@@ -6,18 +6,35 @@
 //! * `pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError>`: its long-lived
 //!   pipelines, built from the shader library.
 //!
-//! Adding a pass is its two files plus one line in the list below, at its place in the frame.
-//! The inspector's pass and the copy pass (the bandwidth floor `kiln bench` measures against) are
-//! no passes of the frame.
+//! Adding a pass is its two files plus its line in the list below, at its place in the frame,
+//! and its `pub mod` line. A module may hold several passes of the frame that share one shader
+//! (`user_post::user_before_tonemap`): each is named after its last path segment and reads the
+//! module's shader. The inspector's pass and the copy pass (the bandwidth floor `kiln bench`
+//! measures against) are no passes of the frame.
 
+pub mod background;
+pub mod bloom;
+pub mod composite;
 pub mod copy;
 pub mod inspect;
+pub mod pbr_forward;
+pub mod shafts;
+pub mod tonemap;
+pub mod user_post;
 
-/// Declares every pass module and the [`PassId`] of each, in frame order.
+/// The last segment of a pass's path: its name.
+macro_rules! last_segment {
+    ($module:ident) => {
+        stringify!($module)
+    };
+    ($module:ident, $sub:ident) => {
+        stringify!($sub)
+    };
+}
+
+/// Declares the [`PassId`] of every pass, in frame order.
 macro_rules! frame_passes {
-    ($($stem:ident => $id:ident),+ $(,)?) => {
-        $(pub mod $stem;)+
-
+    ($($module:ident $(:: $sub:ident)? => $id:ident),+ $(,)?) => {
         /// A pass of the frame; `ALL` is the frame order.
         #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
         pub enum PassId {
@@ -27,17 +44,17 @@ macro_rules! frame_passes {
         impl PassId {
             pub const ALL: &'static [PassId] = &[$(PassId::$id),+];
 
-            /// The pass's name: its stem, as in reports, labels and `shaders/<name>.wgsl`.
+            /// The pass's name, as in reports and labels: its stem, or the last segment of its path.
             pub fn name(self) -> &'static str {
                 match self {
-                    $(PassId::$id => stringify!($stem)),+
+                    $(PassId::$id => last_segment!($module $(, $sub)?)),+
                 }
             }
 
-            /// The pass's own shader file.
+            /// The pass's own shader file: its module's stem.
             pub fn shader(self) -> &'static str {
                 match self {
-                    $(PassId::$id => concat!(stringify!($stem), ".wgsl")),+
+                    $(PassId::$id => concat!(stringify!($module), ".wgsl")),+
                 }
             }
 
@@ -48,7 +65,7 @@ macro_rules! frame_passes {
 
             pub(crate) fn plan(self, frame: &mut crate::render::plan::PlanBuilder) {
                 match self {
-                    $(PassId::$id => $stem::plan(frame)),+
+                    $(PassId::$id => $module $(:: $sub)? ::plan(frame)),+
                 }
             }
 
@@ -57,7 +74,7 @@ macro_rules! frame_passes {
                 gpu: &crate::render::pass::PassGpu,
             ) -> Result<Box<dyn crate::render::pass::FramePass>, crate::shaders::ShaderError> {
                 match self {
-                    $(PassId::$id => $stem::create(gpu)),+
+                    $(PassId::$id => $module $(:: $sub)? ::create(gpu)),+
                 }
             }
         }
@@ -70,5 +87,7 @@ frame_passes! {
     shafts => Shafts,
     bloom => Bloom,
     composite => Composite,
+    user_post::user_before_tonemap => UserBeforeTonemap,
     tonemap => Tonemap,
+    user_post::user_after_tonemap => UserAfterTonemap,
 }

@@ -13,12 +13,12 @@ use std::collections::HashMap;
 use crate::material::{AlphaMode, MapSlot, SamplerDesc, Wrap};
 use crate::render::RenderError;
 use crate::render::environment::EnvironmentLighting;
-use crate::scene::Background;
 use crate::render::pass::{FrameInputs, FramePass, LightingOverride, PassGpu};
 use crate::render::plan::{PlanBuilder, TargetDesc};
 use crate::render::scene_gpu::{Culling, gpu_data};
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
+use crate::scene::Background;
 use crate::settings::{BrdfModel, HdrFormat};
 use crate::shaders::{ShaderError, ShaderLibrary};
 

@@ -9,17 +9,17 @@
 
 use glam::{Mat4, Vec3, Vec4};
 
+use crate::render::RenderError;
+use crate::render::gpu_util::fullscreen;
 use crate::render::gpu_util::{
     fullscreen_pipeline, linear_clamp_sampler, sampler_entry, shader_module, texture_entry, uniform_buffer,
     uniform_entry,
 };
-use crate::scene::Scene;
-use crate::render::RenderError;
-use crate::render::gpu_util::fullscreen;
 use crate::render::pass::{FrameInputs, FramePass, PassGpu};
 use crate::render::plan::{PlanBuilder, TargetDesc};
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
+use crate::scene::Scene;
 use crate::settings::ShaftsSettings;
 use crate::shaders::{ShaderError, ShaderLibrary};
 
@@ -269,7 +269,10 @@ impl FramePass for ShaftsPass {
                     view: occ_view,
                     depth_slice: None,
                     resolve_target: None,
-                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                        store: wgpu::StoreOp::Store,
+                    },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: targets.view("shafts_depth")?,

@@ -1,7 +1,9 @@
 //! Tone-map pass: the display transform of the pre-exposed HDR image.
 //!
-//! Reads: the HDR image of the chain (`scene_hdr`, or `post_hdr` after a post effect). Writes:
-//! `final` (Rgba8Unorm holding sRGB-encoded values, the format egui and 8-bit PNG both expect).
+//! Reads: the HDR image of the chain (`scene_hdr`, or `post_hdr` after a post effect, or the
+//! last `before_tonemap` user pass's output). Writes: `final` (Rgba8Unorm holding sRGB-encoded
+//! values, the format egui and 8-bit PNG both expect), or `tonemapped` when `after_tonemap`
+//! user passes follow, the last of which writes `final`.
 //! Exposure was already applied in the lighting pass (pre-exposure); this pass sanitises
 //! non-finite input, optionally emulates an LDR pipeline, maps, and encodes. Formulas and sources
 //! are in the header of `shaders/tonemap.wgsl`.
@@ -23,13 +25,19 @@ use crate::shaders::{ShaderError, ShaderLibrary};
 
 pub const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
-/// Always runs: reads the HDR image of the chain, writes `final`.
+/// Always runs: reads the HDR image of the chain, writes `final` (or `tonemapped`).
 pub fn plan(frame: &mut PlanBuilder) {
     let hdr = frame.hdr().to_string();
     frame.read(hdr);
-    frame.write("final", TargetDesc::color(OUTPUT_FORMAT, frame.view.size()));
-    frame.fetches(frame.texels("final"));
+    let available = |n: &str| frame.has_target(n) || n == TONEMAPPED;
+    let out = if super::user_post::after_tonemap_runs(frame.scene, &available) { TONEMAPPED } else { "final" };
+    frame.write(out, TargetDesc::color(OUTPUT_FORMAT, frame.view.size()));
+    frame.fetches(frame.texels(out));
+    frame.set_ldr(out);
 }
+
+/// The tone mapper's output when user passes follow it.
+pub const TONEMAPPED: &str = "tonemapped";
 
 pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
     Ok(Box::new(TonemapPass::new(gpu.device, gpu.shaders)?))
@@ -47,7 +55,7 @@ impl TonemapKey {
     /// The tone map reads `hdr` and `tonemap` of `[post]`; exposure was applied by the lighting
     /// pass, and bloom and shafts by their own passes.
     pub fn of(post: &PostSettings) -> Self {
-        let PostSettings { hdr, tonemap, exposure_ev: _, bloom: _, shafts: _ } = post;
+        let PostSettings { hdr, tonemap, exposure_ev: _, bloom: _, shafts: _, passes: _ } = post;
         TonemapKey { tonemapper: *tonemap, hdr: *hdr }
     }
 
@@ -112,7 +120,7 @@ impl FramePass for TonemapPass {
             layout: &self.layout,
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(hdr_in) }],
         });
-        let out = targets.view("final")?;
+        let out = targets.view(&frame.plan.pass(super::PassId::Tonemap).writes[0])?;
         fullscreen(encoder, "tonemap", pipeline, &bind, out, true, timestamps.whole());
         Ok(())
     }

@@ -1,0 +1,410 @@
+//! User post passes: `[[post.passes]]`, each a WGSL file of the user's (see
+//! [`crate::shaders::user`] and `shaders/user_post.wgsl`). Two passes of the frame run them,
+//! one per stage, each running its stage's user passes in file order as steps of its own.
+//!
+//! Reads: the chain's image where the stage runs (`before_tonemap`: the HDR image the tone
+//! mapper would read; `after_tonemap`: the tone mapper's display-encoded output), and the
+//! targets each file declares by name at @group(2). Writes: one target per user pass, named
+//! after it, in the HDR format before the tone mapper and Rgba8Unorm after it; the last
+//! `after_tonemap` pass writes `final`, and the tone mapper then writes `tonemapped`.
+//!
+//! Pipelines are keyed by the shader's hash and the output format, built in `prepare`, and
+//! dropped as soon as a frame no longer uses them, so editing a shader a thousand times keeps
+//! one pipeline. A disabled pass, or a stage without passes, records, allocates and binds
+//! nothing.
+
+use std::collections::HashMap;
+
+use wgpu::util::DeviceExt;
+
+use crate::render::RenderError;
+use crate::render::gpu_util::{linear_clamp_sampler, sampler_entry, shader_module, texture_entry, uniform_entry};
+use crate::render::pass::{FrameInputs, FramePass, PassGpu};
+use crate::render::plan::{PlanBuilder, PlannedStep, TargetDesc, hdr_texture_format};
+use crate::render::targets::TargetViews;
+use crate::render::timestamps::PassTimestamps;
+use crate::scene::Scene;
+use crate::settings::PassStage;
+use crate::shaders::user::{INPUT_GROUP, POST_ENTRY_POINT, POST_PRELUDE, UserPostShader};
+use crate::shaders::{ShaderError, ShaderLibrary};
+
+/// The most `[[post.passes]]` a scene may have (each has its own timestamp slots).
+pub const MAX_USER_PASSES: usize = 32;
+
+/// The user passes of the `before_tonemap` stage.
+pub mod user_before_tonemap {
+    use super::*;
+
+    pub fn plan(frame: &mut PlanBuilder) {
+        super::plan(frame, PassStage::BeforeTonemap);
+    }
+
+    pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
+        Ok(Box::new(UserPostPass::new(gpu.device, gpu.shaders, PassStage::BeforeTonemap)?))
+    }
+}
+
+/// The user passes of the `after_tonemap` stage.
+pub mod user_after_tonemap {
+    use super::*;
+
+    pub fn plan(frame: &mut PlanBuilder) {
+        super::plan(frame, PassStage::AfterTonemap);
+    }
+
+    pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
+        Ok(Box::new(UserPostPass::new(gpu.device, gpu.shaders, PassStage::AfterTonemap)?))
+    }
+}
+
+/// One user pass of a stage as scheduled: whether it runs and where it writes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scheduled {
+    pub index: usize,
+    pub name: String,
+    pub skipped: Option<String>,
+}
+
+/// The user passes of `stage` in order, each with why it does not run. `available` says
+/// whether a target named by a file exists before the stage; the outputs of the stage's earlier
+/// running passes are available too. Pure, and shared with the tone mapper, which must know
+/// whether an `after_tonemap` pass will write `final`.
+pub fn schedule(scene: &Scene, stage: PassStage, available: &dyn Fn(&str) -> bool) -> Vec<Scheduled> {
+    let mut out: Vec<Scheduled> = Vec::new();
+    for (index, (desc, pass)) in scene.desc.post.passes.iter().zip(&scene.user_passes).enumerate() {
+        if desc.at != stage {
+            continue;
+        }
+        let skipped = if !desc.enabled {
+            Some(format!("disabled (post.passes[{index}].enabled = false)"))
+        } else if let Some(shader) = &pass.shader {
+            shader
+                .inputs
+                .iter()
+                .find(|(_, name)| !(available(name) || out.iter().any(|s| s.skipped.is_none() && s.name == *name)))
+                .map(|(_, name)| format!("reads `{name}`, which no earlier pass writes this frame"))
+        } else {
+            Some(format!("its shader does not validate: {}", pass.error.as_deref().unwrap_or("not loaded")))
+        };
+        out.push(Scheduled { index, name: pass.name.clone(), skipped });
+    }
+    out
+}
+
+/// Whether an `after_tonemap` user pass runs: then the last one writes `final`.
+pub fn after_tonemap_runs(scene: &Scene, available: &dyn Fn(&str) -> bool) -> bool {
+    schedule(scene, PassStage::AfterTonemap, available).iter().any(|s| s.skipped.is_none())
+}
+
+fn plan(frame: &mut PlanBuilder, stage: PassStage) {
+    let scene = frame.scene;
+    if scene.desc.post.passes.iter().all(|p| p.at != stage) {
+        frame.skip(format!("no [[post.passes]] at = \"{}\"", stage.key()));
+        return;
+    }
+    let available = |n: &str| frame.has_target(n);
+    let steps = schedule(scene, stage, &available);
+    if steps.iter().all(|s| s.skipped.is_some()) {
+        frame.skip(format!("no [[post.passes]] at = \"{}\" runs", stage.key()));
+        return;
+    }
+    let size = frame.view.size();
+    let last_running = steps.iter().rposition(|s| s.skipped.is_none());
+    for (i, s) in steps.iter().enumerate() {
+        frame.step(s.name.clone(), s.index);
+        if let Some(why) = &s.skipped {
+            frame.skip_step(why.clone());
+            continue;
+        }
+        let shader = scene.user_passes[s.index].shader.as_ref().expect("a running pass has a shader");
+        let reads: Vec<String> = shader.inputs.iter().map(|(_, n)| n.clone()).collect();
+        let (input, output, format) = match stage {
+            PassStage::BeforeTonemap => {
+                (frame.hdr().to_string(), s.name.clone(), hdr_texture_format(scene.desc.render.hdr_format))
+            }
+            PassStage::AfterTonemap => {
+                let output = if Some(i) == last_running { "final".to_string() } else { s.name.clone() };
+                (frame.ldr().to_string(), output, super::tonemap::OUTPUT_FORMAT)
+            }
+        };
+        frame.step_io(&input, &reads, &output, TargetDesc::color(format, size));
+        frame.fetches(frame.texels(&output));
+        match stage {
+            PassStage::BeforeTonemap => frame.set_hdr(output),
+            PassStage::AfterTonemap => frame.set_ldr(output),
+        }
+    }
+}
+
+/// `PostFrame` of `shaders/user_post.wgsl`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct PostFrameUniform {
+    pub size: [f32; 2],
+    pub inv_size: [f32; 2],
+    pub time: f32,
+    pub exposure: f32,
+    pub _pad: [f32; 2],
+}
+
+/// A user shader's pipeline and the layouts its bind groups are made with.
+struct UserPipeline {
+    pipeline: wgpu::RenderPipeline,
+    params_layout: Option<wgpu::BindGroupLayout>,
+    inputs_layout: Option<wgpu::BindGroupLayout>,
+}
+
+pub struct UserPostPass {
+    stage: PassStage,
+    frame_layout: wgpu::BindGroupLayout,
+    sampler: wgpu::Sampler,
+    /// By (shader hash, output format); only those the last frame used.
+    pipelines: HashMap<(u64, wgpu::TextureFormat), UserPipeline>,
+}
+
+impl UserPostPass {
+    pub fn new(device: &wgpu::Device, shaders: &ShaderLibrary, stage: PassStage) -> Result<Self, ShaderError> {
+        // The prelude is checked here so that an edit that breaks it marks this pass stale.
+        shaders.read(POST_PRELUDE)?;
+        let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("user_post::frame"),
+            entries: &[uniform_entry(0, wgpu::ShaderStages::FRAGMENT), texture_entry(1, true), sampler_entry(2)],
+        });
+        let sampler = linear_clamp_sampler(device, "user_post");
+        Ok(UserPostPass { stage, frame_layout, sampler, pipelines: HashMap::new() })
+    }
+
+    fn build(&self, device: &wgpu::Device, shader: &UserPostShader, format: wgpu::TextureFormat) -> UserPipeline {
+        let params_layout = shader.params.as_ref().map(|_| {
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("user_post::params"),
+                entries: &[uniform_entry(0, wgpu::ShaderStages::FRAGMENT)],
+            })
+        });
+        let inputs_layout = (!shader.inputs.is_empty()).then(|| {
+            let entries: Vec<_> = shader.inputs.iter().map(|(b, _)| texture_entry(*b, true)).collect();
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("user_post::inputs"),
+                entries: &entries,
+            })
+        });
+        // Group 1 is left out when the file has no Params but reads named inputs.
+        let mut layouts: Vec<Option<&wgpu::BindGroupLayout>> =
+            vec![Some(&self.frame_layout), params_layout.as_ref(), inputs_layout.as_ref()];
+        while layouts.last().is_some_and(Option::is_none) {
+            layouts.pop();
+        }
+        let module = shader_module(device, &shader.source.display_path().to_string_lossy(), shader.text.clone());
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("user_post"),
+            bind_group_layouts: &layouts,
+            immediate_size: 0,
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("user_post"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_fullscreen"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some(POST_ENTRY_POINT),
+                compilation_options: Default::default(),
+                targets: &[Some(format.into())],
+            }),
+            primitive: Default::default(),
+            depth_stencil: None,
+            multisample: Default::default(),
+            multiview_mask: None,
+            cache: None,
+        });
+        UserPipeline { pipeline, params_layout, inputs_layout }
+    }
+
+    fn format(&self, frame: &FrameInputs) -> wgpu::TextureFormat {
+        match self.stage {
+            PassStage::BeforeTonemap => hdr_texture_format(frame.scene.desc.render.hdr_format),
+            PassStage::AfterTonemap => super::tonemap::OUTPUT_FORMAT,
+        }
+    }
+
+    fn pass_id(&self) -> super::PassId {
+        match self.stage {
+            PassStage::BeforeTonemap => super::PassId::UserBeforeTonemap,
+            PassStage::AfterTonemap => super::PassId::UserAfterTonemap,
+        }
+    }
+}
+
+impl FramePass for UserPostPass {
+    fn prepare(&mut self, frame: &FrameInputs) -> Result<(), RenderError> {
+        let format = self.format(frame);
+        let planned = frame.plan.pass(self.pass_id());
+        let used: Vec<(u64, &UserPostShader)> = planned
+            .steps
+            .iter()
+            .filter(|s| s.runs())
+            .filter_map(|s| frame.scene.user_passes[s.index].shader.as_deref())
+            .map(|s| (s.hash, s))
+            .collect();
+        self.pipelines.retain(|(hash, f), _| *f == format && used.iter().any(|(h, _)| h == hash));
+        for (hash, shader) in used {
+            if self.pipelines.contains_key(&(hash, format)) {
+                continue;
+            }
+            let device = &frame.ctx.device;
+            let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+            let built = self.build(device, shader, format);
+            if let Some(e) = pollster::block_on(scope.pop()) {
+                return Err(RenderError::Gpu {
+                    stage: "building a user post pass",
+                    message: format!("{}: {e}", shader.source.display_path().display()),
+                });
+            }
+            self.pipelines.insert((hash, format), built);
+        }
+        Ok(())
+    }
+
+    fn record(
+        &self,
+        _: &FrameInputs,
+        _: &TargetViews,
+        _: &mut wgpu::CommandEncoder,
+        _: PassTimestamps,
+    ) -> Result<(), RenderError> {
+        // Every user pass is a step of its own.
+        Ok(())
+    }
+
+    fn record_step(
+        &self,
+        frame: &FrameInputs,
+        targets: &TargetViews,
+        step: &PlannedStep,
+        encoder: &mut wgpu::CommandEncoder,
+        timestamps: PassTimestamps,
+    ) -> Result<(), RenderError> {
+        let pass = &frame.scene.user_passes[step.index];
+        let Some(shader) = pass.shader.as_deref() else { return Ok(()) };
+        let Some(p) = self.pipelines.get(&(shader.hash, self.format(frame))) else { return Ok(()) };
+        let device = &frame.ctx.device;
+        let (w, h) = frame.plan.view.size();
+        let uniform = PostFrameUniform {
+            size: [w as f32, h as f32],
+            inv_size: [1.0 / w as f32, 1.0 / h as f32],
+            time: frame.scene.desc.render.time,
+            exposure: frame.scene.desc.post.exposure_multiplier(),
+            _pad: [0.0; 2],
+        };
+        let frame_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("user_post::frame"),
+            contents: bytemuck::bytes_of(&uniform),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let input = targets.view(&step.input)?;
+        let frame_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("user_post::frame"),
+            layout: &self.frame_layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: frame_buffer.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(input) },
+                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&self.sampler) },
+            ],
+        });
+        let values = &frame.scene.desc.post.passes[step.index].params;
+        let params_group = match (&shader.params, &p.params_layout) {
+            (Some(layout), Some(bgl)) => {
+                let bytes = layout.encode(&|name| values.get(name).map(|v| v.0.clone()));
+                let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("user_post::params"),
+                    contents: &bytes,
+                    usage: wgpu::BufferUsages::UNIFORM,
+                });
+                Some(device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("user_post::params"),
+                    layout: bgl,
+                    entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
+                }))
+            }
+            _ => None,
+        };
+        let inputs_group = match &p.inputs_layout {
+            Some(bgl) => {
+                let mut entries = Vec::new();
+                for (binding, name) in &shader.inputs {
+                    entries.push(wgpu::BindGroupEntry {
+                        binding: *binding,
+                        resource: wgpu::BindingResource::TextureView(targets.view(name)?),
+                    });
+                }
+                Some(device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("user_post::inputs"),
+                    layout: bgl,
+                    entries: &entries,
+                }))
+            }
+            None => None,
+        };
+        let out = targets.view(&step.output)?;
+        let mut rpass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some(&step.name),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: out,
+                resolve_target: None,
+                depth_slice: None,
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: timestamps.whole(),
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        rpass.set_pipeline(&p.pipeline);
+        rpass.set_bind_group(0, &frame_group, &[]);
+        if let Some(g) = &params_group {
+            rpass.set_bind_group(1, g, &[]);
+        }
+        if let Some(g) = &inputs_group {
+            rpass.set_bind_group(INPUT_GROUP, g, &[]);
+        }
+        rpass.draw(0..3, 0..1);
+        Ok(())
+    }
+
+    fn rebuilt(&self, gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
+        // The user's pipelines are rebuilt on the next frame, from the scene's shaders.
+        Ok(Box::new(UserPostPass::new(gpu.device, gpu.shaders, self.stage)?))
+    }
+
+    fn variant_count(&self) -> usize {
+        self.pipelines.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn post_frame_matches_the_wgsl_layout() {
+        let lib = ShaderLibrary::embedded();
+        let text = lib.read(POST_PRELUDE).unwrap().replace("#import \"fullscreen.wgsl\"", "");
+        let module = naga::front::wgsl::parse_str(&text).unwrap();
+        let (_, ty) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some("PostFrame")).unwrap();
+        let naga::TypeInner::Struct { members, span } = &ty.inner else { panic!("a struct") };
+        let offsets: Vec<(&str, u32)> = members.iter().map(|m| (m.name.as_deref().unwrap(), m.offset)).collect();
+        let expected = [
+            ("size", std::mem::offset_of!(PostFrameUniform, size) as u32),
+            ("inv_size", std::mem::offset_of!(PostFrameUniform, inv_size) as u32),
+            ("time", std::mem::offset_of!(PostFrameUniform, time) as u32),
+            ("exposure", std::mem::offset_of!(PostFrameUniform, exposure) as u32),
+        ];
+        assert_eq!(offsets, expected);
+        assert!(*span as usize <= std::mem::size_of::<PostFrameUniform>());
+        assert_eq!(std::mem::size_of::<PostFrameUniform>() % 16, 0, "a uniform buffer is a multiple of 16 bytes");
+    }
+}

@@ -1,0 +1,298 @@
+//! User shaders: a WGSL file that is a whole post pass, checked and turned into a module that
+//! Kiln can run. No wgpu: the result is validated text plus what the renderer must bind, so the
+//! scene resolves it once when it loads and the frame plan knows what the pass reads.
+//!
+//! A post pass's file defines `fn post(in: PostInput) -> vec4f`. Kiln composes its prelude
+//! (`shaders/user_post.wgsl`: the frame uniform, `input`, a sampler and `PostInput`) before the
+//! file, and after it the uniform `params` (when the file has a `struct Params`) and the
+//! fragment entry point that calls `post` once per texel. The file's own `#import`s resolve
+//! against its folder first, then against Kiln's shader library, so a user file can import
+//! `color.wgsl` or a helper of its own.
+
+use std::path::PathBuf;
+
+use crate::assets::{AssetError, AssetPath};
+use crate::shaders::params::{self, ParamsLayout};
+use crate::shaders::{ShaderDiagnostic, ShaderError, ShaderLibrary, content_hash, preprocess};
+
+/// The prelude of every user post pass.
+pub const POST_PRELUDE: &str = "user_post.wgsl";
+/// The function a user post pass defines.
+pub const POST_FUNCTION: &str = "post";
+/// The fragment entry point Kiln adds.
+pub const POST_ENTRY_POINT: &str = "kiln_post_main";
+/// The bind group of the user file's named inputs.
+pub const INPUT_GROUP: u32 = 2;
+/// The bind group of `params`.
+pub const PARAMS_GROUP: u32 = 1;
+
+/// The name under which Kiln's generated lines appear in diagnostics.
+const GENERATED: &str = "<kiln: generated entry of a user post pass>";
+
+/// A user post pass, validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UserPostShader {
+    /// The user's file.
+    pub source: AssetPath,
+    /// The whole module: prelude, the user's file and its imports, and Kiln's entry point.
+    pub text: String,
+    /// The file's `struct Params`, if it has one.
+    pub params: Option<ParamsLayout>,
+    /// The frame targets the file reads by name: (binding in group 2, target name).
+    pub inputs: Vec<(u32, String)>,
+    /// FNV-1a of `text`: what settings.toml records, and the key of the renderer's pipelines.
+    pub hash: u64,
+    /// The user's files on disk that went in (the file and its own imports): what to watch.
+    pub files: Vec<PathBuf>,
+}
+
+fn located(file: &str, line: Option<usize>, source: &str, message: String) -> ShaderError {
+    ShaderError::Diagnostic(ShaderDiagnostic {
+        file: file.to_string(),
+        line: line.map(|l| l as u32),
+        column: None,
+        message,
+        source_line: line.and_then(|l| source.lines().nth(l - 1)).map(str::to_string),
+    })
+}
+
+/// 1-based line of the first line of `source` that starts (after indentation) with `prefix`.
+fn line_starting(source: &str, prefix: &str) -> Option<usize> {
+    source.lines().position(|l| l.trim_start().starts_with(prefix)).map(|i| i + 1)
+}
+
+/// Reads, composes and checks the post pass at `source`, then validates the module Kiln runs.
+pub fn load_post(library: &ShaderLibrary, source: &AssetPath) -> Result<UserPostShader, ShaderError> {
+    let key = source.display_path().to_string_lossy().replace('\\', "/");
+    let dir = source.parent();
+    let user_text = source.read_to_string().map_err(|e| read_error(source, e))?;
+    let mut files: Vec<PathBuf> = source.disk_path().into_iter().collect();
+    let mut generated = format!("#import \"{POST_PRELUDE}\"\n#import \"{key}\"\n");
+    // The file uses `params` without declaring it: Kiln declares it for the file's struct.
+    let declares_params = user_text.lines().any(|l| {
+        l.trim_start()
+            .strip_prefix("struct Params")
+            .is_some_and(|rest| matches!(rest.chars().next(), None | Some(' ' | '{')))
+    });
+    if declares_params {
+        generated.push_str(&format!("@group({PARAMS_GROUP}) @binding(0) var<uniform> params: Params;\n"));
+    }
+    let compose = |generated: &str, files: &mut Vec<PathBuf>| {
+        preprocess::compose(GENERATED, &[], &mut |name| {
+            if name == GENERATED {
+                return Ok(generated.to_string());
+            }
+            if name == key {
+                return Ok(user_text.clone());
+            }
+            // The user's folder first: a helper of its own wins over a library file's name.
+            if name != POST_PRELUDE
+                && let Ok(path) = dir.join(name)
+            {
+                match path.read_to_string() {
+                    Ok(text) => {
+                        files.extend(path.disk_path().filter(|p| !files.contains(p)));
+                        return Ok(text);
+                    }
+                    Err(AssetError::NotFound { .. } | AssetError::NotBuiltin { .. }) => {}
+                    Err(e) => return Err(read_error(&path, e)),
+                }
+            }
+            library.read(name)
+        })
+    };
+
+    // First the file as written, to check its entry point, params and inputs.
+    let composed = compose(&generated, &mut files)?;
+    // Parsed only: the file's own problems (a Params field a uniform cannot hold) are named
+    // below, before naga's validation would name Kiln's generated line.
+    let module = ShaderLibrary::parse(&composed)?;
+    let function = module.functions.iter().find(|(_, f)| f.name.as_deref() == Some(POST_FUNCTION));
+    let signature = "fn post(in: PostInput) -> vec4f";
+    let Some((_, function)) = function else {
+        return Err(located(
+            &key,
+            None,
+            &user_text,
+            format!("defines no `{signature}`, the function a post pass runs for each texel"),
+        ));
+    };
+    let takes_input =
+        function.arguments.len() == 1 && module.types[function.arguments[0].ty].name.as_deref() == Some("PostInput");
+    let returns_vec4f = function.result.as_ref().is_some_and(|r| {
+        matches!(
+            module.types[r.ty].inner,
+            naga::TypeInner::Vector { size: naga::VectorSize::Quad, scalar: naga::Scalar::F32 }
+        )
+    });
+    if !(takes_input && returns_vec4f) {
+        return Err(located(
+            &key,
+            line_starting(&user_text, "fn post"),
+            &user_text,
+            format!("`fn post` must be `{signature}`"),
+        ));
+    }
+    let layout = params::reflect(&module, &user_text, &key).map_err(ShaderError::Diagnostics)?;
+    let mut inputs = Vec::new();
+    for (_, var) in module.global_variables.iter() {
+        let name = var.name.clone().unwrap_or_default();
+        let Some(binding) = &var.binding else { continue };
+        let line = line_starting(&user_text, &format!("@group({})", binding.group)).filter(|_| {
+            user_text.contains(&format!("var {name}")) || user_text.contains(&format!("var<uniform> {name}"))
+        });
+        match binding.group {
+            INPUT_GROUP => {
+                let is_texture = matches!(
+                    module.types[var.ty].inner,
+                    naga::TypeInner::Image {
+                        dim: naga::ImageDimension::D2,
+                        arrayed: false,
+                        class: naga::ImageClass::Sampled { kind: naga::ScalarKind::Float, multi: false },
+                    }
+                );
+                if !is_texture {
+                    return Err(located(
+                        &key,
+                        line,
+                        &user_text,
+                        format!(
+                            "`{name}`: group {INPUT_GROUP} holds the frame targets a pass reads by name, each a `texture_2d<f32>`"
+                        ),
+                    ));
+                }
+                inputs.push((binding.binding, name));
+            }
+            0 if ["frame", "input", "linear_sampler"].contains(&name.as_str()) => {}
+            PARAMS_GROUP if declares_params && name == "params" && binding.binding == 0 => {}
+            group => {
+                return Err(located(
+                    &key,
+                    line,
+                    &user_text,
+                    format!(
+                        "`{name}` at @group({group}): groups 0 and {PARAMS_GROUP} are Kiln's (the frame, `input` and `params`); declare the targets the pass reads at @group({INPUT_GROUP})"
+                    ),
+                ));
+            }
+        }
+    }
+    inputs.sort();
+
+    // Then the module Kiln runs: the entry point added.
+    generated.push_str(&format!(
+        "@fragment\nfn {POST_ENTRY_POINT}(v: FullscreenOut) -> @location(0) vec4f {{\n    \
+         let pixel = vec2i(v.position.xy);\n    \
+         return {POST_FUNCTION}(PostInput(pixel, v.position.xy * frame.inv_size, textureLoad(input, pixel, 0)));\n}}\n"
+    ));
+    let composed = compose(&generated, &mut files)?;
+    let validated = library.validate(GENERATED, composed)?;
+    let text = validated.composed.text;
+    Ok(UserPostShader {
+        source: source.clone(),
+        hash: content_hash(text.as_bytes()),
+        text,
+        params: layout,
+        inputs,
+        files,
+    })
+}
+
+/// Whether a file's text is a user post pass rather than a shader of Kiln's own: it defines
+/// `fn post` and no entry point.
+pub fn is_user_post(text: &str) -> bool {
+    text.lines().any(|l| l.trim_start().starts_with("fn post("))
+        && !["@fragment", "@vertex", "@compute"].iter().any(|e| text.contains(e))
+}
+
+fn read_error(path: &AssetPath, e: AssetError) -> ShaderError {
+    ShaderError::Read { path: path.display_path(), message: e.to_string() }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn load(files: &[(&str, &str)]) -> Result<UserPostShader, ShaderError> {
+        let dir = tempfile::tempdir().unwrap();
+        for (name, text) in files {
+            std::fs::write(dir.path().join(name), text).unwrap();
+        }
+        load_post(&ShaderLibrary::embedded(), &AssetPath::File(dir.path().join(files[0].0)))
+    }
+
+    const GAIN: &str = "struct Params {\n    /// @range(0, 8) @default(1)\n    gain: f32,\n}\n\
+                        fn post(in: PostInput) -> vec4f {\n    return vec4f(in.color.rgb * params.gain, in.color.a);\n}\n";
+
+    #[test]
+    fn a_post_pass_gets_its_params_and_kilns_entry_point() {
+        let s = load(&[("gain.wgsl", GAIN)]).unwrap();
+        let layout = s.params.as_ref().expect("a Params struct");
+        assert_eq!(layout.fields[0].name, "gain");
+        assert!(s.text.contains(&format!("fn {POST_ENTRY_POINT}")));
+        assert!(s.inputs.is_empty());
+        assert_eq!(s.files.len(), 1);
+    }
+
+    #[test]
+    fn named_inputs_are_the_textures_of_group_2() {
+        let src = "#import \"helper.wgsl\"\n@group(2) @binding(0) var scene_hdr: texture_2d<f32>;\n\
+                   fn post(in: PostInput) -> vec4f { return half(textureLoad(scene_hdr, in.pixel, 0)); }\n";
+        let s =
+            load(&[("mix.wgsl", src), ("helper.wgsl", "fn half(c: vec4f) -> vec4f { return c * 0.5; }\n")]).unwrap();
+        assert_eq!(s.inputs, [(0, "scene_hdr".to_string())]);
+        assert_eq!(s.files.len(), 2, "its own import is watched too: {:?}", s.files);
+    }
+
+    #[test]
+    fn a_missing_entry_point_names_the_file_and_the_signature() {
+        let e = load(&[("nothing.wgsl", "fn other() -> f32 { return 1.0; }\n")]).unwrap_err().to_string();
+        assert!(e.contains("nothing.wgsl") && e.contains("defines no `fn post(in: PostInput) -> vec4f`"), "{e}");
+    }
+
+    #[test]
+    fn a_wrong_signature_points_at_its_line() {
+        let e = load(&[("wrong.wgsl", "// a pass\nfn post(c: vec4f) -> vec4f { return c; }\n")]).unwrap_err();
+        let d = e.diagnostic().expect("located");
+        assert_eq!(d.line, Some(2), "{e}");
+        assert!(d.message.contains("must be `fn post(in: PostInput) -> vec4f`"), "{e}");
+    }
+
+    #[test]
+    fn params_with_a_runtime_sized_array_are_refused_on_their_line() {
+        let src = "struct Params {\n    gain: f32,\n    rest: array<f32>,\n}\n\
+                   fn post(in: PostInput) -> vec4f { return in.color; }\n";
+        let e = load(&[("array.wgsl", src)]).unwrap_err();
+        let d = e.diagnostic().expect("located");
+        assert_eq!(d.line, Some(3), "{e}");
+        assert!(d.message.contains("Params.rest"), "{e}");
+    }
+
+    #[test]
+    fn an_import_cycle_through_a_user_file_is_named() {
+        let e = load(&[
+            ("a.wgsl", "#import \"b.wgsl\"\nfn post(in: PostInput) -> vec4f { return in.color; }\n"),
+            ("b.wgsl", "#import \"a.wgsl\"\n"),
+        ])
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("import cycle") && e.contains("b.wgsl → a.wgsl"), "{e}");
+    }
+
+    #[test]
+    fn a_syntax_error_points_at_the_users_file_line_and_column() {
+        let e =
+            load(&[("broken.wgsl", "fn post(in: PostInput) -> vec4f {\n    return in.color * ;\n}\n")]).unwrap_err();
+        let d = e.diagnostic().expect("located");
+        assert!(d.file.ends_with("broken.wgsl"), "{e}");
+        assert_eq!(d.line, Some(2), "{e}");
+        assert!(d.column.is_some(), "{e}");
+    }
+
+    #[test]
+    fn kilns_groups_are_not_the_users() {
+        let src = "@group(1) @binding(3) var extra: texture_2d<f32>;\nfn post(in: PostInput) -> vec4f { return textureLoad(extra, in.pixel, 0); }\n";
+        let e = load(&[("groups.wgsl", src)]).unwrap_err().to_string();
+        assert!(e.contains("groups 0 and 1 are Kiln's"), "{e}");
+    }
+}
