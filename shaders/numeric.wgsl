@@ -16,6 +16,10 @@ fn finite_or3(x: vec3f, fallback: f32) -> vec3f {
     return vec3f(finite_or(x.x, fallback), finite_or(x.y, fallback), finite_or(x.z, fallback));
 }
 
+fn finite_or4(x: vec4f, fallback: f32) -> vec4f {
+    return vec4f(finite_or3(x.xyz, fallback), finite_or(x.w, fallback));
+}
+
 fn pow5(x: f32) -> f32 {
     let x2 = x * x;
     return x2 * x2 * x;

@@ -7,9 +7,13 @@
 // the user's file declares by name at @group(2) (`scene_hdr`, an earlier user pass's output).
 // Writes: the pass's own target (README, "Write your own").
 //
+// `in.color` and what `post` returns are made finite (NaN and ±Inf become 0), as every built-in
+// pass treats its input, so a division by zero in a user pass never poisons the chain.
+//
 // Bindings: group 0 is this file's; group 1 holds `params`, the file's `struct Params`, which
 // Kiln declares when the file has one; group 2 is the user's named inputs.
 #import "fullscreen.wgsl"
+#import "numeric.wgsl"
 
 // The frame as a user pass sees it. Its layout is checked against naga's reflection in
 // src/render/passes/user_post.rs.
@@ -33,6 +37,6 @@ struct PostInput {
     pixel: vec2i,
     // Its centre in [0, 1]², from the top left.
     uv: vec2f,
-    // `input` at `pixel`.
+    // `input` at `pixel`, non-finite components replaced by 0.
     color: vec4f,
 }

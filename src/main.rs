@@ -13,6 +13,7 @@ fn main() -> ExitCode {
         }
         Some(Command::Check(args)) => kiln::cli::check(args, cli.shaders.as_ref()),
         Some(Command::Bench(args)) => kiln::cli::bench(args, cli.shaders.as_ref()),
+        Some(Command::New(args)) => kiln::cli::new_file(args),
         None => kiln::app::run(kiln::app::Options {
             scene: cli.scene.clone().or(cli.scene_flag.clone()),
             shaders: cli.shaders.clone(),

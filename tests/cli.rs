@@ -180,8 +180,17 @@ fn hard_case_scene_has_no_nonfinite_texels() {
             .map(|p| p["name"].as_str().unwrap())
             .collect();
         // Every pass but the background: the hard-case scene has no map, since the f64 reference
-        // it is compared with does not light by one.
-        let expected: Vec<&str> = pass_names().into_iter().filter(|n| *n != "background").collect();
+        // it is compared with does not light by one. The two stages of user passes report each
+        // user pass instead of themselves.
+        let expected: Vec<&str> = pass_names()
+            .into_iter()
+            .filter(|n| *n != "background")
+            .flat_map(|n| match n {
+                "user_before_tonemap" => vec!["chromatic_aberration", "vignette"],
+                "user_after_tonemap" => vec!["sharpen"],
+                other => vec![other],
+            })
+            .collect();
         assert_eq!(ran, expected, "{method}: every pass runs on the hard cases");
         let mut checked = 0;
         for t in r["targets"].as_array().unwrap() {
@@ -397,4 +406,105 @@ fn render_takes_the_environment_map_and_its_rotation_from_set() {
     let settings = std::fs::read_to_string(out.path().join("settings.toml")).unwrap();
     assert!(settings.contains("rotation_deg = 90"), "{settings}");
     assert!(settings.contains("environments/park.exr"), "{settings}");
+}
+
+#[test]
+fn a_user_pass_bundle_renders_the_same_image_again() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(support::repo().join("tests/shaders/gain.wgsl"), dir.path().join("gain.wgsl")).unwrap();
+    let scene = "[[objects]]\nmesh = \"sphere\"\n[[lights]]\nposition = [2.0, 2.0, 3.0]\n\
+                 [[post.passes]]\nshader = \"builtin:shaders/user/vignette.wgsl\"\n\
+                 [[post.passes]]\nshader = \"gain.wgsl\"\n";
+    std::fs::write(dir.path().join("scene.toml"), scene).unwrap();
+    let first = dir.path().join("first");
+    let o = kiln(
+        &[
+            "render",
+            "scene.toml",
+            "--out",
+            first.to_str().unwrap(),
+            "--size",
+            "48x32",
+            "--buffers",
+            "--set",
+            "post.passes[0].params.strength=0.9",
+            "--set",
+            "post.passes[1].params.gain=1.5",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let settings = std::fs::read_to_string(first.join("settings.toml")).unwrap();
+    assert!(settings.contains("strength = 0.9") && settings.contains("gain = 1.5"), "{settings}");
+    // The defaults are written too, so the bundle does not depend on the file's @default.
+    assert!(settings.contains("radius = 0.45"), "{settings}");
+    assert!(settings.contains("[provenance.user_shader_fnv1a64]"), "{settings}");
+    assert!(first.join("buffers/vignette.exr").is_file() && first.join("buffers/gain.exr").is_file());
+    let names: Vec<String> =
+        report(&first)["passes"].as_array().unwrap().iter().map(|p| p["name"].as_str().unwrap().to_string()).collect();
+    assert!(names.contains(&"vignette".to_string()) && names.contains(&"gain".to_string()), "{names:?}");
+
+    let second = dir.path().join("second");
+    let o = kiln(
+        &["render", first.join("settings.toml").to_str().unwrap(), "--out", second.to_str().unwrap()],
+        Path::new("/"),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (a, b) = (read_exr(&first.join("final.exr")).unwrap(), read_exr(&second.join("final.exr")).unwrap());
+    assert_eq!(a.texels, b.texels, "same adapter, same inputs: bit-exact");
+}
+
+#[test]
+fn a_broken_user_pass_fails_the_render_with_its_file_and_line() {
+    let dir = tempfile::tempdir().unwrap().keep();
+    std::fs::write(dir.join("pass.wgsl"), "fn post(in: PostInput) -> vec4f {\n    return in.color *;\n}\n").unwrap();
+    let (err, _) = render_fails_in(&dir, "[[post.passes]]\nshader = \"pass.wgsl\"\n");
+    assert!(err.contains("pass.wgsl:2:"), "{err}");
+}
+
+/// [`render_fails`] with the scene written into `dir`, next to the files it names.
+fn render_fails_in(dir: &Path, scene: &str) -> (String, PathBuf) {
+    let path = dir.join("broken.toml");
+    std::fs::write(&path, scene).unwrap();
+    let o = kiln(&["render", path.to_str().unwrap(), "--out", "out"], dir);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "exit code; stderr: {err}");
+    assert!(!err.contains("panicked"), "kiln panicked: {err}");
+    assert!(!dir.join("out").exists(), "a failed render must not write output");
+    (err, path)
+}
+
+#[test]
+fn check_validates_user_post_passes() {
+    let o = kiln(&["check", "shaders/user/vignette.wgsl", "shaders/user/sharpen.wgsl"], &support::repo());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("a post pass with 4 param(s)"), "{}", stderr(&o));
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.wgsl");
+    std::fs::write(&bad, "struct Params {\n    /// @range(0, 1) @default(3)\n    x: f32,\n}\nfn post(in: PostInput) -> vec4f { return in.color * params.x; }\n").unwrap();
+    let o = kiln(&["check", bad.to_str().unwrap()], &support::repo());
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(out.contains("bad.wgsl:2") && out.contains("outside @range(0, 1)"), "{out}");
+}
+
+#[test]
+fn new_pass_writes_a_template_that_renders_and_never_overwrites() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = kiln(&["new", "pass", "glow", "--dir", "."], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(dir.path().join("glow.wgsl")).unwrap();
+    assert!(text.contains("fn post(in: PostInput) -> vec4f") && text.starts_with("// glow.wgsl"), "{text}");
+    std::fs::write(
+        dir.path().join("scene.toml"),
+        "[[objects]]\nmesh = \"sphere\"\n[[post.passes]]\nshader = \"glow.wgsl\"\nparams = { gain = 2.0 }\n",
+    )
+    .unwrap();
+    let o = kiln(&["render", "scene.toml", "--out", "out", "--size", "16x16"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("glow"));
+    let o = kiln(&["new", "pass", "glow", "--dir", "."], dir.path());
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("already exists"), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(dir.path().join("glow.wgsl")).unwrap(), text, "the file is untouched");
 }

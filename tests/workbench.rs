@@ -173,7 +173,8 @@ fn the_shader_panel_lists_an_injected_diagnostic_with_a_stale_badge() {
     assert_ne!(broken, text, "the injection point moved");
     std::fs::write(&path, broken).unwrap();
     h.get_by_label("Shaders").scroll_to_me();
-    h.run_steps(1);
+    // Scrolling is animated: let it settle before clicking where the heading ends up.
+    h.run_steps(4);
     h.get_by_label("Shaders").click();
     h.run_steps(2);
     h.get_by_label("Reload shaders").scroll_to_me();
@@ -409,4 +410,77 @@ fn the_material_panel_lists_the_selected_materials_lint_warnings() {
     h.run_steps(2);
     assert_eq!(h.state().selected, 1);
     assert!(h.query_by_label_contains("neither near 0 nor near 1").is_none());
+}
+
+/// A scene with one user post pass, `gain.wgsl`, both written into a fresh folder.
+fn user_pass_harness(shader: &str) -> (tempfile::TempDir, Harness<'static, Workbench>) {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("gain.wgsl"), shader).unwrap();
+    let scene = "[[objects]]\nmesh = \"sphere\"\n[[lights]]\nposition = [2.0, 2.0, 3.0]\nintensity = 30.0\n\
+                 [[post.passes]]\nshader = \"gain.wgsl\"\n";
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, scene).unwrap();
+    let h = harness_on(path, support::shaders());
+    (dir, h)
+}
+
+fn gain_shader() -> String {
+    std::fs::read_to_string(support::repo().join("tests/shaders/gain.wgsl")).unwrap()
+}
+
+/// Runs the workbench until `done` holds, for at most 10 s (the watcher and its debounce).
+fn run_until(h: &mut Harness<'_, Workbench>, what: &str, done: impl Fn(&Harness<'_, Workbench>) -> bool) {
+    let start = std::time::Instant::now();
+    while !done(h) {
+        assert!(start.elapsed() < std::time::Duration::from_secs(10), "timed out waiting for {what}");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        h.run_steps(1);
+    }
+}
+
+#[test]
+fn a_generated_param_slider_changes_the_render_and_is_one_undo_step() {
+    let (_dir, mut h) = user_pass_harness(&gain_shader());
+    let before = final_image(&h);
+    h.get_by_label("Your passes").scroll_to_me();
+    h.run_steps(1);
+    let slider = h.get_by_role_and_label(egui::accesskit::Role::Slider, "gain");
+    slider.set_value_accesskit(3.0);
+    h.run_steps(3);
+    let gain = |h: &Harness<'_, Workbench>| h.state().scene.desc.post.passes[0].params.get("gain").map(|v| v.0[0]);
+    assert_eq!(gain(&h), Some(3.0));
+    let diff = mean_abs_difference(&before, &final_image(&h));
+    assert!(diff > 1e-3, "the viewport did not change (mean |Δ| = {diff})");
+    assert!(h.state_mut().undo(), "the edit is an undo step");
+    h.run_steps(2);
+    assert_eq!(gain(&h), None, "one undo returns to the file's value (its @default)");
+    assert!(!h.state().can_undo(), "the whole edit was one step");
+}
+
+#[test]
+fn editing_the_shader_while_the_workbench_runs_updates_its_controls_and_shows_diagnostics() {
+    let (dir, mut h) = user_pass_harness(&gain_shader());
+    let ctx = h.ctx.clone();
+    h.state_mut().start_watching(&ctx, std::time::Duration::from_millis(30));
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "gain").set_value_accesskit(2.5);
+    h.run_steps(2);
+
+    // A new field: its control appears, and the value of the field that stays is kept.
+    let added = gain_shader().replace(
+        "    gain: f32,\n",
+        "    gain: f32,\n    /// How much to lift the blacks.\n    /// @range(0, 1) @default(0.25)\n    lift: f32,\n",
+    );
+    std::fs::write(dir.path().join("gain.wgsl"), added).unwrap();
+    run_until(&mut h, "the new field's control", |h| {
+        h.query_by_role_and_label(egui::accesskit::Role::Slider, "lift").is_some()
+    });
+    assert_eq!(h.state().scene.desc.post.passes[0].params["gain"].0, [2.5], "the edit survives the reload");
+
+    // A broken annotation: its diagnostic names the line, and the pass keeps its last version.
+    let broken = gain_shader().replace("/// @range(0, 8) @default(1)", "/// @rnage(0, 8) @default(1)");
+    std::fs::write(dir.path().join("gain.wgsl"), broken).unwrap();
+    run_until(&mut h, "the diagnostic", |h| h.query_by_label_contains("unknown annotation @rnage").is_some());
+    assert!(h.query_by_label_contains("gain.wgsl:3").is_some(), "the diagnostic names the file and the line (3)");
+    assert!(h.query_all_by_label_contains("STALE").count() >= 2, "the heading and the pass are marked stale");
+    assert!(h.state().scene.user_passes[0].shader.is_some(), "the last good version keeps running");
 }

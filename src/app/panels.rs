@@ -8,9 +8,11 @@ use eframe::egui;
 
 use super::Workbench;
 use super::document::sync_material_desc;
-use super::settings_ui::{bloom_ui, color_edit, environment_ui, lighting_ui, param, post_ui, shafts_ui};
+use super::settings_ui::{
+    bloom_ui, color_edit, environment_ui, lighting_ui, param, post_ui, shafts_ui, user_passes_ui,
+};
 use crate::material::{DEFAULT_ALBEDO, DEFAULT_ROUGHNESS};
-use crate::scene::LightDesc;
+use crate::scene::{LightDesc, Scene};
 use crate::settings::BrdfModel;
 
 /// Cancelled, or no dialog could open: rfd cannot tell the two apart.
@@ -96,6 +98,15 @@ impl Workbench {
                 self.scene.sync_environment_map();
             }
         });
+        let stale = self.scene.user_pass_errors().len();
+        let heading = if stale > 0 { format!("Your passes — {stale} STALE") } else { "Your passes".to_string() };
+        egui::CollapsingHeader::new(heading)
+            .id_salt("user passes")
+            .default_open(!self.scene.user_passes.is_empty())
+            .show(ui, |ui| {
+                let Scene { desc, user_passes, .. } = &mut self.scene;
+                changed |= user_passes_ui(ui, &mut desc.post.passes, user_passes, &mut desc.render.time);
+            });
         let desc = &mut self.scene.desc;
         egui::CollapsingHeader::new("Lighting")
             .show(ui, |ui| changed |= lighting_ui(ui, &mut desc.render, &mut desc.environment));

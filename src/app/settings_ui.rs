@@ -11,11 +11,12 @@ use std::ops::RangeInclusive;
 
 use eframe::egui;
 
-use crate::scene::{Background, EnvironmentDesc};
+use crate::scene::{Background, EnvironmentDesc, UserPass};
 use crate::settings::{
-    BloomMethod, BloomSettings, HdrFormat, IrradianceMethod, MipFilter, PostSettings, RenderSettings, Resolution,
-    ShaftsSettings, Tonemapper,
+    BloomMethod, BloomSettings, HdrFormat, IrradianceMethod, MipFilter, ParamValue, PassStage, PostSettings,
+    RenderSettings, Resolution, ShaftsSettings, Tonemapper, UserPassDesc,
 };
+use crate::shaders::params::{ParamControl, ParamField, ParamType};
 
 /// A slider with its unit and tooltip; double-click resets it to `default`. Returns whether it changed.
 pub fn param<N: egui::emath::Numeric + Display>(
@@ -298,6 +299,157 @@ pub fn environment_ui(ui: &mut egui::Ui, environment: &mut EnvironmentDesc) -> b
             changed |= param(ui, background_roughness, 0.0..=1.0, "background roughness", "", tip, 0.4);
         }
         _ => {}
+    }
+    changed
+}
+
+/// The controls of one field of a user shader's `struct Params`, generated from its reflection:
+/// a slider with the field's @range and @step (a drag value without a range), a colour picker
+/// for @color, a checkbox for @toggle. The tooltip is the field's doc comment; a double-click
+/// resets the field to its @default. Returns whether the value changed.
+pub fn param_field_ui(ui: &mut egui::Ui, field: &ParamField, value: &mut Vec<f64>) -> bool {
+    let n = field.ty.components();
+    value.resize(n, 0.0);
+    let default_text = field.default.iter().map(|d| format!("{d}")).collect::<Vec<_>>().join(", ");
+    let tip = if field.tooltip.is_empty() { field.name.clone() } else { field.tooltip.clone() };
+    let tip = format!("{tip}\nDefault: {default_text}. Double-click to reset.");
+    let mut changed = false;
+    let mut reset = false;
+    ui.horizontal(|ui| match field.control {
+        ParamControl::Toggle => {
+            let mut on = value[0] != 0.0;
+            let r = ui.checkbox(&mut on, &field.name).on_hover_text(&tip);
+            if r.changed() {
+                value[0] = on as u32 as f64;
+                changed = true;
+            }
+        }
+        ParamControl::Color => {
+            let mut rgba =
+                [value[0] as f32, value[1] as f32, value[2] as f32, value.get(3).copied().unwrap_or(1.0) as f32];
+            let r = if n == 3 {
+                let mut rgb = [rgba[0], rgba[1], rgba[2]];
+                let r = color_edit(ui, &mut rgb);
+                rgba[..3].copy_from_slice(&rgb);
+                r
+            } else {
+                let r = ui.color_edit_button_rgba_unmultiplied(&mut rgba);
+                r
+            };
+            if r.changed() {
+                for (v, c) in value.iter_mut().zip(rgba) {
+                    *v = c as f64;
+                }
+                changed = true;
+            }
+            reset |= r.double_clicked();
+            ui.label(&field.name).on_hover_text(&tip);
+        }
+        ParamControl::Slider => {
+            let integer = matches!(field.ty, ParamType::I32 | ParamType::U32);
+            for v in value.iter_mut() {
+                let r = match field.range {
+                    Some((lo, hi)) => {
+                        let mut s = egui::Slider::new(v, lo..=hi);
+                        if let Some(step) = field.step {
+                            s = s.step_by(step);
+                        } else if integer {
+                            s = s.integer();
+                        }
+                        if n == 1 {
+                            s = s.text(&field.name);
+                        }
+                        ui.add(s)
+                    }
+                    None => {
+                        let lo = if field.ty == ParamType::U32 { 0.0 } else { f64::NEG_INFINITY };
+                        let speed = field.step.unwrap_or(if integer { 1.0 } else { 0.01 });
+                        let mut d = egui::DragValue::new(v).speed(speed).range(lo..=f64::INFINITY);
+                        if integer {
+                            d = d.fixed_decimals(0);
+                        }
+                        ui.add(d)
+                    }
+                };
+                let r = r.on_hover_text(&tip);
+                if integer {
+                    *v = v.round();
+                }
+                changed |= r.changed();
+                reset |= r.double_clicked();
+            }
+            if n > 1 || field.range.is_none() {
+                ui.label(&field.name).on_hover_text(&tip);
+            }
+        }
+    });
+    if reset {
+        *value = field.default.clone();
+        changed = true;
+    }
+    changed
+}
+
+/// One `[[post.passes]]` entry: on/off, where it runs, its diagnostic when its file does not
+/// validate (it keeps running its last good version), and a control per field of its Params.
+pub fn user_pass_ui(ui: &mut egui::Ui, desc: &mut UserPassDesc, pass: &UserPass) -> bool {
+    let UserPassDesc { shader, at, enabled, name: _, params } = desc;
+    let mut changed = false;
+    ui.horizontal(|ui| {
+        changed |=
+            ui.checkbox(enabled, egui::RichText::new(&pass.name).strong()).on_hover_text(shader.as_str()).changed();
+        egui::ComboBox::new(("user pass stage", &pass.name), "runs").selected_text(at.key()).show_ui(ui, |ui| {
+            for s in PassStage::ALL {
+                changed |= ui.selectable_value(at, s, s.key()).changed();
+            }
+        });
+    });
+    if let Some(e) = &pass.error {
+        ui.horizontal(|ui| {
+            ui.label(
+                egui::RichText::new(" STALE ")
+                    .strong()
+                    .background_color(egui::Color32::from_rgb(150, 110, 0))
+                    .color(egui::Color32::BLACK),
+            )
+            .on_hover_text(if pass.shader.is_some() {
+                "this pass keeps rendering with its last good version"
+            } else {
+                "this pass has no good version yet and does not run"
+            });
+        });
+        ui.label(egui::RichText::new(e.trim_end()).monospace().small());
+    }
+    for w in &pass.warnings {
+        ui.colored_label(egui::Color32::YELLOW, w);
+    }
+    let Some(layout) = pass.shader.as_ref().and_then(|s| s.params.as_ref()) else {
+        if pass.shader.is_some() {
+            ui.small("no struct Params: nothing to tune");
+        }
+        return changed;
+    };
+    for field in &layout.fields {
+        let mut value = params.get(&field.name).map_or_else(|| field.default.clone(), |v| v.0.clone());
+        if param_field_ui(ui, field, &mut value) {
+            params.insert(field.name.clone(), ParamValue(value));
+            changed = true;
+        }
+    }
+    changed
+}
+
+/// `[[post.passes]]` and the time the user shaders see.
+pub fn user_passes_ui(ui: &mut egui::Ui, passes: &mut [UserPassDesc], resolved: &[UserPass], time: &mut f32) -> bool {
+    let mut changed = param(ui, time, 0.0..=60.0, "time", "s", "render.time: what user shaders see as frame.time", 0.0);
+    if passes.is_empty() {
+        ui.small("No user passes. `kiln new pass NAME` writes one; add it under [[post.passes]] in the scene file.");
+    }
+    for (i, (desc, pass)) in passes.iter_mut().zip(resolved).enumerate() {
+        ui.push_id(("user pass", i), |ui| {
+            ui.separator();
+            changed |= user_pass_ui(ui, desc, pass);
+        });
     }
     changed
 }

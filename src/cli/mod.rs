@@ -44,6 +44,49 @@ pub enum Command {
     Check(CheckArgs),
     /// Render like `kiln render`, then render again on every change to a shader, material or map.
     Watch(WatchArgs),
+    /// Write a commented starting file for a shader of your own, which renders as soon as it is
+    /// saved: `kiln new pass NAME` writes NAME.wgsl, a post pass.
+    New(NewArgs),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum NewKind {
+    /// A post pass for `[[post.passes]]`.
+    Pass,
+}
+
+#[derive(Debug, Clone, clap::Args)]
+pub struct NewArgs {
+    pub kind: NewKind,
+    /// The name: letters, digits and `_`. The file is NAME.wgsl.
+    pub name: String,
+    /// The folder to write into (default: `shaders/user` when it exists, else the working
+    /// directory).
+    #[arg(long)]
+    pub dir: Option<PathBuf>,
+}
+
+/// The template of `kiln new pass`.
+pub const POST_PASS_TEMPLATE: &str = include_str!("../../assets/templates/post_pass.wgsl");
+
+/// `kiln new`: writes the template, never over an existing file.
+pub fn new_file(args: &NewArgs) -> anyhow::Result<()> {
+    if !crate::settings::user_pass::is_identifier(&args.name) {
+        anyhow::bail!("`{}`: a name is letters, digits and `_`, not starting with a digit", args.name);
+    }
+    let dir = args.dir.clone().unwrap_or_else(|| {
+        let user = PathBuf::from("shaders/user");
+        if user.is_dir() { user } else { PathBuf::from(".") }
+    });
+    let path = dir.join(format!("{}.wgsl", args.name));
+    if path.exists() {
+        anyhow::bail!("{}: already exists; Kiln does not overwrite it", path.display());
+    }
+    let NewKind::Pass = args.kind;
+    let text = POST_PASS_TEMPLATE.replace("{name}", &args.name).replace("{path}", &path.display().to_string());
+    crate::atomic_file::write(&path, text)?;
+    println!("wrote {}; add it to a scene:\n\n[[post.passes]]\nshader = \"{}\"", path.display(), path.display());
+    Ok(())
 }
 
 #[derive(Debug, Clone, clap::Args)]

@@ -185,6 +185,16 @@ pub fn export_frame_with_progress(
         hashes.insert(name, format!("{h:016x}").into());
     }
     provenance.insert("shader_fnv1a64".into(), hashes.into());
+    // Each user pass's whole module (its file, imports and Kiln's prelude), by pass name.
+    let mut user = toml::Table::new();
+    for p in &scene.user_passes {
+        if let Some(s) = &p.shader {
+            user.insert(p.name.clone(), format!("{:016x}", s.hash).into());
+        }
+    }
+    if !user.is_empty() {
+        provenance.insert("user_shader_fnv1a64".into(), user.into());
+    }
     desc.provenance = Some(provenance);
     let text = format!(
         "# Written by `kiln render`: the fully resolved scene and settings of this render.\n\

@@ -183,7 +183,8 @@ pub fn load_post(library: &ShaderLibrary, source: &AssetPath) -> Result<UserPost
     generated.push_str(&format!(
         "@fragment\nfn {POST_ENTRY_POINT}(v: FullscreenOut) -> @location(0) vec4f {{\n    \
          let pixel = vec2i(v.position.xy);\n    \
-         return {POST_FUNCTION}(PostInput(pixel, v.position.xy * frame.inv_size, textureLoad(input, pixel, 0)));\n}}\n"
+         let color = finite_or4(textureLoad(input, pixel, 0), 0.0);\n    \
+         return finite_or4({POST_FUNCTION}(PostInput(pixel, v.position.xy * frame.inv_size, color)), 0.0);\n}}\n"
     ));
     let composed = compose(&generated, &mut files)?;
     let validated = library.validate(GENERATED, composed)?;

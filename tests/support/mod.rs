@@ -33,6 +33,9 @@ pub fn shader_copy() -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
     for entry in std::fs::read_dir(repo().join("shaders")).unwrap() {
         let p = entry.unwrap().path();
+        if !p.is_file() {
+            continue;
+        }
         std::fs::copy(&p, dir.path().join(p.file_name().unwrap())).unwrap();
     }
     dir
