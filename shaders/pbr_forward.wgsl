@@ -11,6 +11,10 @@
 // Alpha is coverage (1 on geometry, 0 where the clear colour remains).
 #import "brdf.wgsl"
 #import "scene_types.wgsl"
+#ifdef USER_MATERIAL
+#import "user_material.wgsl"
+#import "user_material_slot.wgsl"
+#endif
 
 // The BRDF model; the renderer specialises the pipeline with it (see BrdfModel).
 override BRDF_MODEL: u32 = 0u;
@@ -167,6 +171,17 @@ fn environment_irradiance_at(n_map: vec3f) -> vec3f {
 }
 #endif
 
+#ifdef USER_MATERIAL
+// For a user material's `shade`: the scene's point lights (PointLight, scene_types.wgsl).
+fn light_count() -> u32 {
+    return min(frame.light_count, MAX_LIGHTS);
+}
+
+fn light(i: u32) -> PointLight {
+    return frame.lights[i];
+}
+#endif
+
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @location(0) vec4f {
     let shading = sphere_point(in.world_position, in.world_normal);
@@ -190,11 +205,6 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     surface.albedo *= base.rgb;
     alpha *= base.a;
 #endif
-#ifdef ALPHA_MASK
-    if alpha < object.alpha_cutoff {
-        discard;
-    }
-#endif
 #ifdef ROUGHNESS_MAP
     surface.perceptual_roughness *= dot(textureSample(roughness_map, material_sampler, in.uv), object.roughness_channel);
 #endif
@@ -211,6 +221,29 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     let perturbed = vec3f(tangent_space.xy * object.normal_scale, max(tangent_space.z, 1e-3));
     n = safe_normalize(t * perturbed.x + b * perturbed.y + n * perturbed.z, n);
 #endif
+    var occlusion = 1.0;
+#ifdef OCCLUSION_MAP
+    let ao = dot(textureSample(occlusion_map, material_sampler, in.uv), object.occlusion_channel);
+    occlusion = mix(1.0, ao, object.occlusion_strength);
+#endif
+#ifdef USER_MATERIAL
+    // The user's `material` (user_material.wgsl) sees the material as evaluated so far and
+    // returns what Kiln lights.
+    let user = material(MaterialInput(world_position, n, in.world_tangent, in.uv, v, frame.time, surface.albedo,
+                                      surface.perceptual_roughness, surface.metallic, emissive, occlusion, alpha));
+    surface.albedo = user.base_color;
+    surface.perceptual_roughness = user.roughness;
+    surface.metallic = user.metallic;
+    n = safe_normalize(user.normal, n);
+    emissive = user.emissive;
+    occlusion = user.occlusion;
+    alpha = user.alpha;
+#endif
+#ifdef ALPHA_MASK
+    if alpha < object.alpha_cutoff {
+        discard;
+    }
+#endif
 
     let s = sanitize_surface(surface);
     let n_dot_v = clamp(abs(dot(n, v)), MIN_N_DOT_V, 1.0);
@@ -221,6 +254,11 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
         compensation = vec3f(1.0) + f0 * (1.0 / max(dfg.x + dfg.y, 1e-4) - 1.0);
     }
 
+#ifdef USER_SHADE
+    // The user's `shade` (user_material.wgsl) lights the point itself.
+    var radiance = shade(ShadeInput(world_position, n, v, frame.time, s.albedo, s.perceptual_roughness, s.metallic,
+                                    emissive, occlusion));
+#else
     var ambient = ambient_radiance(n, v, surface, frame.ambient);
 #ifdef ENVIRONMENT
     // The split sum (Karis 2013): prefiltered radiance along the reflection × the specular
@@ -234,10 +272,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     let env_diffuse = environment_irradiance_at(map_from_world(frame.environment_rotation, n)) * INV_PI * diffuse_albedo;
     ambient += (env_specular + env_diffuse) * frame.environment_intensity;
 #endif
-#ifdef OCCLUSION_MAP
-    let ao = dot(textureSample(occlusion_map, material_sampler, in.uv), object.occlusion_channel);
-    ambient *= mix(1.0, ao, object.occlusion_strength);
-#endif
+    ambient *= occlusion;
     var radiance = emissive + ambient;
     let count = min(frame.light_count, MAX_LIGHTS);
     for (var i = 0u; i < count; i++) {
@@ -246,6 +281,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
                                       light.position, light.intensity, light.range);
         radiance += lobes.specular * compensation + lobes.diffuse;
     }
+#endif
     // Pre-expose, then keep the stored value finite and within f16 whatever the inputs did.
     let exposed = finite_or3(radiance * frame.exposure, 0.0);
     let stored = clamp(exposed, vec3f(0.0), vec3f(frame.output_max));

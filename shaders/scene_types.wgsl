@@ -35,7 +35,8 @@ struct FrameUniforms {
     environment_rotation: vec2f,
     // Texels per side of the DFG table.
     dfg_size: f32,
-    _pad0: f32,
+    // `render.time`, seconds: what user materials see as `in.time`.
+    time: f32,
 }
 
 // The map-space direction that world direction `d` looks up, for an environment turned about +Y

@@ -15,8 +15,8 @@
 #import "fullscreen.wgsl"
 #import "numeric.wgsl"
 
-// The frame as a user pass sees it. Its layout is checked against naga's reflection in
-// src/render/passes/user_post.rs.
+// The frame as a user pass sees it. Its Rust mirror is `PostFrame`
+// (src/render/passes/user_post.rs), checked by tests/uniform_layout.rs.
 struct PostFrame {
     // Output size in texels, and its reciprocal.
     size: vec2f,
@@ -25,6 +25,7 @@ struct PostFrame {
     time: f32,
     // 2^post.exposure_ev: what the lighting pass multiplied radiance by.
     exposure: f32,
+    _pad: vec2f,
 }
 
 @group(0) @binding(0) var<uniform> frame: PostFrame;

@@ -21,6 +21,9 @@ pub static BUILTIN: &[(&str, &[u8])] = &[
     ("materials/polished_steel.toml", include_bytes!("../materials/polished_steel.toml")),
     ("materials/worn_tiles.toml", include_bytes!("../materials/worn_tiles.toml")),
     ("materials/white_clay.toml", include_bytes!("../materials/white_clay.toml")),
+    ("materials/checker.toml", include_bytes!("../materials/checker.toml")),
+    ("materials/triplanar_tiles.toml", include_bytes!("../materials/triplanar_tiles.toml")),
+    ("materials/blinn_phong.toml", include_bytes!("../materials/blinn_phong.toml")),
     ("assets/textures/tiles_albedo.png", include_bytes!("../assets/textures/tiles_albedo.png")),
     ("assets/textures/tiles_roughness.png", include_bytes!("../assets/textures/tiles_roughness.png")),
     ("assets/textures/tiles_metallic.png", include_bytes!("../assets/textures/tiles_metallic.png")),
@@ -32,6 +35,9 @@ pub static BUILTIN: &[(&str, &[u8])] = &[
     ("shaders/user/vignette.wgsl", include_bytes!("../shaders/user/vignette.wgsl")),
     ("shaders/user/chromatic_aberration.wgsl", include_bytes!("../shaders/user/chromatic_aberration.wgsl")),
     ("shaders/user/sharpen.wgsl", include_bytes!("../shaders/user/sharpen.wgsl")),
+    ("shaders/user/checker.wgsl", include_bytes!("../shaders/user/checker.wgsl")),
+    ("shaders/user/triplanar.wgsl", include_bytes!("../shaders/user/triplanar.wgsl")),
+    ("shaders/user/blinn_phong.wgsl", include_bytes!("../shaders/user/blinn_phong.wgsl")),
 ];
 
 /// Prefix that names an embedded asset in a file: `builtin:materials/gold.toml`. Settings files

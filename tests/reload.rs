@@ -238,8 +238,21 @@ fn an_edit_rebuilds_only_the_passes_that_import_the_file() {
     let mut rebuilt = r.reload_shaders_for(Some(&names(&["numeric.wgsl"]))).rebuilt;
     rebuilt.sort();
     // numeric.wgsl is imported by brdf.wgsl (so pbr_forward and the DFG table), the background,
-    // bloom, composite, tonemap and the workbench's inspect pass.
-    assert_eq!(rebuilt, ["background", "bloom", "composite", "dfg", "inspect", "pbr_forward", "tonemap"]);
+    // bloom, composite, tonemap, the user passes' prelude and the workbench's inspect pass.
+    assert_eq!(
+        rebuilt,
+        [
+            "background",
+            "bloom",
+            "composite",
+            "dfg",
+            "inspect",
+            "pbr_forward",
+            "tonemap",
+            "user_after_tonemap",
+            "user_before_tonemap"
+        ]
+    );
     // ggx.wgsl reaches the bake too.
     let mut rebuilt = r.reload_shaders_for(Some(&names(&["ggx.wgsl"]))).rebuilt;
     rebuilt.sort();

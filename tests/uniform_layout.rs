@@ -68,6 +68,7 @@ fn scene_uniforms_match_wgsl() {
             environment_sh,
             environment_rotation,
             dfg_size,
+            time,
         ]
     );
     assert_layout!("pbr_forward.wgsl", &[], fwd::PointLight, [position, range, intensity]);
@@ -112,6 +113,8 @@ fn post_uniforms_match_wgsl() {
         [source_texel, direction, threshold, knee, factor, karis, radius]
     );
     assert_layout!("composite.wgsl", &[], CompositeUniforms, [bloom_intensity, shafts_intensity]);
+    use kiln::render::passes::user_post::PostFrame;
+    assert_layout!("user_post.wgsl", &[], PostFrame, [size, inv_size, time, exposure]);
     assert_layout!("shafts.wgsl", &[], ShaftLight, [uv, fade, color]);
     assert_layout!(
         "shafts.wgsl",

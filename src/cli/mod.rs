@@ -204,7 +204,7 @@ pub fn check(args: &CheckArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> 
         groups.retain(|(lib, names)| {
             let path = lib.root().map(|r| r.join(&names[0])).unwrap_or_default();
             let text = std::fs::read_to_string(&path).unwrap_or_default();
-            let is_user = crate::shaders::user::is_user_post(&text);
+            let is_user = crate::shaders::user::is_user_post(&text) || crate::shaders::user::is_user_material(&text);
             if is_user {
                 user_files.push(path);
             }
@@ -214,15 +214,21 @@ pub fn check(args: &CheckArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> 
     let library = ShaderLibrary::from_dir_or_cwd(shaders.map(PathBuf::as_path));
     for path in &user_files {
         checked += 1;
-        match crate::shaders::user::load_post(&library, &crate::assets::AssetPath::File(path.clone())) {
-            Ok(s) => {
+        let asset = crate::assets::AssetPath::File(path.clone());
+        let text = std::fs::read_to_string(path).unwrap_or_default();
+        let checked = if crate::shaders::user::is_user_material(&text) {
+            crate::shaders::user::load_material(&library, &asset).map(|s| {
                 let fields = s.params.as_ref().map_or(0, |p| p.fields.len());
-                eprintln!(
-                    "{}: a post pass with {fields} param(s) and {} named input(s)",
-                    path.display(),
-                    s.inputs.len()
-                );
-            }
+                format!("a material with {fields} param(s)")
+            })
+        } else {
+            crate::shaders::user::load_post(&library, &asset).map(|s| {
+                let fields = s.params.as_ref().map_or(0, |p| p.fields.len());
+                format!("a post pass with {fields} param(s) and {} named input(s)", s.inputs.len())
+            })
+        };
+        match checked {
+            Ok(what) => eprintln!("{}: {what}", path.display()),
             Err(e) => {
                 failures += 1;
                 println!("{e}");

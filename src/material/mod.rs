@@ -7,9 +7,15 @@
 
 pub mod lint;
 
+use std::collections::BTreeMap;
 use std::path::Path;
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
+
+use crate::settings::ParamValue;
+use crate::shaders::ShaderError;
+use crate::shaders::user::UserMaterialShader;
 
 use crate::assets::{AssetError, AssetPath};
 use crate::toml_doc::{DocError, TomlDoc};
@@ -72,6 +78,14 @@ pub struct MaterialDesc {
     /// Sample `metallic_map` (default: true). Off uses the constant: the seed's key 4.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub use_metallic_map: Option<bool>,
+    /// A user material's WGSL file, resolved against this file like map paths (or
+    /// `builtin:shaders/user/…`): it defines `fn material(in: MaterialInput) -> MaterialOutput`,
+    /// which sees this file's values and returns what Kiln lights (README, "Write your own").
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shader: Option<String>,
+    /// Values of the shader's `struct Params` fields; a field left out takes its `@default`.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub params: BTreeMap<String, ParamValue>,
 }
 
 /// A map as written in a material file: a path (`"maps/r.png"`), or a table naming the channel
@@ -311,6 +325,11 @@ pub struct Material {
     pub desc: MaterialDesc,
     /// The folder the map paths resolve against.
     pub base: AssetPath,
+    /// `shader`, resolved and checked: the last version that validated.
+    pub shader: Option<Arc<UserMaterialShader>>,
+    /// Why the shader file does not validate now (it keeps running `shader`, its last good
+    /// version); set by a refresh after the file changed.
+    pub shader_error: Option<String>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -319,9 +338,38 @@ pub enum MaterialError {
     Doc(#[from] DocError),
     #[error(transparent)]
     Asset(#[from] AssetError),
+    /// The material's user shader does not validate.
+    #[error("{0}")]
+    Shader(#[from] ShaderError),
 }
 
 impl Material {
+    /// Values of the user shader's params the shader's fields refuse, as (key, message) with keys
+    /// relative to the material: the wrong number of components, or outside the field's @range.
+    pub fn param_problems(&self) -> Vec<(String, String)> {
+        let Some(layout) = self.shader.as_ref().and_then(|s| s.params.as_ref()) else { return vec![] };
+        crate::shaders::params::value_problems(layout, &self.desc.params, "params.")
+    }
+
+    /// Reads the user shader again (a `.wgsl` file changed); a file that does not validate keeps
+    /// the last good version and records why.
+    pub fn refresh_shader(&mut self) {
+        let Some(p) = &self.desc.shader else { return };
+        let loaded = self.base.join(p).map_err(MaterialError::from).and_then(|path| {
+            crate::shaders::user::load_material(&crate::shaders::ShaderLibrary::from_working_dir(), &path)
+                .map_err(MaterialError::from)
+        });
+        match loaded {
+            Ok(s) => {
+                if self.shader.as_deref() != Some(&s) {
+                    self.shader = Some(Arc::new(s));
+                }
+                self.shader_error = None;
+            }
+            Err(e) => self.shader_error = Some(e.to_string()),
+        }
+    }
+
     /// The map in `slot`, if it is sampled.
     pub fn map(&self, slot: MapSlot) -> Option<&MapSource> {
         self.maps.iter().find(|(s, _)| *s == slot).map(|(_, p)| p)
@@ -361,6 +409,11 @@ impl MaterialDesc {
     /// Range checks, as (key, message) pairs; keys are relative to the material.
     pub fn problems(&self) -> Vec<(String, String)> {
         let mut out = Vec::new();
+        for (k, v) in &self.params {
+            if v.0.is_empty() || v.0.iter().any(|x| !x.is_finite()) {
+                out.push((format!("params.{k}"), format!("must be finite numbers, got {:?}", v.0)));
+            }
+        }
         let mut unit = |key: &str, v: f32| {
             if !v.is_finite() {
                 out.push((key.to_string(), format!("must be a finite number, got {v}")));
@@ -412,8 +465,15 @@ impl MaterialDesc {
         out
     }
 
-    /// Applies defaults and resolves map paths against `base`.
-    pub fn resolve(&self, fallback_name: &str, base: &AssetPath) -> Result<Material, AssetError> {
+    /// Applies defaults, resolves map paths against `base` and loads the user shader.
+    pub fn resolve(&self, fallback_name: &str, base: &AssetPath) -> Result<Material, MaterialError> {
+        let shader = match &self.shader {
+            Some(p) => Some(Arc::new(crate::shaders::user::load_material(
+                &crate::shaders::ShaderLibrary::from_working_dir(),
+                &base.join(p)?,
+            )?)),
+            None => None,
+        };
         let mut maps = Vec::new();
         for slot in MapSlot::ALL {
             if let Some(m) = self.map_desc(slot) {
@@ -444,6 +504,8 @@ impl MaterialDesc {
             sampler: SamplerDesc::default(),
             desc: self.clone(),
             base: base.clone(),
+            shader,
+            shader_error: None,
         })
     }
 }
@@ -458,7 +520,11 @@ pub fn load_material(path: &AssetPath) -> Result<Material, MaterialError> {
         return Err(doc.error(Some(&key), msg).into());
     }
     let stem = Path::new(&display).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    Ok(desc.resolve(&stem, &path.parent())?)
+    let material = desc.resolve(&stem, &path.parent())?;
+    if let Some((key, msg)) = material.param_problems().into_iter().next() {
+        return Err(doc.error(Some(&key), msg).into());
+    }
+    Ok(material)
 }
 
 #[cfg(test)]

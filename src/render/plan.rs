@@ -478,4 +478,61 @@ mod tests {
         assert!(!p.target("depth").unwrap().desc.readable());
         assert!(p.target("final").unwrap().desc.readable());
     }
+
+    const VIGNETTE: &str = "{ shader = \"builtin:shaders/user/vignette.wgsl\" }";
+    const ABERRATION: &str = "{ shader = \"builtin:shaders/user/chromatic_aberration.wgsl\" }";
+    const SHARPEN: &str = "{ shader = \"builtin:shaders/user/sharpen.wgsl\", at = \"after_tonemap\" }";
+
+    fn with_passes(passes: &[&str], extra: &[&str]) -> FramePlan {
+        let list = format!("post.passes=[{}]", passes.join(", "));
+        let mut ov = vec![list.as_str(), "post.bloom.enabled=false", "post.shafts.enabled=false"];
+        ov.extend_from_slice(extra);
+        plan(&ov)
+    }
+
+    #[test]
+    fn user_passes_chain_into_the_tone_mapper_each_writing_its_own_target() {
+        let p = with_passes(&[VIGNETTE, ABERRATION], &[]);
+        let stage = p.pass(PassId::UserBeforeTonemap);
+        let steps: Vec<(&str, &str, &str)> =
+            stage.steps.iter().map(|s| (s.name.as_str(), s.input.as_str(), s.output.as_str())).collect();
+        assert_eq!(
+            steps,
+            [("vignette", "scene_hdr", "vignette"), ("chromatic_aberration", "vignette", "chromatic_aberration")]
+        );
+        assert_eq!(p.display_hdr, "chromatic_aberration");
+        assert_eq!(p.pass(PassId::Tonemap).hdr_in, "chromatic_aberration");
+        assert_eq!(p.target("vignette").unwrap().last_pass, PassId::UserBeforeTonemap);
+        assert_eq!(p.target("vignette").unwrap().desc.format, wgpu::TextureFormat::Rgba16Float);
+        assert!(!p.runs(PassId::UserAfterTonemap));
+        assert_eq!(p.display_ldr, "final");
+    }
+
+    #[test]
+    fn a_disabled_user_pass_leaves_no_trace_and_says_why() {
+        let off = "{ shader = \"builtin:shaders/user/vignette.wgsl\", enabled = false }";
+        let p = with_passes(&[off, ABERRATION], &[]);
+        let stage = p.pass(PassId::UserBeforeTonemap);
+        assert_eq!(stage.steps[0].skipped.as_deref(), Some("disabled (post.passes[0].enabled = false)"));
+        assert!(p.target("vignette").is_none());
+        assert_eq!(stage.steps[1].input, "scene_hdr", "the next pass reads what the disabled one would have");
+        let p = with_passes(&[off], &[]);
+        assert!(!p.runs(PassId::UserBeforeTonemap));
+        assert!(p.pass(PassId::UserBeforeTonemap).steps.is_empty(), "a skipped stage plans no steps");
+        assert_eq!(names(&p), ["scene_hdr", "depth", "final"], "nothing is allocated for it");
+    }
+
+    #[test]
+    fn after_tonemap_passes_move_the_tone_mapper_to_tonemapped_and_the_last_writes_final() {
+        let p = with_passes(&[SHARPEN], &[]);
+        assert_eq!(p.pass(PassId::Tonemap).writes, ["tonemapped"]);
+        let step = &p.pass(PassId::UserAfterTonemap).steps[0];
+        assert_eq!((step.input.as_str(), step.output.as_str()), ("tonemapped", "final"));
+        assert_eq!(p.target("final").unwrap().first_pass, PassId::UserAfterTonemap);
+        assert_eq!(p.target("final").unwrap().desc.format, wgpu::TextureFormat::Rgba8Unorm);
+        let off = "{ shader = \"builtin:shaders/user/sharpen.wgsl\", at = \"after_tonemap\", enabled = false }";
+        let p = with_passes(&[off], &[]);
+        assert_eq!(p.pass(PassId::Tonemap).writes, ["final"], "with none running the tone mapper writes final");
+        assert!(p.target("tonemapped").is_none());
+    }
 }

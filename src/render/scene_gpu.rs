@@ -7,6 +7,7 @@
 
 use std::collections::HashMap;
 use std::path::Path;
+use std::sync::Arc;
 
 use glam::{Mat4, Vec3};
 use wgpu::util::DeviceExt;
@@ -21,6 +22,7 @@ use crate::render::environment::LightingBindings;
 use crate::render::plan::FrameView;
 use crate::render::textures::{TextureCache, TextureError};
 use crate::scene::{BuiltinMesh, MeshRef, Scene};
+use crate::shaders::user::UserMaterialShader;
 
 /// Lights the lighting pass takes (`MAX_LIGHTS` in scene_types.wgsl).
 pub const MAX_LIGHTS: usize = 32;
@@ -61,7 +63,8 @@ pub mod gpu_data {
         /// (cos, sin) of environment.rotation_deg.
         pub environment_rotation: [f32; 2],
         pub dfg_size: f32,
-        pub _pad: f32,
+        /// `render.time`, seconds.
+        pub time: f32,
     }
 
     /// Keep in sync with `ObjectUniforms` in shaders/scene_types.wgsl.
@@ -184,6 +187,8 @@ pub struct DrawItem {
     pub culling: Culling,
     /// This item's `ObjectUniforms`, written for this frame.
     pub object_uniforms: wgpu::Buffer,
+    /// The material's user shader and, when it has a Params, its uniform buffer for this frame.
+    pub user_material: Option<(Arc<UserMaterialShader>, Option<wgpu::Buffer>)>,
 }
 
 /// What the geometry passes draw this frame: opaque and masked items first, in scene order;
@@ -220,6 +225,8 @@ struct PendingItem {
     alpha: AlphaMode,
     culling: Culling,
     centre: Vec3,
+    /// The user shader and its Params encoded.
+    user_material: Option<(Arc<UserMaterialShader>, Option<Vec<u8>>)>,
 }
 
 impl PendingItem {
@@ -237,6 +244,11 @@ impl PendingItem {
             alpha: m.alpha_mode,
             culling,
             centre: world_from_local.transform_point3(centre),
+            user_material: m.shader.as_ref().map(|shader| {
+                let bytes =
+                    shader.params.as_ref().map(|layout| layout.encode(&|n| m.desc.params.get(n).map(|v| v.0.clone())));
+                (shader.clone(), bytes)
+            }),
         }
     }
 }
@@ -324,7 +336,18 @@ impl SceneGpu {
                 maps.push((*slot, self.texture(ctx, source, slot.is_srgb())?));
             }
             ctx.queue.write_buffer(&buffer, 0, bytemuck::bytes_of(&p.uniforms));
+            let user_material = p.user_material.map(|(shader, bytes)| {
+                let buffer = bytes.map(|b| {
+                    ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("scene::user_material_params"),
+                        contents: &b,
+                        usage: wgpu::BufferUsages::UNIFORM,
+                    })
+                });
+                (shader, buffer)
+            });
             items.push(DrawItem {
+                user_material,
                 mesh,
                 uniforms: p.uniforms,
                 maps,
@@ -506,6 +529,6 @@ fn frame_uniforms(
             [cos, sin]
         },
         dfg_size: d.render.dfg_size as f32,
-        _pad: 0.0,
+        time: d.render.time,
     })
 }

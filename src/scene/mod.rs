@@ -650,7 +650,7 @@ impl Scene {
             let default = MaterialRef::default();
             let material = match o.material.as_ref().unwrap_or(&default) {
                 MaterialRef::Path(p) => load_material(&base.join(p)?).map_err(wrap)?,
-                MaterialRef::Inline(m) => m.resolve(&format!("objects[{i}]"), &base).map_err(|e| wrap(e.into()))?,
+                MaterialRef::Inline(m) => m.resolve(&format!("objects[{i}]"), &base).map_err(wrap)?,
             };
             let mesh = match BuiltinMesh::from_name(&o.mesh) {
                 Some(b) => MeshRef::Builtin(b),
@@ -685,6 +685,9 @@ impl Scene {
     /// Reads and checks every user pass's shader again (a `.wgsl` file changed). A file that
     /// does not validate keeps its last good version running and records why.
     pub fn refresh_user_passes(&mut self) {
+        for o in &mut self.objects {
+            o.material.refresh_shader();
+        }
         let library = crate::shaders::ShaderLibrary::from_working_dir();
         for (pass, desc) in self.user_passes.iter_mut().zip(&self.desc.post.passes) {
             match crate::shaders::user::load_post(&library, &pass.path) {
@@ -730,16 +733,17 @@ impl Scene {
         let mut out = Vec::new();
         for (i, (pass, desc)) in self.user_passes.iter().zip(&self.desc.post.passes).enumerate() {
             let Some(layout) = pass.shader.as_ref().and_then(|s| s.params.as_ref()) else { continue };
-            for f in &layout.fields {
-                let Some(v) = desc.params.get(&f.name) else { continue };
-                let key = format!("post.passes[{i}].params.{}", f.name);
-                if v.0.len() != f.ty.components() {
-                    out.push((key, format!("the field is {} numbers, got {}", f.ty.components(), v.0.len())));
-                } else if let Some((lo, hi)) = f.range
-                    && v.0.iter().any(|x| *x < lo || *x > hi)
-                {
-                    out.push((key, format!("must be in [{lo}, {hi}] (its @range), got {:?}", v.0)));
-                }
+            out.extend(crate::shaders::params::value_problems(
+                layout,
+                &desc.params,
+                &format!("post.passes[{i}].params."),
+            ));
+        }
+        for (i, o) in self.objects.iter().enumerate() {
+            if let Some(MaterialRef::Inline(_)) = self.desc.objects.get(i).and_then(|d| d.material.as_ref()) {
+                out.extend(
+                    o.material.param_problems().into_iter().map(|(k, m)| (format!("objects[{i}].material.{k}"), m)),
+                );
             }
         }
         out

@@ -304,6 +304,8 @@ mod tests {
                 "EMISSIVE_MAP",
                 "BLOOM",
                 "SHAFTS",
+                "USER_MATERIAL",
+                "USER_SHADE",
             ];
             for defines in [vec![], all, vec!["OCCLUSION"]] {
                 if let Err(e) = lib.load(name, &defines) {

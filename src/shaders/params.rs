@@ -94,6 +94,29 @@ impl ParamsLayout {
     }
 }
 
+/// Values (by field name) that `layout` refuses, as (`prefix` + field, message): the wrong
+/// number of components, or outside the field's @range. A name without a field is no problem
+/// here (it is kept and ignored, with a warning, so renaming a field back restores it).
+pub fn value_problems(
+    layout: &ParamsLayout,
+    values: &std::collections::BTreeMap<String, crate::settings::ParamValue>,
+    prefix: &str,
+) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for f in &layout.fields {
+        let Some(v) = values.get(&f.name) else { continue };
+        let key = format!("{prefix}{}", f.name);
+        if v.0.len() != f.ty.components() {
+            out.push((key, format!("the field is {} numbers, got {}", f.ty.components(), v.0.len())));
+        } else if let Some((lo, hi)) = f.range
+            && v.0.iter().any(|x| *x < lo || *x > hi)
+        {
+            out.push((key, format!("must be in [{lo}, {hi}] (its @range), got {:?}", v.0)));
+        }
+    }
+    out
+}
+
 fn diagnostic(file: &str, line: usize, source: &str, message: String) -> ShaderDiagnostic {
     ShaderDiagnostic {
         file: file.to_string(),

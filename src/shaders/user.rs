@@ -69,11 +69,7 @@ pub fn load_post(library: &ShaderLibrary, source: &AssetPath) -> Result<UserPost
     let mut files: Vec<PathBuf> = source.disk_path().into_iter().collect();
     let mut generated = format!("#import \"{POST_PRELUDE}\"\n#import \"{key}\"\n");
     // The file uses `params` without declaring it: Kiln declares it for the file's struct.
-    let declares_params = user_text.lines().any(|l| {
-        l.trim_start()
-            .strip_prefix("struct Params")
-            .is_some_and(|rest| matches!(rest.chars().next(), None | Some(' ' | '{')))
-    });
+    let declares_params = declares_params(&user_text);
     if declares_params {
         generated.push_str(&format!("@group({PARAMS_GROUP}) @binding(0) var<uniform> params: Params;\n"));
     }
@@ -203,6 +199,191 @@ pub fn load_post(library: &ShaderLibrary, source: &AssetPath) -> Result<UserPost
 /// `fn post` and no entry point.
 pub fn is_user_post(text: &str) -> bool {
     text.lines().any(|l| l.trim_start().starts_with("fn post("))
+        && !["@fragment", "@vertex", "@compute"].iter().any(|e| text.contains(e))
+}
+
+/// The lighting pass's shader, which composes a user material.
+pub const MATERIAL_HOST: &str = "pbr_forward.wgsl";
+/// The define under which it does.
+pub const MATERIAL_DEFINE: &str = "USER_MATERIAL";
+/// The file whose place the user's material file takes.
+pub const MATERIAL_SLOT: &str = "user_material_slot.wgsl";
+/// The binding of `params` in the lighting pass's group 1 (after the maps, 1–7).
+pub const MATERIAL_PARAMS_BINDING: u32 = 8;
+/// The function a user material defines.
+pub const MATERIAL_FUNCTION: &str = "material";
+/// The function a user material may define to light the point itself.
+pub const SHADE_FUNCTION: &str = "shade";
+/// The define under which the lighting pass calls it.
+pub const SHADE_DEFINE: &str = "USER_SHADE";
+
+/// A user material's shader: its file (and its own imports) as read, checked against the
+/// lighting pass it is composed into.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UserMaterialShader {
+    /// The user's file.
+    pub source: AssetPath,
+    /// The user's files as read, by the name the composition asks for them (the file itself is
+    /// [`MATERIAL_SLOT`]), with `params` declared after the file's text when it has a Params.
+    pub sources: Vec<(String, String)>,
+    /// How diagnostics name the slot: the user's path.
+    pub key: String,
+    pub params: Option<ParamsLayout>,
+    /// The file defines `fn shade(in: ShadeInput) -> vec3f`, which replaces Kiln's lighting.
+    pub custom_shading: bool,
+    /// FNV-1a of every source: the key of the lighting pass's variants.
+    pub hash: u64,
+    /// The user's files on disk that went in: what to watch.
+    pub files: Vec<PathBuf>,
+}
+
+impl UserMaterialShader {
+    /// The defines it needs on top of a variant's own.
+    pub fn defines(&self) -> Vec<&'static str> {
+        let mut d = vec![MATERIAL_DEFINE];
+        if self.custom_shading {
+            d.push(SHADE_DEFINE);
+        }
+        d
+    }
+
+    /// The lighting pass composed with this material under `defines` (which must hold
+    /// [`MATERIAL_DEFINE`]), validated; diagnostics name the user's file.
+    pub fn compose(&self, library: &ShaderLibrary, defines: &[&str]) -> Result<super::ValidatedShader, ShaderError> {
+        let composed = self.compose_text(library, defines)?;
+        library.validate(MATERIAL_HOST, composed)
+    }
+
+    fn compose_text(&self, library: &ShaderLibrary, defines: &[&str]) -> Result<super::ComposedSource, ShaderError> {
+        let mut composed = preprocess::compose(MATERIAL_HOST, defines, &mut |name| match self
+            .sources
+            .iter()
+            .find(|(n, _)| n == name)
+        {
+            Some((_, text)) => Ok(text.clone()),
+            None => library.read(name),
+        })?;
+        for f in &mut composed.files {
+            if f == MATERIAL_SLOT {
+                *f = self.key.clone();
+            }
+        }
+        Ok(composed)
+    }
+}
+
+/// Reads and checks the user material at `source`: its `material` function's signature, its
+/// Params and annotations, and the lighting pass composed with it.
+pub fn load_material(library: &ShaderLibrary, source: &AssetPath) -> Result<UserMaterialShader, ShaderError> {
+    let key = source.display_path().to_string_lossy().replace('\\', "/");
+    let dir = source.parent();
+    let user_text = source.read_to_string().map_err(|e| read_error(source, e))?;
+    let declares_params = declares_params(&user_text);
+    let mut slot_text = user_text.clone();
+    if declares_params {
+        slot_text.push_str(&format!("\n@group(1) @binding({MATERIAL_PARAMS_BINDING}) var<uniform> params: Params;\n"));
+    }
+    let mut sources = vec![(MATERIAL_SLOT.to_string(), slot_text)];
+    let mut files: Vec<PathBuf> = source.disk_path().into_iter().collect();
+    // The user's own imports, read from its folder once: the renderer composes from these.
+    let mut pending: Vec<String> = imports_of(&user_text);
+    while let Some(name) = pending.pop() {
+        if sources.iter().any(|(n, _)| *n == name) {
+            continue;
+        }
+        let Ok(path) = dir.join(&name) else { continue };
+        match path.read_to_string() {
+            Ok(text) => {
+                pending.extend(imports_of(&text));
+                files.extend(path.disk_path().filter(|p| !files.contains(p)));
+                sources.push((name, text));
+            }
+            // Not in its folder: one of Kiln's (or missing, which the composition names).
+            Err(AssetError::NotFound { .. } | AssetError::NotBuiltin { .. }) => {}
+            Err(e) => return Err(read_error(&path, e)),
+        }
+    }
+    let hash = sources
+        .iter()
+        .fold(0u64, |h, (n, t)| h ^ content_hash(n.as_bytes()).rotate_left(7) ^ content_hash(t.as_bytes()));
+    let mut shader = UserMaterialShader {
+        source: source.clone(),
+        sources,
+        key: key.clone(),
+        params: None,
+        custom_shading: false,
+        hash,
+        files,
+    };
+    let defines = [MATERIAL_DEFINE];
+    let composed = shader.compose_text(library, &defines)?;
+    let module = ShaderLibrary::parse(&composed)?;
+    let signature = "fn material(in: MaterialInput) -> MaterialOutput";
+    let function = module.functions.iter().find(|(_, f)| f.name.as_deref() == Some(MATERIAL_FUNCTION));
+    let Some((_, function)) = function else {
+        return Err(located(
+            &key,
+            None,
+            &user_text,
+            format!("defines no `{signature}`, the function a material runs for each shaded point"),
+        ));
+    };
+    let named = |ty: naga::Handle<naga::Type>, name: &str| module.types[ty].name.as_deref() == Some(name);
+    let ok = function.arguments.len() == 1
+        && named(function.arguments[0].ty, "MaterialInput")
+        && function.result.as_ref().is_some_and(|r| named(r.ty, "MaterialOutput"));
+    if !ok {
+        return Err(located(
+            &key,
+            line_starting(&user_text, "fn material"),
+            &user_text,
+            format!("`fn material` must be `{signature}`"),
+        ));
+    }
+    if let Some((_, shade)) = module.functions.iter().find(|(_, f)| f.name.as_deref() == Some(SHADE_FUNCTION)) {
+        let ok = shade.arguments.len() == 1
+            && named(shade.arguments[0].ty, "ShadeInput")
+            && shade.result.as_ref().is_some_and(|r| {
+                matches!(
+                    module.types[r.ty].inner,
+                    naga::TypeInner::Vector { size: naga::VectorSize::Tri, scalar: naga::Scalar::F32 }
+                )
+            });
+        if !ok {
+            return Err(located(
+                &key,
+                line_starting(&user_text, "fn shade"),
+                &user_text,
+                "`fn shade` must be `fn shade(in: ShadeInput) -> vec3f`".into(),
+            ));
+        }
+        shader.custom_shading = true;
+    }
+    shader.params = params::reflect(&module, &user_text, &key).map_err(ShaderError::Diagnostics)?;
+    shader.compose(library, &shader.defines())?;
+    Ok(shader)
+}
+
+/// Whether `text` declares `struct Params` (Kiln then declares `params` for it).
+fn declares_params(text: &str) -> bool {
+    text.lines().any(|l| {
+        l.trim_start()
+            .strip_prefix("struct Params")
+            .is_some_and(|rest| matches!(rest.chars().next(), None | Some(' ' | '{')))
+    })
+}
+
+/// The files `text` imports.
+fn imports_of(text: &str) -> Vec<String> {
+    text.lines()
+        .filter_map(|l| l.trim().strip_prefix("#import"))
+        .filter_map(|rest| rest.trim().strip_prefix('"').and_then(|r| r.strip_suffix('"')).map(str::to_string))
+        .collect()
+}
+
+/// Whether a file's text is a user material: it defines `fn material(` and no entry point.
+pub fn is_user_material(text: &str) -> bool {
+    text.lines().any(|l| l.trim_start().starts_with("fn material("))
         && !["@fragment", "@vertex", "@compute"].iter().any(|e| text.contains(e))
 }
 

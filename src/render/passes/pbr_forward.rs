@@ -9,6 +9,7 @@
 //! drawn first; alpha-blended ones after them, back to front, without writing depth.
 
 use std::collections::HashMap;
+use std::sync::Arc;
 
 use crate::material::{AlphaMode, MapSlot, SamplerDesc, Wrap};
 use crate::render::RenderError;
@@ -20,6 +21,7 @@ use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
 use crate::scene::Background;
 use crate::settings::{BrdfModel, HdrFormat};
+use crate::shaders::user::UserMaterialShader;
 use crate::shaders::{ShaderError, ShaderLibrary};
 
 /// Reads the background when the background pass drew one; writes `scene_hdr` (and with MSAA
@@ -68,6 +70,19 @@ pub struct VariantKey {
     pub environment: EnvironmentLighting,
     /// `render.multiscatter` (the MULTISCATTER override constant).
     pub multiscatter: bool,
+    /// The material's user shader: the USER_MATERIAL define, the user's file in place of
+    /// user_material_slot.wgsl.
+    pub user_material: Option<UserMaterialKey>,
+}
+
+/// What a variant knows of its user material.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct UserMaterialKey {
+    pub hash: u64,
+    /// It has a Params (group 1, binding 8).
+    pub params: bool,
+    /// It defines `shade` (USER_SHADE).
+    pub shade: bool,
 }
 
 impl VariantKey {
@@ -88,6 +103,12 @@ impl VariantKey {
             AlphaMode::Blend => defines.push("ALPHA_BLEND"),
         }
         defines.extend(self.environment.defines());
+        if let Some(u) = self.user_material {
+            defines.push(crate::shaders::user::MATERIAL_DEFINE);
+            if u.shade {
+                defines.push(crate::shaders::user::SHADE_DEFINE);
+            }
+        }
         defines
     }
 }
@@ -138,6 +159,8 @@ pub struct PbrForwardPass {
     lighting_layouts: HashMap<EnvironmentLighting, wgpu::BindGroupLayout>,
     samplers: HashMap<SamplerKey, wgpu::Sampler>,
     variants: HashMap<VariantKey, Variant>,
+    /// The user materials of the variants built, by hash.
+    user_materials: HashMap<u64, Arc<UserMaterialShader>>,
     /// This frame's draws: the variant key and object bind group of each item, from `prepare`.
     draws: Vec<(VariantKey, wgpu::BindGroup)>,
 }
@@ -149,6 +172,7 @@ impl PbrForwardPass {
             lighting_layouts: HashMap::new(),
             samplers: HashMap::new(),
             variants: HashMap::new(),
+            user_materials: HashMap::new(),
             draws: Vec::new(),
         }
     }
@@ -166,6 +190,7 @@ impl PbrForwardPass {
             lighting_layouts: self.lighting_layouts.clone(),
             samplers: self.samplers.clone(),
             variants: HashMap::new(),
+            user_materials: self.user_materials.clone(),
             draws: Vec::new(),
         };
         for key in self.variants.keys() {
@@ -195,7 +220,14 @@ impl PbrForwardPass {
         shaders: &ShaderLibrary,
         key: VariantKey,
     ) -> Result<Variant, ShaderError> {
-        let shader = shaders.load("pbr_forward.wgsl", &key.defines())?;
+        let shader = match key.user_material {
+            Some(UserMaterialKey { hash, .. }) => {
+                let user =
+                    self.user_materials.get(&hash).expect("`prepare` records a user material before its variants");
+                user.compose(shaders, &key.defines())?
+            }
+            None => shaders.load("pbr_forward.wgsl", &key.defines())?,
+        };
         let lighting_layout = self
             .lighting_layouts
             .get(&key.environment)
@@ -229,6 +261,12 @@ impl PbrForwardPass {
                 },
                 count: None,
             });
+        }
+        if let Some(UserMaterialKey { params: true, .. }) = key.user_material {
+            entries.push(crate::render::gpu_util::uniform_entry(
+                crate::shaders::user::MATERIAL_PARAMS_BINDING,
+                wgpu::ShaderStages::FRAGMENT,
+            ));
         }
         let object_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("pbr_forward::object"),
@@ -300,6 +338,7 @@ impl PbrForwardPass {
         uniforms: &wgpu::Buffer,
         sampler: &wgpu::Sampler,
         maps: &[(MapSlot, &wgpu::TextureView)],
+        params: Option<&wgpu::Buffer>,
     ) -> wgpu::BindGroup {
         let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() }];
         if key.map_mask != 0 {
@@ -309,6 +348,12 @@ impl PbrForwardPass {
             entries.push(wgpu::BindGroupEntry {
                 binding: map_binding(*slot),
                 resource: wgpu::BindingResource::TextureView(view),
+            });
+        }
+        if let Some(buffer) = params {
+            entries.push(wgpu::BindGroupEntry {
+                binding: crate::shaders::user::MATERIAL_PARAMS_BINDING,
+                resource: buffer.as_entire_binding(),
             });
         }
         device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -325,6 +370,11 @@ impl FramePass for PbrForwardPass {
         let anisotropy = if frame.ctx.anisotropic_filtering() { render.anisotropy } else { 1 };
         let device = &frame.ctx.device;
         self.lighting_layouts.entry(frame.lighting.lighting).or_insert_with(|| frame.lighting.layout.clone());
+        // A user material edited away leaves no variant behind: only this frame's are kept.
+        let used: Vec<u64> =
+            frame.geometry.items.iter().filter_map(|i| i.user_material.as_ref().map(|(s, _)| s.hash)).collect();
+        self.variants.retain(|k, _| k.user_material.is_none_or(|u| used.contains(&u.hash)));
+        self.user_materials.retain(|h, _| used.contains(h));
         let mut draws = Vec::with_capacity(frame.geometry.items.len());
         for item in &frame.geometry.items {
             let map_mask = MapSlot::ALL
@@ -343,13 +393,22 @@ impl FramePass for PbrForwardPass {
                 environment: frame.lighting.lighting,
                 // The seed's lobe is not normalised, so its "albedo" is no energy to restore.
                 multiscatter: render.multiscatter && render.brdf != BrdfModel::Seed,
+                user_material: item.user_material.as_ref().map(|(s, p)| UserMaterialKey {
+                    hash: s.hash,
+                    params: p.is_some(),
+                    shade: s.custom_shading,
+                }),
             };
+            if let Some((shader, _)) = &item.user_material {
+                self.user_materials.entry(shader.hash).or_insert_with(|| shader.clone());
+            }
             let layout = self.variant(device, frame.shaders, key)?.object_layout.clone();
             let mut desc = item.sampler;
             desc.mip_nearest |= render.mip_filter == crate::settings::MipFilter::Nearest;
             let sampler = self.sampler(device, SamplerKey { desc, anisotropy });
             let maps: Vec<(MapSlot, &wgpu::TextureView)> = item.maps.iter().map(|(s, v)| (*s, v)).collect();
-            let bind = self.object_bind_group(device, key, &layout, &item.object_uniforms, &sampler, &maps);
+            let params = item.user_material.as_ref().and_then(|(_, p)| p.as_ref());
+            let bind = self.object_bind_group(device, key, &layout, &item.object_uniforms, &sampler, &maps, params);
             draws.push((key, bind));
         }
         self.draws = draws;
