@@ -234,7 +234,8 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     surface.albedo = user.base_color;
     surface.perceptual_roughness = user.roughness;
     surface.metallic = user.metallic;
-    n = safe_normalize(user.normal, n);
+    // Renormalised only when changed, so a material that passes the normal through is exact.
+    n = select(safe_normalize(user.normal, n), n, all(user.normal == n));
     emissive = user.emissive;
     occlusion = user.occlusion;
     alpha = user.alpha;

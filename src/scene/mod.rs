@@ -749,12 +749,16 @@ impl Scene {
         out
     }
 
-    /// Every user pass whose shader does not validate now, as `name: error`.
+    /// Every user shader (of a post pass or a material) that does not validate now, as
+    /// `what: error`; each keeps running its last good version.
     pub fn user_pass_errors(&self) -> Vec<String> {
-        self.user_passes
+        let passes =
+            self.user_passes.iter().filter_map(|p| p.error.as_ref().map(|e| format!("post pass `{}`: {e}", p.name)));
+        let materials = self
+            .objects
             .iter()
-            .filter_map(|p| p.error.as_ref().map(|e| format!("post pass `{}`: {e}", p.name)))
-            .collect()
+            .filter_map(|o| o.material.shader_error.as_ref().map(|e| format!("material `{}`: {e}", o.material.name)));
+        passes.chain(materials).collect()
     }
 
     /// The fully resolved description for a settings file written into `dir`: materials inlined,
@@ -824,6 +828,9 @@ impl Scene {
                 files.push(self.source.parent().join(p).ok().and_then(|a| a.disk_path()));
             }
             files.extend(o.material.maps.iter().map(|(_, m)| m.disk_path()));
+            if let Some(shader) = &o.material.shader {
+                files.extend(shader.files.iter().cloned().map(Some));
+            }
             if let MeshRef::Gltf(p) = &o.mesh {
                 files.push(p.disk_path());
             }
