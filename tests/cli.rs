@@ -508,3 +508,22 @@ fn new_pass_writes_a_template_that_renders_and_never_overwrites() {
     assert!(stderr(&o).contains("already exists"), "{}", stderr(&o));
     assert_eq!(std::fs::read_to_string(dir.path().join("glow.wgsl")).unwrap(), text, "the file is untouched");
 }
+
+#[test]
+fn new_material_writes_a_template_that_renders() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = kiln(&["new", "material", "stripes", "--dir", "."], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::write(
+        dir.path().join("scene.toml"),
+        "[[lights]]\nposition = [2.0, 2.0, 3.0]\n[[objects]]\nmesh = \"sphere\"\n\
+         material = { shader = \"stripes.wgsl\", params = { stripes = 4.0 } }\n",
+    )
+    .unwrap();
+    let o = kiln(&["render", "scene.toml", "--out", "out", "--size", "16x16"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let settings = std::fs::read_to_string(dir.path().join("out/settings.toml")).unwrap();
+    assert!(settings.contains("shader = \"../stripes.wgsl\"") && settings.contains("stripes = 4.0"), "{settings}");
+    let o = kiln(&["check", "stripes.wgsl"], dir.path());
+    assert!(o.status.success() && stderr(&o).contains("a material with 2 param(s)"), "{}", stderr(&o));
+}

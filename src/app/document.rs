@@ -17,14 +17,17 @@ impl Params {
     pub fn of(scene: &Scene) -> Self {
         let mut desc = scene.desc.clone();
         desc.camera = CameraDesc::default();
+        // Time is like the camera: continuous mode advances it every frame, which is no edit.
+        desc.render.time = 0.0;
         Params { desc, materials: scene.objects.iter().map(|o| o.material.clone()).collect() }
     }
 
-    /// Puts these parameters back into `scene`, keeping its camera.
+    /// Puts these parameters back into `scene`, keeping its camera and time.
     pub fn apply(&self, scene: &mut Scene) {
-        let camera = scene.desc.camera.clone();
+        let (camera, time) = (scene.desc.camera.clone(), scene.desc.render.time);
         scene.desc = self.desc.clone();
         scene.desc.camera = camera;
+        scene.desc.render.time = time;
         for (o, m) in scene.objects.iter_mut().zip(&self.materials) {
             o.material = m.clone();
         }

@@ -683,6 +683,11 @@ impl Workbench {
         // typed value when its field loses focus.
         let editing = ui.input(|i| i.pointer.any_down()) || ui.ctx().egui_wants_keyboard_input();
         self.undo.observe(&Params::of(&self.scene), editing);
+        if self.continuous {
+            // User shaders see the time pass (render.time, wrapped within its valid range).
+            let t = self.scene.desc.render.time + ui.input(|i| i.stable_dt);
+            self.scene.desc.render.time = if t > 1e6 { 0.0 } else { t };
+        }
         if self.dirty || self.continuous {
             ui.ctx().request_repaint();
         }

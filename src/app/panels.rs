@@ -9,7 +9,7 @@ use eframe::egui;
 use super::Workbench;
 use super::document::sync_material_desc;
 use super::settings_ui::{
-    bloom_ui, color_edit, environment_ui, lighting_ui, param, post_ui, shafts_ui, user_passes_ui,
+    bloom_ui, color_edit, environment_ui, lighting_ui, param, params_ui, post_ui, shafts_ui, stale_ui, user_passes_ui,
 };
 use crate::material::{DEFAULT_ALBEDO, DEFAULT_ROUGHNESS};
 use crate::scene::{LightDesc, Scene};
@@ -242,6 +242,18 @@ impl Workbench {
             "scale of the normal map's XY perturbation",
             1.0,
         );
+        if let Some(shader) = m.shader.clone() {
+            ui.separator();
+            let kind = if shader.custom_shading { "material() and shade()" } else { "material()" };
+            ui.label(format!("shader: {}", shader.source.display_path().display()))
+                .on_hover_text(format!("a user material: {kind}; saving the file updates these controls"));
+            if let Some(e) = &m.shader_error {
+                stale_ui(ui, e, true);
+            }
+            if let Some(layout) = &shader.params {
+                changed |= params_ui(ui, layout, &mut m.desc.params);
+            }
+        }
         let mut use_rough = m.desc.use_roughness_map.unwrap_or(true);
         let mut use_metal = m.desc.use_metallic_map.unwrap_or(true);
         let mut maps_changed = false;

@@ -390,6 +390,42 @@ pub fn param_field_ui(ui: &mut egui::Ui, field: &ParamField, value: &mut Vec<f64
     changed
 }
 
+/// A user shader that does not validate: a STALE badge and its diagnostic (`file:line:col`).
+pub fn stale_ui(ui: &mut egui::Ui, error: &str, has_last_good: bool) {
+    ui.horizontal(|ui| {
+        ui.label(
+            egui::RichText::new(" STALE ")
+                .strong()
+                .background_color(egui::Color32::from_rgb(150, 110, 0))
+                .color(egui::Color32::BLACK),
+        )
+        .on_hover_text(if has_last_good {
+            "it keeps rendering with its last good version"
+        } else {
+            "it has no good version yet and does not run"
+        });
+    });
+    ui.label(egui::RichText::new(error.trim_end()).monospace().small());
+}
+
+/// The controls of a user shader's Params, editing `values` (field name → value); a field
+/// without a value shows its @default. Returns whether a value changed.
+pub fn params_ui(
+    ui: &mut egui::Ui,
+    layout: &crate::shaders::params::ParamsLayout,
+    values: &mut std::collections::BTreeMap<String, ParamValue>,
+) -> bool {
+    let mut changed = false;
+    for field in &layout.fields {
+        let mut value = values.get(&field.name).map_or_else(|| field.default.clone(), |v| v.0.clone());
+        if param_field_ui(ui, field, &mut value) {
+            values.insert(field.name.clone(), ParamValue(value));
+            changed = true;
+        }
+    }
+    changed
+}
+
 /// One `[[post.passes]]` entry: on/off, where it runs, its diagnostic when its file does not
 /// validate (it keeps running its last good version), and a control per field of its Params.
 pub fn user_pass_ui(ui: &mut egui::Ui, desc: &mut UserPassDesc, pass: &UserPass) -> bool {
@@ -405,20 +441,7 @@ pub fn user_pass_ui(ui: &mut egui::Ui, desc: &mut UserPassDesc, pass: &UserPass)
         });
     });
     if let Some(e) = &pass.error {
-        ui.horizontal(|ui| {
-            ui.label(
-                egui::RichText::new(" STALE ")
-                    .strong()
-                    .background_color(egui::Color32::from_rgb(150, 110, 0))
-                    .color(egui::Color32::BLACK),
-            )
-            .on_hover_text(if pass.shader.is_some() {
-                "this pass keeps rendering with its last good version"
-            } else {
-                "this pass has no good version yet and does not run"
-            });
-        });
-        ui.label(egui::RichText::new(e.trim_end()).monospace().small());
+        stale_ui(ui, e, pass.shader.is_some());
     }
     for w in &pass.warnings {
         ui.colored_label(egui::Color32::YELLOW, w);
@@ -429,19 +452,23 @@ pub fn user_pass_ui(ui: &mut egui::Ui, desc: &mut UserPassDesc, pass: &UserPass)
         }
         return changed;
     };
-    for field in &layout.fields {
-        let mut value = params.get(&field.name).map_or_else(|| field.default.clone(), |v| v.0.clone());
-        if param_field_ui(ui, field, &mut value) {
-            params.insert(field.name.clone(), ParamValue(value));
-            changed = true;
-        }
-    }
-    changed
+    changed | params_ui(ui, layout, params)
 }
 
 /// `[[post.passes]]` and the time the user shaders see.
 pub fn user_passes_ui(ui: &mut egui::Ui, passes: &mut [UserPassDesc], resolved: &[UserPass], time: &mut f32) -> bool {
-    let mut changed = param(ui, time, 0.0..=60.0, "time", "s", "render.time: what user shaders see as frame.time", 0.0);
+    let tip = "render.time: what user shaders see (frame.time, in.time); continuous mode advances it. \
+               Double-click to reset to 0.";
+    let mut changed = false;
+    ui.horizontal(|ui| {
+        let r = ui.add(egui::DragValue::new(time).speed(0.05).range(0.0..=1e6).suffix(" s")).on_hover_text(tip);
+        changed |= r.changed();
+        if r.double_clicked() {
+            *time = 0.0;
+            changed = true;
+        }
+        ui.label("time");
+    });
     if passes.is_empty() {
         ui.small("No user passes. `kiln new pass NAME` writes one; add it under [[post.passes]] in the scene file.");
     }

@@ -45,7 +45,8 @@ pub enum Command {
     /// Render like `kiln render`, then render again on every change to a shader, material or map.
     Watch(WatchArgs),
     /// Write a commented starting file for a shader of your own, which renders as soon as it is
-    /// saved: `kiln new pass NAME` writes NAME.wgsl, a post pass.
+    /// saved: `kiln new pass NAME` writes NAME.wgsl, a post pass; `kiln new material NAME` a
+    /// user material.
     New(NewArgs),
 }
 
@@ -53,6 +54,8 @@ pub enum Command {
 pub enum NewKind {
     /// A post pass for `[[post.passes]]`.
     Pass,
+    /// A user material, for a material file's `shader`.
+    Material,
 }
 
 #[derive(Debug, Clone, clap::Args)]
@@ -68,6 +71,8 @@ pub struct NewArgs {
 
 /// The template of `kiln new pass`.
 pub const POST_PASS_TEMPLATE: &str = include_str!("../../assets/templates/post_pass.wgsl");
+/// The template of `kiln new material`.
+pub const MATERIAL_TEMPLATE: &str = include_str!("../../assets/templates/material.wgsl");
 
 /// `kiln new`: writes the template, never over an existing file.
 pub fn new_file(args: &NewArgs) -> anyhow::Result<()> {
@@ -82,10 +87,17 @@ pub fn new_file(args: &NewArgs) -> anyhow::Result<()> {
     if path.exists() {
         anyhow::bail!("{}: already exists; Kiln does not overwrite it", path.display());
     }
-    let NewKind::Pass = args.kind;
-    let text = POST_PASS_TEMPLATE.replace("{name}", &args.name).replace("{path}", &path.display().to_string());
+    let (template, usage) = match args.kind {
+        NewKind::Pass => {
+            (POST_PASS_TEMPLATE, format!("add it to a scene:\n\n[[post.passes]]\nshader = \"{}\"", path.display()))
+        }
+        NewKind::Material => {
+            (MATERIAL_TEMPLATE, format!("name it in a material file:\n\nshader = \"{}\"", path.display()))
+        }
+    };
+    let text = template.replace("{name}", &args.name).replace("{path}", &path.display().to_string());
     crate::atomic_file::write(&path, text)?;
-    println!("wrote {}; add it to a scene:\n\n[[post.passes]]\nshader = \"{}\"", path.display(), path.display());
+    println!("wrote {}; {usage}", path.display());
     Ok(())
 }
 

@@ -793,6 +793,15 @@ impl Scene {
             let m = &obj.material;
             let mut inline = m.desc.clone();
             inline.name = Some(m.name.clone());
+            if let Some(shader) = &m.shader {
+                inline.shader = Some(shader.source.relative_to(dir));
+                for f in shader.params.iter().flat_map(|l| &l.fields) {
+                    inline
+                        .params
+                        .entry(f.name.clone())
+                        .or_insert_with(|| crate::settings::ParamValue(f.default.clone()));
+                }
+            }
             for field in inline.map_fields_mut() {
                 if let Some(map) = field {
                     let p = map.path().to_string();

@@ -315,10 +315,43 @@ pub fn load_material(library: &ShaderLibrary, source: &AssetPath) -> Result<User
         hash,
         files,
     };
+    let signature = "fn material(in: MaterialInput) -> MaterialOutput";
+    // Before parsing: the lighting pass calls `material`, so without one naga would name Kiln's line.
+    if !user_text.lines().any(|l| l.trim_start().starts_with("fn material(")) {
+        return Err(located(
+            &key,
+            None,
+            &user_text,
+            format!("defines no `{signature}`, the function a material runs for each shaded point"),
+        ));
+    }
     let defines = [MATERIAL_DEFINE];
     let composed = shader.compose_text(library, &defines)?;
-    let module = ShaderLibrary::parse(&composed)?;
-    let signature = "fn material(in: MaterialInput) -> MaterialOutput";
+    let module = ShaderLibrary::parse(&composed).map_err(|e| {
+        // naga checks types as it parses, so a wrong signature fails at Kiln's call: name the
+        // user's line instead.
+        if e.diagnostic().is_none_or(|d| d.file != MATERIAL_HOST) {
+            return e;
+        }
+        let wrong = |prefix: &str, takes: &str, returns: &str| {
+            user_text.lines().position(|l| {
+                let t = l.trim_start();
+                t.starts_with(prefix) && !(t.contains(takes) && t.contains(returns))
+            })
+        };
+        if let Some(i) = wrong("fn material(", "MaterialInput", "-> MaterialOutput") {
+            return located(&key, Some(i + 1), &user_text, format!("`fn material` must be `{signature}`"));
+        }
+        if let Some(i) = wrong("fn shade(", "ShadeInput", "-> vec3f") {
+            return located(
+                &key,
+                Some(i + 1),
+                &user_text,
+                "`fn shade` must be `fn shade(in: ShadeInput) -> vec3f`".into(),
+            );
+        }
+        e
+    })?;
     let function = module.functions.iter().find(|(_, f)| f.name.as_deref() == Some(MATERIAL_FUNCTION));
     let Some((_, function)) = function else {
         return Err(located(
@@ -476,5 +509,54 @@ mod tests {
         let src = "@group(1) @binding(3) var extra: texture_2d<f32>;\nfn post(in: PostInput) -> vec4f { return textureLoad(extra, in.pixel, 0); }\n";
         let e = load(&[("groups.wgsl", src)]).unwrap_err().to_string();
         assert!(e.contains("groups 0 and 1 are Kiln's"), "{e}");
+    }
+
+    fn load_m(files: &[(&str, &str)]) -> Result<UserMaterialShader, ShaderError> {
+        let dir = tempfile::tempdir().unwrap();
+        for (name, text) in files {
+            std::fs::write(dir.path().join(name), text).unwrap();
+        }
+        load_material(&ShaderLibrary::embedded(), &AssetPath::File(dir.path().join(files[0].0)))
+    }
+
+    #[test]
+    fn a_material_gets_its_params_its_own_imports_and_knows_whether_it_shades() {
+        let src = "#import \"tint.wgsl\"\nstruct Params {\n    /// @range(0, 2) @default(1)\n    k: f32,\n}\n\
+                   fn material(in: MaterialInput) -> MaterialOutput {\n    var o = material_output(in);\n    \
+                   o.base_color = tint(o.base_color) * params.k;\n    return o;\n}\n";
+        let m = load_m(&[("m.wgsl", src), ("tint.wgsl", "fn tint(c: vec3f) -> vec3f { return c * 0.5; }\n")]).unwrap();
+        assert_eq!(m.params.as_ref().unwrap().fields[0].name, "k");
+        assert!(!m.custom_shading);
+        assert_eq!(m.files.len(), 2, "{:?}", m.files);
+        let shade = "fn material(in: MaterialInput) -> MaterialOutput { return material_output(in); }\n\
+                     fn shade(in: ShadeInput) -> vec3f { return in.base_color; }\n";
+        assert!(load_m(&[("s.wgsl", shade)]).unwrap().custom_shading);
+    }
+
+    #[test]
+    fn a_material_without_its_function_or_with_a_wrong_signature_is_located() {
+        let e = load_m(&[("none.wgsl", "fn other() -> f32 { return 1.0; }\n")]).unwrap_err().to_string();
+        assert!(
+            e.contains("none.wgsl") && e.contains("defines no `fn material(in: MaterialInput) -> MaterialOutput`"),
+            "{e}"
+        );
+        let e = load_m(&[("wrong.wgsl", "\nfn material(c: vec3f) -> vec3f { return c; }\n")]).unwrap_err();
+        assert_eq!(e.diagnostic().unwrap().line, Some(2), "{e}");
+        let src = "fn material(in: MaterialInput) -> MaterialOutput { return material_output(in); }\n\
+                   fn shade(in: ShadeInput) -> vec4f { return vec4f(1.0); }\n";
+        let e = load_m(&[("shade.wgsl", src)]).unwrap_err();
+        assert_eq!(e.diagnostic().unwrap().line, Some(2), "{e}");
+        assert!(e.to_string().contains("`fn shade` must be `fn shade(in: ShadeInput) -> vec3f`"), "{e}");
+    }
+
+    #[test]
+    fn a_syntax_error_in_a_material_points_at_the_users_file() {
+        let e = load_m(&[(
+            "bad.wgsl",
+            "fn material(in: MaterialInput) -> MaterialOutput {\n    return material_output(in) *;\n}\n",
+        )])
+        .unwrap_err();
+        let d = e.diagnostic().unwrap();
+        assert!(d.file.ends_with("bad.wgsl") && d.line == Some(2), "{e}");
     }
 }
