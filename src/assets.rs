@@ -35,6 +35,7 @@ pub static BUILTIN: &[(&str, &[u8])] = &[
     ("shaders/user/vignette.wgsl", include_bytes!("../shaders/user/vignette.wgsl")),
     ("shaders/user/chromatic_aberration.wgsl", include_bytes!("../shaders/user/chromatic_aberration.wgsl")),
     ("shaders/user/sharpen.wgsl", include_bytes!("../shaders/user/sharpen.wgsl")),
+    ("shaders/user/depth_fog.wgsl", include_bytes!("../shaders/user/depth_fog.wgsl")),
     ("shaders/user/checker.wgsl", include_bytes!("../shaders/user/checker.wgsl")),
     ("shaders/user/triplanar.wgsl", include_bytes!("../shaders/user/triplanar.wgsl")),
     ("shaders/user/blinn_phong.wgsl", include_bytes!("../shaders/user/blinn_phong.wgsl")),

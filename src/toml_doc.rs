@@ -120,6 +120,21 @@ impl TomlDoc {
         Ok(())
     }
 
+    /// The value at key path `key` (`objects[0].material`), if the document has one.
+    pub fn value_at(&self, key: &str) -> Option<&toml::Value> {
+        let mut current: Option<&toml::Value> = None;
+        for step in parse_key_path(key)? {
+            current = match (current, step) {
+                (None, Step::Key(k)) => self.table.get(&k),
+                (Some(v), Step::Key(k)) => v.as_table()?.get(&k),
+                (Some(v), Step::Index(i)) => v.as_array()?.get(i),
+                (None, Step::Index(_)) => None,
+            };
+            current?;
+        }
+        current
+    }
+
     /// Replaces `preset = "name"` in the table at `path` by the preset's keys, under the keys the
     /// table gives itself: `[post.bloom] preset = "seed"` plus `intensity = 2` is the seed preset
     /// with intensity 2.

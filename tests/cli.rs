@@ -186,7 +186,7 @@ fn hard_case_scene_has_no_nonfinite_texels() {
             .into_iter()
             .filter(|n| *n != "background")
             .flat_map(|n| match n {
-                "user_before_tonemap" => vec!["chromatic_aberration", "vignette"],
+                "user_before_tonemap" => vec!["chromatic_aberration", "vignette", "depth_fog"],
                 "user_after_tonemap" => vec!["sharpen"],
                 other => vec![other],
             })

@@ -245,6 +245,7 @@ fn the_variant_key_alone_decides_what_the_shader_binds() {
                 culling: Culling::None,
                 environment: EnvironmentLighting::None,
                 multiscatter: true,
+                user_material: None,
             };
             let s = lib.load("pbr_forward.wgsl", &key.defines()).unwrap();
             let mut textures = Vec::new();
@@ -284,6 +285,7 @@ fn the_variant_key_alone_decides_what_the_shader_binds() {
             culling: Culling::None,
             environment: lighting,
             multiscatter: true,
+            user_material: None,
         };
         let s = lib.load("pbr_forward.wgsl", &key.defines()).unwrap();
         let mut bindings: Vec<u32> = s

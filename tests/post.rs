@@ -356,9 +356,9 @@ fn rgba32float_lighting_target_runs_the_whole_post_chain() {
     let hdr = b.report.targets.iter().find(|t| t.name == "scene_hdr").unwrap();
     assert_eq!(hdr.format, "Rgba32Float");
     assert_eq!(hdr.bytes, 16 * (w * h) as u64);
-    // Every built-in pass: the default scene has no [[post.passes]], so both user stages skip.
+    // The default scene has no [[post.passes]], so both user stages and the depth resolve skip.
     assert!(
-        b.report.passes.iter().filter(|p| !p.name.starts_with("user_")).all(|p| p.enabled),
+        b.report.passes.iter().filter(|p| !p.name.starts_with("user_") && p.name != "depth_resolve").all(|p| p.enabled),
         "{:?}",
         b.report.passes
     );

@@ -75,8 +75,9 @@ fn a_session_of_edits_keeps_memory_and_gpu_objects_flat() {
             scene = Scene::load(Some(&scene_path), &[]).unwrap();
         }
         let frame = r.render(&scene, 64, 64).unwrap();
-        // The scene has no [[post.passes]]: both user stages skip, every built-in pass runs.
-        let built_in = frame.report.passes.iter().filter(|p| !p.name.starts_with("user_"));
+        // The scene has no [[post.passes]]: both user stages and the depth resolve skip, every
+        // other pass runs.
+        let built_in = frame.report.passes.iter().filter(|p| !p.name.starts_with("user_") && p.name != "depth_resolve");
         assert!(built_in.clone().all(|p| p.enabled), "every built-in pass runs: {:?}", frame.report.passes);
         kiln::export::export_frame(&r, &scene, &frame, &out, false).unwrap();
     }

@@ -113,6 +113,8 @@ fn post_uniforms_match_wgsl() {
         [source_texel, direction, threshold, knee, factor, karis, radius]
     );
     assert_layout!("composite.wgsl", &[], CompositeUniforms, [bloom_intensity, shafts_intensity]);
+    use kiln::render::passes::depth_resolve::gpu_data::DepthParams;
+    assert_layout!("depth_resolve.wgsl", &[], DepthParams, [near, far]);
     use kiln::render::passes::user_post::PostFrame;
     assert_layout!("user_post.wgsl", &[], PostFrame, [size, inv_size, time, exposure]);
     assert_layout!("shafts.wgsl", &[], ShaftLight, [uv, fade, color]);

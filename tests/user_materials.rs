@@ -172,3 +172,33 @@ fn the_example_materials_render_and_differ_from_plain_grey() {
         assert_eq!(img.nonfinite_texels(), 0, "{name}");
     }
 }
+
+#[test]
+fn set_reaches_into_a_material_given_by_path() {
+    let load = |ov: &[&str]| {
+        let ov: Vec<kiln::toml_doc::Override> = ov.iter().map(|s| s.parse().unwrap()).collect();
+        Scene::load(None, &ov)
+    };
+    let plain = load(&[]).unwrap();
+    let floor = plain.objects.iter().position(|o| !o.material.maps.is_empty()).expect("the default floor has maps");
+    let set = format!("objects[{floor}].material.roughness=0.9");
+    let s = load(&[&set]).unwrap_or_else(|e| panic!("{e}"));
+    let (a, b) = (&plain.objects[floor].material, &s.objects[floor].material);
+    assert_eq!(b.roughness, 0.9);
+    assert_eq!(a.maps, b.maps, "the material's maps still resolve after it is inlined");
+    assert_eq!((a.name.as_str(), a.albedo), (b.name.as_str(), b.albedo));
+
+    let text = sphere("\"materials/checker.toml\"");
+    let path = |ov: &str| {
+        Scene::from_text(
+            kiln::assets::AssetPath::File(support::repo().join("test_scene.toml")),
+            &text,
+            &[ov.parse().unwrap()],
+        )
+    };
+    let s = path("objects[0].material.params.scale=4").unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.objects[0].material.desc.params["scale"].0, [4.0]);
+    assert!(s.objects[0].material.shader.is_some(), "the shader path resolves from the scene");
+    let e = path("objects[0].material.params.scale=100").unwrap_err().to_string();
+    assert!(e.contains("objects[0].material.params.scale") && e.contains("must be in [1, 64]"), "{e}");
+}

@@ -225,3 +225,27 @@ fn set_checks_a_param_against_its_range_naming_the_file_line_and_key() {
     let s = load("post.passes[0].params.gian=2").unwrap();
     assert!(s.user_passes[0].warnings[0].contains("has no field `gian`"), "{:?}", s.user_passes[0].warnings);
 }
+
+#[test]
+fn view_depth_is_the_distance_along_the_view_axis_and_costs_nothing_unread() {
+    // A plane facing the camera 3 m away fills the view: every texel is 3 m deep.
+    let wall = "[camera]\nposition = [0.0, 0.0, 3.0]\nnear = 0.1\nfar = 50.0\n\
+                [[objects]]\nmesh = \"plane\"\nrotation_deg = [90.0, 0.0, 0.0]\nscale = 10.0\n";
+    let text = format!("{wall}\n[[post.passes]]\nshader = \"tests/shaders/read_depth.wgsl\"\n");
+    let mut r = support::renderer();
+    for msaa in ["render.msaa=1", "render.msaa=4"] {
+        let scene = support::scene_with(&text, &["render.hdr_format=rgba32_float", msaa]);
+        let f = r.render(&scene, 16, 16).unwrap();
+        let depth = target(&r, &f, "view_depth");
+        for t in &depth.texels {
+            // f32 depth of a far/near = 500 projection: about 1e-5 relative at 3 m.
+            assert!((t[0] - 3.0).abs() < 1e-3, "{msaa}: {}", t[0]);
+        }
+        assert_eq!(target(&r, &f, "read_depth").texels[0][0], depth.texels[0][0]);
+    }
+    let unread = support::scene_with(wall, &[]);
+    let f = r.render(&unread, 16, 16).unwrap();
+    assert!(f.target("view_depth").is_none());
+    let resolve = f.report.passes.iter().find(|p| p.name == "depth_resolve").unwrap();
+    assert_eq!(resolve.reason.as_deref(), Some("no user pass reads view_depth"));
+}

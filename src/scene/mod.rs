@@ -423,6 +423,40 @@ pub enum SceneError {
     Model { at: std::path::PathBuf, key: String, inner: crate::gltf_import::GltfError },
 }
 
+/// An override of a key inside a material given by path (`objects[0].material.roughness`,
+/// `objects[0].material.params.scale`) first inlines that material into the scene, with its map
+/// and shader paths rewritten to resolve from the scene file, so the override reaches the field
+/// with the same checks as the file.
+fn inline_referenced_material(doc: &mut TomlDoc, source: &AssetPath, key: &str) -> Result<(), SceneError> {
+    let Some(at) = key.find("].material.").map(|i| i + "].material".len()) else { return Ok(()) };
+    let material_key = &key[..at];
+    let Some(toml::Value::String(path)) = doc.value_at(material_key) else { return Ok(()) };
+    let base = source.parent();
+    let wrap = |inner: MaterialError| SceneError::Material {
+        at: source.display_path(),
+        line: None,
+        key: material_key.to_string(),
+        inner,
+    };
+    let material = load_material(&base.join(path)?).map_err(wrap)?;
+    let scene_dir = base.display_path();
+    let mut inline = material.desc.clone();
+    inline.name = Some(material.name.clone());
+    for field in inline.map_fields_mut() {
+        if let Some(map) = field {
+            let p = map.path().to_string();
+            *map = map.with_path(material.base.join(&p).map(|a| a.relative_to(&scene_dir)).unwrap_or(p));
+        }
+    }
+    if let Some(shader) = &material.shader {
+        inline.shader = Some(shader.source.relative_to(&scene_dir));
+    }
+    let table = toml::Table::try_from(&inline)
+        .map_err(|e| SceneError::Doc(doc.error(Some(material_key), format!("cannot inline the material: {e}"))))?;
+    doc.apply_override(&Override { key: material_key.to_string(), value: toml::Value::Table(table) })?;
+    Ok(())
+}
+
 fn check_finite(out: &mut Vec<(String, String)>, key: &str, values: &[f32]) {
     for (i, v) in values.iter().enumerate() {
         if !v.is_finite() {
@@ -557,6 +591,7 @@ impl Scene {
     pub fn from_text(source: AssetPath, text: &str, overrides: &[Override]) -> Result<Scene, SceneError> {
         let mut doc = TomlDoc::parse(&source.display_path(), text)?;
         for ov in overrides {
+            inline_referenced_material(&mut doc, &source, &ov.key)?;
             doc.apply_override(ov)?;
         }
         doc.expand_preset(&["post", "bloom"], |name| {

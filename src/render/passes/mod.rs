@@ -16,6 +16,7 @@ pub mod background;
 pub mod bloom;
 pub mod composite;
 pub mod copy;
+pub mod depth_resolve;
 pub mod inspect;
 pub mod pbr_forward;
 pub mod shafts;
@@ -84,6 +85,7 @@ macro_rules! frame_passes {
 frame_passes! {
     background => Background,
     pbr_forward => PbrForward,
+    depth_resolve => DepthResolve,
     shafts => Shafts,
     bloom => Bloom,
     composite => Composite,

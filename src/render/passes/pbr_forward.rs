@@ -33,7 +33,10 @@ pub fn plan(frame: &mut PlanBuilder) {
     frame.write_lighting_target();
     let render = &frame.scene.desc.render;
     let (msaa, size) = (render.msaa, frame.view.size());
-    frame.write("depth", TargetDesc::attachment(DEPTH_FORMAT, size, msaa));
+    let depth = TargetDesc::attachment(DEPTH_FORMAT, size, msaa);
+    // A user pass that reads view_depth needs the depth buffer kept and sampleable.
+    let read_later = super::depth_resolve::is_read(frame.scene);
+    frame.write("depth", if read_later { depth.with_usage(wgpu::TextureUsages::TEXTURE_BINDING) } else { depth });
     frame.set_hdr("scene_hdr");
 }
 
@@ -448,7 +451,15 @@ impl FramePass for PbrForwardPass {
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: targets.view("depth")?,
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        // Kept only for the depth resolve, when a user pass reads it.
+                        store: if frame.plan.runs(super::PassId::DepthResolve) {
+                            wgpu::StoreOp::Store
+                        } else {
+                            wgpu::StoreOp::Discard
+                        },
+                    }),
                     stencil_ops: None,
                 }),
                 timestamp_writes: timestamps.whole(),

@@ -1,0 +1,149 @@
+//! Depth resolve: the lighting pass's depth buffer as a target a user pass can read.
+//!
+//! Reads: `depth` (Depth32Float, multisampled with MSAA: its first sample). Writes: `view_depth`
+//! (R32Float), the distance from the camera along its view axis in metres, 0 where nothing was
+//! drawn. Runs only when an enabled user pass declares `view_depth` at @group(2); otherwise
+//! the depth buffer stays a discarded attachment and nothing is allocated. See
+//! `shaders/depth_resolve.wgsl`.
+
+use crate::render::RenderError;
+use crate::render::gpu_util::{fullscreen, shader_module, uniform_entry};
+use crate::render::pass::{FrameInputs, FramePass, PassGpu};
+use crate::render::plan::{PlanBuilder, TargetDesc};
+use crate::render::targets::TargetViews;
+use crate::render::timestamps::PassTimestamps;
+use crate::scene::Scene;
+use crate::shaders::{ShaderError, ShaderLibrary};
+
+/// What a user pass names to read the resolved depth.
+pub const VIEW_DEPTH: &str = "view_depth";
+pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+
+/// Whether an enabled user pass of `scene` reads `view_depth`: then the lighting pass keeps its
+/// depth buffer (stored, and sampleable) and this pass resolves it.
+pub fn is_read(scene: &Scene) -> bool {
+    scene.desc.post.passes.iter().zip(&scene.user_passes).any(|(desc, pass)| {
+        desc.enabled && pass.shader.as_ref().is_some_and(|s| s.inputs.iter().any(|(_, n)| n == VIEW_DEPTH))
+    })
+}
+
+pub fn plan(frame: &mut PlanBuilder) {
+    if !is_read(frame.scene) {
+        return frame.skip(format!("no user pass reads {VIEW_DEPTH}"));
+    }
+    frame.read("depth");
+    frame.write(VIEW_DEPTH, TargetDesc::color(FORMAT, frame.view.size()));
+    frame.fetches(frame.texels(VIEW_DEPTH));
+}
+
+pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
+    Ok(Box::new(DepthResolvePass::new(gpu.device, gpu.shaders)?))
+}
+
+pub mod gpu_data {
+    use bytemuck::{Pod, Zeroable};
+
+    /// Keep in sync with `DepthParams` in shaders/depth_resolve.wgsl.
+    #[repr(C)]
+    #[derive(Debug, Clone, Copy, Default, Pod, Zeroable)]
+    pub struct DepthParams {
+        pub near: f32,
+        pub far: f32,
+        pub _pad: [f32; 2],
+    }
+}
+
+/// The pipeline for one depth buffer kind and its layout.
+struct Variant {
+    layout: wgpu::BindGroupLayout,
+    pipeline: wgpu::RenderPipeline,
+}
+
+pub struct DepthResolvePass {
+    /// Single-sampled and multisampled depth, each built from its own shader variant.
+    single: Variant,
+    multi: Variant,
+}
+
+impl DepthResolvePass {
+    pub fn new(device: &wgpu::Device, shaders: &ShaderLibrary) -> Result<Self, ShaderError> {
+        let variant = |multisampled: bool| -> Result<Variant, ShaderError> {
+            let defines: &[&str] = if multisampled { &["MULTISAMPLED"] } else { &[] };
+            let shader = shaders.load("depth_resolve.wgsl", defines)?;
+            let module = shader_module(device, "depth_resolve.wgsl", shader.composed.text);
+            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("depth_resolve"),
+                entries: &[
+                    uniform_entry(0, wgpu::ShaderStages::FRAGMENT),
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 1,
+                        visibility: wgpu::ShaderStages::FRAGMENT,
+                        ty: wgpu::BindingType::Texture {
+                            sample_type: wgpu::TextureSampleType::Depth,
+                            view_dimension: wgpu::TextureViewDimension::D2,
+                            multisampled,
+                        },
+                        count: None,
+                    },
+                ],
+            });
+            let pipeline = crate::render::gpu_util::fullscreen_pipeline(
+                device,
+                "depth_resolve",
+                &module,
+                "fs_main",
+                &[&layout],
+                FORMAT,
+                None,
+            );
+            Ok(Variant { layout, pipeline })
+        };
+        Ok(DepthResolvePass { single: variant(false)?, multi: variant(true)? })
+    }
+}
+
+impl FramePass for DepthResolvePass {
+    fn record(
+        &self,
+        frame: &FrameInputs,
+        targets: &TargetViews,
+        encoder: &mut wgpu::CommandEncoder,
+        timestamps: PassTimestamps,
+    ) -> Result<(), RenderError> {
+        use wgpu::util::DeviceExt;
+        let camera = &frame.scene.desc.camera;
+        let params = gpu_data::DepthParams { near: camera.near, far: camera.far, _pad: [0.0; 2] };
+        let device = &frame.ctx.device;
+        let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("depth_resolve"),
+            contents: bytemuck::bytes_of(&params),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let variant = if frame.scene.desc.render.msaa > 1 { &self.multi } else { &self.single };
+        let depth = targets
+            .texture("depth")?
+            .create_view(&wgpu::TextureViewDescriptor { aspect: wgpu::TextureAspect::DepthOnly, ..Default::default() });
+        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("depth_resolve"),
+            layout: &variant.layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&depth) },
+            ],
+        });
+        fullscreen(
+            encoder,
+            "depth_resolve",
+            &variant.pipeline,
+            &bind,
+            targets.view(VIEW_DEPTH)?,
+            true,
+            timestamps.whole(),
+        );
+        Ok(())
+    }
+
+    fn rebuilt(&self, gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
+        create(gpu)
+    }
+}
