@@ -524,6 +524,7 @@ fn new_material_writes_a_template_that_renders() {
     assert!(o.status.success(), "{}", stderr(&o));
     let settings = std::fs::read_to_string(dir.path().join("out/settings.toml")).unwrap();
     assert!(settings.contains("shader = \"../stripes.wgsl\"") && settings.contains("stripes = 4.0"), "{settings}");
+    assert!(settings.contains("\"material:objects[0]\" = "), "the material's shader hash is recorded: {settings}");
     let o = kiln(&["check", "stripes.wgsl"], dir.path());
     assert!(o.status.success() && stderr(&o).contains("a material with 2 param(s)"), "{}", stderr(&o));
 }

@@ -185,11 +185,17 @@ pub fn export_frame_with_progress(
         hashes.insert(name, format!("{h:016x}").into());
     }
     provenance.insert("shader_fnv1a64".into(), hashes.into());
-    // Each user pass's whole module (its file, imports and Kiln's prelude), by pass name.
+    // Each user pass's whole module (its file, imports and Kiln's prelude), by pass name, and
+    // each user material's files, by `material:<name>`.
     let mut user = toml::Table::new();
     for p in &scene.user_passes {
         if let Some(s) = &p.shader {
             user.insert(p.name.clone(), format!("{:016x}", s.hash).into());
+        }
+    }
+    for o in &scene.objects {
+        if let Some(s) = &o.material.shader {
+            user.insert(format!("material:{}", o.material.name), format!("{:016x}", s.hash).into());
         }
     }
     if !user.is_empty() {
