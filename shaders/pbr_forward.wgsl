@@ -236,8 +236,8 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     surface.metallic = user.metallic;
     // Renormalised only when changed, so a material that passes the normal through is exact.
     n = select(safe_normalize(user.normal, n), n, all(user.normal == n));
-    emissive = user.emissive;
-    occlusion = user.occlusion;
+    emissive = max(finite_or3(user.emissive, 0.0), vec3f(0.0));
+    occlusion = clamp(finite_or(user.occlusion, 1.0), 0.0, 1.0);
     alpha = user.alpha;
 #endif
 #ifdef ALPHA_MASK

@@ -41,7 +41,7 @@ struct MaterialOutput {
     // World-space shading normal; Kiln normalises it.
     normal: vec3f,
     emissive: vec3f,
-    // Scales the ambient and environment light only.
+    // Scales the ambient and environment light only; clamped to [0, 1].
     occlusion: f32,
     // Used by `alpha_mode = "mask"` and `"blend"`.
     alpha: f32,
@@ -59,7 +59,7 @@ struct ShadeInput {
     // Unit vector toward the eye.
     view: vec3f,
     time: f32,
-    // What `material` returned, clamped to the valid ranges.
+    // What `material` returned, made finite and clamped to the valid ranges.
     base_color: vec3f,
     roughness: f32,
     metallic: f32,

@@ -8,7 +8,8 @@
 // Writes: the pass's own target (README, "Write your own").
 //
 // `in.color` and what `post` returns are made finite (NaN and ±Inf become 0), as every built-in
-// pass treats its input, so a division by zero in a user pass never poisons the chain.
+// pass treats its input, so a division by zero in a user pass never poisons the chain; what
+// `post` returns is also clamped to what the output format holds (±frame.output_max).
 //
 // Bindings: group 0 is this file's; group 1 holds `params`, the file's `struct Params`, which
 // Kiln declares when the file has one; group 2 is the user's named inputs.
@@ -25,7 +26,9 @@ struct PostFrame {
     time: f32,
     // 2^post.exposure_ev: what the lighting pass multiplied radiance by.
     exposure: f32,
-    _pad: vec2f,
+    // The largest value the pass's output format holds (65504 for f16; 1 after the tone mapper).
+    output_max: f32,
+    _pad: f32,
 }
 
 @group(0) @binding(0) var<uniform> frame: PostFrame;

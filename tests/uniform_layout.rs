@@ -116,7 +116,7 @@ fn post_uniforms_match_wgsl() {
     use kiln::render::passes::depth_resolve::gpu_data::DepthParams;
     assert_layout!("depth_resolve.wgsl", &[], DepthParams, [near, far]);
     use kiln::render::passes::user_post::PostFrame;
-    assert_layout!("user_post.wgsl", &[], PostFrame, [size, inv_size, time, exposure]);
+    assert_layout!("user_post.wgsl", &[], PostFrame, [size, inv_size, time, exposure, output_max]);
     assert_layout!("shafts.wgsl", &[], ShaftLight, [uv, fade, color]);
     assert_layout!(
         "shafts.wgsl",

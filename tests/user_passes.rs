@@ -249,3 +249,28 @@ fn view_depth_is_the_distance_along_the_view_axis_and_costs_nothing_unread() {
     let resolve = f.report.passes.iter().find(|p| p.name == "depth_resolve").unwrap();
     assert_eq!(resolve.reason.as_deref(), Some("no user pass reads view_depth"));
 }
+
+#[test]
+fn a_pass_named_like_a_built_in_target_gets_its_own_and_one_reading_depth_is_skipped() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(support::repo().join("tests/shaders/gain.wgsl"), dir.path().join("shafts.wgsl")).unwrap();
+    std::fs::write(
+        dir.path().join("depth.wgsl"),
+        "@group(2) @binding(0) var depth: texture_2d<f32>;\nfn post(in: PostInput) -> vec4f { return textureLoad(depth, in.pixel, 0); }\n",
+    )
+    .unwrap();
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, with_pass("shader = \"shafts.wgsl\"\n[[post.passes]]\nshader = \"depth.wgsl\"")).unwrap();
+    let scene = Scene::load(Some(&path), &["post.shafts.enabled=true".parse().unwrap()]).unwrap();
+    assert_eq!(scene.user_passes[0].name, "user_shafts");
+    let mut r = support::renderer();
+    let f = r.render(&scene, 32, 32).unwrap();
+    assert!(f.target("user_shafts").is_some());
+    let depth = f.report.passes.iter().find(|p| p.name == "user_depth").expect("reported under its own name");
+    assert_eq!(
+        depth.reason.as_deref(),
+        Some(
+            "reads `depth`, which no earlier pass writes this frame as a texture it can read (the depth buffer is `view_depth`)"
+        )
+    );
+}

@@ -19,7 +19,17 @@ impl Params {
         desc.camera = CameraDesc::default();
         // Time is like the camera: continuous mode advances it every frame, which is no edit.
         desc.render.time = 0.0;
-        Params { desc, materials: scene.objects.iter().map(|o| o.material.clone()).collect() }
+        // A material's shader is the file's, not an edit: a refresh after a save is no undo step.
+        let materials = scene
+            .objects
+            .iter()
+            .map(|o| {
+                let mut m = o.material.clone();
+                (m.shader, m.shader_error) = (None, None);
+                m
+            })
+            .collect();
+        Params { desc, materials }
     }
 
     /// Puts these parameters back into `scene`, keeping its camera and time.
@@ -29,7 +39,9 @@ impl Params {
         scene.desc.camera = camera;
         scene.desc.render.time = time;
         for (o, m) in scene.objects.iter_mut().zip(&self.materials) {
+            let (shader, error) = (o.material.shader.take(), o.material.shader_error.take());
             o.material = m.clone();
+            (o.material.shader, o.material.shader_error) = (shader, error);
         }
         scene.sync_environment_map();
     }

@@ -528,14 +528,11 @@ impl Workbench {
                 }
             }
         }
-        if !applied.scene_needs_reload() && applied.user_shaders_need_refresh() && !self.scene.user_passes.is_empty() {
+        if !applied.scene_needs_reload() && applied.user_shaders_need_refresh() && self.scene.has_user_shaders() {
             // The user's edits stay: only the shaders are read again.
             self.scene.refresh_user_passes();
             let stale = self.scene.user_pass_errors().len();
-            summary.push(format!(
-                "user passes: {} read again, {stale} kept their last good version",
-                self.scene.user_passes.len()
-            ));
+            summary.push(format!("user shaders read again, {stale} kept their last good version"));
         }
         self.reload.last = Some(format!("{} — {:.0} ms", summary.join("; "), started.elapsed().as_secs_f64() * 1e3));
         self.dirty = true;

@@ -88,12 +88,20 @@ pub fn new_file(args: &NewArgs) -> anyhow::Result<()> {
         anyhow::bail!("{}: already exists; Kiln does not overwrite it", path.display());
     }
     let (template, usage) = match args.kind {
-        NewKind::Pass => {
-            (POST_PASS_TEMPLATE, format!("add it to a scene:\n\n[[post.passes]]\nshader = \"{}\"", path.display()))
-        }
-        NewKind::Material => {
-            (MATERIAL_TEMPLATE, format!("name it in a material file:\n\nshader = \"{}\"", path.display()))
-        }
+        NewKind::Pass => (
+            POST_PASS_TEMPLATE,
+            format!(
+                "add it to a scene (the path is relative to the scene file):\n\n[[post.passes]]\nshader = \"{}\"",
+                path.display()
+            ),
+        ),
+        NewKind::Material => (
+            MATERIAL_TEMPLATE,
+            format!(
+                "name it in a material file (the path is relative to that file):\n\nshader = \"{}\"",
+                path.display()
+            ),
+        ),
     };
     let text = template.replace("{name}", &args.name).replace("{path}", &path.display().to_string());
     crate::atomic_file::write(&path, text)?;
@@ -229,7 +237,7 @@ pub fn check(args: &CheckArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> 
         let asset = crate::assets::AssetPath::File(path.clone());
         let text = std::fs::read_to_string(path).unwrap_or_default();
         let checked = if crate::shaders::user::is_user_material(&text) {
-            crate::shaders::user::load_material(&library, &asset).map(|s| {
+            crate::shaders::user::load_material(&library, &asset, &[]).map(|s| {
                 let fields = s.params.as_ref().map_or(0, |p| p.fields.len());
                 format!("a material with {fields} param(s)")
             })
@@ -366,7 +374,7 @@ pub fn watch(args: &WatchArgs, shaders: Option<&PathBuf>, debounce: std::time::D
                 Ok(s) => scene = s.with_last_good_user_shaders(&scene),
                 Err(e) => println!("error: {e} (the last good scene keeps rendering)"),
             }
-        } else if applied.user_shaders_need_refresh() && !scene.user_passes.is_empty() {
+        } else if applied.user_shaders_need_refresh() && scene.has_user_shaders() {
             scene.refresh_user_passes();
         }
         for e in scene.user_pass_errors() {

@@ -355,8 +355,9 @@ impl Material {
     /// the last good version and records why.
     pub fn refresh_shader(&mut self) {
         let Some(p) = &self.desc.shader else { return };
+        let defines = map_defines(&self.maps);
         let loaded = self.base.join(p).map_err(MaterialError::from).and_then(|path| {
-            crate::shaders::user::load_material(&crate::shaders::ShaderLibrary::from_working_dir(), &path)
+            crate::shaders::user::load_material(&crate::shaders::ShaderLibrary::from_working_dir(), &path, &defines)
                 .map_err(MaterialError::from)
         });
         match loaded {
@@ -467,19 +468,20 @@ impl MaterialDesc {
 
     /// Applies defaults, resolves map paths against `base` and loads the user shader.
     pub fn resolve(&self, fallback_name: &str, base: &AssetPath) -> Result<Material, MaterialError> {
-        let shader = match &self.shader {
-            Some(p) => Some(Arc::new(crate::shaders::user::load_material(
-                &crate::shaders::ShaderLibrary::from_working_dir(),
-                &base.join(p)?,
-            )?)),
-            None => None,
-        };
         let mut maps = Vec::new();
         for slot in MapSlot::ALL {
             if let Some(m) = self.map_desc(slot) {
                 maps.push((slot, MapSource::File(base.join(m.path())?)));
             }
         }
+        let shader = match &self.shader {
+            Some(p) => Some(Arc::new(crate::shaders::user::load_material(
+                &crate::shaders::ShaderLibrary::from_working_dir(),
+                &base.join(p)?,
+                &map_defines(&maps),
+            )?)),
+            None => None,
+        };
         let has = |slot: MapSlot| maps.iter().any(|(s, _)| *s == slot);
         let factor_or = |v: Option<f32>, mapped: bool, default: f32| v.unwrap_or(if mapped { 1.0 } else { default });
         Ok(Material {
@@ -508,6 +510,15 @@ impl MaterialDesc {
             shader_error: None,
         })
     }
+}
+
+/// The lighting pass's defines for a material with `maps` (what its user shader is checked with).
+fn map_defines(maps: &[(MapSlot, MapSource)]) -> Vec<&'static str> {
+    let mut d: Vec<&'static str> = maps.iter().map(|(s, _)| s.define()).collect();
+    if !d.is_empty() {
+        d.push("ANY_MAP");
+    }
+    d
 }
 
 /// Parses and checks a material file.

@@ -324,7 +324,8 @@ impl Renderer {
                         gpu_ms: None,
                         cpu_ms: 0.0,
                     };
-                    if step.runs() && next_step_slot < PassId::ALL.len() + passes::user_post::MAX_USER_PASSES {
+                    if step.runs() {
+                        // The scene allows at most MAX_USER_PASSES, each with its slots.
                         let slot = next_step_slot;
                         next_step_slot += 1;
                         report.cpu_ms =

@@ -346,6 +346,14 @@ impl PlanBuilder<'_> {
         step.output = output.to_string();
     }
 
+    /// Whether an earlier pass (or this one) has planned target `name` as a texture a shader can
+    /// sample: single-sampled colour with TEXTURE_BINDING (not a depth or multisampled attachment).
+    pub fn can_sample(&self, name: &str) -> bool {
+        self.targets
+            .iter()
+            .any(|t| t.name == name && t.desc.readable() && t.desc.usage.contains(wgpu::TextureUsages::TEXTURE_BINDING))
+    }
+
     /// Whether an earlier pass (or this one) has planned target `name`.
     pub fn has_target(&self, name: &str) -> bool {
         self.targets.iter().any(|t| t.name == name)

@@ -405,6 +405,16 @@ pub struct UserPass {
     pub warnings: Vec<String>,
 }
 
+/// Whether `name` is a built-in pass's target (or the prefix of its family, `bloom_…`), or a
+/// name of the user passes' prelude: a user pass's target never takes one.
+pub fn is_reserved_target(name: &str) -> bool {
+    RESERVED_TARGETS.contains(&name)
+        || RESERVED_PREFIXES.iter().any(|p| name == *p || name.strip_prefix(p).is_some_and(|r| r.starts_with('_')))
+}
+
+/// Families of built-in targets, by prefix (`bloom_bright`, `shafts_occlusion`, …).
+pub const RESERVED_PREFIXES: &[&str] = &["bloom", "shafts", "environment", "dfg", "background"];
+
 /// Target names of the built-in passes, which a user pass cannot take.
 pub const RESERVED_TARGETS: &[&str] =
     &["scene_hdr", "scene_hdr_msaa", "depth", "post_hdr", "final", "tonemapped", "input", "frame", "params"];
@@ -701,7 +711,7 @@ impl Scene {
             });
         }
         let environment_map = desc.environment.map.as_deref().map(|m| base.join(m)).transpose()?;
-        let names = crate::settings::user_pass::unique_names(&desc.post.passes, RESERVED_TARGETS);
+        let names = crate::settings::user_pass::unique_names(&desc.post.passes, &is_reserved_target);
         let mut user_passes = Vec::with_capacity(names.len());
         for (p, name) in desc.post.passes.iter().zip(names) {
             user_passes.push(UserPass {
@@ -746,6 +756,16 @@ impl Scene {
                         )
                     })
                     .collect(),
+                None if pass.shader.is_some() => desc
+                    .params
+                    .keys()
+                    .map(|k| {
+                        format!(
+                            "params.{k}: {} has no struct Params; the value is ignored",
+                            pass.path.display_path().display()
+                        )
+                    })
+                    .collect(),
                 None => vec![],
             };
         }
@@ -782,6 +802,11 @@ impl Scene {
             }
         }
         out
+    }
+
+    /// Whether the scene runs any user shader, of a post pass or a material.
+    pub fn has_user_shaders(&self) -> bool {
+        !self.user_passes.is_empty() || self.objects.iter().any(|o| o.material.desc.shader.is_some())
     }
 
     /// Every user shader (of a post pass or a material) that does not validate now, as

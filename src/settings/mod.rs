@@ -224,6 +224,12 @@ impl PostSettings {
         }
         out.extend(bloom.problems().into_iter().map(|(k, m)| (format!("bloom.{k}"), m)));
         out.extend(shafts.problems().into_iter().map(|(k, m)| (format!("shafts.{k}"), m)));
+        if passes.len() > user_pass::MAX_USER_PASSES {
+            out.push((
+                "passes".into(),
+                format!("at most {} user passes, got {}", user_pass::MAX_USER_PASSES, passes.len()),
+            ));
+        }
         for (i, p) in passes.iter().enumerate() {
             out.extend(p.problems().into_iter().map(|(k, m)| (format!("passes[{i}].{k}"), m)));
         }

@@ -8,6 +8,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::settings::Problem;
 
+/// The most `[[post.passes]]` a scene may have (each is timed with its own GPU timestamps).
+pub const MAX_USER_PASSES: usize = 32;
+
 /// Where in the frame a user pass runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -146,14 +149,16 @@ impl UserPassDesc {
 }
 
 /// The target names of `passes`, in order: each its base name, made unique against the
-/// built-in targets (`reserved`) and the passes before it.
-pub fn unique_names(passes: &[UserPassDesc], reserved: &[&str]) -> Vec<String> {
+/// built-in targets (the names `reserved` says are taken) and the passes before it.
+pub fn unique_names(passes: &[UserPassDesc], reserved: &dyn Fn(&str) -> bool) -> Vec<String> {
     let mut names: Vec<String> = Vec::with_capacity(passes.len());
     for p in passes {
+        // A built-in name (or family) becomes the user's own: `shafts` → `user_shafts`.
         let base = p.base_name();
+        let base = if reserved(&base) { format!("user_{base}") } else { base };
         let mut name = base.clone();
         let mut k = 2;
-        while reserved.contains(&name.as_str()) || names.contains(&name) {
+        while reserved(&name) || names.contains(&name) {
             name = format!("{base}_{k}");
             k += 1;
         }
@@ -186,8 +191,8 @@ mod tests {
             pass("3d.wgsl"),
         ];
         assert_eq!(
-            unique_names(&passes, &["scene_hdr", "final"]),
-            ["vignette", "vignette_2", "chromatic_aberration", "final_2", "pass_3d"]
+            unique_names(&passes, &|n| ["scene_hdr", "final"].contains(&n) || n.starts_with("final_")),
+            ["vignette", "vignette_2", "chromatic_aberration", "user_final", "pass_3d"]
         );
     }
 

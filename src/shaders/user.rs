@@ -124,7 +124,7 @@ pub fn load_post(library: &ShaderLibrary, source: &AssetPath) -> Result<UserPost
     if !(takes_input && returns_vec4f) {
         return Err(located(
             &key,
-            line_starting(&user_text, "fn post"),
+            line_starting(&user_text, "fn post("),
             &user_text,
             format!("`fn post` must be `{signature}`"),
         ));
@@ -180,7 +180,8 @@ pub fn load_post(library: &ShaderLibrary, source: &AssetPath) -> Result<UserPost
         "@fragment\nfn {POST_ENTRY_POINT}(v: FullscreenOut) -> @location(0) vec4f {{\n    \
          let pixel = vec2i(v.position.xy);\n    \
          let color = finite_or4(textureLoad(input, pixel, 0), 0.0);\n    \
-         return finite_or4({POST_FUNCTION}(PostInput(pixel, v.position.xy * frame.inv_size, color)), 0.0);\n}}\n"
+         let out = finite_or4({POST_FUNCTION}(PostInput(pixel, v.position.xy * frame.inv_size, color)), 0.0);\n    \
+         return clamp(out, vec4f(-frame.output_max), vec4f(frame.output_max));\n}}\n"
     ));
     let composed = compose(&generated, &mut files)?;
     let validated = library.validate(GENERATED, composed)?;
@@ -274,7 +275,13 @@ impl UserMaterialShader {
 
 /// Reads and checks the user material at `source`: its `material` function's signature, its
 /// Params and annotations, and the lighting pass composed with it.
-pub fn load_material(library: &ShaderLibrary, source: &AssetPath) -> Result<UserMaterialShader, ShaderError> {
+/// `map_defines` are the lighting pass's defines for the material's maps (`ALBEDO_MAP`, …,
+/// `ANY_MAP`): the file is checked under them with each way the environment can light it.
+pub fn load_material(
+    library: &ShaderLibrary,
+    source: &AssetPath,
+    map_defines: &[&str],
+) -> Result<UserMaterialShader, ShaderError> {
     let key = source.display_path().to_string_lossy().replace('\\', "/");
     let dir = source.parent();
     let user_text = source.read_to_string().map_err(|e| read_error(source, e))?;
@@ -368,7 +375,7 @@ pub fn load_material(library: &ShaderLibrary, source: &AssetPath) -> Result<User
     if !ok {
         return Err(located(
             &key,
-            line_starting(&user_text, "fn material"),
+            line_starting(&user_text, "fn material("),
             &user_text,
             format!("`fn material` must be `{signature}`"),
         ));
@@ -385,7 +392,7 @@ pub fn load_material(library: &ShaderLibrary, source: &AssetPath) -> Result<User
         if !ok {
             return Err(located(
                 &key,
-                line_starting(&user_text, "fn shade"),
+                line_starting(&user_text, "fn shade("),
                 &user_text,
                 "`fn shade` must be `fn shade(in: ShadeInput) -> vec3f`".into(),
             ));
@@ -393,7 +400,33 @@ pub fn load_material(library: &ShaderLibrary, source: &AssetPath) -> Result<User
         shader.custom_shading = true;
     }
     shader.params = params::reflect(&module, &user_text, &key).map_err(ShaderError::Diagnostics)?;
-    shader.compose(library, &shader.defines())?;
+    // The lighting pass's bindings are Kiln's: a user global with one would not be bound.
+    let host = library.load(MATERIAL_HOST, &[MATERIAL_DEFINE])?.module;
+    let kilns = |name: &str| host.global_variables.iter().any(|(_, g)| g.name.as_deref() == Some(name));
+    for (_, g) in module.global_variables.iter() {
+        let name = g.name.clone().unwrap_or_default();
+        let params_binding = g.binding.as_ref().is_some_and(|b| b.group == 1 && b.binding == MATERIAL_PARAMS_BINDING);
+        if g.binding.is_some() && !kilns(&name) && !(name == "params" && params_binding && declares_params) {
+            return Err(located(
+                &key,
+                user_text
+                    .lines()
+                    .position(|l| l.contains(&format!("var {name}")) || l.contains(&format!("> {name}")))
+                    .map(|i| i + 1),
+                &user_text,
+                format!(
+                    "`{name}`: the lighting pass's bindings are Kiln's; a material reads its maps through them and its own values through `struct Params`"
+                ),
+            ));
+        }
+    }
+    // Every way the variants compose it: the material's maps, and each environment lighting.
+    for environment in [&[][..], &["ENVIRONMENT"], &["ENVIRONMENT", "IRRADIANCE_CUBE"]] {
+        let mut defines = shader.defines();
+        defines.extend_from_slice(map_defines);
+        defines.extend_from_slice(environment);
+        shader.compose(library, &defines)?;
+    }
     Ok(shader)
 }
 
@@ -516,7 +549,7 @@ mod tests {
         for (name, text) in files {
             std::fs::write(dir.path().join(name), text).unwrap();
         }
-        load_material(&ShaderLibrary::embedded(), &AssetPath::File(dir.path().join(files[0].0)))
+        load_material(&ShaderLibrary::embedded(), &AssetPath::File(dir.path().join(files[0].0)), &[])
     }
 
     #[test]
@@ -558,5 +591,29 @@ mod tests {
         .unwrap_err();
         let d = e.diagnostic().unwrap();
         assert!(d.file.ends_with("bad.wgsl") && d.line == Some(2), "{e}");
+    }
+
+    #[test]
+    fn a_material_is_checked_under_its_maps_and_may_not_bind_resources_of_its_own() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.wgsl");
+        std::fs::write(
+            &path,
+            "fn material(in: MaterialInput) -> MaterialOutput {\n    var o = material_output(in);\n#ifdef ALBEDO_MAP\n    \
+             o.base_color = textureSample(albedo_map, material_sampler, in.uv).rgbx;\n#endif\n    return o;\n}\n",
+        )
+        .unwrap();
+        let lib = ShaderLibrary::embedded();
+        assert!(
+            load_material(&lib, &AssetPath::File(path.clone()), &[]).is_ok(),
+            "without a map the branch is not compiled"
+        );
+        let e = load_material(&lib, &AssetPath::File(path), &["ALBEDO_MAP", "ANY_MAP"]).unwrap_err();
+        assert_eq!(e.diagnostic().unwrap().line, Some(4), "{e}");
+        let own = "@group(3) @binding(0) var extra: texture_2d<f32>;\n\
+                   fn material(in: MaterialInput) -> MaterialOutput { return material_output(in); }\n";
+        let e = load_m(&[("own.wgsl", own)]).unwrap_err();
+        assert!(e.to_string().contains("`extra`: the lighting pass's bindings are Kiln's"), "{e}");
+        assert_eq!(e.diagnostic().unwrap().line, Some(1), "{e}");
     }
 }

@@ -29,7 +29,7 @@ pub const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 pub fn plan(frame: &mut PlanBuilder) {
     let hdr = frame.hdr().to_string();
     frame.read(hdr);
-    let available = |n: &str| frame.has_target(n) || n == TONEMAPPED;
+    let available = |n: &str| frame.can_sample(n) || n == TONEMAPPED;
     let out = if super::user_post::after_tonemap_runs(frame.scene, &available) { TONEMAPPED } else { "final" };
     frame.write(out, TargetDesc::color(OUTPUT_FORMAT, frame.view.size()));
     frame.fetches(frame.texels(out));

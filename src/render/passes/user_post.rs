@@ -9,8 +9,8 @@
 //! `after_tonemap` pass writes `final`, and the tone mapper then writes `tonemapped`.
 //!
 //! Pipelines are keyed by the shader's hash and the output format, built in `prepare`, and
-//! dropped as soon as a frame no longer uses them, so editing a shader a thousand times keeps
-//! one pipeline. A disabled pass, or a stage without passes, records, allocates and binds
+//! dropped as soon as a frame that runs the stage no longer uses them, so editing a shader a
+//! thousand times keeps one pipeline. A disabled pass, or a stage without passes, records, allocates and binds
 //! nothing.
 
 use std::collections::HashMap;
@@ -28,8 +28,7 @@ use crate::settings::PassStage;
 use crate::shaders::user::{INPUT_GROUP, POST_ENTRY_POINT, POST_PRELUDE, UserPostShader};
 use crate::shaders::{ShaderError, ShaderLibrary};
 
-/// The most `[[post.passes]]` a scene may have (each has its own timestamp slots).
-pub const MAX_USER_PASSES: usize = 32;
+pub use crate::settings::user_pass::MAX_USER_PASSES;
 
 /// The user passes of the `before_tonemap` stage.
 pub mod user_before_tonemap {
@@ -82,7 +81,10 @@ pub fn schedule(scene: &Scene, stage: PassStage, available: &dyn Fn(&str) -> boo
                 .inputs
                 .iter()
                 .find(|(_, name)| !(available(name) || out.iter().any(|s| s.skipped.is_none() && s.name == *name)))
-                .map(|(_, name)| format!("reads `{name}`, which no earlier pass writes this frame"))
+                .map(|(_, name)| {
+                    let hint = if name == "depth" { " (the depth buffer is `view_depth`)" } else { "" };
+                    format!("reads `{name}`, which no earlier pass writes this frame as a texture it can read{hint}")
+                })
         } else {
             Some(format!("its shader does not validate: {}", pass.error.as_deref().unwrap_or("not loaded")))
         };
@@ -102,7 +104,7 @@ fn plan(frame: &mut PlanBuilder, stage: PassStage) {
         frame.skip(format!("no [[post.passes]] at = \"{}\"", stage.key()));
         return;
     }
-    let available = |n: &str| frame.has_target(n);
+    let available = |n: &str| frame.can_sample(n);
     let steps = schedule(scene, stage, &available);
     if steps.iter().all(|s| s.skipped.is_some()) {
         frame.skip(format!("no [[post.passes]] at = \"{}\" runs", stage.key()));
@@ -144,7 +146,8 @@ pub struct PostFrame {
     pub inv_size: [f32; 2],
     pub time: f32,
     pub exposure: f32,
-    pub _pad: [f32; 2],
+    pub output_max: f32,
+    pub _pad: f32,
 }
 
 /// A user shader's pipeline and the layouts its bind groups are made with.
@@ -298,7 +301,11 @@ impl FramePass for UserPostPass {
             inv_size: [1.0 / w as f32, 1.0 / h as f32],
             time: frame.scene.desc.render.time,
             exposure: frame.scene.desc.post.exposure_multiplier(),
-            _pad: [0.0; 2],
+            output_max: match self.stage {
+                PassStage::BeforeTonemap => frame.scene.desc.render.hdr_format.output_max(),
+                PassStage::AfterTonemap => 1.0,
+            },
+            _pad: 0.0,
         };
         let frame_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("user_post::frame"),
