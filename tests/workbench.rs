@@ -484,3 +484,30 @@ fn editing_the_shader_while_the_workbench_runs_updates_its_controls_and_shows_di
     assert!(h.query_all_by_label_contains("STALE").count() >= 2, "the heading and the pass are marked stale");
     assert!(h.state().scene.user_passes[0].shader.is_some(), "the last good version keeps running");
 }
+
+#[test]
+fn saving_a_user_materials_shader_updates_the_render_without_an_undo_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let shader = dir.path().join("m.wgsl");
+    std::fs::copy(support::repo().join("tests/shaders/glow_material.wgsl"), &shader).unwrap();
+    let scene =
+        "[[objects]]\nmesh = \"sphere\"\nmaterial = { shader = \"m.wgsl\", params = { glow = [0.5, 0.5, 0.5] } }\n";
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, scene).unwrap();
+    let mut h = harness_on(path, support::shaders());
+    let ctx = h.ctx.clone();
+    h.state_mut().start_watching(&ctx, std::time::Duration::from_millis(30));
+    let before = final_image(&h);
+    let hash = |h: &Harness<'_, Workbench>| h.state().scene.objects[0].material.shader.as_ref().map(|s| s.hash);
+    let old = hash(&h);
+    let text = std::fs::read_to_string(&shader)
+        .unwrap()
+        .replace("out.emissive = params.glow;", "out.emissive = params.glow * 2.0;");
+    std::fs::write(&shader, text).unwrap();
+    run_until(&mut h, "the material's shader to be read again", |h| hash(h) != old);
+    h.run_steps(3);
+    let diff = mean_abs_difference(&before, &final_image(&h));
+    assert!(diff > 1e-3, "the viewport did not change (mean |Δ| = {diff})");
+    assert!(!h.state().can_undo(), "a shader on disk is no edit of the document");
+    assert_eq!(h.state().title(), "scene.toml — Kiln", "nothing unsaved");
+}
