@@ -21,12 +21,16 @@ fn report(dir: &Path) -> serde_json::Value {
 
 /// Runs `kiln render` on scene text in a temp dir and expects a clean failure.
 fn render_fails(scene: &str, extra: &[&str]) -> (String, PathBuf) {
-    let dir = tempfile::tempdir().unwrap().keep();
+    render_fails_in(&tempfile::tempdir().unwrap().keep(), scene, extra)
+}
+
+/// [`render_fails`] with the scene written into `dir`, next to the files it names.
+fn render_fails_in(dir: &Path, scene: &str, extra: &[&str]) -> (String, PathBuf) {
     let path = dir.join("broken.toml");
     std::fs::write(&path, scene).unwrap();
     let mut args = vec!["render", path.to_str().unwrap(), "--out", "out"];
     args.extend_from_slice(extra);
-    let o = kiln(&args, &dir);
+    let o = kiln(&args, dir);
     let err = stderr(&o);
     assert!(!o.status.success(), "expected failure, got success; stderr: {err}");
     assert_eq!(o.status.code(), Some(1), "exit code; stderr: {err}");
@@ -458,20 +462,8 @@ fn a_user_pass_bundle_renders_the_same_image_again() {
 fn a_broken_user_pass_fails_the_render_with_its_file_and_line() {
     let dir = tempfile::tempdir().unwrap().keep();
     std::fs::write(dir.join("pass.wgsl"), "fn post(in: PostInput) -> vec4f {\n    return in.color *;\n}\n").unwrap();
-    let (err, _) = render_fails_in(&dir, "[[post.passes]]\nshader = \"pass.wgsl\"\n");
+    let (err, _) = render_fails_in(&dir, "[[post.passes]]\nshader = \"pass.wgsl\"\n", &[]);
     assert!(err.contains("pass.wgsl:2:"), "{err}");
-}
-
-/// [`render_fails`] with the scene written into `dir`, next to the files it names.
-fn render_fails_in(dir: &Path, scene: &str) -> (String, PathBuf) {
-    let path = dir.join("broken.toml");
-    std::fs::write(&path, scene).unwrap();
-    let o = kiln(&["render", path.to_str().unwrap(), "--out", "out"], dir);
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(1), "exit code; stderr: {err}");
-    assert!(!err.contains("panicked"), "kiln panicked: {err}");
-    assert!(!dir.join("out").exists(), "a failed render must not write output");
-    (err, path)
 }
 
 #[test]

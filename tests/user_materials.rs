@@ -154,10 +154,10 @@ fn a_broken_material_shader_edit_keeps_the_last_good_version() {
         "fn material(in: MaterialInput) -> MaterialOutput {\n    return material_output(in) *;\n}\n",
     )
     .unwrap();
-    scene.refresh_user_passes();
+    scene.refresh_user_shaders();
     let error = scene.objects[0].material.shader_error.clone().expect("the edit does not validate");
     assert!(error.contains("m.wgsl:2:"), "{error}");
-    assert!(scene.user_pass_errors().iter().any(|e| e.contains("m.wgsl:2:")), "{:?}", scene.user_pass_errors());
+    assert!(scene.user_shader_errors().iter().any(|e| e.contains("m.wgsl:2:")), "{:?}", scene.user_shader_errors());
     assert!(hdr(&mut r, &scene, 16, 16).texels == good.texels, "the last good version keeps rendering");
 }
 

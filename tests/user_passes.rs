@@ -169,7 +169,7 @@ fn a_broken_edit_keeps_the_last_good_version_running() {
     let good = render_target(&mut r, &scene, 16, 16, "pass");
 
     std::fs::write(&shader, "fn post(in: PostInput) -> vec4f {\n    return in.color * params.gain;\n}\n").unwrap();
-    scene.refresh_user_passes();
+    scene.refresh_user_shaders();
     let error = scene.user_passes[0].error.clone().expect("the edit does not validate");
     assert!(error.contains("pass.wgsl:2:"), "file:line:col of the user's file: {error}");
     let stale = render_target(&mut r, &scene, 16, 16, "pass");
@@ -186,7 +186,7 @@ fn a_broken_edit_keeps_the_last_good_version_running() {
             .replace("in.color.rgb * params.gain", "in.color.rgb * params.gain * 2.0"),
     )
     .unwrap();
-    scene.refresh_user_passes();
+    scene.refresh_user_shaders();
     assert!(scene.user_passes[0].error.is_none());
     let fixed = render_target(&mut r, &scene, 16, 16, "pass");
     let ratio = sum_rgb(&fixed) / sum_rgb(&good);

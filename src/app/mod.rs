@@ -530,8 +530,8 @@ impl Workbench {
         }
         if !applied.scene_needs_reload() && applied.user_shaders_need_refresh() && self.scene.has_user_shaders() {
             // The user's edits stay: only the shaders are read again.
-            self.scene.refresh_user_passes();
-            let stale = self.scene.user_pass_errors().len();
+            self.scene.refresh_user_shaders();
+            let stale = self.scene.user_shader_errors().len();
             summary.push(format!("user shaders read again, {stale} kept their last good version"));
         }
         self.reload.last = Some(format!("{} — {:.0} ms", summary.join("; "), started.elapsed().as_secs_f64() * 1e3));

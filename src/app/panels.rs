@@ -98,7 +98,7 @@ impl Workbench {
                 self.scene.sync_environment_map();
             }
         });
-        let stale = self.scene.user_pass_errors().len();
+        let stale = self.scene.user_shader_errors().len();
         let heading = if stale > 0 { format!("Your passes — {stale} STALE") } else { "Your passes".to_string() };
         egui::CollapsingHeader::new(heading)
             .id_salt("user passes")
@@ -248,7 +248,7 @@ impl Workbench {
             ui.label(format!("shader: {}", shader.source.display_path().display()))
                 .on_hover_text(format!("a user material: {kind}; saving the file updates these controls"));
             if let Some(e) = &m.shader_error {
-                stale_ui(ui, e, true);
+                stale_ui(ui, None, e, "it keeps rendering with its last good version");
             }
             if let Some(layout) = &shader.params {
                 changed |= params_ui(ui, layout, &mut m.desc.params);
@@ -382,18 +382,7 @@ impl Workbench {
             ui.small("no diagnostics: every pass runs its current shader");
         }
         for s in stale {
-            ui.horizontal(|ui| {
-                ui.label(
-                    egui::RichText::new(" STALE ")
-                        .strong()
-                        .background_color(egui::Color32::from_rgb(150, 110, 0))
-                        .color(egui::Color32::BLACK),
-                )
-                .on_hover_text("this pass keeps rendering with its last good pipeline");
-                ui.label(egui::RichText::new(&s.pass).strong());
-            });
-            // file:line:col: error: message, then the source line with a caret under the column.
-            ui.label(egui::RichText::new(s.message.trim_end()).monospace().small());
+            stale_ui(ui, Some(&s.pass), &s.message, "this pass keeps rendering with its last good pipeline");
         }
         if ui.button("Reload shaders").clicked() {
             self.reload_shaders();

@@ -333,8 +333,8 @@ pub fn param_field_ui(ui: &mut egui::Ui, field: &ParamField, value: &mut Vec<f64
                 rgba[..3].copy_from_slice(&rgb);
                 r
             } else {
-                let r = ui.color_edit_button_rgba_unmultiplied(&mut rgba);
-                r
+                // Only read back when changed: egui writes a converted colour even when idle.
+                ui.color_edit_button_rgba_unmultiplied(&mut rgba)
             };
             if r.changed() {
                 for (v, c) in value.iter_mut().zip(rgba) {
@@ -390,8 +390,10 @@ pub fn param_field_ui(ui: &mut egui::Ui, field: &ParamField, value: &mut Vec<f64
     changed
 }
 
-/// A user shader that does not validate: a STALE badge and its diagnostic (`file:line:col`).
-pub fn stale_ui(ui: &mut egui::Ui, error: &str, has_last_good: bool) {
+/// A shader that does not validate: a STALE badge (with `hover`, what renders meanwhile), the
+/// name of what is stale when given, and the diagnostic (`file:line:col: error: …` with the
+/// source line and a caret under the column).
+pub fn stale_ui(ui: &mut egui::Ui, what: Option<&str>, error: &str, hover: &str) {
     ui.horizontal(|ui| {
         ui.label(
             egui::RichText::new(" STALE ")
@@ -399,13 +401,21 @@ pub fn stale_ui(ui: &mut egui::Ui, error: &str, has_last_good: bool) {
                 .background_color(egui::Color32::from_rgb(150, 110, 0))
                 .color(egui::Color32::BLACK),
         )
-        .on_hover_text(if has_last_good {
-            "it keeps rendering with its last good version"
-        } else {
-            "it has no good version yet and does not run"
-        });
+        .on_hover_text(hover);
+        if let Some(what) = what {
+            ui.label(egui::RichText::new(what).strong());
+        }
     });
     ui.label(egui::RichText::new(error.trim_end()).monospace().small());
+}
+
+/// What a stale user shader renders meanwhile.
+fn last_good_hover(has_last_good: bool) -> &'static str {
+    if has_last_good {
+        "it keeps rendering with its last good version"
+    } else {
+        "it has no good version yet and does not run"
+    }
 }
 
 /// The controls of a user shader's Params, editing `values` (field name → value); a field
@@ -441,7 +451,7 @@ pub fn user_pass_ui(ui: &mut egui::Ui, desc: &mut UserPassDesc, pass: &UserPass)
         });
     });
     if let Some(e) = &pass.error {
-        stale_ui(ui, e, pass.shader.is_some());
+        stale_ui(ui, None, e, last_good_hover(pass.shader.is_some()));
     }
     for w in &pass.warnings {
         ui.colored_label(egui::Color32::YELLOW, w);

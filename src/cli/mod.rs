@@ -236,7 +236,7 @@ pub fn check(args: &CheckArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> 
         checked += 1;
         let asset = crate::assets::AssetPath::File(path.clone());
         let text = std::fs::read_to_string(path).unwrap_or_default();
-        let checked = if crate::shaders::user::is_user_material(&text) {
+        let outcome = if crate::shaders::user::is_user_material(&text) {
             crate::shaders::user::load_material(&library, &asset, &[]).map(|s| {
                 let fields = s.params.as_ref().map_or(0, |p| p.fields.len());
                 format!("a material with {fields} param(s)")
@@ -247,7 +247,7 @@ pub fn check(args: &CheckArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> 
                 format!("a post pass with {fields} param(s) and {} named input(s)", s.inputs.len())
             })
         };
-        match checked {
+        match outcome {
             Ok(what) => eprintln!("{}: {what}", path.display()),
             Err(e) => {
                 failures += 1;
@@ -375,9 +375,9 @@ pub fn watch(args: &WatchArgs, shaders: Option<&PathBuf>, debounce: std::time::D
                 Err(e) => println!("error: {e} (the last good scene keeps rendering)"),
             }
         } else if applied.user_shaders_need_refresh() && scene.has_user_shaders() {
-            scene.refresh_user_passes();
+            scene.refresh_user_shaders();
         }
-        for e in scene.user_pass_errors() {
+        for e in scene.user_shader_errors() {
             println!("{e} (the pass keeps its last good version)");
         }
         match render_once(&mut renderer, &scene) {
@@ -392,7 +392,7 @@ pub fn watch(args: &WatchArgs, shaders: Option<&PathBuf>, debounce: std::time::D
 /// `kiln render`.
 pub fn render(args: &RenderArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> {
     let scene = Scene::load(args.scene.as_deref(), &overrides(args))?;
-    if let Some(e) = scene.user_pass_errors().first() {
+    if let Some(e) = scene.user_shader_errors().first() {
         anyhow::bail!("{e}");
     }
     for p in &scene.user_passes {

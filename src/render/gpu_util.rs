@@ -92,9 +92,25 @@ pub fn specialized_fullscreen_pipeline(
     constants: &[(&str, f64)],
 ) -> wgpu::RenderPipeline {
     let layouts: Vec<Option<&wgpu::BindGroupLayout>> = bind_group_layouts.iter().map(|l| Some(*l)).collect();
+    sparse_fullscreen_pipeline(device, label, module, entry, &layouts, format, blend, constants)
+}
+
+/// [`specialized_fullscreen_pipeline`] whose layout may leave groups out (`None`): a user pass
+/// without Params has no group 1 but may have a group 2.
+#[allow(clippy::too_many_arguments)]
+pub fn sparse_fullscreen_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    module: &wgpu::ShaderModule,
+    entry: &str,
+    layouts: &[Option<&wgpu::BindGroupLayout>],
+    format: wgpu::TextureFormat,
+    blend: Option<wgpu::BlendState>,
+    constants: &[(&str, f64)],
+) -> wgpu::RenderPipeline {
     let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(label),
-        bind_group_layouts: &layouts,
+        bind_group_layouts: layouts,
         immediate_size: 0,
     });
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -152,6 +168,20 @@ pub fn fullscreen(
     clear: bool,
     timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
 ) {
+    fullscreen_groups(encoder, label, pipeline, &[Some(bind)], dest, clear, timestamps);
+}
+
+/// [`fullscreen`] with several bind groups, group `i` being `binds[i]` (`None`: a group the
+/// pipeline layout leaves out).
+pub fn fullscreen_groups(
+    encoder: &mut wgpu::CommandEncoder,
+    label: &str,
+    pipeline: &wgpu::RenderPipeline,
+    binds: &[Option<&wgpu::BindGroup>],
+    dest: &wgpu::TextureView,
+    clear: bool,
+    timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
+) {
     let load = if clear { wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT) } else { wgpu::LoadOp::Load };
     let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
         label: Some(label),
@@ -167,6 +197,10 @@ pub fn fullscreen(
         multiview_mask: None,
     });
     pass.set_pipeline(pipeline);
-    pass.set_bind_group(0, bind, &[]);
+    for (i, bind) in binds.iter().enumerate() {
+        if let Some(bind) = bind {
+            pass.set_bind_group(i as u32, *bind, &[]);
+        }
+    }
     pass.draw(0..3, 0..1);
 }

@@ -354,11 +354,6 @@ impl PlanBuilder<'_> {
             .any(|t| t.name == name && t.desc.readable() && t.desc.usage.contains(wgpu::TextureUsages::TEXTURE_BINDING))
     }
 
-    /// Whether an earlier pass (or this one) has planned target `name`.
-    pub fn has_target(&self, name: &str) -> bool {
-        self.targets.iter().any(|t| t.name == name)
-    }
-
     /// The display-encoded image of the chain so far (empty before the tone mapper).
     pub fn ldr(&self) -> &str {
         &self.ldr

@@ -90,7 +90,7 @@ impl FileChanges {
     }
 
     /// Whether a `.wgsl` file changed, so that the scene's user passes, which compose Kiln's
-    /// prelude and may import its library, are read again ([`crate::scene::Scene::refresh_user_passes`]).
+    /// prelude and may import its library, are read again ([`crate::scene::Scene::refresh_user_shaders`]).
     pub fn user_shaders_need_refresh(&self) -> bool {
         self.shaders.is_some() || !self.user_shaders.is_empty()
     }

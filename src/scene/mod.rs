@@ -722,17 +722,24 @@ impl Scene {
                 warnings: vec![],
             });
         }
+        // The materials' shaders were loaded with them.
         let mut scene = Scene { source, desc, objects, environment_map, user_passes };
-        scene.refresh_user_passes();
+        scene.load_user_passes();
         Ok(scene)
     }
 
-    /// Reads and checks every user pass's shader again (a `.wgsl` file changed). A file that
-    /// does not validate keeps its last good version running and records why.
-    pub fn refresh_user_passes(&mut self) {
+    /// Reads and checks every user shader again, of the materials and the post passes (a `.wgsl`
+    /// file changed). A file that does not validate keeps its last good version running and
+    /// records why.
+    pub fn refresh_user_shaders(&mut self) {
         for o in &mut self.objects {
             o.material.refresh_shader();
         }
+        self.load_user_passes();
+    }
+
+    /// Reads and checks the post passes' shaders, keeping the last good version of each.
+    fn load_user_passes(&mut self) {
         let library = crate::shaders::ShaderLibrary::from_working_dir();
         for (pass, desc) in self.user_passes.iter_mut().zip(&self.desc.post.passes) {
             match crate::shaders::user::load_post(&library, &pass.path) {
@@ -811,7 +818,7 @@ impl Scene {
 
     /// Every user shader (of a post pass or a material) that does not validate now, as
     /// `what: error`; each keeps running its last good version.
-    pub fn user_pass_errors(&self) -> Vec<String> {
+    pub fn user_shader_errors(&self) -> Vec<String> {
         let passes =
             self.user_passes.iter().filter_map(|p| p.error.as_ref().map(|e| format!("post pass `{}`: {e}", p.name)));
         let materials = self
@@ -898,7 +905,7 @@ impl Scene {
             }
             files.extend(o.material.maps.iter().map(|(_, m)| m.disk_path()));
             if let Some(shader) = &o.material.shader {
-                files.extend(shader.files.iter().cloned().map(Some));
+                files.extend(shader.files().iter().cloned().map(Some));
             }
             if let MeshRef::Gltf(p) = &o.mesh {
                 files.push(p.disk_path());

@@ -61,45 +61,114 @@ fn line_starting(source: &str, prefix: &str) -> Option<usize> {
     source.lines().position(|l| l.trim_start().starts_with(prefix)).map(|i| i + 1)
 }
 
+/// A user's file and its own imports, read once.
+#[derive(Debug, Clone, PartialEq)]
+struct UserFiles {
+    /// How diagnostics name the file: its path.
+    key: String,
+    /// The file's text.
+    text: String,
+    /// Every file read, by the name the composition asks for it: the file itself first, then
+    /// its imports found in its folder (a helper of its own wins over a library file's name;
+    /// the rest are Kiln's).
+    sources: Vec<(String, String)>,
+    /// The files on disk among them: what to watch.
+    files: Vec<PathBuf>,
+}
+
+impl UserFiles {
+    /// Reads `source` as the file the composition names `name` (`None`: its own path), and
+    /// every file it imports, transitively, that its folder holds.
+    fn read(source: &AssetPath, name: Option<&str>) -> Result<UserFiles, ShaderError> {
+        let key = source.display_path().to_string_lossy().replace('\\', "/");
+        let dir = source.parent();
+        let text = source.read_to_string().map_err(|e| read_error(source, e))?;
+        let mut sources = vec![(name.unwrap_or(&key).to_string(), text.clone())];
+        let mut files: Vec<PathBuf> = source.disk_path().into_iter().collect();
+        let mut pending: Vec<String> = imports_of(&text);
+        while let Some(import) = pending.pop() {
+            if sources.iter().any(|(n, _)| *n == import) {
+                continue;
+            }
+            let Ok(path) = dir.join(&import) else { continue };
+            match path.read_to_string() {
+                Ok(t) => {
+                    pending.extend(imports_of(&t));
+                    files.extend(path.disk_path().filter(|p| !files.contains(p)));
+                    sources.push((import, t));
+                }
+                // Not in its folder: one of Kiln's (or missing, which the composition names).
+                Err(AssetError::NotFound { .. } | AssetError::NotBuiltin { .. }) => {}
+                Err(e) => return Err(read_error(&path, e)),
+            }
+        }
+        Ok(UserFiles { key, text, sources, files })
+    }
+
+    /// `entry` composed under `defines`: `extra` (a name and its text) and these files in place
+    /// of any of the same name, the rest from `library`.
+    fn compose(
+        &self,
+        library: &ShaderLibrary,
+        entry: &str,
+        defines: &[&str],
+        extra: Option<(&str, &str)>,
+    ) -> Result<super::ComposedSource, ShaderError> {
+        preprocess::compose(entry, defines, &mut |name| {
+            if let Some((_, text)) = extra.filter(|(n, _)| *n == name) {
+                return Ok(text.to_string());
+            }
+            match self.sources.iter().find(|(n, _)| n == name) {
+                Some((_, text)) => Ok(text.clone()),
+                None => library.read(name),
+            }
+        })
+    }
+}
+
+/// The 1-based line of `text` that declares global `name` (`var name:`, `var<uniform> name:`).
+fn declaration_line(text: &str, name: &str) -> Option<usize> {
+    text.lines()
+        .position(|l| {
+            l.split("var").skip(1).any(|rest| {
+                let rest = rest.trim_start();
+                let rest = if rest.starts_with('<') { rest.split_once('>').map_or("", |(_, r)| r) } else { rest };
+                rest.trim_start().strip_prefix(name).is_some_and(|r| r.trim_start().starts_with(':'))
+            })
+        })
+        .map(|i| i + 1)
+}
+
+/// Whether `f` takes one argument of the struct named `input` and returns what `returns` accepts.
+fn has_signature(
+    module: &naga::Module,
+    f: &naga::Function,
+    input: &str,
+    returns: impl Fn(&naga::Type) -> bool,
+) -> bool {
+    f.arguments.len() == 1
+        && module.types[f.arguments[0].ty].name.as_deref() == Some(input)
+        && f.result.as_ref().is_some_and(|r| returns(&module.types[r.ty]))
+}
+
+fn is_vector(ty: &naga::Type, size: naga::VectorSize) -> bool {
+    matches!(ty.inner, naga::TypeInner::Vector { size: s, scalar: naga::Scalar::F32 } if s == size)
+}
+
 /// Reads, composes and checks the post pass at `source`, then validates the module Kiln runs.
 pub fn load_post(library: &ShaderLibrary, source: &AssetPath) -> Result<UserPostShader, ShaderError> {
-    let key = source.display_path().to_string_lossy().replace('\\', "/");
-    let dir = source.parent();
-    let user_text = source.read_to_string().map_err(|e| read_error(source, e))?;
-    let mut files: Vec<PathBuf> = source.disk_path().into_iter().collect();
+    let user = UserFiles::read(source, None)?;
+    let (key, user_text) = (&user.key, &user.text);
     let mut generated = format!("#import \"{POST_PRELUDE}\"\n#import \"{key}\"\n");
     // The file uses `params` without declaring it: Kiln declares it for the file's struct.
-    let declares_params = declares_params(&user_text);
+    let declares_params = declares_params(user_text);
     if declares_params {
         generated.push_str(&format!("@group({PARAMS_GROUP}) @binding(0) var<uniform> params: Params;\n"));
     }
-    let compose = |generated: &str, files: &mut Vec<PathBuf>| {
-        preprocess::compose(GENERATED, &[], &mut |name| {
-            if name == GENERATED {
-                return Ok(generated.to_string());
-            }
-            if name == key {
-                return Ok(user_text.clone());
-            }
-            // The user's folder first: a helper of its own wins over a library file's name.
-            if name != POST_PRELUDE
-                && let Ok(path) = dir.join(name)
-            {
-                match path.read_to_string() {
-                    Ok(text) => {
-                        files.extend(path.disk_path().filter(|p| !files.contains(p)));
-                        return Ok(text);
-                    }
-                    Err(AssetError::NotFound { .. } | AssetError::NotBuiltin { .. }) => {}
-                    Err(e) => return Err(read_error(&path, e)),
-                }
-            }
-            library.read(name)
-        })
-    };
+    let compose = |generated: &str| user.compose(library, GENERATED, &[], Some((GENERATED, generated)));
 
     // First the file as written, to check its entry point, params and inputs.
-    let composed = compose(&generated, &mut files)?;
+    let composed = compose(&generated)?;
     // Parsed only: the file's own problems (a Params field a uniform cannot hold) are named
     // below, before naga's validation would name Kiln's generated line.
     let module = ShaderLibrary::parse(&composed)?;
@@ -107,36 +176,26 @@ pub fn load_post(library: &ShaderLibrary, source: &AssetPath) -> Result<UserPost
     let signature = "fn post(in: PostInput) -> vec4f";
     let Some((_, function)) = function else {
         return Err(located(
-            &key,
+            key,
             None,
-            &user_text,
+            user_text,
             format!("defines no `{signature}`, the function a post pass runs for each texel"),
         ));
     };
-    let takes_input =
-        function.arguments.len() == 1 && module.types[function.arguments[0].ty].name.as_deref() == Some("PostInput");
-    let returns_vec4f = function.result.as_ref().is_some_and(|r| {
-        matches!(
-            module.types[r.ty].inner,
-            naga::TypeInner::Vector { size: naga::VectorSize::Quad, scalar: naga::Scalar::F32 }
-        )
-    });
-    if !(takes_input && returns_vec4f) {
+    if !has_signature(&module, function, "PostInput", |t| is_vector(t, naga::VectorSize::Quad)) {
         return Err(located(
-            &key,
-            line_starting(&user_text, "fn post("),
-            &user_text,
+            key,
+            line_starting(user_text, "fn post("),
+            user_text,
             format!("`fn post` must be `{signature}`"),
         ));
     }
-    let layout = params::reflect(&module, &user_text, &key).map_err(ShaderError::Diagnostics)?;
+    let layout = params::reflect(&module, user_text, key).map_err(ShaderError::Diagnostics)?;
     let mut inputs = Vec::new();
     for (_, var) in module.global_variables.iter() {
         let name = var.name.clone().unwrap_or_default();
         let Some(binding) = &var.binding else { continue };
-        let line = line_starting(&user_text, &format!("@group({})", binding.group)).filter(|_| {
-            user_text.contains(&format!("var {name}")) || user_text.contains(&format!("var<uniform> {name}"))
-        });
+        let line = declaration_line(user_text, &name);
         match binding.group {
             INPUT_GROUP => {
                 let is_texture = matches!(
@@ -149,9 +208,9 @@ pub fn load_post(library: &ShaderLibrary, source: &AssetPath) -> Result<UserPost
                 );
                 if !is_texture {
                     return Err(located(
-                        &key,
+                        key,
                         line,
-                        &user_text,
+                        user_text,
                         format!(
                             "`{name}`: group {INPUT_GROUP} holds the frame targets a pass reads by name, each a `texture_2d<f32>`"
                         ),
@@ -163,9 +222,9 @@ pub fn load_post(library: &ShaderLibrary, source: &AssetPath) -> Result<UserPost
             PARAMS_GROUP if declares_params && name == "params" && binding.binding == 0 => {}
             group => {
                 return Err(located(
-                    &key,
+                    key,
                     line,
-                    &user_text,
+                    user_text,
                     format!(
                         "`{name}` at @group({group}): groups 0 and {PARAMS_GROUP} are Kiln's (the frame, `input` and `params`); declare the targets the pass reads at @group({INPUT_GROUP})"
                     ),
@@ -183,7 +242,7 @@ pub fn load_post(library: &ShaderLibrary, source: &AssetPath) -> Result<UserPost
          let out = finite_or4({POST_FUNCTION}(PostInput(pixel, v.position.xy * frame.inv_size, color)), 0.0);\n    \
          return clamp(out, vec4f(-frame.output_max), vec4f(frame.output_max));\n}}\n"
     ));
-    let composed = compose(&generated, &mut files)?;
+    let composed = compose(&generated)?;
     let validated = library.validate(GENERATED, composed)?;
     let text = validated.composed.text;
     Ok(UserPostShader {
@@ -192,15 +251,19 @@ pub fn load_post(library: &ShaderLibrary, source: &AssetPath) -> Result<UserPost
         text,
         params: layout,
         inputs,
-        files,
+        files: user.files.clone(),
     })
 }
 
 /// Whether a file's text is a user post pass rather than a shader of Kiln's own: it defines
 /// `fn post` and no entry point.
 pub fn is_user_post(text: &str) -> bool {
-    text.lines().any(|l| l.trim_start().starts_with("fn post("))
-        && !["@fragment", "@vertex", "@compute"].iter().any(|e| text.contains(e))
+    defines_only(text, "fn post(")
+}
+
+/// Whether `text` has a line starting with `function` and no entry point of its own.
+fn defines_only(text: &str, function: &str) -> bool {
+    line_starting(text, function).is_some() && !["@fragment", "@vertex", "@compute"].iter().any(|e| text.contains(e))
 }
 
 /// The lighting pass's shader, which composes a user material.
@@ -224,21 +287,22 @@ pub const SHADE_DEFINE: &str = "USER_SHADE";
 pub struct UserMaterialShader {
     /// The user's file.
     pub source: AssetPath,
-    /// The user's files as read, by the name the composition asks for them (the file itself is
-    /// [`MATERIAL_SLOT`]), with `params` declared after the file's text when it has a Params.
-    pub sources: Vec<(String, String)>,
-    /// How diagnostics name the slot: the user's path.
-    pub key: String,
+    /// The user's files as read, the file itself as [`MATERIAL_SLOT`] with `params` declared
+    /// after its text when it has a Params: the renderer composes from these, reading nothing.
+    user: UserFiles,
     pub params: Option<ParamsLayout>,
     /// The file defines `fn shade(in: ShadeInput) -> vec3f`, which replaces Kiln's lighting.
     pub custom_shading: bool,
     /// FNV-1a of every source: the key of the lighting pass's variants.
     pub hash: u64,
-    /// The user's files on disk that went in: what to watch.
-    pub files: Vec<PathBuf>,
 }
 
 impl UserMaterialShader {
+    /// The user's files on disk that went in: what to watch.
+    pub fn files(&self) -> &[PathBuf] {
+        &self.user.files
+    }
+
     /// The defines it needs on top of a variant's own.
     pub fn defines(&self) -> Vec<&'static str> {
         let mut d = vec![MATERIAL_DEFINE];
@@ -256,17 +320,10 @@ impl UserMaterialShader {
     }
 
     fn compose_text(&self, library: &ShaderLibrary, defines: &[&str]) -> Result<super::ComposedSource, ShaderError> {
-        let mut composed = preprocess::compose(MATERIAL_HOST, defines, &mut |name| match self
-            .sources
-            .iter()
-            .find(|(n, _)| n == name)
-        {
-            Some((_, text)) => Ok(text.clone()),
-            None => library.read(name),
-        })?;
+        let mut composed = self.user.compose(library, MATERIAL_HOST, defines, None)?;
         for f in &mut composed.files {
             if f == MATERIAL_SLOT {
-                *f = self.key.clone();
+                *f = self.user.key.clone();
             }
         }
         Ok(composed)
@@ -282,55 +339,31 @@ pub fn load_material(
     source: &AssetPath,
     map_defines: &[&str],
 ) -> Result<UserMaterialShader, ShaderError> {
-    let key = source.display_path().to_string_lossy().replace('\\', "/");
-    let dir = source.parent();
-    let user_text = source.read_to_string().map_err(|e| read_error(source, e))?;
+    let mut user = UserFiles::read(source, Some(MATERIAL_SLOT))?;
+    let (key, user_text) = (user.key.clone(), user.text.clone());
     let declares_params = declares_params(&user_text);
-    let mut slot_text = user_text.clone();
     if declares_params {
-        slot_text.push_str(&format!("\n@group(1) @binding({MATERIAL_PARAMS_BINDING}) var<uniform> params: Params;\n"));
+        user.sources[0]
+            .1
+            .push_str(&format!("\n@group(1) @binding({MATERIAL_PARAMS_BINDING}) var<uniform> params: Params;\n"));
     }
-    let mut sources = vec![(MATERIAL_SLOT.to_string(), slot_text)];
-    let mut files: Vec<PathBuf> = source.disk_path().into_iter().collect();
-    // The user's own imports, read from its folder once: the renderer composes from these.
-    let mut pending: Vec<String> = imports_of(&user_text);
-    while let Some(name) = pending.pop() {
-        if sources.iter().any(|(n, _)| *n == name) {
-            continue;
-        }
-        let Ok(path) = dir.join(&name) else { continue };
-        match path.read_to_string() {
-            Ok(text) => {
-                pending.extend(imports_of(&text));
-                files.extend(path.disk_path().filter(|p| !files.contains(p)));
-                sources.push((name, text));
-            }
-            // Not in its folder: one of Kiln's (or missing, which the composition names).
-            Err(AssetError::NotFound { .. } | AssetError::NotBuiltin { .. }) => {}
-            Err(e) => return Err(read_error(&path, e)),
-        }
-    }
-    let hash = sources
+    let hash = user
+        .sources
         .iter()
         .fold(0u64, |h, (n, t)| h ^ content_hash(n.as_bytes()).rotate_left(7) ^ content_hash(t.as_bytes()));
-    let mut shader = UserMaterialShader {
-        source: source.clone(),
-        sources,
-        key: key.clone(),
-        params: None,
-        custom_shading: false,
-        hash,
-        files,
-    };
+    let mut shader = UserMaterialShader { source: source.clone(), user, params: None, custom_shading: false, hash };
     let signature = "fn material(in: MaterialInput) -> MaterialOutput";
-    // Before parsing: the lighting pass calls `material`, so without one naga would name Kiln's line.
-    if !user_text.lines().any(|l| l.trim_start().starts_with("fn material(")) {
-        return Err(located(
+    let missing = || {
+        located(
             &key,
             None,
             &user_text,
             format!("defines no `{signature}`, the function a material runs for each shaded point"),
-        ));
+        )
+    };
+    // Before parsing: the lighting pass calls `material`, so without one naga would name Kiln's line.
+    if line_starting(&user_text, "fn material(").is_none() {
+        return Err(missing());
     }
     let defines = [MATERIAL_DEFINE];
     let composed = shader.compose_text(library, &defines)?;
@@ -360,19 +393,9 @@ pub fn load_material(
         e
     })?;
     let function = module.functions.iter().find(|(_, f)| f.name.as_deref() == Some(MATERIAL_FUNCTION));
-    let Some((_, function)) = function else {
-        return Err(located(
-            &key,
-            None,
-            &user_text,
-            format!("defines no `{signature}`, the function a material runs for each shaded point"),
-        ));
-    };
-    let named = |ty: naga::Handle<naga::Type>, name: &str| module.types[ty].name.as_deref() == Some(name);
-    let ok = function.arguments.len() == 1
-        && named(function.arguments[0].ty, "MaterialInput")
-        && function.result.as_ref().is_some_and(|r| named(r.ty, "MaterialOutput"));
-    if !ok {
+    // (Inside an `#ifdef` not taken, say.)
+    let Some((_, function)) = function else { return Err(missing()) };
+    if !has_signature(&module, function, "MaterialInput", |t| t.name.as_deref() == Some("MaterialOutput")) {
         return Err(located(
             &key,
             line_starting(&user_text, "fn material("),
@@ -381,15 +404,7 @@ pub fn load_material(
         ));
     }
     if let Some((_, shade)) = module.functions.iter().find(|(_, f)| f.name.as_deref() == Some(SHADE_FUNCTION)) {
-        let ok = shade.arguments.len() == 1
-            && named(shade.arguments[0].ty, "ShadeInput")
-            && shade.result.as_ref().is_some_and(|r| {
-                matches!(
-                    module.types[r.ty].inner,
-                    naga::TypeInner::Vector { size: naga::VectorSize::Tri, scalar: naga::Scalar::F32 }
-                )
-            });
-        if !ok {
+        if !has_signature(&module, shade, "ShadeInput", |t| is_vector(t, naga::VectorSize::Tri)) {
             return Err(located(
                 &key,
                 line_starting(&user_text, "fn shade("),
@@ -409,10 +424,7 @@ pub fn load_material(
         if g.binding.is_some() && !kilns(&name) && !(name == "params" && params_binding && declares_params) {
             return Err(located(
                 &key,
-                user_text
-                    .lines()
-                    .position(|l| l.contains(&format!("var {name}")) || l.contains(&format!("> {name}")))
-                    .map(|i| i + 1),
+                declaration_line(&user_text, &name),
                 &user_text,
                 format!(
                     "`{name}`: the lighting pass's bindings are Kiln's; a material reads its maps through them and its own values through `struct Params`"
@@ -449,8 +461,7 @@ fn imports_of(text: &str) -> Vec<String> {
 
 /// Whether a file's text is a user material: it defines `fn material(` and no entry point.
 pub fn is_user_material(text: &str) -> bool {
-    text.lines().any(|l| l.trim_start().starts_with("fn material("))
-        && !["@fragment", "@vertex", "@compute"].iter().any(|e| text.contains(e))
+    defines_only(text, "fn material(")
 }
 
 fn read_error(path: &AssetPath, e: AssetError) -> ShaderError {
@@ -464,7 +475,7 @@ mod tests {
     fn load(files: &[(&str, &str)]) -> Result<UserPostShader, ShaderError> {
         let dir = tempfile::tempdir().unwrap();
         for (name, text) in files {
-            std::fs::write(dir.path().join(name), text).unwrap();
+            crate::atomic_file::write(&dir.path().join(name), text).unwrap();
         }
         load_post(&ShaderLibrary::embedded(), &AssetPath::File(dir.path().join(files[0].0)))
     }
@@ -547,7 +558,7 @@ mod tests {
     fn load_m(files: &[(&str, &str)]) -> Result<UserMaterialShader, ShaderError> {
         let dir = tempfile::tempdir().unwrap();
         for (name, text) in files {
-            std::fs::write(dir.path().join(name), text).unwrap();
+            crate::atomic_file::write(&dir.path().join(name), text).unwrap();
         }
         load_material(&ShaderLibrary::embedded(), &AssetPath::File(dir.path().join(files[0].0)), &[])
     }
@@ -560,7 +571,7 @@ mod tests {
         let m = load_m(&[("m.wgsl", src), ("tint.wgsl", "fn tint(c: vec3f) -> vec3f { return c * 0.5; }\n")]).unwrap();
         assert_eq!(m.params.as_ref().unwrap().fields[0].name, "k");
         assert!(!m.custom_shading);
-        assert_eq!(m.files.len(), 2, "{:?}", m.files);
+        assert_eq!(m.files().len(), 2, "{:?}", m.files());
         let shade = "fn material(in: MaterialInput) -> MaterialOutput { return material_output(in); }\n\
                      fn shade(in: ShadeInput) -> vec3f { return in.base_color; }\n";
         assert!(load_m(&[("s.wgsl", shade)]).unwrap().custom_shading);
@@ -597,7 +608,7 @@ mod tests {
     fn a_material_is_checked_under_its_maps_and_may_not_bind_resources_of_its_own() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("t.wgsl");
-        std::fs::write(
+        crate::atomic_file::write(
             &path,
             "fn material(in: MaterialInput) -> MaterialOutput {\n    var o = material_output(in);\n#ifdef ALBEDO_MAP\n    \
              o.base_color = textureSample(albedo_map, material_sampler, in.uv).rgbx;\n#endif\n    return o;\n}\n",

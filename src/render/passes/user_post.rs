@@ -18,14 +18,17 @@ use std::collections::HashMap;
 use wgpu::util::DeviceExt;
 
 use crate::render::RenderError;
-use crate::render::gpu_util::{linear_clamp_sampler, sampler_entry, shader_module, texture_entry, uniform_entry};
+use crate::render::gpu_util::{
+    fullscreen_groups, linear_clamp_sampler, sampler_entry, shader_module, sparse_fullscreen_pipeline, texture_entry,
+    uniform_entry,
+};
 use crate::render::pass::{FrameInputs, FramePass, PassGpu};
 use crate::render::plan::{PlanBuilder, PlannedStep, TargetDesc, hdr_texture_format};
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
 use crate::scene::Scene;
 use crate::settings::PassStage;
-use crate::shaders::user::{INPUT_GROUP, POST_ENTRY_POINT, POST_PRELUDE, UserPostShader};
+use crate::shaders::user::{INPUT_GROUP, PARAMS_GROUP, POST_ENTRY_POINT, POST_PRELUDE, UserPostShader};
 use crate::shaders::{ShaderError, ShaderLibrary};
 
 pub use crate::settings::user_pass::MAX_USER_PASSES;
@@ -198,32 +201,8 @@ impl UserPostPass {
             layouts.pop();
         }
         let module = shader_module(device, &shader.source.display_path().to_string_lossy(), shader.text.clone());
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("user_post"),
-            bind_group_layouts: &layouts,
-            immediate_size: 0,
-        });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("user_post"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_fullscreen"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some(POST_ENTRY_POINT),
-                compilation_options: Default::default(),
-                targets: &[Some(format.into())],
-            }),
-            primitive: Default::default(),
-            depth_stencil: None,
-            multisample: Default::default(),
-            multiview_mask: None,
-            cache: None,
-        });
+        let pipeline =
+            sparse_fullscreen_pipeline(device, "user_post", &module, POST_ENTRY_POINT, &layouts, format, None, &[]);
         UserPipeline { pipeline, params_layout, inputs_layout }
     }
 
@@ -356,29 +335,18 @@ impl FramePass for UserPostPass {
             }
             None => None,
         };
-        let out = targets.view(&step.output)?;
-        let mut rpass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some(&step.name),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: out,
-                resolve_target: None,
-                depth_slice: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: timestamps.whole(),
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        rpass.set_pipeline(&p.pipeline);
-        rpass.set_bind_group(0, &frame_group, &[]);
-        if let Some(g) = &params_group {
-            rpass.set_bind_group(1, g, &[]);
-        }
-        if let Some(g) = &inputs_group {
-            rpass.set_bind_group(INPUT_GROUP, g, &[]);
-        }
-        rpass.draw(0..3, 0..1);
+        let mut groups: [Option<&wgpu::BindGroup>; 3] = [Some(&frame_group), None, None];
+        groups[PARAMS_GROUP as usize] = params_group.as_ref();
+        groups[INPUT_GROUP as usize] = inputs_group.as_ref();
+        fullscreen_groups(
+            encoder,
+            &step.name,
+            &p.pipeline,
+            &groups,
+            targets.view(&step.output)?,
+            true,
+            timestamps.whole(),
+        );
         Ok(())
     }
 
