@@ -20,7 +20,7 @@
 //!    the orientation convention, spherical-harmonic irradiance);
 //! 2. `scene`;
 //! 3. `render` (wgpu, no egui), `reference` (the f64 references; knows the scene, not the GPU);
-//! 4. `bench`, `export`;
+//! 4. `bench`, `export`, `compare` (`kiln diff` and the compare view);
 //! 5. `app` (egui), `cli`.
 //!
 //! `app` and `cli` read what the renderer returns and never reach into it.
@@ -36,6 +36,7 @@ pub mod assets;
 pub mod atomic_file;
 pub mod bench;
 pub mod cli;
+pub mod compare;
 pub mod environment;
 pub mod export;
 pub mod gltf_import;

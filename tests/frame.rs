@@ -380,3 +380,35 @@ fn float_maps_are_linear_in_every_slot_and_keep_values_above_one() {
     let e = glow.get(4, 4)[0];
     assert!((4.0..4.1).contains(&e), "EXR emission 4 renders {e} (ambient adds a little specular)");
 }
+
+#[test]
+fn cpu_display_transform_matches_the_tone_map_pass() {
+    // `kiln diff` and the compare view tone-map linear images on the CPU before FLIP; they must
+    // see what the tone-map pass shows. The spheres give a spread of HDR values, colours and
+    // black background; the LDR path is checked too.
+    use kiln::reference::tonemap::DisplayTransform;
+    let mut r = support::renderer();
+    for op in Tonemapper::ALL {
+        for hdr in [true, false] {
+            let name = serde_json::to_value(op).unwrap().as_str().unwrap().to_string();
+            let scene = support::scene_with(
+                SPHERES,
+                &[&format!("post.tonemap={name}"), &format!("post.hdr={hdr}"), "post.exposure_ev=1.5"],
+            );
+            let frame = r.render(&scene, 96, 32).unwrap();
+            let input = r.read_target(frame.target(&frame.display_hdr).unwrap()).unwrap();
+            let shown = r.read_target(frame.target("final").unwrap()).unwrap();
+            // The input is already pre-exposed.
+            let transform = DisplayTransform { tonemapper: op, exposure: 1.0, hdr };
+            let mut worst = 0.0f64;
+            for (i, s) in input.texels.iter().zip(&shown.texels) {
+                let want = transform.encode([i[0] as f64, i[1] as f64, i[2] as f64]);
+                for c in 0..3 {
+                    worst = worst.max((want[c] - s[c] as f64).abs());
+                }
+            }
+            // One 8-bit code of the store, plus f32-against-f64 rounding at a code boundary.
+            assert!(worst <= 1.0 / 255.0 + 1e-4, "{op:?} hdr={hdr}: worst difference {worst}");
+        }
+    }
+}

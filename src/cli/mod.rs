@@ -48,6 +48,150 @@ pub enum Command {
     /// saved: `kiln new pass NAME` writes NAME.wgsl, a post pass; `kiln new material NAME` a
     /// user material.
     New(NewArgs),
+    /// Compare two render bundles (or two EXR/PNG files), B against A: relative RMSE, max abs
+    /// error, mean ratio, FLIP and non-finite texels per file. Exit 1 when a threshold is
+    /// exceeded, 2 on bad input.
+    Diff(DiffArgs),
+}
+
+#[derive(Debug, Clone, clap::Args)]
+pub struct DiffArgs {
+    /// The reference: a bundle folder written by `kiln render`, or an image file.
+    pub a: PathBuf,
+    /// The image under test: a bundle folder, or an image file.
+    pub b: PathBuf,
+    /// Print JSON instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Write each file's difference map (|B − A|, EXR, and PNG scaled to its own maximum) and
+    /// FLIP map (EXR, and PNG in FLIP's magma colours) into this folder.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Exit 1 when any file's FLIP mean exceeds this.
+    #[arg(long, value_name = "X")]
+    pub max_flip: Option<f64>,
+    /// Exit 1 when any file's relative RMSE exceeds this.
+    #[arg(long, value_name = "X")]
+    pub max_rel_rmse: Option<f64>,
+}
+
+/// `kiln diff`'s exit codes.
+pub const DIFF_EXCEEDED: u8 = 1;
+pub const DIFF_BAD_INPUT: u8 = 2;
+
+/// `kiln diff`: the table (or JSON), the maps, and the exit code of the thresholds.
+pub fn diff(args: &DiffArgs) -> std::process::ExitCode {
+    match diff_inner(args) {
+        Ok(exceeded) if exceeded.is_empty() => std::process::ExitCode::SUCCESS,
+        Ok(exceeded) => {
+            for e in &exceeded {
+                eprintln!("exceeded: {e}");
+            }
+            std::process::ExitCode::from(DIFF_EXCEEDED)
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::ExitCode::from(DIFF_BAD_INPUT)
+        }
+    }
+}
+
+fn diff_inner(args: &DiffArgs) -> anyhow::Result<Vec<String>> {
+    use crate::compare;
+    let DiffArgs { a, b, json, out, max_flip, max_rel_rmse } = args;
+    for (flag, v) in [("--max-flip", max_flip), ("--max-rel-rmse", max_rel_rmse)] {
+        if let Some(v) = v
+            && !(v.is_finite() && *v >= 0.0)
+        {
+            anyhow::bail!("{flag} {v}: a threshold is a finite number, 0 or more");
+        }
+    }
+    for p in [a, b] {
+        if !p.exists() {
+            anyhow::bail!("{}: no such file or folder", p.display());
+        }
+    }
+    let (files, maps) = compare::diff_paths(a, b, out.is_some())?;
+    if !files.iter().any(|f| f.metrics.is_some()) {
+        anyhow::bail!("{} and {} have no image file in common", a.display(), b.display());
+    }
+    let mut exceeded = Vec::new();
+    for f in &files {
+        let Some(m) = &f.metrics else { continue };
+        if let Some(x) = max_flip
+            && !(m.flip_mean <= *x)
+        {
+            exceeded.push(format!("{}: FLIP {:.6} > --max-flip {x}", f.file, m.flip_mean));
+        }
+        if let Some(x) = max_rel_rmse
+            && !(m.rel_rmse <= *x)
+        {
+            exceeded.push(format!("{}: relative RMSE {:.6} > --max-rel-rmse {x}", f.file, m.rel_rmse));
+        }
+    }
+    if let Some(dir) = out {
+        std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+        for m in &maps {
+            let stem = m.file.trim_end_matches(".exr").trim_end_matches(".png").replace('/', "_");
+            let stem = if m.file.ends_with(".png") { format!("{stem}_png") } else { stem };
+            crate::export::write_exr(&dir.join(format!("{stem}.diff.exr")), &m.difference)?;
+            let peak = m
+                .difference
+                .texels
+                .iter()
+                .flat_map(|t| t[..3].iter().copied())
+                .filter(|v| v.is_finite())
+                .fold(0.0f32, f32::max);
+            let scale = if peak > 0.0 { 1.0 / peak } else { 1.0 };
+            let scaled = crate::image_f32::ImageF32 {
+                width: m.difference.width,
+                height: m.difference.height,
+                texels: m.difference.texels.iter().map(|t| [t[0] * scale, t[1] * scale, t[2] * scale, 1.0]).collect(),
+            };
+            crate::export::write_png(&dir.join(format!("{stem}.diff.png")), &scaled)?;
+            crate::export::write_exr(&dir.join(format!("{stem}.flip.exr")), &m.flip.to_image())?;
+            crate::export::write_png_rgba8(&dir.join(format!("{stem}.flip.png")), &m.flip.magma())?;
+        }
+    }
+    use std::fmt::Write as _;
+    let mut text = String::new();
+    if *json {
+        let value = serde_json::json!({
+            "a": a, "b": b,
+            "relative_epsilon": compare::RELATIVE_EPSILON,
+            "files": files,
+            "max_flip": max_flip, "max_rel_rmse": max_rel_rmse,
+            "exceeded": exceeded,
+        });
+        writeln!(text, "{}", serde_json::to_string_pretty(&value)?)?;
+    } else {
+        writeln!(text, "B: {}\nA (the reference): {}", b.display(), a.display())?;
+        writeln!(text, 
+            "{:<40} {:>11} {:>11} {:>11} {:>9} {:>13}",
+            "file", "rel RMSE", "max abs", "mean ratio", "FLIP", "non-finite A/B"
+        )?;
+        for f in &files {
+            match (&f.metrics, f.missing_in) {
+                (Some(m), _) => writeln!(text, 
+                    "{:<40} {:>11.3e} {:>11.3e} {:>11.6} {:>9.5} {:>13}",
+                    f.file,
+                    m.rel_rmse,
+                    m.max_abs,
+                    m.mean_ratio,
+                    m.flip_mean,
+                    format!("{}/{}", m.nonfinite_a, m.nonfinite_b)
+                )?,
+                (None, Some(side)) => writeln!(text, "{:<40} missing in {side}", f.file)?,
+                (None, None) => {}
+            }
+        }
+        if let Some(f) = files.iter().find(|f| f.metrics.is_some() && f.file.ends_with(".exr")) {
+            writeln!(text, "FLIP of linear files: on {}", f.flip_on)?;
+        }
+    }
+    // A closed pipe (`kiln diff … | head`) is not an error of the comparison.
+    let _ = std::io::Write::write_all(&mut std::io::stdout().lock(), text.as_bytes());
+    Ok(exceeded)
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

@@ -12,6 +12,8 @@
 //!   tracer uses it for scenes with `environment.map` and for `render.multiscatter`.
 //! * [`post`]: the post passes in f64 (resampling, the bright pass, the exact Gaussian), the
 //!   references of `kiln bench`'s bloom and shafts rows, compared with [`render::compare_rgb`].
+//! * [`tonemap`]: the display transform of the tone-map pass (every operator, the LDR path and
+//!   the sRGB encoding), with which `kiln diff` shows linear images to FLIP.
 //!
 //! Nothing here touches wgpu: both parts run on any machine, and their own unit tests are CPU
 //! only. The GPU tests that use them are `tests/brdf.rs` and `tests/reference_sphere.rs`.
@@ -20,3 +22,4 @@ pub mod brdf;
 pub mod environment;
 pub mod post;
 pub mod render;
+pub mod tonemap;
