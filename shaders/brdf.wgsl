@@ -195,6 +195,17 @@ fn env_brdf_approx(f0: vec3f, perceptual_roughness: f32, n_dot_v: f32) -> vec3f 
     return max(f0 * ab.x + ab.y, vec3f(0.0));
 }
 
+// ambient_radiance's two lobes, for the debug views (the lit image keeps the fused form).
+fn ambient_lobes(n: vec3f, v: vec3f, surface: Surface, ambient: vec3f) -> Lobes {
+    let s = sanitize_surface(surface);
+    let n_dot_v = clamp(abs(dot(n, v)), MIN_N_DOT_V, 1.0);
+    let f0 = mix(vec3f(0.04), s.albedo, s.metallic);
+    var out: Lobes;
+    out.specular = ambient * env_brdf_approx(f0, s.perceptual_roughness, n_dot_v);
+    out.diffuse = ambient * ((1.0 - s.metallic) * s.albedo);
+    return out;
+}
+
 // Reflected radiance under constant ambient radiance `ambient`.
 fn ambient_radiance(n: vec3f, v: vec3f, surface: Surface, ambient: vec3f) -> vec3f {
     let s = sanitize_surface(surface);

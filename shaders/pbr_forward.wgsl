@@ -9,11 +9,16 @@
 // Writes: scene_hdr (Rgba16Float), pre-exposed linear radiance: L·2^EV, clamped to the largest
 // finite f16 (65504) so no Inf is ever stored (Filament's pre-exposure, Unity's SafeHDR).
 // Alpha is coverage (1 on geometry, 0 where the clear colour remains).
+// DEBUG_VIEW (render.debug_view, debug_view.wgsl): stores one material input or one part of the
+// lighting instead; the lit variant composes none of it.
 #import "brdf.wgsl"
 #import "scene_types.wgsl"
 #ifdef USER_MATERIAL
 #import "user_material.wgsl"
 #import "user_material_slot.wgsl"
+#endif
+#ifdef DEBUG_VIEW
+#import "debug_view.wgsl"
 #endif
 
 // The BRDF model; the renderer specialises the pipeline with it (see BrdfModel).
@@ -193,6 +198,10 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     if front_facing != (object.winding >= 0.0) {
         n = -n;
     }
+#ifdef DEBUG_VIEW
+    let n_geometry = n;
+    var normal_sample = vec3f(0.5, 0.5, 1.0);
+#endif
 
     var surface: Surface;
     surface.albedo = object.albedo * in.color.rgb;
@@ -220,6 +229,9 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     let b = cross(n, t) * select(-1.0, 1.0, in.world_tangent.w >= 0.0);
     let perturbed = vec3f(tangent_space.xy * object.normal_scale, max(tangent_space.z, 1e-3));
     n = safe_normalize(t * perturbed.x + b * perturbed.y + n * perturbed.z, n);
+#ifdef DEBUG_VIEW
+    normal_sample = tangent_space * 0.5 + 0.5;
+#endif
 #endif
     var occlusion = 1.0;
 #ifdef OCCLUSION_MAP
@@ -255,12 +267,24 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
         compensation = vec3f(1.0) + f0 * (1.0 / max(dfg.x + dfg.y, 1e-4) - 1.0);
     }
 
+#ifdef DEBUG_VIEW
+    // The lit image split in two (a user `shade` is not split: both stay black).
+    var debug_diffuse = vec3f(0.0);
+    var debug_specular = vec3f(0.0);
+    var debug_environment_diffuse = vec3f(0.0);
+    var debug_environment_specular = vec3f(0.0);
+#endif
 #ifdef USER_SHADE
     // The user's `shade` (user_material.wgsl) lights the point itself.
     var radiance = shade(ShadeInput(world_position, n, v, frame.time, s.albedo, s.perceptual_roughness, s.metallic,
                                     emissive, occlusion));
 #else
     var ambient = ambient_radiance(n, v, surface, frame.ambient);
+#ifdef DEBUG_VIEW
+    let ambient_parts = ambient_lobes(n, v, surface, frame.ambient);
+    debug_diffuse = emissive + ambient_parts.diffuse * occlusion;
+    debug_specular = ambient_parts.specular * occlusion;
+#endif
 #ifdef ENVIRONMENT
     // The split sum (Karis 2013): prefiltered radiance along the reflection × the specular
     // albedo; irradiance × the diffuse lobe's albedo, (1 − metallic)·albedo·(1 − F0 − (1 − F0)·C).
@@ -272,6 +296,12 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     let diffuse_albedo = s.albedo * ((1.0 - s.metallic) * (vec3f(1.0) - f0 - (vec3f(1.0) - f0) * dfg.z));
     let env_diffuse = environment_irradiance_at(map_from_world(frame.environment_rotation, n)) * INV_PI * diffuse_albedo;
     ambient += (env_specular + env_diffuse) * frame.environment_intensity;
+#ifdef DEBUG_VIEW
+    debug_environment_diffuse = env_diffuse * frame.environment_intensity * occlusion;
+    debug_environment_specular = env_specular * frame.environment_intensity * occlusion;
+    debug_diffuse += debug_environment_diffuse;
+    debug_specular += debug_environment_specular;
+#endif
 #endif
     ambient *= occlusion;
     var radiance = emissive + ambient;
@@ -281,10 +311,24 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
         let lobes = point_light_lobes(BRDF_MODEL, n, v, world_position, surface,
                                       light.position, light.intensity, light.range);
         radiance += lobes.specular * compensation + lobes.diffuse;
+#ifdef DEBUG_VIEW
+        debug_diffuse += lobes.diffuse;
+        debug_specular += lobes.specular * compensation;
+#endif
     }
 #endif
     // Pre-expose, then keep the stored value finite and within f16 whatever the inputs did.
-    let exposed = finite_or3(radiance * frame.exposure, 0.0);
+    var exposed = finite_or3(radiance * frame.exposure, 0.0);
+#ifdef DEBUG_VIEW
+    // The tangent frame the normal map uses, from the geometric normal.
+    let debug_tangent = safe_normalize(in.world_tangent.xyz - n_geometry * dot(n_geometry, in.world_tangent.xyz),
+                                       vec3f(1.0, 0.0, 0.0));
+    let debug_bitangent = cross(n_geometry, debug_tangent) * select(-1.0, 1.0, in.world_tangent.w >= 0.0);
+    exposed = finite_or3(debug_value(DebugInputs(s.albedo, s.perceptual_roughness, s.metallic, occlusion, emissive,
+                                                 alpha, n_geometry, normal_sample, n, debug_tangent, debug_bitangent,
+                                                 in.uv, debug_diffuse, debug_specular, debug_environment_diffuse,
+                                                 debug_environment_specular, frame.exposure)), 0.0);
+#endif
     let stored = clamp(exposed, vec3f(0.0), vec3f(frame.output_max));
 #ifdef ALPHA_BLEND
     // Premultiplied: the pipeline blends with (1, 1 − alpha).

@@ -22,6 +22,12 @@ const TONEMAP_AGX: u32 = 5u;
 override TONEMAPPER: u32 = TONEMAP_ACES;
 // false: the classic LDR path, the input is clamped to [0, 1] and quantised to 8 bits first.
 override HDR: bool = true;
+// How the input is shown (DebugEncoding of render.debug_view): the lit image is tone-mapped;
+// a material's linear colour is clamped and sRGB-encoded; data is clamped and shown as stored.
+const DISPLAY_TONEMAPPED: u32 = 0u;
+const DISPLAY_LINEAR_COLOR: u32 = 1u;
+const DISPLAY_DATA: u32 = 2u;
+override DISPLAY: u32 = DISPLAY_TONEMAPPED;
 
 @group(0) @binding(0) var scene_hdr: texture_2d<f32>;
 
@@ -100,6 +106,12 @@ fn tonemap(op: u32, c: vec3f) -> vec3f {
 fn fs_main(in: FullscreenOut) -> @location(0) vec4f {
     let texel = textureLoad(scene_hdr, vec2i(in.position.xy), 0);
     var c = max(finite_or3(texel.rgb, 0.0), vec3f(0.0));
+    if DISPLAY == DISPLAY_LINEAR_COLOR {
+        return vec4f(srgb_from_linear(c), 1.0);
+    }
+    if DISPLAY == DISPLAY_DATA {
+        return vec4f(clamp(c, vec3f(0.0), vec3f(1.0)), 1.0);
+    }
     if !HDR {
         c = round(clamp(c, vec3f(0.0), vec3f(1.0)) * 255.0) / 255.0;
     }

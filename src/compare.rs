@@ -149,7 +149,11 @@ impl Flip {
 
     /// The error map as a grey linear image (for EXR).
     pub fn to_image(&self) -> ImageF32 {
-        ImageF32 { width: self.width, height: self.height, texels: self.error.iter().map(|&e| [e, e, e, 1.0]).collect() }
+        ImageF32 {
+            width: self.width,
+            height: self.height,
+            texels: self.error.iter().map(|&e| [e, e, e, 1.0]).collect(),
+        }
     }
 }
 
@@ -241,7 +245,8 @@ pub fn read_image(path: &Path) -> Result<(ImageF32, bool), CompareError> {
             .map(|img| (img, false))
             .map_err(|message| CompareError::Read { path: path.to_path_buf(), message: strip_path(path, message) }),
         "png" | "jpg" | "jpeg" => {
-            let img = image::open(path).map_err(|e| CompareError::Read { path: path.to_path_buf(), message: e.to_string() })?;
+            let img = image::open(path)
+                .map_err(|e| CompareError::Read { path: path.to_path_buf(), message: e.to_string() })?;
             let rgba = img.to_rgba32f();
             let (width, height) = rgba.dimensions();
             let texels = rgba.pixels().map(|p| p.0).collect();
@@ -384,7 +389,8 @@ fn describe(encoding: Encoding) -> String {
     match encoding {
         Encoding::Display => "display values as stored".into(),
         Encoding::Linear(t) => {
-            let op = serde_json::to_value(t.tonemapper).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default();
+            let op =
+                serde_json::to_value(t.tonemapper).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default();
             let ldr = if t.hdr { "" } else { ", LDR path" };
             format!("A's tone map: {op} at exposure x{:.4}{ldr}", t.exposure)
         }
@@ -395,14 +401,25 @@ fn describe(encoding: Encoding) -> String {
 pub fn diff_paths(a: &Path, b: &Path, keep_maps: bool) -> Result<(Vec<FileDiff>, Vec<FileMaps>), CompareError> {
     let (a_dir, b_dir) = (a.is_dir(), b.is_dir());
     if a_dir != b_dir {
-        return Err(CompareError::Mixed { a: if a_dir { a } else { b }.to_path_buf(), b: if a_dir { b } else { a }.to_path_buf() });
+        return Err(CompareError::Mixed {
+            a: if a_dir { a } else { b }.to_path_buf(),
+            b: if a_dir { b } else { a }.to_path_buf(),
+        });
     }
     let mut diffs = Vec::new();
     let mut maps = Vec::new();
-    let one = |file: String, pa: &Path, pb: &Path, encoding: Option<Encoding>| -> Result<(FileDiff, Option<FileMaps>), CompareError> {
+    let one = |file: String,
+               pa: &Path,
+               pb: &Path,
+               encoding: Option<Encoding>|
+     -> Result<(FileDiff, Option<FileMaps>), CompareError> {
         let (ia, a_display) = read_image(pa)?;
         let (ib, _) = read_image(pb)?;
-        let encoding = encoding.unwrap_or(if a_display { Encoding::Display } else { Encoding::Linear(DisplayTransform::default()) });
+        let encoding = encoding.unwrap_or(if a_display {
+            Encoding::Display
+        } else {
+            Encoding::Linear(DisplayTransform::default())
+        });
         let (m, flip) = compare_images(&ia, &ib, encoding, pa, pb)?;
         let diff = FileDiff { file: file.clone(), metrics: Some(m), missing_in: None, flip_on: describe(encoding) };
         let file_maps = keep_maps.then(|| FileMaps { file, difference: abs_difference(&ia, &ib), flip });

@@ -160,8 +160,17 @@ fn hard_case_bench_finds_no_nonfinite_texel() {
         serde_json::from_str(&std::fs::read_to_string(out.path().join("hard_cases.json")).unwrap()).unwrap();
     let cases = cases.as_array().unwrap();
     assert!(cases.len() >= 10);
+    let debug_views = cases.iter().filter(|c| c["case"].as_str().unwrap().starts_with("debug view")).count();
+    assert!(debug_views >= 3, "the debug views are hard cases too");
     for c in cases {
         assert_eq!(c["nonfinite_texels"].as_u64(), Some(0), "{c}");
+        if c["case"].as_str().unwrap().starts_with("debug view") {
+            // Under a debug view only the lighting pass and the tone map run, and its target
+            // holds no radiance to compare with the f64 reference.
+            assert!(c["targets"].as_array().unwrap().len() >= 2, "{c}");
+            assert!(c["rel_rmse"].is_null() && c["max_abs_error"].is_null(), "{c}");
+            continue;
+        }
         assert!(c["targets"].as_array().unwrap().len() >= 7, "every pass's targets are checked: {c}");
         for key in ["rel_rmse", "max_abs_error"] {
             let v = c[key].as_f64().unwrap_or(f64::NAN);

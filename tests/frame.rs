@@ -246,6 +246,7 @@ fn the_variant_key_alone_decides_what_the_shader_binds() {
                 environment: EnvironmentLighting::None,
                 multiscatter: true,
                 user_material: None,
+                debug_view: kiln::settings::DebugView::Off,
             };
             let s = lib.load("pbr_forward.wgsl", &key.defines()).unwrap();
             let mut textures = Vec::new();
@@ -286,6 +287,7 @@ fn the_variant_key_alone_decides_what_the_shader_binds() {
             environment: lighting,
             multiscatter: true,
             user_material: None,
+            debug_view: kiln::settings::DebugView::Off,
         };
         let s = lib.load("pbr_forward.wgsl", &key.defines()).unwrap();
         let mut bindings: Vec<u32> = s

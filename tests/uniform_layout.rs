@@ -196,6 +196,19 @@ fn shader_id_constants_match_rust() {
     assert_ids("tonemap.wgsl", "TONEMAP_", &Tonemapper::ALL, Tonemapper::shader_id);
     assert_ids("pbr_forward.wgsl", "BRDF_", &BrdfModel::ALL, BrdfModel::shader_id);
     assert_ids("inspect.wgsl", "CHANNEL_", &Channel::ALL, Channel::shader_id);
+    use kiln::settings::{DebugEncoding, DebugView};
+    assert_ids("debug_view.wgsl", "DEBUG_VIEW_", &DebugView::ALL, DebugView::shader_id);
+    // The tone map's DISPLAY override, one value per encoding of a debug view.
+    use kiln::render::passes::tonemap::TonemapKey;
+    for (encoding, name) in [
+        (DebugEncoding::Radiance, "DISPLAY_TONEMAPPED"),
+        (DebugEncoding::LinearColor, "DISPLAY_LINEAR_COLOR"),
+        (DebugEncoding::Data, "DISPLAY_DATA"),
+    ] {
+        let key = TonemapKey { tonemapper: Tonemapper::Aces, hdr: true, display: encoding };
+        let display = key.constants().iter().find(|(n, _)| *n == "DISPLAY").unwrap().1;
+        assert_eq!(display, wgsl_u32("tonemap.wgsl", name) as f64, "{encoding:?}");
+    }
     use kiln::render::passes::inspect::gpu_data::{FLAG_HIGHLIGHT_NONFINITE, FLAG_SRGB_ENCODE};
     assert_eq!(wgsl_u32("inspect.wgsl", "FLAG_SRGB_ENCODE"), FLAG_SRGB_ENCODE);
     assert_eq!(wgsl_u32("inspect.wgsl", "FLAG_HIGHLIGHT_NONFINITE"), FLAG_HIGHLIGHT_NONFINITE);

@@ -19,6 +19,8 @@ impl Params {
         desc.camera = CameraDesc::default();
         // Time is like the camera: continuous mode advances it every frame, which is no edit.
         desc.render.time = 0.0;
+        // So is the debug view: looking at the roughness is no edit of the scene.
+        desc.render.debug_view = crate::settings::DebugView::Off;
         // A material's shader is the file's, not an edit: a refresh after a save is no undo step.
         let materials = scene
             .objects
@@ -32,12 +34,13 @@ impl Params {
         Params { desc, materials }
     }
 
-    /// Puts these parameters back into `scene`, keeping its camera and time.
+    /// Puts these parameters back into `scene`, keeping its camera, time and debug view.
     pub fn apply(&self, scene: &mut Scene) {
-        let (camera, time) = (scene.desc.camera.clone(), scene.desc.render.time);
+        let (camera, time, view) = (scene.desc.camera.clone(), scene.desc.render.time, scene.desc.render.debug_view);
         scene.desc = self.desc.clone();
         scene.desc.camera = camera;
         scene.desc.render.time = time;
+        scene.desc.render.debug_view = view;
         for (o, m) in scene.objects.iter_mut().zip(&self.materials) {
             let (shader, error) = (o.material.shader.take(), o.material.shader_error.take());
             o.material = m.clone();
@@ -67,7 +70,10 @@ pub enum SaveError {
 /// materials inlined and every path rewritten to resolve from the file's folder.
 pub fn scene_toml(scene: &Scene, path: &Path) -> Result<String, SaveError> {
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let desc = scene.resolved_desc(dir);
+    let mut desc = scene.resolved_desc(dir);
+    // The workbench's debug view is how the user looks, not what the scene is (an export's
+    // settings.toml does record it, so that bundle reproduces).
+    desc.render.debug_view = crate::settings::DebugView::Off;
     let body =
         toml::to_string(&desc).map_err(|e| SaveError::Write { path: path.to_path_buf(), message: e.to_string() })?;
     Ok(format!(

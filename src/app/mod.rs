@@ -28,6 +28,7 @@ use eframe::egui;
 
 use crate::render::{Frame, GpuContext, Renderer};
 use crate::scene::{CameraDesc, Scene};
+use crate::settings::DebugView;
 use camera::Orbit;
 use document::Params;
 use undo::UndoStack;
@@ -602,19 +603,16 @@ impl Workbench {
             let on = s.enabled;
             self.toggle(ui, "sun shafts", on);
         }
-        for (key, roughness) in [(egui::Key::Num3, true), (egui::Key::Num4, false)] {
-            if pressed(key)
-                && let Some(o) = self.scene.objects.get_mut(self.selected)
-            {
-                let d = &mut o.material.desc;
-                let flag = if roughness { &mut d.use_roughness_map } else { &mut d.use_metallic_map };
-                let on = !flag.unwrap_or(true);
-                *flag = Some(on);
-                document::sync_material_desc(&mut o.material);
-                if let Ok(m) = o.material.desc.resolve(&o.material.name, &o.material.base) {
-                    o.material = m;
-                }
-                self.toggle(ui, if roughness { "roughness map" } else { "metallic map" }, on);
+        // The seed's keys 3 and 4 toggled the roughness and metallic maps; they now show them.
+        for (key, view) in [(egui::Key::Num3, DebugView::Roughness), (egui::Key::Num4, DebugView::Metallic)] {
+            if pressed(key) {
+                let current = &mut self.scene.desc.render.debug_view;
+                let on = *current != view;
+                *current = if on { view } else { DebugView::Off };
+                // A view, not an edit: no undo step.
+                self.dirty = true;
+                let what = format!("{} view", view.name());
+                self.show_overlay(ui, format!("{what} {}", if on { "on" } else { "off" }));
             }
         }
         if pressed(egui::Key::F) {

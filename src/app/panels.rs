@@ -9,7 +9,8 @@ use eframe::egui;
 use super::Workbench;
 use super::document::sync_material_desc;
 use super::settings_ui::{
-    bloom_ui, color_edit, environment_ui, lighting_ui, param, params_ui, post_ui, shafts_ui, stale_ui, user_passes_ui,
+    bloom_ui, color_edit, debug_view_ui, environment_ui, lighting_ui, param, params_ui, post_ui, shafts_ui, stale_ui,
+    user_passes_ui,
 };
 use crate::material::{DEFAULT_ALBEDO, DEFAULT_ROUGHNESS};
 use crate::scene::{LightDesc, Scene};
@@ -79,6 +80,14 @@ impl Workbench {
         let mut changed = false;
         egui::CollapsingHeader::new("Scene").default_open(true).show(ui, |ui| changed |= self.scene_panel(ui));
         egui::CollapsingHeader::new("Material").default_open(true).show(ui, |ui| changed |= self.material_panel(ui));
+        let has_environment = self.scene.environment_map.is_some();
+        let desc = &mut self.scene.desc;
+        // A view, not an edit: no undo step (document::Params leaves it out).
+        egui::CollapsingHeader::new("Debug view (3, 4)").id_salt("debug view").show(ui, |ui| {
+            if debug_view_ui(ui, &mut desc.render.debug_view, has_environment) {
+                self.dirty = true;
+            }
+        });
         let desc = &mut self.scene.desc;
         egui::CollapsingHeader::new("Post").default_open(true).show(ui, |ui| changed |= post_ui(ui, &mut desc.post));
         egui::CollapsingHeader::new("Bloom (2)").show(ui, |ui| changed |= bloom_ui(ui, &mut desc.post.bloom));
@@ -258,10 +267,10 @@ impl Workbench {
         let mut use_metal = m.desc.use_metallic_map.unwrap_or(true);
         let mut maps_changed = false;
         if m.desc.roughness_map.is_some() {
-            maps_changed |= ui.checkbox(&mut use_rough, "roughness map (3)").changed();
+            maps_changed |= ui.checkbox(&mut use_rough, "roughness map").changed();
         }
         if m.desc.metallic_map.is_some() {
-            maps_changed |= ui.checkbox(&mut use_metal, "metallic map (4)").changed();
+            maps_changed |= ui.checkbox(&mut use_metal, "metallic map").changed();
         }
         if changed || maps_changed {
             sync_material_desc(m);

@@ -13,7 +13,7 @@ use eframe::egui;
 
 use crate::scene::{Background, EnvironmentDesc, UserPass};
 use crate::settings::{
-    BloomMethod, BloomSettings, HdrFormat, IrradianceMethod, MipFilter, ParamValue, PassStage, PostSettings,
+    BloomMethod, BloomSettings, DebugView, HdrFormat, IrradianceMethod, MipFilter, ParamValue, PassStage, PostSettings,
     RenderSettings, Resolution, ShaftsSettings, Tonemapper, UserPassDesc,
 };
 use crate::shaders::params::{ParamControl, ParamField, ParamType};
@@ -133,6 +133,32 @@ pub fn shafts_ui(ui: &mut egui::Ui, shafts: &mut ShaftsSettings) -> bool {
     changed
 }
 
+/// `render.debug_view`: what the viewport shows instead of the lit image, with its encoding.
+/// `has_environment`: whether an environment map lights the scene (its two views need one).
+pub fn debug_view_ui(ui: &mut egui::Ui, view: &mut DebugView, has_environment: bool) -> bool {
+    let mut changed = false;
+    egui::ComboBox::from_label("debug view")
+        .selected_text(view.name())
+        .show_ui(ui, |ui| {
+            for v in DebugView::ALL {
+                let enabled = !v.needs_environment() || has_environment;
+                let r = ui.add_enabled(enabled, egui::Button::selectable(*view == v, v.name()));
+                let r = if enabled { r } else { r.on_disabled_hover_text("the scene has no environment map") };
+                if r.clicked() && *view != v {
+                    *view = v;
+                    changed = true;
+                }
+            }
+        })
+        .response
+        .on_hover_text("show one material input or one part of the lighting (keys 3 and 4: roughness, metallic)");
+    if view.is_on() {
+        ui.label(egui::RichText::new(view.encoding_note()).small());
+        ui.label(egui::RichText::new("bloom, sun shafts, user passes and the background are off").small());
+    }
+    changed
+}
+
 /// The lighting pass's `[render]` options and the `[environment]` terms.
 pub fn lighting_ui(ui: &mut egui::Ui, render: &mut RenderSettings, environment: &mut EnvironmentDesc) -> bool {
     // The output size follows the viewport; analytic spheres and the BRDF are edited elsewhere.
@@ -153,6 +179,8 @@ pub fn lighting_ui(ui: &mut egui::Ui, render: &mut RenderSettings, environment: 
         multiscatter,
         // Shown with the user passes, the shaders that read it.
         time: _,
+        // Its own section: debug_view_ui.
+        debug_view: _,
     } = render;
     let mut changed = false;
     changed |= ui

@@ -55,9 +55,10 @@ pub struct HardCase {
     pub max_scene_hdr: f32,
     /// The lighting target against the f64 reference of the same scene and BRDF model, stored
     /// as the GPU stores it (pre-exposed and clamped to the format's largest value): relative
-    /// RMSE over the pixels no silhouette crosses, injected texels left out.
-    pub rel_rmse: f64,
-    pub max_abs_error: f64,
+    /// RMSE over the pixels no silhouette crosses, injected texels left out. None under a
+    /// debug view, whose lighting target holds no radiance to compare.
+    pub rel_rmse: Option<f64>,
+    pub max_abs_error: Option<f64>,
 }
 
 /// `kiln bench --hard-cases`: the numerically hard inputs of the stability suite, each rendered
@@ -101,6 +102,17 @@ pub fn run_hard_cases(args: &BenchConfig, shaders: ShaderLibrary) -> anyhow::Res
             vec![([w / 3, h / 3], [f32::NAN; 4]), ([w / 2, h / 2], [f32::INFINITY; 4])],
         ),
         ("a 1e4 firefly injected", hard.clone(), vec![([w / 4, h / 4], [1e4, 1e4, 1e4, 1.0])]),
+        // Degenerate directions (a light at the surface, roughness 0, the tangent of a sphere's
+        // pole) must stay finite in the views that store them, and the split lobes with a 1e7
+        // light in view.
+        ("debug view: normal_shading", set(&hard, &["render.debug_view=normal_shading"])?, vec![]),
+        ("debug view: tangent", set(&hard, &["render.debug_view=tangent"])?, vec![]),
+        ("debug view: specular_only", set(&hard, &["render.debug_view=specular_only"])?, vec![]),
+        (
+            "debug view: diffuse_only, +20 EV",
+            set(&hard, &["render.debug_view=diffuse_only", "post.exposure_ev=20"])?,
+            vec![],
+        ),
     ];
     // Environment maps that are hard to bake and light with, written for this run.
     let maps = tempfile::tempdir()?;
@@ -186,7 +198,12 @@ pub fn run_hard_cases(args: &BenchConfig, shaders: ShaderLibrary) -> anyhow::Res
             targets.push((t.name.clone(), bad));
         }
         let nonfinite_texels = targets.iter().map(|(_, n)| n).sum();
-        let (rel_rmse, max_abs_error) = hard_case_error(&r, &f, &scene, &inject)?;
+        let (rel_rmse, max_abs_error) = if scene.desc.render.debug_view.is_on() {
+            (None, None)
+        } else {
+            let (rmse, max_abs) = hard_case_error(&r, &f, &scene, &inject)?;
+            (Some(rmse), Some(max_abs))
+        };
         out.push(HardCase {
             case: name.to_string(),
             targets,
@@ -205,14 +222,16 @@ pub fn run_hard_cases(args: &BenchConfig, shaders: ShaderLibrary) -> anyhow::Res
         r.context().adapter_description()
     );
     for c in &out {
+        let (rmse, max_abs) = match (c.rel_rmse, c.max_abs_error) {
+            (Some(a), Some(b)) => (format!("{a:.2e}"), format!("{b:.3e}")),
+            _ => ("n/a (debug view)".to_string(), "n/a".to_string()),
+        };
         md.push_str(&format!(
-            "| {} | {} | {} | {} | {:.2e} | {:.3e} |\n",
+            "| {} | {} | {} | {} | {rmse} | {max_abs} |\n",
             c.case,
             c.targets.len(),
             c.nonfinite_texels,
             c.max_scene_hdr,
-            c.rel_rmse,
-            c.max_abs_error
         ));
     }
     std::fs::create_dir_all(&args.out)?;

@@ -166,13 +166,15 @@ fn diff_inner(args: &DiffArgs) -> anyhow::Result<Vec<String>> {
         writeln!(text, "{}", serde_json::to_string_pretty(&value)?)?;
     } else {
         writeln!(text, "B: {}\nA (the reference): {}", b.display(), a.display())?;
-        writeln!(text, 
+        writeln!(
+            text,
             "{:<40} {:>11} {:>11} {:>11} {:>9} {:>13}",
             "file", "rel RMSE", "max abs", "mean ratio", "FLIP", "non-finite A/B"
         )?;
         for f in &files {
             match (&f.metrics, f.missing_in) {
-                (Some(m), _) => writeln!(text, 
+                (Some(m), _) => writeln!(
+                    text,
                     "{:<40} {:>11.3e} {:>11.3e} {:>11.6} {:>9.5} {:>13}",
                     f.file,
                     m.rel_rmse,

@@ -109,7 +109,8 @@ fn agx(c: [f64; 3]) -> [f64; 3] {
         std::array::from_fn(|i| m[0][i] * v[0] + m[1][i] * v[1] + m[2][i] * v[2])
     };
     let (min_ev, max_ev) = (-12.47393, 4.026069);
-    let v = times(&INSET_COLUMNS, c).map(|v| ((v.max(1e-10).log2()).clamp(min_ev, max_ev) - min_ev) / (max_ev - min_ev));
+    let v =
+        times(&INSET_COLUMNS, c).map(|v| ((v.max(1e-10).log2()).clamp(min_ev, max_ev) - min_ev) / (max_ev - min_ev));
     let v = v.map(|x| {
         let x2 = x * x;
         let x4 = x2 * x2;

@@ -5,6 +5,7 @@
 //! default and valid range, and `problems()` checks exactly those ranges.
 
 pub mod bloom;
+pub mod debug_view;
 pub mod lighting;
 pub mod shafts;
 pub mod tonemap;
@@ -13,6 +14,7 @@ pub mod user_pass;
 use serde::{Deserialize, Serialize};
 
 pub use bloom::{BloomMethod, BloomSettings};
+pub use debug_view::{DebugEncoding, DebugView};
 pub use lighting::{BrdfModel, F16_MAX, HdrFormat, IrradianceMethod, MipFilter};
 pub use shafts::ShaftsSettings;
 pub use tonemap::Tonemapper;
@@ -100,6 +102,13 @@ pub struct RenderSettings {
     /// workbench's continuous mode advances it; a render bundle records it, so an animated
     /// shader reproduces. Valid range: [0, 1e6].
     pub time: f32,
+    /// Show one material input or one part of the lighting instead of the lit image (default:
+    /// `off`). Valid: off, base_color, roughness, metallic, occlusion, emissive, alpha,
+    /// normal_geometry, normal_map, normal_shading, tangent, bitangent, uv0, diffuse_only,
+    /// specular_only, environment_diffuse, environment_specular. A view other than `off`
+    /// writes its values into the lighting target; bloom, sun shafts, user passes and the
+    /// background do not run, so what is shown is the lighting pass's own output.
+    pub debug_view: DebugView,
 }
 
 impl RenderSettings {
@@ -119,6 +128,7 @@ impl RenderSettings {
         dfg_size: 64,
         multiscatter: true,
         time: 0.0,
+        debug_view: DebugView::Off,
     };
 
     /// Every problem as (key, message), keys relative to `[render]`.
@@ -139,6 +149,7 @@ impl RenderSettings {
             dfg_size,
             multiscatter: _,
             time,
+            debug_view: _,
         } = self;
         let mut out = Vec::new();
         for (name, v) in [("width", width), ("height", height)] {

@@ -26,6 +26,10 @@ pub fn plan(frame: &mut PlanBuilder) {
         frame.skip("no environment map");
         return;
     }
+    if let Some(why) = frame.scene.desc.render.debug_view.skip_reason() {
+        frame.skip(why);
+        return;
+    }
     if let Background::Color(_) = frame.scene.desc.environment.background() {
         frame.skip("environment.background is a constant colour (the lighting pass clears to it)");
         return;

@@ -28,6 +28,9 @@ pub fn plan(frame: &mut PlanBuilder) {
     if !settings.enabled {
         return frame.skip("disabled ([post.bloom] enabled = false)");
     }
+    if let Some(why) = frame.scene.desc.render.debug_view.skip_reason() {
+        return frame.skip(why);
+    }
     let hdr = frame.hdr().to_string();
     let bloom = bloom_plan(settings, &hdr, frame.view.width, frame.view.height);
     frame.read(hdr);

@@ -22,9 +22,11 @@ pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 /// Whether an enabled user pass of `scene` reads `view_depth`: then the lighting pass keeps its
 /// depth buffer (stored, and sampleable) and this pass resolves it.
 pub fn is_read(scene: &Scene) -> bool {
-    scene.desc.post.passes.iter().zip(&scene.user_passes).any(|(desc, pass)| {
-        desc.enabled && pass.shader.as_ref().is_some_and(|s| s.inputs.iter().any(|(_, n)| n == VIEW_DEPTH))
-    })
+    // Under a debug view no user pass runs.
+    !scene.desc.render.debug_view.is_on()
+        && scene.desc.post.passes.iter().zip(&scene.user_passes).any(|(desc, pass)| {
+            desc.enabled && pass.shader.as_ref().is_some_and(|s| s.inputs.iter().any(|(_, n)| n == VIEW_DEPTH))
+        })
 }
 
 pub fn plan(frame: &mut PlanBuilder) {

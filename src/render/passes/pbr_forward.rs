@@ -20,7 +20,10 @@ use crate::render::scene_gpu::{Culling, gpu_data};
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
 use crate::scene::Background;
-use crate::settings::{BrdfModel, HdrFormat};
+use crate::settings::{BrdfModel, DebugView, HdrFormat};
+
+/// The define under which pbr_forward.wgsl composes debug_view.wgsl.
+pub const DEBUG_VIEW_DEFINE: &str = "DEBUG_VIEW";
 use crate::shaders::user::UserMaterialShader;
 use crate::shaders::{ShaderError, ShaderLibrary};
 
@@ -76,6 +79,9 @@ pub struct VariantKey {
     /// The material's user shader: the USER_MATERIAL define, the user's file in place of
     /// user_material_slot.wgsl.
     pub user_material: Option<UserMaterialKey>,
+    /// `render.debug_view`: off composes nothing of debug_view.wgsl; a view adds the DEBUG_VIEW
+    /// define and sets its DEBUG_VIEW_ID override, a pipeline of its own built on first use.
+    pub debug_view: DebugView,
 }
 
 /// What a variant knows of its user material.
@@ -112,7 +118,20 @@ impl VariantKey {
                 defines.push(crate::shaders::user::SHADE_DEFINE);
             }
         }
+        if self.debug_view.is_on() {
+            defines.push(DEBUG_VIEW_DEFINE);
+        }
         defines
+    }
+
+    /// Values of the `override` constants the variant's module declares.
+    pub fn constants(&self) -> Vec<(&'static str, f64)> {
+        let mut constants =
+            vec![("BRDF_MODEL", self.brdf.shader_id() as f64), ("MULTISCATTER", self.multiscatter as u32 as f64)];
+        if self.debug_view.is_on() {
+            constants.push(("DEBUG_VIEW_ID", self.debug_view.shader_id() as f64));
+        }
+        constants
     }
 }
 
@@ -284,7 +303,7 @@ impl PbrForwardPass {
             label: Some("pbr_forward.wgsl"),
             source: wgpu::ShaderSource::Wgsl(shader.composed.text.clone().into()),
         });
-        let constants = [("BRDF_MODEL", key.brdf.shader_id() as f64), ("MULTISCATTER", key.multiscatter as u32 as f64)];
+        let constants = key.constants();
         let vertex_attributes =
             wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x2, 4 => Float32x4];
         let blend = (key.alpha == AlphaMode::Blend).then_some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING);
@@ -401,6 +420,7 @@ impl FramePass for PbrForwardPass {
                     params: p.is_some(),
                     shade: s.custom_shading,
                 }),
+                debug_view: render.debug_view,
             };
             if let Some((shader, _)) = &item.user_material {
                 self.user_materials.entry(shader.hash).or_insert_with(|| shader.clone());
@@ -432,7 +452,9 @@ impl FramePass for PbrForwardPass {
             false => (hdr, None),
         };
         // The background pass drew the environment first; else the background is a colour.
+        // A debug view shows its values over black.
         let load = match (frame.plan.output("background"), scene.environment.background()) {
+            _ if scene.render.debug_view.is_on() => wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
             (Some(_), _) => wgpu::LoadOp::Load,
             (None, Background::Color(c)) => {
                 let bg = glam::Vec3::from(c) * scene.post.exposure_multiplier();

@@ -30,6 +30,9 @@ pub fn plan(frame: &mut PlanBuilder) {
     if !settings.enabled {
         return frame.skip("disabled ([post.shafts] enabled = false)");
     }
+    if let Some(why) = frame.scene.desc.render.debug_view.skip_reason() {
+        return frame.skip(why);
+    }
     let lights = project(&emitters(frame.scene), frame.view.clip_from_world).len() as u64;
     if lights == 0 {
         return frame.skip("no emitter in view");

@@ -20,7 +20,7 @@ use crate::render::pass::{FrameInputs, FramePass, PassGpu};
 use crate::render::plan::{PlanBuilder, TargetDesc};
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
-use crate::settings::{PostSettings, Tonemapper};
+use crate::settings::{DebugEncoding, DebugView, PostSettings, Tonemapper};
 use crate::shaders::{ShaderError, ShaderLibrary};
 
 pub const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
@@ -49,19 +49,36 @@ pub struct TonemapKey {
     pub tonemapper: Tonemapper,
     /// false: emulate an LDR pipeline (clamp and quantise to 8 bits first).
     pub hdr: bool,
+    /// How `render.debug_view` shows its values (the DISPLAY override): the lit image and the
+    /// lighting views are tone-mapped, material data is not.
+    pub display: DebugEncoding,
 }
 
 impl TonemapKey {
     /// The tone map reads `hdr` and `tonemap` of `[post]`; exposure was applied by the lighting
     /// pass, and bloom and shafts by their own passes.
-    pub fn of(post: &PostSettings) -> Self {
+    pub fn of(post: &PostSettings, debug_view: DebugView) -> Self {
         let PostSettings { hdr, tonemap, exposure_ev: _, bloom: _, shafts: _, passes: _ } = post;
-        TonemapKey { tonemapper: *tonemap, hdr: *hdr }
+        TonemapKey { tonemapper: *tonemap, hdr: *hdr, display: debug_view.encoding() }
     }
 
-    /// Values of the `override` constants in tonemap.wgsl.
-    pub fn constants(self) -> [(&'static str, f64); 2] {
-        [("TONEMAPPER", self.tonemapper.shader_id() as f64), ("HDR", self.hdr as u32 as f64)]
+    /// The key of a scene's frame.
+    pub fn of_scene(scene: &crate::scene::Scene) -> Self {
+        Self::of(&scene.desc.post, scene.desc.render.debug_view)
+    }
+
+    /// Values of the `override` constants in tonemap.wgsl (DISPLAY_* there).
+    pub fn constants(self) -> [(&'static str, f64); 3] {
+        let display = match self.display {
+            DebugEncoding::Radiance => 0,
+            DebugEncoding::LinearColor => 1,
+            DebugEncoding::Data => 2,
+        };
+        [
+            ("TONEMAPPER", self.tonemapper.shader_id() as f64),
+            ("HDR", self.hdr as u32 as f64),
+            ("DISPLAY", display as f64),
+        ]
     }
 }
 
@@ -102,7 +119,7 @@ impl TonemapPass {
 
 impl FramePass for TonemapPass {
     fn prepare(&mut self, frame: &FrameInputs) -> Result<(), RenderError> {
-        self.pipeline(&frame.ctx.device, TonemapKey::of(&frame.scene.desc.post));
+        self.pipeline(&frame.ctx.device, TonemapKey::of_scene(frame.scene));
         Ok(())
     }
 
@@ -113,7 +130,7 @@ impl FramePass for TonemapPass {
         encoder: &mut wgpu::CommandEncoder,
         timestamps: PassTimestamps,
     ) -> Result<(), RenderError> {
-        let Some(pipeline) = self.pipelines.get(&TonemapKey::of(&frame.scene.desc.post)) else { return Ok(()) };
+        let Some(pipeline) = self.pipelines.get(&TonemapKey::of_scene(frame.scene)) else { return Ok(()) };
         let hdr_in = targets.view(&frame.plan.pass(super::PassId::Tonemap).hdr_in)?;
         let bind = frame.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("tonemap"),

@@ -79,6 +79,8 @@ pub fn schedule(scene: &Scene, stage: PassStage, available: &dyn Fn(&str) -> boo
         }
         let skipped = if !desc.enabled {
             Some(format!("disabled (post.passes[{index}].enabled = false)"))
+        } else if let Some(why) = scene.desc.render.debug_view.skip_reason() {
+            Some(why)
         } else if let Some(shader) = &pass.shader {
             shader
                 .inputs
