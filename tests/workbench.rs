@@ -511,3 +511,128 @@ fn saving_a_user_materials_shader_updates_the_render_without_an_undo_step() {
     assert!(!h.state().can_undo(), "a shader on disk is no edit of the document");
     assert_eq!(h.state().title(), "scene.toml — Kiln", "nothing unsaved");
 }
+
+#[test]
+fn keys_3_and_4_show_the_roughness_and_metallic_views() {
+    use kiln::settings::DebugView;
+    let mut h = harness();
+    let before = h.state().can_undo();
+    h.key_press(egui::Key::Num3);
+    h.run_steps(3);
+    assert_eq!(h.state().scene.desc.render.debug_view, DebugView::Roughness);
+    // The viewport shows red plastic's roughness, 0.45 as stored, not its lit colour.
+    let app = h.state();
+    let hdr = app.renderer().read_target(app.frame().unwrap().target("scene_hdr").unwrap()).unwrap();
+    assert!(hdr.texels.iter().any(|t| (t[0] - 0.45).abs() < 1e-3 && t[0] == t[1] && t[1] == t[2]));
+    assert_eq!(h.state().can_undo(), before, "a view is no undo step");
+    h.key_press(egui::Key::Num4);
+    h.run_steps(2);
+    assert_eq!(h.state().scene.desc.render.debug_view, DebugView::Metallic);
+    h.key_press(egui::Key::Num4);
+    h.run_steps(2);
+    assert_eq!(h.state().scene.desc.render.debug_view, DebugView::Off, "pressed again: the lit image");
+}
+
+fn compare_metrics(h: &Harness<'_, Workbench>) -> kiln::compare::Metrics {
+    h.state().compare.analysis.as_ref().expect("the comparison ran").metrics
+}
+
+#[test]
+fn a_pinned_frame_against_the_unchanged_frame_is_zero_everywhere() {
+    let mut h = harness();
+    h.get_by_label("Compare (A/B)").scroll_to_me();
+    // Scrolling is animated: let it settle before clicking where the heading ends up.
+    h.run_steps(4);
+    h.get_by_label("Compare (A/B)").click();
+    h.run_steps(2);
+    h.get_by_label("Pin frame as A").scroll_to_me();
+    h.run_steps(4);
+    h.get_by_label("Pin frame as A").click();
+    h.run_steps(4);
+    assert!(h.state().compare.a.is_some(), "{:?}", h.state().compare.problem);
+    for target in ["final", "scene_hdr"] {
+        h.state_mut().compare.target = Some(target.into());
+        h.state_mut().compare.params.view = kiln::app::compare::CompareView::AbsDiff;
+        h.state_mut().compare.params.scale = 1000.0;
+        h.run_steps(3);
+        let m = compare_metrics(&h);
+        assert_eq!((m.rel_rmse, m.max_abs, m.mean_ratio, m.flip_mean), (0.0, 0.0, 1.0, 0.0), "{target}");
+        let an = h.state().compare.analysis.as_ref().unwrap();
+        assert_eq!(an.target, target);
+        let shown = kiln::app::compare::compose(
+            &h.state().compare.a.as_ref().unwrap().targets[target],
+            &an.b,
+            kiln::compare::Encoding::Display,
+            &an.flip,
+            &h.state().compare.params,
+        );
+        assert!(shown.pixels.iter().all(|c| *c == egui::Color32::BLACK), "{target}: a difference shows");
+    }
+    // An edit shows: the roughness moves, and the final image differs from A.
+    h.state_mut().compare.target = Some("final".into());
+    roughness_slider(&h).set_value_accesskit(0.95);
+    h.run_steps(4);
+    let m = compare_metrics(&h);
+    assert!(m.max_abs > 0.01 && m.flip_mean > 0.0, "{m:?}");
+}
+
+#[test]
+fn dragging_the_wipe_moves_the_split_and_x_toggles_a_and_b() {
+    let mut h = harness();
+    h.state_mut().pin_reference();
+    h.run_steps(3);
+    assert!(h.state().compare.active);
+    let rect = h.state().viewport_rect().unwrap();
+    assert_eq!(h.state().compare.params.split, 0.5);
+    let start = egui::pos2(rect.center().x, rect.center().y);
+    let end = egui::pos2(rect.left() + rect.width() * 0.2, rect.center().y);
+    let camera = h.state().orbit;
+    h.drag_at(start);
+    h.run_steps(1);
+    h.hover_at(egui::pos2(start.x - 20.0, start.y));
+    h.run_steps(1);
+    h.hover_at(end);
+    h.run_steps(1);
+    h.drop_at(end);
+    h.run_steps(2);
+    let split = h.state().compare.params.split;
+    assert!((split - 0.2).abs() < 0.02, "the split is at {split}");
+    assert_eq!(h.state().orbit, camera, "dragging the line does not orbit the camera");
+    h.key_press(egui::Key::X);
+    h.run_steps(2);
+    let p = h.state().compare.params;
+    assert_eq!((p.view, p.show_a), (kiln::app::compare::CompareView::Toggle, true));
+    h.key_press(egui::Key::X);
+    h.run_steps(2);
+    assert!(!h.state().compare.params.show_a);
+}
+
+#[test]
+fn a_bundle_loads_as_a_and_the_live_frame_renders_at_its_size() {
+    let dir = tempfile::tempdir().unwrap();
+    // The workbench's own scene rendered headless at 120×80, without buffers.
+    let mut r = support::renderer();
+    let scene = Scene::load(Some(&scene_path()), &[]).unwrap();
+    let frame = r.render(&scene, 120, 80).unwrap();
+    kiln::export::export_frame(&r, &scene, &frame, dir.path(), false).unwrap();
+    let mut h = harness();
+    h.state_mut().load_reference(dir.path());
+    h.run_steps(4);
+    let app = h.state();
+    assert!(app.compare.problem.is_none(), "{:?}", app.compare.problem);
+    let f = app.frame().unwrap();
+    assert_eq!((f.report.width, f.report.height), (120, 80), "the live frame follows A's size");
+    let m = compare_metrics(&h);
+    // Same scene, same adapter, same size: the headless render and the window's agree.
+    assert!(m.flip_mean < 0.01, "{m:?}");
+    assert!(h.state().compare.a.as_ref().unwrap().notes.iter().any(|n| n.contains("without --buffers")));
+    // A target the bundle lacks is named, and the live frame shows.
+    h.state_mut().compare.target = Some("bloom_bright".into());
+    h.run_steps(3);
+    let problem = h.state().compare.problem.clone().unwrap_or_default();
+    assert!(problem.contains("A has no `bloom_bright`"), "{problem}");
+    // A folder that is not a bundle is refused with its name.
+    h.state_mut().load_reference(std::path::Path::new("/nonexistent/bundle"));
+    let problem = h.state().compare.problem.clone().unwrap_or_default();
+    assert!(problem.contains("/nonexistent/bundle") && problem.contains("not a render bundle"), "{problem}");
+}

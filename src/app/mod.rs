@@ -10,6 +10,7 @@
 //! egui_kittest exactly as eframe does.
 
 pub mod camera;
+pub mod compare;
 pub mod crash;
 pub mod document;
 pub mod export;
@@ -166,6 +167,8 @@ pub struct Workbench {
     undo: UndoStack<Params>,
     viewport: ViewportState,
     pub inspector: inspector::Inspector,
+    /// A reference frame or bundle against the live frame.
+    pub compare: compare::CompareState,
     export: ExportPanel,
     /// The path field of the File panel (open / save as).
     path_field: String,
@@ -210,6 +213,7 @@ impl Workbench {
             saved,
             viewport: ViewportState::default(),
             inspector: inspector::Inspector::default(),
+            compare: compare::CompareState::default(),
             export: ExportPanel {
                 width,
                 height,
@@ -615,6 +619,18 @@ impl Workbench {
                 self.show_overlay(ui, format!("{what} {}", if on { "on" } else { "off" }));
             }
         }
+        if pressed(egui::Key::X) && self.compare.a.is_some() {
+            let p = &mut self.compare.params;
+            if p.view != compare::CompareView::Toggle {
+                p.view = compare::CompareView::Toggle;
+                p.show_a = true;
+            } else {
+                p.show_a = !p.show_a;
+            }
+            self.compare.active = true;
+            let which = if self.compare.params.show_a { "A (the reference)" } else { "B (the live frame)" };
+            self.show_overlay(ui, format!("showing {which}"));
+        }
         if pressed(egui::Key::F) {
             self.frame_scene();
             self.show_overlay(ui, "framed the scene".into());
@@ -645,6 +661,51 @@ impl Workbench {
             self.orbit.target += moved * speed;
             self.dirty = true;
             ui.ctx().request_repaint();
+        }
+    }
+
+    /// Keeps every readable target of the current frame as the reference A.
+    pub fn pin_reference(&mut self) {
+        let Some(frame) = &self.viewport.frame else {
+            self.compare.problem = Some("nothing rendered yet to pin".into());
+            return;
+        };
+        let mut targets = std::collections::BTreeMap::new();
+        let mut display_targets = std::collections::BTreeSet::new();
+        for t in frame.targets.iter().filter(|t| t.readable) {
+            match self.renderer.read_target(t) {
+                Ok(img) => {
+                    targets.insert(t.name.clone(), img);
+                }
+                Err(e) => {
+                    self.compare.problem = Some(format!("could not read {} back: {e}", t.name));
+                    return;
+                }
+            }
+            if t.texture.format() == crate::render::passes::tonemap::OUTPUT_FORMAT {
+                display_targets.insert(t.name.clone());
+            }
+        }
+        let Some(size) = targets.get("final").map(|i| (i.width, i.height)) else { return };
+        let post = &self.scene.desc.post;
+        self.compare.set_reference(compare::Reference {
+            label: format!("frame {} (pinned)", self.viewport.frame_id),
+            size,
+            targets,
+            transform: crate::compare::DisplayTransform { tonemapper: post.tonemap, exposure: 1.0, hdr: post.hdr },
+            display_targets,
+            notes: Vec::new(),
+        });
+    }
+
+    /// Loads the bundle named in the compare panel as the reference A.
+    pub fn load_reference(&mut self, dir: &Path) {
+        match compare::Reference::from_bundle(dir) {
+            Ok(r) => {
+                self.compare.set_reference(r);
+                self.dirty = true;
+            }
+            Err(e) => self.compare.problem = Some(e.to_string()),
         }
     }
 

@@ -120,6 +120,7 @@ impl Workbench {
         egui::CollapsingHeader::new("Lighting")
             .show(ui, |ui| changed |= lighting_ui(ui, &mut desc.render, &mut desc.environment));
         egui::CollapsingHeader::new("Inspector").show(ui, |ui| self.inspector_panel(ui));
+        egui::CollapsingHeader::new("Compare (A/B)").id_salt("compare").show(ui, |ui| self.compare_panel(ui));
         egui::CollapsingHeader::new("Export reference").show(ui, |ui| self.export_panel(ui));
         egui::CollapsingHeader::new(self.shaders_heading()).id_salt("shaders").show(ui, |ui| self.shaders_panel(ui));
         // Closed by default: its numbers change every frame.
@@ -305,6 +306,31 @@ impl Workbench {
             ui.colored_label(egui::Color32::YELLOW, format!("{key}: {message}"));
         }
         changed
+    }
+
+    fn compare_panel(&mut self, ui: &mut egui::Ui) {
+        let targets: Vec<String> = self
+            .viewport
+            .frame
+            .as_ref()
+            .map(|f| f.targets.iter().filter(|t| t.readable).map(|t| t.name.clone()).collect())
+            .unwrap_or_default();
+        let before = (self.compare.active, self.compare.a.is_some());
+        match super::compare::compare_ui(ui, &mut self.compare, &targets) {
+            super::compare::CompareAction::Pin => self.pin_reference(),
+            super::compare::CompareAction::Load => {
+                let dir = std::path::PathBuf::from(self.compare.bundle_field.trim());
+                self.load_reference(&dir);
+            }
+            super::compare::CompareAction::Clear => {
+                self.compare = super::compare::CompareState::default();
+            }
+            super::compare::CompareAction::None => {}
+        }
+        // Showing or hiding the comparison changes the render size.
+        if (self.compare.active, self.compare.a.is_some()) != before {
+            self.dirty = true;
+        }
     }
 
     fn inspector_panel(&mut self, ui: &mut egui::Ui) {

@@ -68,10 +68,83 @@ impl Workbench {
         self.inspector.texture
     }
 
+    /// Brings the comparison up to date with the current frame: reads the compared target of B
+    /// back, compares it with A's, and composes the view. Returns the texture to show, or None
+    /// (the live frame is shown, and the panel says why).
+    fn update_compare(&mut self, ui: &egui::Ui) -> Option<egui::TextureId> {
+        if !self.compare.active {
+            return None;
+        }
+        let a = self.compare.a.as_ref()?;
+        let frame = self.viewport.frame.as_ref()?;
+        let name = self.compare.target_name().to_string();
+        let id = self.viewport.frame_id;
+        let stale = self.compare.analysis.as_ref().is_none_or(|an| an.frame_id != id || an.target != name);
+        if stale {
+            self.compare.analysis = None;
+            self.compare.shown = None;
+            let Some(ta) = a.targets.get(&name) else {
+                self.compare.problem =
+                    Some(format!("A has no `{name}`: the frame or bundle it came from did not write it"));
+                return None;
+            };
+            let Some(tb) = frame.target(&name) else {
+                self.compare.problem =
+                    Some(format!("the live frame has no `{name}`: the pass that writes it does not run"));
+                return None;
+            };
+            let b = match self.renderer.read_target(tb) {
+                Ok(b) => b,
+                Err(e) => {
+                    self.compare.problem = Some(e.to_string());
+                    return None;
+                }
+            };
+            let (pa, pb) = (format!("A's {name}"), format!("the live {name}"));
+            match crate::compare::compare_images(ta, &b, a.encoding(&name), pa.as_ref(), pb.as_ref()) {
+                Ok((metrics, flip)) => {
+                    self.compare.problem = None;
+                    self.compare.analysis =
+                        Some(super::compare::Analysis { frame_id: id, target: name.clone(), b, metrics, flip });
+                }
+                Err(e) => {
+                    self.compare.problem = Some(e.to_string());
+                    return None;
+                }
+            }
+        }
+        let an = self.compare.analysis.as_ref()?;
+        let key = (id, name.clone(), self.compare.params.into());
+        if self.compare.shown.as_ref() != Some(&key) || self.compare.texture.is_none() {
+            let image =
+                super::compare::compose(&a.targets[&name], &an.b, a.encoding(&name), &an.flip, &self.compare.params);
+            match &mut self.compare.texture {
+                Some(t) => t.set(image, egui::TextureOptions::NEAREST),
+                None => {
+                    self.compare.texture = Some(ui.ctx().load_texture("compare", image, egui::TextureOptions::NEAREST))
+                }
+            }
+            self.compare.shown = Some(key);
+        }
+        self.compare.texture.as_ref().map(|t| t.id())
+    }
+
+    /// Whether the viewport shows the comparison.
+    fn comparing(&self) -> bool {
+        self.compare.active && self.compare.a.is_some() && self.compare.analysis.is_some()
+    }
+
     pub(super) fn viewport(&mut self, ui: &mut egui::Ui, wgpu: Option<&egui_wgpu::RenderState>) {
-        let avail = ui.available_size();
+        let full = ui.available_rect_before_wrap();
         let ppp = ui.ctx().pixels_per_point();
-        let size = [(avail.x * ppp).round().max(1.0) as u32, (avail.y * ppp).round().max(1.0) as u32];
+        let mut avail = full.size();
+        let mut size = [(avail.x * ppp).round().max(1.0) as u32, (avail.y * ppp).round().max(1.0) as u32];
+        // With a reference, the live frame renders at its size, shown as large as fits.
+        if let Some(s) = self.compare.render_size() {
+            size = s;
+            let fit = (full.width() / s[0] as f32).min(full.height() / s[1] as f32);
+            avail = egui::vec2(s[0] as f32 * fit, s[1] as f32 * fit);
+        }
         let Some(wgpu) = wgpu else {
             ui.label("no wgpu device: the viewport needs eframe's wgpu renderer");
             return;
@@ -80,19 +153,24 @@ impl Workbench {
             self.render_viewport(wgpu, size);
             self.dirty = false;
         }
-        let inspected = self.update_inspector(ui, wgpu);
+        let compared = self.update_compare(ui);
+        let inspected = if compared.is_some() { None } else { self.update_inspector(ui, wgpu) };
         let Some((final_id, _)) = self.viewport.texture else {
             if let Some(e) = &self.viewport.error {
                 ui.colored_label(egui::Color32::LIGHT_RED, e);
             }
             return;
         };
-        let id = inspected.unwrap_or(final_id);
-        let response =
-            ui.add(egui::Image::new(egui::load::SizedTexture::new(id, avail)).sense(egui::Sense::click_and_drag()));
+        let id = compared.or(inspected).unwrap_or(final_id);
+        let rect = egui::Rect::from_center_size(full.center(), avail);
+        let response = ui
+            .put(rect, egui::Image::new(egui::load::SizedTexture::new(id, avail)).sense(egui::Sense::click_and_drag()));
         self.viewport.rect = Some(response.rect);
         self.viewport_input(ui, &response);
         self.probe(ui, &response);
+        if compared.is_some() {
+            self.draw_compare_overlay(ui, &response);
+        }
         let painter = ui.painter_at(response.rect);
         let mut y = response.rect.top() + 8.0;
         let mut line = |text: &str, colour: egui::Color32| {
@@ -105,8 +183,31 @@ impl Workbench {
             );
             y += 20.0;
         };
-        if let Some(name) = &self.inspector.target {
+        if compared.is_some() {
+            let p = &self.compare.params;
+            let what = match p.view {
+                super::compare::CompareView::Toggle => if p.show_a { "showing A" } else { "showing B" }.to_string(),
+                v => v.label().to_string(),
+            };
+            line(&format!("comparing {}: {what}", self.compare.target_name()), egui::Color32::from_rgb(120, 220, 255));
+        } else if let Some(name) = &self.inspector.target {
             line(&format!("inspecting {name}"), egui::Color32::from_rgb(255, 220, 120));
+        }
+        if self.compare.active
+            && let Some(p) = &self.compare.problem
+        {
+            line(&format!("compare: {p}"), egui::Color32::LIGHT_RED);
+        }
+        // Shader diagnostics, where the user is looking: the pass keeps its last good pipeline.
+        let stale: Vec<String> = self
+            .renderer
+            .stale_shaders()
+            .iter()
+            .map(|s| format!("STALE {}: {}", s.pass, s.message.lines().next().unwrap_or("")))
+            .chain(self.scene.user_shader_errors().iter().map(|e| format!("STALE {}", e.lines().next().unwrap_or(""))))
+            .collect();
+        for s in &stale {
+            line(s, egui::Color32::from_rgb(255, 140, 60));
         }
         if let Some(e) = &self.viewport.error {
             line(&format!("{e} (showing the last good frame)"), egui::Color32::LIGHT_RED);
@@ -147,7 +248,55 @@ impl Workbench {
         painter.galley(pos, galley, egui::Color32::WHITE);
     }
 
+    /// The split line of the wipe, and the A and B labels.
+    fn draw_compare_overlay(&self, ui: &egui::Ui, response: &egui::Response) {
+        let p = &self.compare.params;
+        if p.view != super::compare::CompareView::Split {
+            return;
+        }
+        let r = response.rect;
+        let x = r.left() + p.split.clamp(0.0, 1.0) * r.width();
+        let painter = ui.painter_at(r);
+        painter.line_segment(
+            [egui::pos2(x, r.top()), egui::pos2(x, r.bottom())],
+            egui::Stroke::new(2.0, egui::Color32::WHITE),
+        );
+        let font = egui::FontId::proportional(14.0);
+        painter.text(
+            egui::pos2(x - 8.0, r.bottom() - 8.0),
+            egui::Align2::RIGHT_BOTTOM,
+            "A",
+            font.clone(),
+            egui::Color32::WHITE,
+        );
+        painter.text(egui::pos2(x + 8.0, r.bottom() - 8.0), egui::Align2::LEFT_BOTTOM, "B", font, egui::Color32::WHITE);
+    }
+
+    /// The wipe's line, in screen x, while the split view shows.
+    fn split_line_x(&self, rect: egui::Rect) -> Option<f32> {
+        (self.comparing() && self.compare.params.view == super::compare::CompareView::Split)
+            .then(|| rect.left() + self.compare.params.split.clamp(0.0, 1.0) * rect.width())
+    }
+
     fn viewport_input(&mut self, ui: &egui::Ui, response: &egui::Response) {
+        // A drag that starts on the split line moves it instead of the camera.
+        if let Some(x) = self.split_line_x(response.rect) {
+            let pointer = ui.input(|i| i.pointer.interact_pos());
+            let origin = ui.input(|i| i.pointer.press_origin());
+            if response.drag_started_by(egui::PointerButton::Primary) && origin.is_some_and(|p| (p.x - x).abs() <= 8.0)
+            {
+                self.compare.dragging_split = true;
+            }
+            if self.compare.dragging_split {
+                if let Some(p) = pointer {
+                    self.compare.params.split = ((p.x - response.rect.left()) / response.rect.width()).clamp(0.0, 1.0);
+                }
+                if !response.dragged() || response.drag_stopped() {
+                    self.compare.dragging_split = false;
+                }
+                return;
+            }
+        }
         if response.dragged_by(egui::PointerButton::Primary) {
             let d = response.drag_delta();
             self.orbit.orbit(d.x, d.y);
@@ -180,8 +329,40 @@ impl Workbench {
         }
     }
 
-    /// The inspector's probe: which texel of the inspected target is under the cursor.
+    /// The inspector's probe: which texel of the inspected target is under the cursor. While
+    /// comparing: A's and B's values there, and their difference.
     fn probe(&mut self, ui: &egui::Ui, response: &egui::Response) {
+        if self.comparing() {
+            let (Some(an), Some(a)) = (&self.compare.analysis, &self.compare.a) else { return };
+            let hovered = response.hover_pos().and_then(|p| {
+                let uv = (p - response.rect.min) / response.rect.size();
+                texel_at(uv, an.b.width, an.b.height)
+            });
+            if hovered != self.compare.hovered {
+                self.compare.hovered = hovered;
+                ui.ctx().request_repaint();
+            }
+            if let (Some([x, y]), Some(ta)) = (hovered, a.targets.get(&an.target)) {
+                let (va, vb) = (ta.get(x, y), an.b.get(x, y));
+                response.clone().on_hover_text_at_pointer(
+                    egui::RichText::new(format!(
+                        "{} ({x}, {y})\nA   {:e} {:e} {:e}\nB   {:e} {:e} {:e}\nB−A {:e} {:e} {:e}",
+                        an.target,
+                        va[0],
+                        va[1],
+                        va[2],
+                        vb[0],
+                        vb[1],
+                        vb[2],
+                        vb[0] - va[0],
+                        vb[1] - va[1],
+                        vb[2] - va[2]
+                    ))
+                    .monospace(),
+                );
+            }
+            return;
+        }
         let Some(r) = &self.inspector.readback else { return };
         if self.inspector.target.is_none() {
             return;
