@@ -4,8 +4,10 @@
 // with textureLoad, so every texel is shown as stored, never filtered.
 // Writes: an Rgba8Unorm image at the source's size holding display values.
 // Steps: non-finite texels (any of the four channels) get their own colour; otherwise one channel
-// (or Rec. 709 luminance, or RGB) is remapped linearly so that `range_min` → 0 and `range_max` → 1,
-// clamped, and optionally sRGB-encoded so a linear target looks as it would on screen.
+// (or Rec. 709 luminance, or RGB) is mapped to [0, 1]: linearly so that `range_min` → 0 and
+// `range_max` → 1, or × 2^EV (an HDR target as a camera sees it), or as log2 stops from
+// `log_min` to `log_max`; clamped, and optionally sRGB-encoded so a linear target looks as it
+// would on screen (never the log view, which is already perceptual).
 #import "fullscreen.wgsl"
 #import "numeric.wgsl"
 #import "color.wgsl"
@@ -17,6 +19,10 @@ const CHANNEL_B: u32 = 3u;
 const CHANNEL_A: u32 = 4u;
 const CHANNEL_LUMINANCE: u32 = 5u;
 
+const MAPPING_RANGE: u32 = 0u;
+const MAPPING_EXPOSURE: u32 = 1u;
+const MAPPING_LOG2: u32 = 2u;
+
 const FLAG_SRGB_ENCODE: u32 = 1u;
 const FLAG_HIGHLIGHT_NONFINITE: u32 = 2u;
 
@@ -26,6 +32,10 @@ struct InspectUniforms {
     flags: u32,
     range_min: f32,
     range_max: f32,
+    mapping: u32,
+    exposure: f32,
+    log_min: f32,
+    log_max: f32,
     nan_color: vec4f,
     pos_inf_color: vec4f,
     neg_inf_color: vec4f,
@@ -40,8 +50,20 @@ fn is_nan_f32(x: f32) -> bool {
 }
 
 fn remap(v: vec3f) -> vec3f {
-    let span = params.range_max - params.range_min;
-    return clamp((v - vec3f(params.range_min)) / span, vec3f(0.0), vec3f(1.0));
+    switch params.mapping {
+        case MAPPING_EXPOSURE: {
+            return clamp(v * params.exposure, vec3f(0.0), vec3f(1.0));
+        }
+        case MAPPING_LOG2: {
+            // Zero and negative values have no logarithm: black.
+            let stops = log2(max(v, vec3f(1e-30)));
+            return clamp((stops - vec3f(params.log_min)) / (params.log_max - params.log_min), vec3f(0.0), vec3f(1.0));
+        }
+        default: {
+            let span = params.range_max - params.range_min;
+            return clamp((v - vec3f(params.range_min)) / span, vec3f(0.0), vec3f(1.0));
+        }
+    }
 }
 
 @fragment
@@ -69,7 +91,7 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4f {
         default: { v = t.rgb; }
     }
     var shown = remap(v);
-    if (params.flags & FLAG_SRGB_ENCODE) != 0u {
+    if (params.flags & FLAG_SRGB_ENCODE) != 0u && params.mapping != MAPPING_LOG2 {
         shown = srgb_from_linear(shown);
     }
     return vec4f(shown, 1.0);

@@ -3,7 +3,9 @@
 
 mod support;
 
-use kiln::render::passes::inspect::{Channel, InspectPass, InspectSettings, NAN_COLOR, NEG_INF_COLOR, POS_INF_COLOR};
+use kiln::render::passes::inspect::{
+    Channel, InspectPass, InspectSettings, Mapping, NAN_COLOR, NEG_INF_COLOR, POS_INF_COLOR,
+};
 use kiln::render::readback::read_texture;
 
 /// A 1-row Rgba32Float texture holding `texels`.
@@ -41,8 +43,17 @@ fn bytes(c: [f32; 4]) -> [u8; 4] {
     c.map(|v| (v * 255.0).round() as u8)
 }
 
-const LINEAR: InspectSettings =
-    InspectSettings { channel: Channel::Rgb, min: 0.0, max: 1.0, srgb_encode: false, highlight_nonfinite: true };
+const LINEAR: InspectSettings = InspectSettings {
+    channel: Channel::Rgb,
+    min: 0.0,
+    max: 1.0,
+    srgb_encode: false,
+    highlight_nonfinite: true,
+    mapping: Mapping::Range,
+    ev: 0.0,
+    log_min: -12.0,
+    log_max: 8.0,
+};
 
 #[test]
 fn nan_and_infinite_texels_are_painted_in_distinct_colours() {
@@ -178,4 +189,26 @@ fn the_inspector_shows_every_face_and_level_of_the_baked_environment() {
     assert!(mean("environment_source_l0_+y") > mean("environment_source_l0_-y"));
     let dfg = r.read_target(frame.target("dfg").unwrap()).unwrap();
     assert_eq!((dfg.width, dfg.height), (64, 64));
+}
+
+#[test]
+fn exposure_mapping_multiplies_by_two_to_the_ev_and_clamps() {
+    // An HDR target of 0.125, 0.25 and 983: at +2 EV, 0.5, 1 and clamped white.
+    let texels = [[0.125, 0.125, 0.125, 1.0], [0.25, 0.25, 0.25, 1.0], [983.0, 983.0, 983.0, 1.0]];
+    let out = inspect(&texels, InspectSettings { mapping: Mapping::Exposure, ev: 2.0, ..LINEAR });
+    assert_eq!(out[0][0], 128);
+    assert_eq!(out[1][0], 255);
+    assert_eq!(out[2][0], 255);
+}
+
+#[test]
+fn log2_mapping_spans_its_stops_and_shows_black_for_zero() {
+    // −12 … 8 stops: 2^-2 is halfway, 2^8 white, 0 and negative values black.
+    let texels = [[0.25, 0.25, 0.25, 1.0], [256.0, 256.0, 256.0, 1.0], [0.0; 4], [-1.0, -1.0, -1.0, 1.0]];
+    // sRGB encoding is asked for and not applied: the logarithm is already perceptual.
+    let out = inspect(&texels, InspectSettings { mapping: Mapping::Log2, srgb_encode: true, ..LINEAR });
+    assert_eq!(out[0][0], 128, "{:?}", out[0]);
+    assert_eq!(out[1][0], 255);
+    assert_eq!(out[2][0], 0);
+    assert_eq!(out[3][0], 0);
 }

@@ -196,6 +196,13 @@ fn shader_id_constants_match_rust() {
     assert_ids("tonemap.wgsl", "TONEMAP_", &Tonemapper::ALL, Tonemapper::shader_id);
     assert_ids("pbr_forward.wgsl", "BRDF_", &BrdfModel::ALL, BrdfModel::shader_id);
     assert_ids("inspect.wgsl", "CHANNEL_", &Channel::ALL, Channel::shader_id);
+    use kiln::render::passes::inspect::Mapping;
+    for (m, name) in
+        [(Mapping::Range, "MAPPING_RANGE"), (Mapping::Exposure, "MAPPING_EXPOSURE"), (Mapping::Log2, "MAPPING_LOG2")]
+    {
+        assert_eq!(wgsl_u32("inspect.wgsl", name), m.shader_id(), "{name}");
+    }
+    assert_eq!(wgsl_constants_with_prefix("inspect.wgsl", "MAPPING_").len(), Mapping::ALL.len());
     use kiln::settings::{DebugEncoding, DebugView};
     assert_ids("debug_view.wgsl", "DEBUG_VIEW_", &DebugView::ALL, DebugView::shader_id);
     // The tone map's DISPLAY override, one value per encoding of a debug view.
@@ -250,6 +257,10 @@ fn inspect_uniforms_match_wgsl() {
         ("flags", offset_of!(InspectUniforms, flags)),
         ("range_min", offset_of!(InspectUniforms, range_min)),
         ("range_max", offset_of!(InspectUniforms, range_max)),
+        ("mapping", offset_of!(InspectUniforms, mapping)),
+        ("exposure", offset_of!(InspectUniforms, exposure)),
+        ("log_min", offset_of!(InspectUniforms, log_min)),
+        ("log_max", offset_of!(InspectUniforms, log_max)),
         ("nan_color", offset_of!(InspectUniforms, nan_color)),
         ("pos_inf_color", offset_of!(InspectUniforms, pos_inf_color)),
         ("neg_inf_color", offset_of!(InspectUniforms, neg_inf_color)),

@@ -636,3 +636,54 @@ fn a_bundle_loads_as_a_and_the_live_frame_renders_at_its_size() {
     let problem = h.state().compare.problem.clone().unwrap_or_default();
     assert!(problem.contains("/nonexistent/bundle") && problem.contains("not a render bundle"), "{problem}");
 }
+
+#[test]
+fn an_inspected_hdr_target_shows_through_exposure_zooms_to_texels_and_exports() {
+    use kiln::render::passes::inspect::Mapping;
+    let mut h = harness();
+    h.get_by_label("Inspector").scroll_to_me();
+    h.run_steps(4);
+    h.get_by_label("Inspector").click();
+    h.run_steps(2);
+    // Chosen in the panel's combo box, as a user does.
+    h.get_by_label("view").click();
+    h.run_steps(2);
+    h.get_by_label("scene_hdr").click();
+    h.run_steps(3);
+    assert_eq!(h.state().inspector.target.as_deref(), Some("scene_hdr"));
+    assert_eq!(h.state().inspector.settings.mapping, Mapping::Exposure, "HDR targets open as a camera sees them");
+    // Ctrl+wheel zooms about the cursor; the probe then reads the texel under it in the zoomed view.
+    let rect = h.state().viewport_rect().unwrap();
+    let at = egui::pos2(rect.left() + rect.width() * 0.25, rect.top() + rect.height() * 0.5);
+    h.hover_at(at);
+    h.run_steps(1);
+    let before = h.state().inspector.hovered.unwrap();
+    h.event(egui::Event::Zoom(8.0));
+    h.run_steps(2);
+    assert!(h.state().inspector.view.zoom > 4.0, "zoom {}", h.state().inspector.view.zoom);
+    h.hover_at(egui::pos2(at.x + 40.0, at.y));
+    h.run_steps(2);
+    let after = h.state().inspector.hovered.unwrap();
+    // 40 points at a zoom of 8 move about 40·ppp/8 texels, not 40·ppp.
+    let moved = after[0] as i64 - before[0] as i64;
+    assert!((1..=12).contains(&moved), "moved {moved} texels from {before:?} to {after:?}");
+    h.key_press(egui::Key::Z);
+    h.run_steps(2);
+    assert_eq!(h.state().inspector.view.zoom, 1.0, "Z fits the image again");
+
+    let dir = tempfile::tempdir().unwrap();
+    let exr = dir.path().join("scene_hdr.exr");
+    let png = dir.path().join("scene_hdr.png");
+    h.state_mut().export_inspected(&exr);
+    h.state_mut().export_inspected(&png);
+    let app = h.state();
+    assert!(
+        matches!(&app.inspector.export_status, Some(Ok(s)) if s.contains("as shown")),
+        "{:?}",
+        app.inspector.export_status
+    );
+    let direct = app.renderer().read_target(app.frame().unwrap().target("scene_hdr").unwrap()).unwrap();
+    assert_eq!(kiln::export::read_exr(&exr).unwrap().texels, direct.texels, "the EXR holds the target's own values");
+    let shown = image::open(&png).unwrap().to_rgba8();
+    assert_eq!(shown.dimensions(), (direct.width, direct.height));
+}

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use eframe::egui;
 
 use crate::image_f32::ImageF32;
-use crate::render::passes::inspect::{self, Channel, InspectSettings};
+use crate::render::passes::inspect::{self, Channel, InspectSettings, Mapping};
 
 /// The shortest time between two readbacks while the frame keeps changing (a camera drag).
 pub const READBACK_INTERVAL: Duration = Duration::from_millis(150);
@@ -141,6 +141,56 @@ pub struct Readback {
     pub histogram: Histogram,
 }
 
+/// The part of the image the viewport shows: a zoom of 1 fits the whole image, more zooms in
+/// around `centre` (in 0..1 image coordinates), texels drawn with nearest filtering.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImageView {
+    pub zoom: f32,
+    pub centre: egui::Vec2,
+}
+
+/// The largest zoom: one texel of a 1280-wide image covers the viewport several times over.
+pub const MAX_ZOOM: f32 = 512.0;
+
+impl Default for ImageView {
+    fn default() -> Self {
+        ImageView { zoom: 1.0, centre: egui::vec2(0.5, 0.5) }
+    }
+}
+
+impl ImageView {
+    /// The shown part of the image, in 0..1 image coordinates, kept inside the image.
+    pub fn uv_rect(&self) -> egui::Rect {
+        let half = 0.5 / self.zoom.clamp(1.0, MAX_ZOOM);
+        let c = egui::vec2(self.centre.x.clamp(half, 1.0 - half), self.centre.y.clamp(half, 1.0 - half));
+        egui::Rect::from_min_max(egui::pos2(c.x - half, c.y - half), egui::pos2(c.x + half, c.y + half))
+    }
+
+    /// The image coordinate under `screen_uv` (0..1 across the viewport).
+    pub fn image_uv(&self, screen_uv: egui::Vec2) -> egui::Vec2 {
+        let r = self.uv_rect();
+        r.min.to_vec2() + screen_uv * r.size()
+    }
+
+    /// Zooms by `factor`, keeping the image point under `screen_uv` where it is.
+    pub fn zoom_about(&mut self, screen_uv: egui::Vec2, factor: f32) {
+        let before = self.image_uv(screen_uv);
+        self.centre = self.uv_rect().center().to_vec2();
+        self.zoom = (self.zoom * factor).clamp(1.0, MAX_ZOOM);
+        let half = 0.5 / self.zoom;
+        // The point under the cursor stays under it.
+        self.centre = before + (egui::vec2(0.5, 0.5) - screen_uv) * (2.0 * half);
+        self.centre = self.uv_rect().center().to_vec2();
+    }
+
+    /// Moves the view by `screen_delta` (a fraction of the viewport).
+    pub fn pan(&mut self, screen_delta: egui::Vec2) {
+        let r = self.uv_rect();
+        self.centre = r.center().to_vec2() - screen_delta * r.size();
+        self.centre = self.uv_rect().center().to_vec2();
+    }
+}
+
 /// What the inspector shows and remembers.
 pub struct Inspector {
     /// The target shown in the viewport instead of `final` (`None`: the normal view).
@@ -156,6 +206,13 @@ pub struct Inspector {
     /// The inspect pass's output, registered with egui, and the (frame, settings) it shows.
     pub texture: Option<egui::TextureId>,
     pub shown: Option<(u64, String, InspectSettings)>,
+    /// Zoom and pan of the viewport while a target is inspected or compared.
+    pub view: ImageView,
+    /// Asked for by the panel: write the shown target to this path (`.exr`: its f32 texels;
+    /// `.png`: the view as shown).
+    pub export_request: Option<std::path::PathBuf>,
+    /// What the last export wrote, or why it failed.
+    pub export_status: Option<Result<String, String>>,
 }
 
 impl Default for Inspector {
@@ -170,6 +227,9 @@ impl Default for Inspector {
             hovered: None,
             texture: None,
             shown: None,
+            view: ImageView::default(),
+            export_request: None,
+            export_status: None,
         }
     }
 }
@@ -227,6 +287,9 @@ impl Inspector {
             self.shown = None;
             if let Some((_, _, linear)) = targets.iter().find(|t| Some(&t.0) == self.target.as_ref()) {
                 self.settings.srgb_encode = *linear;
+                // An HDR target through a linear min..max range of 0..983 looks black: show
+                // linear targets as a camera would (× 2^EV, clamped), display targets as stored.
+                self.settings.mapping = if *linear { Mapping::Exposure } else { Mapping::Range };
             }
         }
         if self.target.is_none() {
@@ -249,15 +312,79 @@ impl Inspector {
                 });
             }
         });
-        ui.checkbox(&mut self.auto_range, "auto range").on_hover_text("min and max follow the image's finite values");
-        ui.add_enabled_ui(!self.auto_range, |ui| {
-            ui.horizontal(|ui| {
-                ui.add(egui::DragValue::new(&mut self.settings.min).speed(0.01).prefix("min "))
-                    .on_hover_text("shown black, in the target's units");
-                ui.add(egui::DragValue::new(&mut self.settings.max).speed(0.01).prefix("max "))
-                    .on_hover_text("shown white, in the target's units");
-            });
+        ui.horizontal(|ui| {
+            ui.label("mapping");
+            ui.selectable_value(&mut self.settings.mapping, Mapping::Range, "min…max")
+                .on_hover_text("min → black, max → white, linearly");
+            ui.selectable_value(&mut self.settings.mapping, Mapping::Exposure, "exposure")
+                .on_hover_text("value × 2^EV, clamped: an HDR target as a camera sees it");
+            ui.selectable_value(&mut self.settings.mapping, Mapping::Log2, "log2")
+                .on_hover_text("log2(value) in stops, from the lower to the upper bound (no sRGB encoding)");
         });
+        match self.settings.mapping {
+            Mapping::Range => {
+                ui.checkbox(&mut self.auto_range, "auto range")
+                    .on_hover_text("min and max follow the image's finite values");
+                ui.add_enabled_ui(!self.auto_range, |ui| {
+                    ui.horizontal(|ui| {
+                        ui.add(egui::DragValue::new(&mut self.settings.min).speed(0.01).prefix("min "))
+                            .on_hover_text("shown black, in the target's units");
+                        ui.add(egui::DragValue::new(&mut self.settings.max).speed(0.01).prefix("max "))
+                            .on_hover_text("shown white, in the target's units");
+                    });
+                });
+            }
+            Mapping::Exposure => {
+                ui.add(
+                    egui::Slider::new(&mut self.settings.ev, -20.0..=20.0).step_by(0.25).suffix(" EV").text("exposure"),
+                )
+                .on_hover_text("the target's values × 2^EV (pre-exposed targets already carry the scene's exposure)");
+            }
+            Mapping::Log2 => {
+                ui.horizontal(|ui| {
+                    ui.add(
+                        egui::DragValue::new(&mut self.settings.log_min)
+                            .speed(0.1)
+                            .range(-126.0..=127.0)
+                            .prefix("from ")
+                            .suffix(" stops"),
+                    );
+                    ui.add(
+                        egui::DragValue::new(&mut self.settings.log_max)
+                            .speed(0.1)
+                            .range(-126.0..=127.0)
+                            .prefix("to ")
+                            .suffix(" stops"),
+                    );
+                });
+            }
+        }
+        ui.horizontal(|ui| {
+            ui.small(format!("zoom {:.0}×", self.view.zoom));
+            if ui.button("fit").on_hover_text("show the whole image (Z); Ctrl+wheel zooms, middle-drag pans").clicked()
+            {
+                self.view = ImageView::default();
+            }
+        });
+        ui.horizontal(|ui| {
+            let name = self.target.clone().unwrap_or_default();
+            for (ext, what) in [("exr", "the target's f32 texels"), ("png", "the view as shown, in its mapping")] {
+                if ui.button(format!("Export {}", ext.to_uppercase())).on_hover_text(what).clicked()
+                    && let Some(path) = rfd::FileDialog::new().set_file_name(format!("{name}.{ext}")).save_file()
+                {
+                    self.export_request = Some(path);
+                }
+            }
+        });
+        match &self.export_status {
+            Some(Ok(s)) => {
+                ui.small(s);
+            }
+            Some(Err(e)) => {
+                ui.colored_label(egui::Color32::LIGHT_RED, e);
+            }
+            None => {}
+        }
         ui.checkbox(&mut self.settings.srgb_encode, "sRGB-encode")
             .on_hover_text("on for linear targets; off for targets already display-encoded (final)");
         ui.checkbox(&mut self.settings.highlight_nonfinite, "highlight NaN / Inf")
@@ -402,6 +529,27 @@ mod tests {
         assert!(!i.readback_due(t0 + READBACK_INTERVAL / 2));
         assert!(i.readback_due(t0 + READBACK_INTERVAL));
         assert_eq!((i.settings.min, i.settings.max), (0.25, 4.0), "auto range follows the image");
+    }
+
+    #[test]
+    fn zooming_keeps_the_point_under_the_cursor_and_the_view_inside_the_image() {
+        let mut v = ImageView::default();
+        assert_eq!(v.image_uv(egui::vec2(0.25, 0.75)), egui::vec2(0.25, 0.75), "fit: screen is image");
+        let cursor = egui::vec2(0.3, 0.6);
+        let under = v.image_uv(cursor);
+        v.zoom_about(cursor, 8.0);
+        assert_eq!(v.zoom, 8.0);
+        let after = v.image_uv(cursor);
+        assert!((after - under).length() < 1e-6, "{under:?} moved to {after:?}");
+        assert!((v.uv_rect().width() - 0.125).abs() < 1e-6);
+        // At a corner the view stops at the image's edge rather than showing past it.
+        v.zoom_about(egui::vec2(0.0, 0.0), 2.0);
+        v.pan(egui::vec2(10.0, 10.0));
+        let r = v.uv_rect();
+        assert!(r.min.x >= 0.0 && r.min.y >= 0.0 && r.max.x <= 1.0 && r.max.y <= 1.0, "{r:?}");
+        // Zooming out never goes past fitting the whole image.
+        v.zoom_about(cursor, 1e-3);
+        assert_eq!(v.uv_rect(), egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)));
     }
 
     #[test]

@@ -631,6 +631,10 @@ impl Workbench {
             let which = if self.compare.params.show_a { "A (the reference)" } else { "B (the live frame)" };
             self.show_overlay(ui, format!("showing {which}"));
         }
+        if pressed(egui::Key::Z) && self.inspector.view != inspector::ImageView::default() {
+            self.inspector.view = inspector::ImageView::default();
+            self.show_overlay(ui, "image view: fit".into());
+        }
         if pressed(egui::Key::F) {
             self.frame_scene();
             self.show_overlay(ui, "framed the scene".into());

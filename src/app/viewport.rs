@@ -129,6 +129,39 @@ impl Workbench {
         self.compare.texture.as_ref().map(|t| t.id())
     }
 
+    /// Whether the viewport shows a target under inspection or the comparison: then it zooms
+    /// and pans.
+    fn image_view_active(&self) -> bool {
+        self.comparing() || self.inspector.target.is_some()
+    }
+
+    /// The image coordinate (0..1) under a screen position of the viewport.
+    fn image_uv_at(&self, rect: egui::Rect, pos: egui::Pos2) -> egui::Vec2 {
+        let screen = (pos - rect.min) / rect.size();
+        if self.image_view_active() { self.inspector.view.image_uv(screen) } else { screen }
+    }
+
+    /// Writes the inspected target: `.exr` its f32 texels, `.png` the view as shown.
+    pub fn export_inspected(&mut self, path: &std::path::Path) {
+        let result = (|| -> Result<String, String> {
+            let name = self.inspector.target.clone().ok_or("no target is inspected")?;
+            let frame = self.viewport.frame.as_ref().ok_or("nothing rendered yet")?;
+            let target = frame.target(&name).ok_or_else(|| format!("the frame has no `{name}`"))?.clone();
+            let png = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"));
+            if png {
+                let img =
+                    self.renderer.inspected_image(&target, &self.inspector.settings).map_err(|e| e.to_string())?;
+                crate::export::write_png(path, &img).map_err(|e| e.to_string())?;
+            } else {
+                let img = self.renderer.read_target(&target).map_err(|e| e.to_string())?;
+                crate::export::write_exr(path, &img).map_err(|e| e.to_string())?;
+            }
+            let what = if png { "as shown" } else { "f32" };
+            Ok(format!("wrote {name} ({what}) to {}", path.display()))
+        })();
+        self.inspector.export_status = Some(result);
+    }
+
     /// Whether the viewport shows the comparison.
     fn comparing(&self) -> bool {
         self.compare.active && self.compare.a.is_some() && self.compare.analysis.is_some()
@@ -153,6 +186,9 @@ impl Workbench {
             self.render_viewport(wgpu, size);
             self.dirty = false;
         }
+        if let Some(path) = self.inspector.export_request.take() {
+            self.export_inspected(&path);
+        }
         let compared = self.update_compare(ui);
         let inspected = if compared.is_some() { None } else { self.update_inspector(ui, wgpu) };
         let Some((final_id, _)) = self.viewport.texture else {
@@ -163,8 +199,15 @@ impl Workbench {
         };
         let id = compared.or(inspected).unwrap_or(final_id);
         let rect = egui::Rect::from_center_size(full.center(), avail);
-        let response = ui
-            .put(rect, egui::Image::new(egui::load::SizedTexture::new(id, avail)).sense(egui::Sense::click_and_drag()));
+        // A target under inspection or comparison can be zoomed to single texels and panned.
+        let uv = if self.image_view_active() {
+            self.inspector.view.uv_rect()
+        } else {
+            egui::Rect::from_min_max(egui::Pos2::ZERO, egui::pos2(1.0, 1.0))
+        };
+        let image =
+            egui::Image::new(egui::load::SizedTexture::new(id, avail)).uv(uv).sense(egui::Sense::click_and_drag());
+        let response = ui.put(rect, image);
         self.viewport.rect = Some(response.rect);
         self.viewport_input(ui, &response);
         self.probe(ui, &response);
@@ -250,12 +293,8 @@ impl Workbench {
 
     /// The split line of the wipe, and the A and B labels.
     fn draw_compare_overlay(&self, ui: &egui::Ui, response: &egui::Response) {
-        let p = &self.compare.params;
-        if p.view != super::compare::CompareView::Split {
-            return;
-        }
         let r = response.rect;
-        let x = r.left() + p.split.clamp(0.0, 1.0) * r.width();
+        let Some(x) = self.split_line_x(r) else { return };
         let painter = ui.painter_at(r);
         painter.line_segment(
             [egui::pos2(x, r.top()), egui::pos2(x, r.bottom())],
@@ -274,8 +313,13 @@ impl Workbench {
 
     /// The wipe's line, in screen x, while the split view shows.
     fn split_line_x(&self, rect: egui::Rect) -> Option<f32> {
-        (self.comparing() && self.compare.params.view == super::compare::CompareView::Split)
-            .then(|| rect.left() + self.compare.params.split.clamp(0.0, 1.0) * rect.width())
+        if !(self.comparing() && self.compare.params.view == super::compare::CompareView::Split) {
+            return None;
+        }
+        // The split is a position in the image; the view may be zoomed and panned.
+        let uv = self.inspector.view.uv_rect();
+        let screen = (self.compare.params.split.clamp(0.0, 1.0) - uv.min.x) / uv.width();
+        (0.0..=1.0).contains(&screen).then(|| rect.left() + screen * rect.width())
     }
 
     fn viewport_input(&mut self, ui: &egui::Ui, response: &egui::Response) {
@@ -289,12 +333,27 @@ impl Workbench {
             }
             if self.compare.dragging_split {
                 if let Some(p) = pointer {
-                    self.compare.params.split = ((p.x - response.rect.left()) / response.rect.width()).clamp(0.0, 1.0);
+                    self.compare.params.split = self.image_uv_at(response.rect, p).x.clamp(0.0, 1.0);
                 }
                 if !response.dragged() || response.drag_stopped() {
                     self.compare.dragging_split = false;
                 }
                 return;
+            }
+        }
+        if self.image_view_active() {
+            // Ctrl+wheel (or a pinch) zooms the image about the cursor; middle-drag pans it.
+            let zoom = ui.input(|i| i.zoom_delta());
+            if response.hovered()
+                && zoom != 1.0
+                && let Some(p) = response.hover_pos()
+            {
+                self.inspector.view.zoom_about((p - response.rect.min) / response.rect.size(), zoom);
+                ui.ctx().request_repaint();
+            }
+            if response.dragged_by(egui::PointerButton::Middle) {
+                self.inspector.view.pan(response.drag_delta() / response.rect.size());
+                ui.ctx().request_repaint();
             }
         }
         if response.dragged_by(egui::PointerButton::Primary) {
@@ -315,7 +374,7 @@ impl Workbench {
         if response.clicked()
             && let Some(pos) = response.interact_pointer_pos()
         {
-            let uv = (pos - response.rect.min) / response.rect.size();
+            let uv = self.image_uv_at(response.rect, pos);
             let aspect = response.rect.width() / response.rect.height().max(1.0);
             let (origin, dir) =
                 super::picking::camera_ray(&self.scene.desc.camera, aspect, glam::Vec2::new(uv.x, uv.y));
@@ -335,7 +394,7 @@ impl Workbench {
         if self.comparing() {
             let (Some(an), Some(a)) = (&self.compare.analysis, &self.compare.a) else { return };
             let hovered = response.hover_pos().and_then(|p| {
-                let uv = (p - response.rect.min) / response.rect.size();
+                let uv = self.image_uv_at(response.rect, p);
                 texel_at(uv, an.b.width, an.b.height)
             });
             if hovered != self.compare.hovered {
@@ -368,7 +427,7 @@ impl Workbench {
             return;
         }
         let hovered = response.hover_pos().and_then(|p| {
-            let uv = (p - response.rect.min) / response.rect.size();
+            let uv = self.image_uv_at(response.rect, p);
             texel_at(uv, r.image.width, r.image.height)
         });
         if hovered != self.inspector.hovered {

@@ -172,6 +172,16 @@ impl Renderer {
         Ok(texture)
     }
 
+    /// What [`Self::inspect`] shows, read back: display values in [0, 1] (for a PNG of the view).
+    pub fn inspected_image(
+        &mut self,
+        target: &FrameTarget,
+        settings: &InspectSettings,
+    ) -> Result<ImageF32, RenderError> {
+        let texture = self.inspect(target, settings)?;
+        Ok(readback::read_texture(&self.ctx, &texture)?)
+    }
+
     /// Copies `target` once with the copy pass (one fetch and one store per texel) and returns
     /// its time in ms: the bandwidth floor that `kiln bench` measures the post passes against.
     pub fn time_copy_floor(&mut self, target: &FrameTarget) -> Result<f64, RenderError> {

@@ -70,6 +70,32 @@ pub fn luminance(t: [f32; 4]) -> f32 {
     0.2126 * t[0] + 0.7152 * t[1] + 0.0722 * t[2]
 }
 
+/// How values become brightness.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Mapping {
+    /// `min` → black, `max` → white, linearly.
+    #[default]
+    Range,
+    /// value × 2^`ev`, clamped to [0, 1]: a camera's view of a linear HDR target.
+    Exposure,
+    /// log2(value) from `log_min` → black to `log_max` → white, in stops (no sRGB encoding: the
+    /// logarithm is already perceptual).
+    Log2,
+}
+
+impl Mapping {
+    pub const ALL: [Mapping; 3] = [Mapping::Range, Mapping::Exposure, Mapping::Log2];
+
+    /// `MAPPING_*` in inspect.wgsl.
+    pub fn shader_id(self) -> u32 {
+        match self {
+            Mapping::Range => 0,
+            Mapping::Exposure => 1,
+            Mapping::Log2 => 2,
+        }
+    }
+}
+
 /// How a target is shown.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InspectSettings {
@@ -84,11 +110,28 @@ pub struct InspectSettings {
     pub srgb_encode: bool,
     /// Paint NaN / +Inf / −Inf texels in [`NAN_COLOR`] / [`POS_INF_COLOR`] / [`NEG_INF_COLOR`] (default: true).
     pub highlight_nonfinite: bool,
+    /// How values become brightness (default: the min..max range).
+    pub mapping: Mapping,
+    /// Stops of [`Mapping::Exposure`] (default: 0).
+    pub ev: f32,
+    /// The stops [`Mapping::Log2`] spans (default: −12 … 8).
+    pub log_min: f32,
+    pub log_max: f32,
 }
 
 impl Default for InspectSettings {
     fn default() -> Self {
-        InspectSettings { channel: Channel::Rgb, min: 0.0, max: 1.0, srgb_encode: true, highlight_nonfinite: true }
+        InspectSettings {
+            channel: Channel::Rgb,
+            min: 0.0,
+            max: 1.0,
+            srgb_encode: true,
+            highlight_nonfinite: true,
+            mapping: Mapping::Range,
+            ev: 0.0,
+            log_min: -12.0,
+            log_max: 8.0,
+        }
     }
 }
 
@@ -103,6 +146,10 @@ pub mod gpu_data {
         pub flags: u32,
         pub range_min: f32,
         pub range_max: f32,
+        pub mapping: u32,
+        pub exposure: f32,
+        pub log_min: f32,
+        pub log_max: f32,
         pub nan_color: [f32; 4],
         pub pos_inf_color: [f32; 4],
         pub neg_inf_color: [f32; 4],
@@ -123,11 +170,16 @@ pub fn uniforms(s: &InspectSettings) -> gpu_data::InspectUniforms {
     }
     // An empty range would divide by zero: widen it by the smallest step that keeps it finite.
     let max = if s.max == s.min { s.min + f32::EPSILON.max(s.min.abs() * f32::EPSILON) } else { s.max };
+    let log_max = if s.log_max == s.log_min { s.log_min + 1.0 } else { s.log_max };
     gpu_data::InspectUniforms {
         channel: s.channel.shader_id(),
         flags,
         range_min: s.min,
         range_max: max,
+        mapping: s.mapping.shader_id(),
+        exposure: s.ev.exp2(),
+        log_min: s.log_min,
+        log_max,
         nan_color: NAN_COLOR,
         pos_inf_color: POS_INF_COLOR,
         neg_inf_color: NEG_INF_COLOR,
