@@ -294,6 +294,19 @@ impl Bundle {
                 transform.hdr = post.hdr;
                 transform.exposure = post.exposure_multiplier() as f64;
             }
+            // A debug view's material data is shown without the tone map, and stored unexposed.
+            if let Some(view) = doc.get("render").and_then(|r| r.get("debug_view")) {
+                let view: crate::settings::DebugView =
+                    view.clone().try_into().map_err(|e: toml::de::Error| CompareError::Settings {
+                        path: settings.clone(),
+                        line: line_of_key(&text, "debug_view"),
+                        message: format!("render.debug_view: {}", e.message()),
+                    })?;
+                transform.encoding = view.encoding();
+                if view.encoding() != crate::settings::DebugEncoding::Radiance {
+                    transform.exposure = 1.0;
+                }
+            }
         }
         let mut display_targets = BTreeSet::new();
         if let Ok(text) = std::fs::read_to_string(dir.join("report.json"))
@@ -537,7 +550,7 @@ mod tests {
         // Differences far above 1 vanish under Reinhard at low exposure but not at high.
         let a = image(32, 16, |_, _| [100.0, 100.0, 100.0, 1.0]);
         let b = image(32, 16, |_, _| [120.0, 120.0, 120.0, 1.0]);
-        let t = DisplayTransform { tonemapper: crate::settings::Tonemapper::Reinhard, exposure: 1.0, hdr: true };
+        let t = DisplayTransform { tonemapper: crate::settings::Tonemapper::Reinhard, ..Default::default() };
         let bright = metrics(&a, &b, Encoding::Linear(t)).unwrap().flip_mean;
         let dim = metrics(&a, &b, Encoding::Linear(DisplayTransform { exposure: 0.002, ..t })).unwrap().flip_mean;
         assert!(bright < dim, "at ×1 both saturate ({bright}); at ×0.002 they differ ({dim})");

@@ -401,7 +401,7 @@ fn cpu_display_transform_matches_the_tone_map_pass() {
             let input = r.read_target(frame.target(&frame.display_hdr).unwrap()).unwrap();
             let shown = r.read_target(frame.target("final").unwrap()).unwrap();
             // The input is already pre-exposed.
-            let transform = DisplayTransform { tonemapper: op, exposure: 1.0, hdr };
+            let transform = DisplayTransform { tonemapper: op, hdr, ..Default::default() };
             let mut worst = 0.0f64;
             for (i, s) in input.texels.iter().zip(&shown.texels) {
                 let want = transform.encode([i[0] as f64, i[1] as f64, i[2] as f64]);
@@ -412,5 +412,30 @@ fn cpu_display_transform_matches_the_tone_map_pass() {
             // One 8-bit code of the store, plus f32-against-f64 rounding at a code boundary.
             assert!(worst <= 1.0 / 255.0 + 1e-4, "{op:?} hdr={hdr}: worst difference {worst}");
         }
+    }
+}
+
+#[test]
+fn cpu_display_transform_matches_the_tone_map_of_debug_views() {
+    use kiln::reference::tonemap::DisplayTransform;
+    use kiln::settings::DebugView;
+    let mut r = support::renderer();
+    for view in [DebugView::BaseColor, DebugView::NormalShading, DebugView::SpecularOnly] {
+        let scene =
+            support::scene_with(SPHERES, &[&format!("render.debug_view={}", view.name()), "post.exposure_ev=1"]);
+        let frame = r.render(&scene, 64, 24).unwrap();
+        let input = r.read_target(frame.target(&frame.display_hdr).unwrap()).unwrap();
+        let shown = r.read_target(frame.target("final").unwrap()).unwrap();
+        let transform = DisplayTransform { encoding: view.encoding(), ..Default::default() };
+        let worst = input
+            .texels
+            .iter()
+            .zip(&shown.texels)
+            .flat_map(|(i, s)| {
+                let want = transform.encode([i[0] as f64, i[1] as f64, i[2] as f64]);
+                (0..3).map(move |c| (want[c] - s[c] as f64).abs())
+            })
+            .fold(0.0, f64::max);
+        assert!(worst <= 1.0 / 255.0 + 1e-4, "{view:?}: worst difference {worst}");
     }
 }

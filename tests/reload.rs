@@ -46,8 +46,8 @@ fn an_edit_that_compiles_changes_the_output_as_it_says() {
     // Halve the lit radiance: every lit pixel gets darker.
     edit(
         &root.join("pbr_forward.wgsl"),
-        "let exposed = finite_or3(radiance * frame.exposure, 0.0);",
-        "let exposed = finite_or3(0.5 * radiance * frame.exposure, 0.0);",
+        "var exposed = finite_or3(radiance * frame.exposure, 0.0);",
+        "var exposed = finite_or3(0.5 * radiance * frame.exposure, 0.0);",
     );
     let report = r.reload_shaders();
     assert!(report.failed.is_empty(), "{report:?}");
@@ -200,8 +200,8 @@ fn kiln_watch_rerenders_on_a_shader_edit_and_keeps_the_picture_on_a_broken_one()
     std::thread::sleep(std::time::Duration::from_millis(100));
     edit(
         &root.join("pbr_forward.wgsl"),
-        "let exposed = finite_or3(radiance * frame.exposure, 0.0);",
-        "let exposed = finite_or3(0.25 * radiance * frame.exposure, 0.0);",
+        "var exposed = finite_or3(radiance * frame.exposure, 0.0);",
+        "var exposed = finite_or3(0.25 * radiance * frame.exposure, 0.0);",
     );
     let second = wait_for_new(&png, &Some(first.clone()));
     let mean = |b: &[u8]| {

@@ -696,7 +696,12 @@ impl Workbench {
             label: format!("frame {} (pinned)", self.viewport.frame_id),
             size,
             targets,
-            transform: crate::compare::DisplayTransform { tonemapper: post.tonemap, exposure: 1.0, hdr: post.hdr },
+            transform: crate::compare::DisplayTransform {
+                tonemapper: post.tonemap,
+                exposure: 1.0,
+                hdr: post.hdr,
+                encoding: self.scene.desc.render.debug_view.encoding(),
+            },
             display_targets,
             notes: Vec::new(),
         });

@@ -133,8 +133,10 @@ pub fn export_frame_with_progress(
     }
     write_exr(&path, &exposed)?;
     wrote(&mut files, path);
-    // scene_hdr is pre-exposed; dividing the exposure back out gives scene units.
-    let inv = 1.0 / frame.exposure;
+    // scene_hdr is pre-exposed; dividing the exposure back out gives scene units. A debug
+    // view's material data is stored unexposed, so it is written as it is.
+    let radiance = scene.desc.render.debug_view.encoding() == crate::settings::DebugEncoding::Radiance;
+    let inv = if radiance { 1.0 / frame.exposure } else { 1.0 };
     let scene_img = ImageF32 {
         width: hdr.width,
         height: hdr.height,

@@ -5,7 +5,7 @@
 //! way before FLIP, which takes 8-bit display images. `tests/frame.rs` checks it against the GPU
 //! pass, operator by operator.
 
-use crate::settings::Tonemapper;
+use crate::settings::{DebugEncoding, Tonemapper};
 
 /// How a bundle turned linear radiance into its display image: the operator, the exposure
 /// multiplier (2^EV) and whether the classic LDR path clamped first.
@@ -17,11 +17,14 @@ pub struct DisplayTransform {
     pub exposure: f64,
     /// `post.hdr`: false clamps to [0, 1] and quantises to 8 bits before the operator.
     pub hdr: bool,
+    /// How a `render.debug_view` is shown (the tone map's DISPLAY override): radiance through
+    /// the operator; material data without it.
+    pub encoding: DebugEncoding,
 }
 
 impl Default for DisplayTransform {
     fn default() -> Self {
-        Self { tonemapper: Tonemapper::default(), exposure: 1.0, hdr: true }
+        Self { tonemapper: Tonemapper::default(), exposure: 1.0, hdr: true, encoding: DebugEncoding::Radiance }
     }
 }
 
@@ -33,6 +36,11 @@ impl DisplayTransform {
             let v = v * self.exposure;
             if v.is_finite() { v.max(0.0) } else { 0.0 }
         });
+        match self.encoding {
+            DebugEncoding::Radiance => {}
+            DebugEncoding::LinearColor => return c.map(srgb_from_linear),
+            DebugEncoding::Data => return c.map(|v| v.clamp(0.0, 1.0)),
+        }
         if !self.hdr {
             c = c.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() / 255.0);
         }
@@ -144,7 +152,7 @@ mod tests {
 
     #[test]
     fn encode_applies_exposure_before_the_operator() {
-        let at_two = DisplayTransform { tonemapper: Tonemapper::Reinhard, exposure: 2.0, hdr: true };
+        let at_two = DisplayTransform { tonemapper: Tonemapper::Reinhard, exposure: 2.0, ..Default::default() };
         let at_one = DisplayTransform { exposure: 1.0, ..at_two };
         assert_eq!(at_two.encode([0.5; 3]), at_one.encode([1.0; 3]));
     }
@@ -159,7 +167,7 @@ mod tests {
 
     #[test]
     fn ldr_path_clamps_before_the_operator() {
-        let ldr = DisplayTransform { tonemapper: Tonemapper::Reinhard, exposure: 1.0, hdr: false };
+        let ldr = DisplayTransform { tonemapper: Tonemapper::Reinhard, hdr: false, ..Default::default() };
         assert!((ldr.encode([4.0; 3])[0] - srgb_from_linear(0.5)).abs() < 1e-12);
     }
 }
