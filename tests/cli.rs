@@ -520,3 +520,79 @@ fn new_material_writes_a_template_that_renders() {
     let o = kiln(&["check", "stripes.wgsl"], dir.path());
     assert!(o.status.success() && stderr(&o).contains("a material with 2 param(s)"), "{}", stderr(&o));
 }
+
+/// `assets/models/textured_cube.gltf` (written by examples/make_gltf.rs) copied into `dir`,
+/// scaled to 1000 units across and moved far from the origin.
+fn kilometre_cube(dir: &Path) -> PathBuf {
+    let models = support::repo().join("assets/models");
+    for f in ["textured_cube.bin", "textured_cube_albedo.png", "textured_cube_normal.png", "textured_cube_orm.png"] {
+        std::fs::copy(models.join(f), dir.join(f)).unwrap();
+    }
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(models.join("textured_cube.gltf")).unwrap()).unwrap();
+    doc["nodes"][0]["scale"] = serde_json::json!([500.0, 500.0, 500.0]);
+    doc["nodes"][0]["translation"] = serde_json::json!([3000.0, -200.0, 100.0]);
+    let path = dir.join("big_cube.gltf");
+    std::fs::write(&path, serde_json::to_string(&doc).unwrap()).unwrap();
+    path
+}
+
+/// The share of texels the model covers (scene.exr's alpha is coverage).
+fn coverage(dir: &Path) -> f64 {
+    let img = read_exr(&dir.join("scene.exr")).unwrap();
+    img.texels.iter().filter(|t| t[3] > 0.5).count() as f64 / img.texels.len() as f64
+}
+
+#[test]
+fn a_model_renders_on_its_own_framed_by_its_bounds_at_any_scale() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = kilometre_cube(dir.path());
+    let o = kiln(&["render", model.to_str().unwrap(), "--out", "out", "--size", "96x64"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let c = coverage(&dir.path().join("out"));
+    assert!(c > 0.05, "the model covers {:.1}% of the image", c * 100.0);
+    // The framing is recorded: settings.toml renders the same image without framing again.
+    let settings = std::fs::read_to_string(dir.path().join("out/settings.toml")).unwrap();
+    assert!(settings.contains("frame = false") && settings.contains("view = \"three_quarter\""), "{settings}");
+    let o = kiln(&["render", "out/settings.toml", "--out", "again"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let a = read_exr(&dir.path().join("out/scene.exr")).unwrap();
+    let b = read_exr(&dir.path().join("again/scene.exr")).unwrap();
+    assert_eq!(a.texels, b.texels, "the recorded framing reproduces the render");
+    // Every named side frames it too.
+    for view in ["front", "top", "left"] {
+        let out = format!("out_{view}");
+        let o =
+            kiln(&["render", model.to_str().unwrap(), "--out", &out, "--size", "64x64", "--camera", view], dir.path());
+        assert!(o.status.success(), "{view}: {}", stderr(&o));
+        let c = coverage(&dir.path().join(&out));
+        assert!(c > 0.05, "{view}: the model covers {:.1}%", c * 100.0);
+    }
+    // From the front, a cube fills the middle of the image symmetrically.
+    let front = read_exr(&dir.path().join("out_front/scene.exr")).unwrap();
+    assert!(front.get(32, 32)[3] > 0.5 && front.get(1, 1)[3] < 0.5);
+}
+
+#[test]
+fn a_scene_without_framing_misses_the_same_model() {
+    // What the framing fixes: the default camera (4 m from the origin, far plane 100 m) sees
+    // nothing of a model 1000 units across placed 3 km away.
+    let dir = tempfile::tempdir().unwrap();
+    kilometre_cube(dir.path());
+    std::fs::write(dir.path().join("scene.toml"), "[[objects]]\nmesh = \"big_cube.gltf\"\n").unwrap();
+    let o = kiln(&["render", "scene.toml", "--out", "plain", "--size", "64x64"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(coverage(&dir.path().join("plain")), 0.0);
+    let o =
+        kiln(&["render", "scene.toml", "--out", "framed", "--size", "64x64", "--set", "camera.frame=true"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(coverage(&dir.path().join("framed")) > 0.05, "[camera] frame = true frames a scene file too");
+}
+
+#[test]
+fn an_unknown_camera_view_is_refused_with_the_choices() {
+    let o = kiln(&["render", "--out", "x", "--camera", "diagonal"], &support::repo());
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("diagonal") && e.contains("three-quarter"), "{e}");
+}

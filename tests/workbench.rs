@@ -687,3 +687,39 @@ fn an_inspected_hdr_target_shows_through_exposure_zooms_to_texels_and_exports() 
     let shown = image::open(&png).unwrap().to_rgba8();
     assert_eq!(shown.dimensions(), (direct.width, direct.height));
 }
+
+#[test]
+fn a_model_opened_on_its_own_is_framed_whatever_its_size() {
+    // `kiln model.glb`: the textured cube scaled to 1000 units and placed 3 km away.
+    let dir = tempfile::tempdir().unwrap();
+    let models = support::repo().join("assets/models");
+    for f in ["textured_cube.bin", "textured_cube_albedo.png", "textured_cube_normal.png", "textured_cube_orm.png"] {
+        std::fs::copy(models.join(f), dir.path().join(f)).unwrap();
+    }
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(models.join("textured_cube.gltf")).unwrap()).unwrap();
+    doc["nodes"][0]["scale"] = serde_json::json!([500.0, 500.0, 500.0]);
+    doc["nodes"][0]["translation"] = serde_json::json!([3000.0, -200.0, 100.0]);
+    let path = dir.path().join("big_cube.gltf");
+    std::fs::write(&path, serde_json::to_string(&doc).unwrap()).unwrap();
+    let mut h = harness_on(path, support::shaders());
+    let covered = |h: &Harness<'_, Workbench>| {
+        let app = h.state();
+        let hdr = app.renderer().read_target(app.frame().unwrap().target("scene_hdr").unwrap()).unwrap();
+        hdr.texels.iter().filter(|t| t[3] > 0.5).count() as f64 / hdr.texels.len() as f64
+    };
+    assert!(covered(&h) > 0.05, "the model covers {:.1}%", covered(&h) * 100.0);
+    // Zoomed far out, F frames it again with the same code.
+    for _ in 0..20 {
+        h.state_mut().orbit.distance *= 3.0;
+    }
+    h.state_mut().orbit.distance = h.state().orbit.distance.min(kiln::app::camera::MAX_DISTANCE);
+    h.state_mut().scene.desc.camera.far = 1e5;
+    // Continuous mode renders every frame, so the edits above show.
+    h.state_mut().continuous = true;
+    h.run_steps(3);
+    assert!(covered(&h) < 0.01, "zoomed out, the model still covers {:.1}%", covered(&h) * 100.0);
+    h.key_press(egui::Key::F);
+    h.run_steps(3);
+    assert!(covered(&h) > 0.05, "after F the model covers {:.1}%", covered(&h) * 100.0);
+}

@@ -3,13 +3,13 @@
 
 use glam::Vec3;
 
-use crate::scene::{CameraDesc, Scene};
+use crate::scene::CameraDesc;
 
 /// Orbit camera state: the scene camera as target, distance and angles.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Orbit {
     pub target: Vec3,
-    /// Metres from the target, in (0, 1e4].
+    /// Metres from the target, in [MIN_DISTANCE, MAX_DISTANCE].
     pub distance: f32,
     /// Radians about +Y, 0 looks down −Z from +Z.
     pub yaw: f32,
@@ -18,11 +18,14 @@ pub struct Orbit {
 }
 
 pub const MAX_PITCH: f32 = 1.5;
+/// The orbit's distance range, metres: wide enough for models in millimetres and in kilometres.
+pub const MIN_DISTANCE: f32 = 1e-4;
+pub const MAX_DISTANCE: f32 = 1e7;
 
 impl Orbit {
     pub fn from_camera(c: &CameraDesc) -> Self {
         let offset = Vec3::from(c.position) - Vec3::from(c.target);
-        let distance = offset.length().max(1e-3);
+        let distance = offset.length().max(MIN_DISTANCE);
         Orbit {
             target: Vec3::from(c.target),
             distance,
@@ -62,27 +65,8 @@ impl Orbit {
 
     /// Wheel: `scroll` points, positive zooms in.
     pub fn zoom(&mut self, scroll: f32) {
-        self.distance = (self.distance * (1.0 - scroll * 0.002)).clamp(0.05, 1e4);
+        self.distance = (self.distance * (1.0 - scroll * 0.002)).clamp(MIN_DISTANCE, MAX_DISTANCE);
     }
-
-    /// Frames a bounding sphere so it fills the vertical field of view `fov_y_deg`.
-    pub fn frame_sphere(&mut self, center: Vec3, radius: f32, fov_y_deg: f32) {
-        let half = (fov_y_deg.to_radians() * 0.5).max(1e-3);
-        self.target = center;
-        self.distance = (radius.max(1e-3) / half.sin() * 1.05).clamp(0.05, 1e4);
-    }
-}
-
-/// A bounding sphere of every object (world space), from each object's transformed unit bounds;
-/// `None` for an empty scene.
-pub fn scene_bounds(scene: &Scene) -> Option<(Vec3, f32)> {
-    let boxes: Vec<(Vec3, Vec3)> = scene.objects.iter().map(super::picking::world_bounds).collect();
-    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-    for (a, b) in &boxes {
-        lo = lo.min(*a);
-        hi = hi.max(*b);
-    }
-    (!boxes.is_empty()).then(|| ((lo + hi) * 0.5, (hi - lo).length() * 0.5))
 }
 
 #[cfg(test)]
@@ -107,15 +91,5 @@ mod tests {
         o.look(40.0, -25.0);
         assert!((o.position() - eye).length() < 1e-4, "the eye moved to {:?}", o.position());
         assert!((o.target - Vec3::ZERO).length() > 0.1, "the view direction did not change");
-    }
-
-    #[test]
-    fn framing_a_sphere_fits_it_in_the_field_of_view() {
-        let mut o = Orbit::from_camera(&CameraDesc::default());
-        o.frame_sphere(Vec3::new(1.0, 0.0, 0.0), 2.0, 30.0);
-        assert_eq!(o.target, Vec3::new(1.0, 0.0, 0.0));
-        // The sphere's angular radius seen from the eye is at most half the field of view.
-        let angular = (2.0 / o.distance).asin().to_degrees();
-        assert!(angular <= 15.0 && angular > 13.0, "angular radius {angular}°");
     }
 }

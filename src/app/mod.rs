@@ -361,6 +361,14 @@ impl Workbench {
             mesh: abs.display().to_string(),
             ..Default::default()
         }];
+        // Framed by its bounds, whatever its units: from the current view direction.
+        let c = &desc.camera;
+        let toward_eye = glam::Vec3::from(c.position) - glam::Vec3::from(c.target);
+        desc.camera.view = crate::scene::framing::CameraView::ALL
+            .into_iter()
+            .max_by(|a, b| a.direction().dot(toward_eye).total_cmp(&b.direction().dot(toward_eye)))
+            .unwrap_or_default();
+        desc.camera.frame = true;
         let source = crate::assets::AssetPath::File(abs.with_extension("toml"));
         Scene::from_desc(source, desc).map_err(|e| e.to_string())
     }
@@ -720,10 +728,16 @@ impl Workbench {
 
     /// F: the whole scene fills the view.
     pub fn frame_scene(&mut self) {
-        if let Some((center, radius)) = camera::scene_bounds(&self.scene) {
-            self.orbit.frame_sphere(center, radius, self.scene.desc.camera.fov_y_deg);
-            self.changed();
-        }
+        let Some((centre, radius)) = crate::scene::framing::bounds(&self.scene.objects) else { return };
+        // The same framing as `[camera] frame = true`, along the current view direction.
+        let camera = &mut self.scene.desc.camera;
+        self.orbit.write_to(camera);
+        let toward_eye = self.orbit.position() - self.orbit.target;
+        let aspect = self.viewport.rect.map_or(16.0 / 9.0, |r| r.width() / r.height().max(1.0));
+        let framed = crate::scene::framing::frame_along(camera, centre, radius, toward_eye, aspect);
+        (camera.near, camera.far) = (framed.near, framed.far);
+        self.orbit = Orbit::from_camera(&framed);
+        self.changed();
     }
 
     /// Back to the camera as loaded or last saved.

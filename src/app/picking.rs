@@ -3,53 +3,8 @@
 
 use glam::{Mat4, Vec2, Vec3, Vec4Swizzles};
 
-use crate::scene::{BuiltinMesh, CameraDesc, MeshRef, Object, Scene};
-
-/// Local-space bounding box of an object's mesh. A glTF mesh is read to find it; one that cannot
-/// be read gets the unit cube, so picking never fails on a broken file.
-pub fn local_bounds(mesh: &MeshRef) -> (Vec3, Vec3) {
-    match mesh {
-        MeshRef::Builtin(BuiltinMesh::Sphere | BuiltinMesh::Cube) => (Vec3::splat(-1.0), Vec3::splat(1.0)),
-        MeshRef::Builtin(BuiltinMesh::Plane) => (Vec3::new(-1.0, 0.0, -1.0), Vec3::new(1.0, 0.0, 1.0)),
-        MeshRef::Builtin(BuiltinMesh::Torus) => (Vec3::new(-1.35, -0.35, -1.35), Vec3::new(1.35, 0.35, 1.35)),
-        MeshRef::Gltf(path) => {
-            let points: Vec<Vec3> = match crate::gltf_import::load_model(path) {
-                Ok(model) => model
-                    .instances
-                    .iter()
-                    .flat_map(|i| {
-                        let m = &model.meshes[i.mesh].mesh;
-                        m.vertices.iter().map(move |v| i.model_from_mesh.transform_point3(Vec3::from(v.position)))
-                    })
-                    .collect(),
-                Err(_) => Vec::new(),
-            };
-            if points.is_empty() {
-                (Vec3::splat(-1.0), Vec3::splat(1.0))
-            } else {
-                points.iter().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), p| {
-                    (lo.min(*p), hi.max(*p))
-                })
-            }
-        }
-    }
-}
-
-/// World-space axis-aligned box around an object.
-pub fn world_bounds(o: &Object) -> (Vec3, Vec3) {
-    let (lo, hi) = local_bounds(&o.mesh);
-    let mut out = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-    for i in 0..8 {
-        let corner = Vec3::new(
-            if i & 1 == 0 { lo.x } else { hi.x },
-            if i & 2 == 0 { lo.y } else { hi.y },
-            if i & 4 == 0 { lo.z } else { hi.z },
-        );
-        let w = o.world_from_local.transform_point3(corner);
-        out = (out.0.min(w), out.1.max(w));
-    }
-    out
-}
+pub use crate::scene::framing::{local_bounds, world_bounds};
+use crate::scene::{BuiltinMesh, CameraDesc, MeshRef, Scene};
 
 /// The world-space ray through `uv` (0..1 across the image, y down) of a `aspect` image.
 pub fn camera_ray(camera: &CameraDesc, aspect: f32, uv: Vec2) -> (Vec3, Vec3) {

@@ -428,7 +428,8 @@ pub fn check(args: &CheckArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> 
 
 #[derive(Debug, clap::Args)]
 pub struct RenderArgs {
-    /// Scene file (default: the built-in default scene).
+    /// Scene file, or a glTF model (.gltf/.glb) to render on its own, lit by the studio
+    /// environment and framed by its bounds (default: the built-in default scene).
     pub scene: Option<PathBuf>,
     /// Output folder.
     #[arg(long, short)]
@@ -442,6 +443,16 @@ pub struct RenderArgs {
     /// Override any scene key, e.g. --set post.exposure_ev=1.5 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<Override>,
+    /// Frame every object from this side: front, back, left, right, top, three-quarter (the
+    /// default for a model). Same as --set camera.frame=true --set camera.view=VIEW.
+    #[arg(long, value_name = "VIEW", value_parser = parse_camera_view)]
+    pub camera: Option<crate::scene::framing::CameraView>,
+}
+
+fn parse_camera_view(s: &str) -> Result<crate::scene::framing::CameraView, String> {
+    let name = s.replace('-', "_");
+    serde_json::from_value(serde_json::Value::String(name))
+        .map_err(|_| format!("`{s}` is not a view: front, back, left, right, top or three-quarter"))
 }
 
 pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -456,6 +467,11 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
 
 fn overrides(args: &RenderArgs) -> Vec<Override> {
     let mut overrides = args.set.clone();
+    if let Some(view) = args.camera {
+        let name = serde_json::to_value(view).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default();
+        overrides.push(Override { key: "camera.frame".into(), value: true.into() });
+        overrides.push(Override { key: "camera.view".into(), value: name.into() });
+    }
     if let Some((w, h)) = args.size {
         overrides.push(Override { key: "render.width".into(), value: (w as i64).into() });
         overrides.push(Override { key: "render.height".into(), value: (h as i64).into() });

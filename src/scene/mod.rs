@@ -5,6 +5,8 @@
 //! first problem with the file, line and key. The result is plain data: the renderer reads a
 //! [`Scene`] and never the TOML.
 
+pub mod framing;
+
 use std::path::Path;
 use std::sync::Arc;
 
@@ -33,6 +35,14 @@ pub struct CameraDesc {
     pub near: f32,
     /// Far clip distance, metres (default: 100). Must be > near.
     pub far: f32,
+    /// Frame the scene (default: false): on load, position, target, up, near and far are
+    /// replaced by a camera that looks at the bounds of every object from `view`, and near and
+    /// far follow their size (src/scene/framing.rs). A render's settings.toml records the
+    /// result with `frame = false`, so it reproduces.
+    pub frame: bool,
+    /// Where a framed camera looks from (default: `three_quarter`). Valid: front, back, left,
+    /// right, top, three_quarter.
+    pub view: framing::CameraView,
 }
 
 impl Default for CameraDesc {
@@ -44,6 +54,8 @@ impl Default for CameraDesc {
             fov_y_deg: 30.0,
             near: 0.05,
             far: 100.0,
+            frame: false,
+            view: framing::CameraView::ThreeQuarter,
         }
     }
 }
@@ -62,6 +74,8 @@ impl CameraDesc {
             fov_y_deg: cam.yfov_deg,
             near: cam.znear,
             far: cam.zfar.unwrap_or(1000.0),
+            frame: false,
+            view: framing::CameraView::default(),
         }
     }
 
@@ -374,6 +388,11 @@ pub struct Object {
     pub emitter: bool,
 }
 
+/// Whether `path` names a glTF model (`.gltf`, `.glb`) rather than a scene file.
+pub fn is_model_path(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"))
+}
+
 /// A loaded, checked scene.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scene {
@@ -589,12 +608,33 @@ impl SceneDesc {
 impl Scene {
     /// Loads a scene file, or the embedded default scene when `path` is `None`.
     pub fn load(path: Option<&Path>, overrides: &[Override]) -> Result<Scene, SceneError> {
+        if let Some(p) = path.filter(|p| is_model_path(p)) {
+            return Self::for_model(p, overrides);
+        }
         let source = match path {
             Some(p) => AssetPath::File(p.to_path_buf()),
             None => AssetPath::Builtin(DEFAULT_SCENE.to_string()),
         };
         let text = source.read_to_string()?;
         Self::from_text(source, &text, overrides)
+    }
+
+    /// A glTF model on its own: lit by the studio environment map alone (no point lights, so
+    /// the lighting does not depend on the model's size) and framed by its bounds from
+    /// `three_quarter` (`--set camera.view=front` picks another side). `overrides` apply as to
+    /// a scene file.
+    pub fn for_model(path: &Path, overrides: &[Override]) -> Result<Scene, SceneError> {
+        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let text = format!(
+            "# {name} on its own, lit by the studio environment, framed by its bounds.\n\
+             [camera]\nframe = true\nview = \"three_quarter\"\nfov_y_deg = 35.0\n\
+             [environment]\nmap = \"builtin:assets/environments/studio.exr\"\nintensity_ev = -1.0\n\
+             [[objects]]\nname = {}\nmesh = {}\n",
+            toml::Value::String(path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()),
+            toml::Value::String(name.clone()),
+        );
+        // Paths resolve from the model's folder; messages name the model.
+        Self::from_text(AssetPath::File(path.to_path_buf()), &text, overrides)
     }
 
     /// Parses scene text that came from `source` (used for paths and messages).
@@ -709,6 +749,12 @@ impl Scene {
                 world_from_local: o.world_from_local(),
                 emitter: o.emitter,
             });
+        }
+        if desc.camera.frame
+            && let Some((centre, radius)) = framing::bounds(&objects)
+        {
+            let aspect = desc.render.width as f32 / desc.render.height.max(1) as f32;
+            desc.camera = framing::frame_along(&desc.camera, centre, radius, desc.camera.view.direction(), aspect);
         }
         let environment_map = desc.environment.map.as_deref().map(|m| base.join(m)).transpose()?;
         let names = crate::settings::user_pass::unique_names(&desc.post.passes, &is_reserved_target);
