@@ -20,7 +20,7 @@
 //!    the orientation convention, spherical-harmonic irradiance);
 //! 2. `scene`;
 //! 3. `render` (wgpu, no egui), `reference` (the f64 references; knows the scene, not the GPU);
-//! 4. `bench`, `export`, `compare` (`kiln diff` and the compare view);
+//! 4. `bench`, `export`, `compare` (`kiln diff` and the compare view), `batch` (sweeps);
 //! 5. `app` (egui), `cli`.
 //!
 //! `app` and `cli` read what the renderer returns and never reach into it.
@@ -34,6 +34,7 @@
 pub mod app;
 pub mod assets;
 pub mod atomic_file;
+pub mod batch;
 pub mod bench;
 pub mod cli;
 pub mod compare;

@@ -12,7 +12,7 @@ const TIERS: &[&[&str]] = &[
     &["material", "gltf_import", "environment"],
     &["scene"],
     &["render", "reference"],
-    &["bench", "export", "compare"],
+    &["bench", "export", "compare", "batch"],
     &["app", "cli"],
 ];
 

@@ -48,6 +48,8 @@ pub enum Command {
     /// saved: `kiln new pass NAME` writes NAME.wgsl, a post pass; `kiln new material NAME` a
     /// user material.
     New(NewArgs),
+    /// Merge the indexes of a sharded sweep into index.json and draw its contact sheet.
+    Sheet(SheetArgs),
     /// Compare two render bundles (or two EXR/PNG files), B against A: relative RMSE, max abs
     /// error, mean ratio, FLIP and non-finite texels per file. Exit 1 when a threshold is
     /// exceeded, 2 on bad input.
@@ -447,6 +449,92 @@ pub struct RenderArgs {
     /// default for a model). Same as --set camera.frame=true --set camera.view=VIEW.
     #[arg(long, value_name = "VIEW", value_parser = parse_camera_view)]
     pub camera: Option<crate::scene::framing::CameraView>,
+    /// Render every value of a key: KEY=V1,V2,… or KEY=A..B:N (N values, both ends) or
+    /// KEY=GLOB (paths, from the scene's folder). Repeatable: the cross product, one bundle per
+    /// cell in OUT/<index>-<key=value,…>/, with OUT/index.json and OUT/contact_sheet.png.
+    #[arg(long = "sweep", value_name = "KEY=VALUES")]
+    pub sweep: Vec<String>,
+    /// With --sweep: render every N-th cell starting at I (0-based), for N machines or
+    /// processes; `kiln sheet OUT` merges their indexes.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// With --sweep: the contact sheet's cell size, WxH.
+    #[arg(long, default_value = "256x144", value_parser = parse_size)]
+    pub cell_size: (u32, u32),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct SheetArgs {
+    /// A sweep's output folder.
+    pub dir: PathBuf,
+    /// The contact sheet's cell size, WxH.
+    #[arg(long, default_value = "256x144", value_parser = parse_size)]
+    pub cell_size: (u32, u32),
+}
+
+/// `kiln sheet DIR`: the shards' indexes merged into index.json, and the contact sheet.
+pub fn sheet(args: &SheetArgs) -> anyhow::Result<()> {
+    let index = crate::batch::merge_shards(&args.dir, args.cell_size)?;
+    let failed = index.cells.iter().filter(|c| c.status != "ok").count();
+    println!(
+        "{} cells ({failed} failed) in {}; wrote index.json and contact_sheet.png",
+        index.cells.len(),
+        args.dir.display()
+    );
+    Ok(())
+}
+
+/// `kiln render --sweep`: every cell on one renderer.
+fn render_sweep(args: &RenderArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> {
+    let base = args
+        .scene
+        .as_ref()
+        .and_then(|p| p.parent())
+        .filter(|p| !p.as_os_str().is_empty())
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("."));
+    let sweeps = args.sweep.iter().map(|s| crate::batch::parse_sweep(s, &base)).collect::<Result<Vec<_>, _>>()?;
+    let shard = args.shard.as_deref().map(crate::batch::parse_shard).transpose()?;
+    let run = crate::batch::SweepRun {
+        scene: args.scene.clone(),
+        out: args.out.clone(),
+        overrides: overrides(args),
+        sweeps,
+        shard,
+        buffers: args.buffers,
+        cell_size: args.cell_size,
+    };
+    // Every value is checked before a device is made.
+    crate::batch::check_sweeps(&run)?;
+    let ctx = GpuContext::new_headless()?;
+    let mut renderer = Renderer::new(ctx, ShaderLibrary::from_dir_or_cwd(shaders.map(PathBuf::as_path)))?;
+    let bar = indicatif::ProgressBar::new(0);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} cells, {per_sec}, {eta} left  {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let outcome = crate::batch::run_sweep(&run, &mut renderer, &mut |done, total, cell| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+        bar.set_message(cell.to_string());
+    })?;
+    bar.finish_and_clear();
+    let index = if shard.is_some() {
+        "its shard's index (run `kiln sheet` when every shard is done)"
+    } else {
+        "index.json and contact_sheet.png"
+    };
+    println!(
+        "rendered {} cells, {} already complete, {} failed, into {}; wrote {index}",
+        outcome.rendered,
+        outcome.already_complete,
+        outcome.failed,
+        args.out.display()
+    );
+    if outcome.failed > 0 {
+        anyhow::bail!("{} cell(s) failed; see index.json", outcome.failed);
+    }
+    Ok(())
 }
 
 fn parse_camera_view(s: &str) -> Result<crate::scene::framing::CameraView, String> {
@@ -553,6 +641,12 @@ pub fn watch(args: &WatchArgs, shaders: Option<&PathBuf>, debounce: std::time::D
 
 /// `kiln render`.
 pub fn render(args: &RenderArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> {
+    if !args.sweep.is_empty() {
+        return render_sweep(args, shaders);
+    }
+    if args.shard.is_some() {
+        anyhow::bail!("--shard splits a sweep: give --sweep KEY=VALUES too");
+    }
     let scene = Scene::load(args.scene.as_deref(), &overrides(args))?;
     if let Some(e) = scene.user_shader_errors().first() {
         anyhow::bail!("{e}");
