@@ -403,8 +403,17 @@ fn font() -> ab_glyph::FontRef<'static> {
     ab_glyph::FontRef::try_from_slice(epaint_default_fonts::UBUNTU_LIGHT).expect("egui's embedded font parses")
 }
 
-/// Draws `text` with its top-left at (`x`, `y`), `size` pixels tall, clipped to the image.
-pub fn draw_text(img: &mut image::RgbaImage, x: f32, y: f32, size: f32, text: &str, colour: [u8; 3]) -> f32 {
+/// Draws `text` with its top-left at (`x`, `y`), `size` pixels tall, clipped to the image and
+/// cut at `max_width` (glyphs that would end past it are left out).
+pub fn draw_text(
+    img: &mut image::RgbaImage,
+    x: f32,
+    y: f32,
+    size: f32,
+    text: &str,
+    colour: [u8; 3],
+    max_width: f32,
+) -> f32 {
     use ab_glyph::{Font, ScaleFont};
     let font = font();
     let scaled = font.as_scaled(ab_glyph::PxScale::from(size));
@@ -412,6 +421,9 @@ pub fn draw_text(img: &mut image::RgbaImage, x: f32, y: f32, size: f32, text: &s
     for c in text.chars() {
         let id = font.glyph_id(c);
         let glyph = id.with_scale_and_position(size, ab_glyph::point(pen, y + scaled.ascent()));
+        if pen + scaled.h_advance(id) - x > max_width {
+            break;
+        }
         pen += scaled.h_advance(id);
         let Some(outline) = font.outline_glyph(glyph) else { continue };
         let b = outline.px_bounds();
@@ -429,31 +441,43 @@ pub fn draw_text(img: &mut image::RgbaImage, x: f32, y: f32, size: f32, text: &s
     pen - x
 }
 
+/// Cells per row of a sheet of one sweep.
+pub const SHEET_WRAP: usize = 8;
+
 /// The sheet's layout: a title, then one row per value of the first sweep (labelled on the left)
 /// and one column per combination of the others (labelled on top); a single sweep is one row.
 /// Each cell is the bundle's `final.png` fitted into `cell_size`, or grey with "failed".
 pub fn write_sheet(dir: &Path, index: &Index, cell_size: (u32, u32)) -> Result<(), BatchError> {
     let (cw, ch) = cell_size;
+    // One sweep (or a turntable) wraps after SHEET_WRAP cells, each captioned with its value.
+    let wrap = |n: usize| (n.div_ceil(SHEET_WRAP).max(1), n.clamp(1, SHEET_WRAP));
     let (rows, cols) = match index.sweeps.len() {
-        0 => (1, index.cells.len().max(1)),
-        1 => (1, index.sweeps[0].values.len()),
+        0 => wrap(index.cells.len()),
+        1 => wrap(index.sweeps[0].values.len()),
         _ => {
             let rows = index.sweeps[0].values.len();
             (rows, index.cells.len().div_ceil(rows.max(1)).max(1))
         }
     };
     let (title_h, head_h, pad) = (34u32, 22u32, 6u32);
-    let row_label_w = if index.sweeps.len() >= 2 { 170u32 } else { 0 };
+    let grid = index.sweeps.len() >= 2;
+    let row_label_w = if grid { 170u32 } else { 0 };
+    // A grid labels its columns once; a wrapped row captions each cell.
+    let row_h = if grid { ch + pad } else { head_h + ch + pad };
     let width = row_label_w + cols as u32 * (cw + pad) + pad;
-    let height = title_h + head_h + rows as u32 * (ch + pad) + pad;
+    let height = title_h + if grid { head_h } else { 0 } + rows as u32 * row_h + pad;
     let mut img = image::RgbaImage::from_pixel(width, height, image::Rgba([24, 24, 28, 255]));
     let keys: Vec<&str> = index.sweeps.iter().map(|s| s.key.as_str()).collect();
-    draw_text(&mut img, 8.0, 6.0, 20.0, &format!("{} — {}", index.scene, keys.join(" × ")), [235, 235, 235]);
+    let title = format!("{} — {}", index.scene, keys.join(" × "));
+    draw_text(&mut img, 8.0, 6.0, 20.0, &title, [235, 235, 235], width as f32 - 16.0);
+    // A grid's columns name their keys; a single sweep's key is in the title, so its cells
+    // show the value alone.
     let column_label = |cell: &IndexCell| -> String {
-        index
-            .sweeps
+        if !grid {
+            return index.sweeps.first().map(|s| label(&cell.params[&s.key])).unwrap_or_default();
+        }
+        index.sweeps[1..]
             .iter()
-            .skip(if index.sweeps.len() >= 2 { 1 } else { 0 })
             .map(|s| format!("{}={}", s.key, label(&cell.params[&s.key])))
             .collect::<Vec<_>>()
             .join(", ")
@@ -461,14 +485,24 @@ pub fn write_sheet(dir: &Path, index: &Index, cell_size: (u32, u32)) -> Result<(
     for (i, cell) in index.cells.iter().enumerate() {
         let (r, c) = (i / cols, i % cols);
         let x = row_label_w + pad + c as u32 * (cw + pad);
-        let y = title_h + head_h + pad + r as u32 * (ch + pad);
-        if r == 0 {
-            draw_text(&mut img, x as f32, (title_h + 2) as f32, 14.0, &column_label(cell), [200, 200, 200]);
+        let y = if grid { title_h + head_h + pad + r as u32 * row_h } else { title_h + head_h + r as u32 * row_h };
+        if grid && r == 0 {
+            draw_text(&mut img, x as f32, (title_h + 2) as f32, 14.0, &column_label(cell), [200, 200, 200], cw as f32);
+        } else if !grid {
+            draw_text(
+                &mut img,
+                x as f32,
+                (y - head_h + 2) as f32,
+                14.0,
+                &column_label(cell),
+                [200, 200, 200],
+                cw as f32,
+            );
         }
         if c == 0 && index.sweeps.len() >= 2 {
             let s = &index.sweeps[0];
             let text = format!("{}={}", s.key, label(&cell.params[&s.key]));
-            draw_text(&mut img, 6.0, (y + ch / 2 - 8) as f32, 14.0, &text, [200, 200, 200]);
+            draw_text(&mut img, 6.0, (y + ch / 2 - 8) as f32, 14.0, &text, [200, 200, 200], (row_label_w - 10) as f32);
         }
         let shown = (cell.status == "ok")
             .then(|| image::open(dir.join(&cell.folder).join("final.png")).ok())
@@ -482,11 +516,164 @@ pub fn write_sheet(dir: &Path, index: &Index, cell_size: (u32, u32)) -> Result<(
             None => {
                 let grey = image::RgbaImage::from_pixel(cw, ch, image::Rgba([70, 70, 74, 255]));
                 image::imageops::overlay(&mut img, &grey, x as i64, y as i64);
-                draw_text(&mut img, (x + 8) as f32, (y + 8) as f32, 16.0, "failed", [255, 120, 120]);
+                draw_text(&mut img, (x + 8) as f32, (y + 8) as f32, 16.0, "failed", [255, 120, 120], cw as f32 - 8.0);
             }
         }
     }
     crate::export::write_png_rgba8(&dir.join("contact_sheet.png"), &img).map_err(|e| io(dir, e))
+}
+
+/// What a turntable turns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TurntableOrbit {
+    /// The camera circles its target about the vertical axis; the lights and the map stay.
+    #[default]
+    Camera,
+    /// The objects turn about the vertical axis through their bounds' centre: rendered as the
+    /// camera, the lights and the map turning the other way about that axis, which shows the
+    /// same image.
+    Object,
+    /// The environment map turns; the model, the lights and the camera stay (for judging
+    /// reflections).
+    Environment,
+}
+
+/// `v` turned by `deg` right-handed about the vertical axis through `pivot`. At 0° it is `v`
+/// itself, bit for bit, so frame 0 of a turntable is the plain render.
+fn turned(v: [f32; 3], pivot: glam::Vec3, deg: f64) -> [f32; 3] {
+    let (s, c) = deg.to_radians().sin_cos();
+    let (s, c) = (s as f32, c as f32);
+    if deg == 0.0 {
+        return v;
+    }
+    let d = glam::Vec3::from(v) - pivot;
+    (pivot + glam::Vec3::new(c * d.x + s * d.z, d.y, -s * d.x + c * d.z)).into()
+}
+
+fn array(v: [f32; 3]) -> toml::Value {
+    toml::Value::Array(v.iter().map(|&x| toml::Value::Float(x as f64)).collect())
+}
+
+/// The overrides that turn `scene` (as loaded, a framed camera already placed) by `deg`.
+pub fn turntable_overrides(scene: &Scene, orbit: TurntableOrbit, deg: f64) -> Vec<Override> {
+    let c = &scene.desc.camera;
+    let ov = |key: &str, value: toml::Value| Override { key: key.to_string(), value };
+    // The camera as loaded, explicitly: a framed camera keeps the pose it was framed to.
+    let mut out = vec![
+        ov("camera.frame", toml::Value::Boolean(false)),
+        ov("camera.near", toml::Value::Float(c.near as f64)),
+        ov("camera.far", toml::Value::Float(c.far as f64)),
+    ];
+    let rotation = scene.desc.environment.rotation_deg as f64;
+    match orbit {
+        TurntableOrbit::Camera => {
+            let pivot = glam::Vec3::from(c.target);
+            out.push(ov("camera.position", array(turned(c.position, pivot, deg))));
+            out.push(ov("camera.target", array(c.target)));
+        }
+        TurntableOrbit::Environment => {
+            out.push(ov("camera.position", array(c.position)));
+            out.push(ov("camera.target", array(c.target)));
+            out.push(ov("environment.rotation_deg", toml::Value::Float(rotation + deg)));
+        }
+        TurntableOrbit::Object => {
+            let pivot = crate::scene::framing::bounds(&scene.objects).map_or(glam::Vec3::ZERO, |(c, _)| c);
+            out.push(ov("camera.position", array(turned(c.position, pivot, -deg))));
+            out.push(ov("camera.target", array(turned(c.target, pivot, -deg))));
+            for (i, l) in scene.desc.lights.iter().enumerate() {
+                out.push(ov(&format!("lights[{i}].position"), array(turned(l.position, pivot, -deg))));
+            }
+            out.push(ov("environment.rotation_deg", toml::Value::Float(rotation - deg)));
+        }
+    }
+    out
+}
+
+/// A turntable run: `frames` frames of a full turn.
+#[derive(Debug, Clone)]
+pub struct TurntableRun {
+    pub scene: Option<PathBuf>,
+    pub out: PathBuf,
+    pub overrides: Vec<Override>,
+    pub frames: usize,
+    pub orbit: TurntableOrbit,
+    pub buffers: bool,
+    pub cell_size: (u32, u32),
+    /// Display time of one frame of the animated PNG.
+    pub frame_ms: u16,
+}
+
+/// Renders the frames into `OUT/frame_<k>/` (each a bundle whose settings.toml reproduces it),
+/// then `OUT/turntable.png` (an animated PNG that loops), `OUT/index.json` and the contact sheet.
+pub fn run_turntable(
+    run: &TurntableRun,
+    renderer: &mut Renderer,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Index, BatchError> {
+    let base = Scene::load(run.scene.as_deref(), &run.overrides)
+        .map_err(|inner| BatchError::Value { key: "the scene".into(), inner })?;
+    std::fs::create_dir_all(&run.out).map_err(|e| io(&run.out, e))?;
+    let digits = run.frames.saturating_sub(1).to_string().len().max(3);
+    let key = match run.orbit {
+        TurntableOrbit::Camera => "camera orbit, deg",
+        TurntableOrbit::Object => "object turn, deg",
+        TurntableOrbit::Environment => "environment turn, deg",
+    };
+    let angles: Vec<f64> = (0..run.frames).map(|k| 360.0 * k as f64 / run.frames as f64).collect();
+    let mut cells = Vec::new();
+    let mut frames = Vec::new();
+    for (k, &deg) in angles.iter().enumerate() {
+        progress(k, run.frames);
+        let folder = format!("frame_{k:0digits$}");
+        let dir = run.out.join(&folder);
+        let mut ov = run.overrides.clone();
+        ov.extend(turntable_overrides(&base, run.orbit, deg));
+        let scene =
+            Scene::load(run.scene.as_deref(), &ov).map_err(|inner| BatchError::Value { key: folder.clone(), inner })?;
+        let (w, h) = (scene.desc.render.width, scene.desc.render.height);
+        let frame = renderer.render(&scene, w, h).map_err(|e| io(&dir, e))?;
+        crate::export::export_frame(renderer, &scene, &frame, &dir, run.buffers).map_err(|e| io(&dir, e))?;
+        let shown =
+            renderer.read_target(frame.target("final").expect("every frame has final")).map_err(|e| io(&dir, e))?;
+        frames.push(shown.to_rgba8());
+        cells.push(IndexCell {
+            index: k,
+            folder,
+            params: [(key.to_string(), toml::Value::Float(deg))].into_iter().collect(),
+            status: "ok".into(),
+            error: None,
+        });
+    }
+    progress(run.frames, run.frames);
+    write_apng(&run.out.join("turntable.png"), &frames, run.frame_ms)?;
+    let index = Index {
+        scene: scene_label(run.scene.as_deref()),
+        sweeps: vec![Sweep { key: key.into(), values: angles.into_iter().map(toml::Value::Float).collect() }],
+        cells,
+    };
+    write_index(&run.out.join("index.json"), &index)?;
+    write_sheet(&run.out, &index, run.cell_size)?;
+    Ok(index)
+}
+
+/// Writes `frames` as an animated PNG that loops, each shown for `frame_ms` (atomically).
+pub fn write_apng(path: &Path, frames: &[image::RgbaImage], frame_ms: u16) -> Result<(), BatchError> {
+    let Some(first) = frames.first() else { return Ok(()) };
+    let (w, h) = first.dimensions();
+    crate::atomic_file::write_with(path, |out| {
+        let mut encoder = png::Encoder::new(out, w, h);
+        encoder.set_color(png::ColorType::Rgba);
+        encoder.set_depth(png::BitDepth::Eight);
+        encoder.set_animated(frames.len() as u32, 0).map_err(std::io::Error::other)?;
+        encoder.set_frame_delay(frame_ms, 1000).map_err(std::io::Error::other)?;
+        let mut writer = encoder.write_header().map_err(std::io::Error::other)?;
+        for f in frames {
+            writer.write_image_data(f.as_raw()).map_err(std::io::Error::other)?;
+        }
+        writer.finish().map_err(std::io::Error::other)
+    })
+    .map_err(|e| io(path, e.source))
 }
 
 #[cfg(test)]

@@ -201,3 +201,72 @@ fn a_bad_key_or_value_fails_before_anything_renders() {
     let o = kiln(&["render", "scene.toml", "--out", "bad", "--sweep", "post.exposure_ev=0,1", "--shard", "2/2"], d);
     assert!(text(&o).contains("--shard `2/2`"), "{}", text(&o));
 }
+
+/// The sweep scene with a cube beside the sphere, so a quarter turn changes the picture.
+fn turntable_scene(d: &Path) {
+    let text = format!(
+        "{SCENE}\n[[objects]]\nmesh = \"cube\"\nscale = 0.4\ntranslation = [1.2, 0.3, 0.5]\nmaterial = \"materials/blue.toml\"\n"
+    );
+    std::fs::write(d.join("turn.toml"), text).unwrap();
+}
+
+#[test]
+fn a_turntable_starts_at_the_plain_render_and_a_quarter_turn_is_the_camera_turned_90_degrees() {
+    let dir = setup();
+    let d = dir.path();
+    turntable_scene(d);
+    let o = kiln(&["render", "turn.toml", "--out", "tt", "--turntable", "8", "--size", "64x48"], d);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = kiln(&["render", "turn.toml", "--out", "plain", "--size", "64x48"], d);
+    assert!(o.status.success(), "{}", text(&o));
+    let frame0 = read_exr(&d.join("tt/frame_000/scene.exr")).unwrap();
+    let plain = read_exr(&d.join("plain/scene.exr")).unwrap();
+    assert_eq!(frame0.texels, plain.texels, "frame 0 is texel-identical to a plain render");
+    // Frame 2 of 8 is 90° of the camera about its target (the origin), right-handed about +Y:
+    // (0, 0, 4) goes to (4, 0, 0).
+    let o = kiln(
+        &["render", "turn.toml", "--out", "quarter", "--size", "64x48", "--set", "camera.position=[4.0, 0.0, 0.0]"],
+        d,
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let png = |p: &str| image::open(d.join(p)).unwrap().to_rgba8();
+    let flip = support::flip_mean(&png("quarter/final.png"), &png("tt/frame_002/final.png"));
+    eprintln!("turntable frame N/4 against the camera turned 90°: FLIP {flip}");
+    assert!(flip <= 0.005, "frame N/4 against the camera turned 90°: FLIP {flip}");
+    // It is not the unturned view.
+    assert!(support::flip_mean(&png("plain/final.png"), &png("tt/frame_002/final.png")) > 0.01);
+    // One animated PNG of 8 frames that loops, and a sheet of 8 cells.
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(d.join("tt/turntable.png")).unwrap()));
+    let reader = decoder.read_info().unwrap();
+    let animation = reader.info().animation_control.expect("an animated PNG");
+    assert_eq!((animation.num_frames, animation.num_plays), (8, 0));
+    assert_eq!(index(&d.join("tt"))["cells"].as_array().unwrap().len(), 8);
+    assert!(d.join("tt/contact_sheet.png").is_file());
+}
+
+#[test]
+fn object_and_environment_turntables_start_at_the_plain_render_too() {
+    let dir = setup();
+    let d = dir.path();
+    turntable_scene(d);
+    let o = kiln(&["render", "turn.toml", "--out", "plain", "--size", "48x32"], d);
+    assert!(o.status.success(), "{}", text(&o));
+    let plain = read_exr(&d.join("plain/scene.exr")).unwrap();
+    for orbit in ["object", "environment"] {
+        let out = format!("tt_{orbit}");
+        let o =
+            kiln(&["render", "turn.toml", "--out", &out, "--turntable", "4", "--orbit", orbit, "--size", "48x32"], d);
+        assert!(o.status.success(), "{orbit}: {}", text(&o));
+        let frame0 = read_exr(&d.join(&out).join("frame_000/scene.exr")).unwrap();
+        assert_eq!(frame0.texels, plain.texels, "{orbit}: frame 0");
+        // Each frame reproduces from its own settings.
+        let o = kiln(&["render", &format!("{out}/frame_001/settings.toml"), "--out", &format!("{out}_again")], d);
+        assert!(o.status.success(), "{}", text(&o));
+        let a = read_exr(&d.join(&out).join("frame_001/scene.exr")).unwrap();
+        let b = read_exr(&d.join(format!("{out}_again/scene.exr"))).unwrap();
+        assert_eq!(a.texels, b.texels, "{orbit}: frame 1 reproduces");
+    }
+    // Turning the object moves the cube in the picture; turning the map alone (no map here) does not.
+    let object = read_exr(&d.join("tt_object/frame_001/scene.exr")).unwrap();
+    assert_ne!(object.texels, plain.texels);
+}

@@ -458,9 +458,52 @@ pub struct RenderArgs {
     /// processes; `kiln sheet OUT` merges their indexes.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
-    /// With --sweep: the contact sheet's cell size, WxH.
+    /// With --sweep or --turntable: the contact sheet's cell size, WxH.
     #[arg(long, default_value = "256x144", value_parser = parse_size)]
     pub cell_size: (u32, u32),
+    /// Render N frames of a full turn into OUT/frame_<k>/, with OUT/turntable.png (an animated
+    /// PNG) and a contact sheet.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=3600))]
+    pub turntable: Option<u32>,
+    /// What the turntable turns: camera (around its target), object (about its bounds'
+    /// vertical axis) or environment (the map).
+    #[arg(long, value_name = "WHAT", default_value = "camera", value_parser = parse_orbit)]
+    pub orbit: crate::batch::TurntableOrbit,
+    /// With --turntable: how long the animated PNG shows each frame, ms.
+    #[arg(long, default_value_t = 100)]
+    pub frame_ms: u16,
+}
+
+fn parse_orbit(s: &str) -> Result<crate::batch::TurntableOrbit, String> {
+    serde_json::from_value(serde_json::Value::String(s.to_string()))
+        .map_err(|_| format!("`{s}` is not camera, object or environment"))
+}
+
+/// `kiln render --turntable N`.
+fn render_turntable(args: &RenderArgs, frames: u32, shaders: Option<&PathBuf>) -> anyhow::Result<()> {
+    let run = crate::batch::TurntableRun {
+        scene: args.scene.clone(),
+        out: args.out.clone(),
+        overrides: overrides(args),
+        frames: frames as usize,
+        orbit: args.orbit,
+        buffers: args.buffers,
+        cell_size: args.cell_size,
+        frame_ms: args.frame_ms,
+    };
+    // The scene is checked before a device is made.
+    Scene::load(run.scene.as_deref(), &run.overrides)?;
+    let ctx = GpuContext::new_headless()?;
+    let mut renderer = Renderer::new(ctx, ShaderLibrary::from_dir_or_cwd(shaders.map(PathBuf::as_path)))?;
+    let bar = indicatif::ProgressBar::new(frames as u64);
+    let index = crate::batch::run_turntable(&run, &mut renderer, &mut |done, _| bar.set_position(done as u64))?;
+    bar.finish_and_clear();
+    println!(
+        "rendered {} turntable frames into {}; wrote turntable.png, index.json and contact_sheet.png",
+        index.cells.len(),
+        args.out.display()
+    );
+    Ok(())
 }
 
 #[derive(Debug, clap::Args)]
@@ -641,6 +684,12 @@ pub fn watch(args: &WatchArgs, shaders: Option<&PathBuf>, debounce: std::time::D
 
 /// `kiln render`.
 pub fn render(args: &RenderArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> {
+    if let Some(frames) = args.turntable {
+        if !args.sweep.is_empty() || args.shard.is_some() {
+            anyhow::bail!("--turntable renders one turn: it takes no --sweep or --shard");
+        }
+        return render_turntable(args, frames, shaders);
+    }
     if !args.sweep.is_empty() {
         return render_sweep(args, shaders);
     }
