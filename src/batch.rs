@@ -239,24 +239,41 @@ pub struct SweepOutcome {
     pub failed: usize,
 }
 
-/// The hash of a scene's settings as its bundle records them, provenance left out: a cell whose
-/// bundle holds the same hash is complete.
-fn settings_hash(desc: &crate::scene::SceneDesc) -> Option<u64> {
-    // Through the text, as settings.toml holds it: f32 values keep their short form.
-    let mut table: toml::Table = toml::from_str(&toml::to_string(desc).ok()?).ok()?;
-    table.remove("provenance");
-    Some(fnv1a64(&toml::to_string(&table).ok()?))
+/// A bundle's settings as text to compare: the scene and settings, plus which shaders made it
+/// (the adapter, the version and the source file left out).
+fn comparable(mut table: toml::Table) -> Option<String> {
+    let shaders = table.remove("provenance").and_then(|p| match p {
+        toml::Value::Table(mut t) => {
+            let mut kept = toml::Table::new();
+            for key in ["shader_fnv1a64", "user_shader_fnv1a64"] {
+                if let Some(v) = t.remove(key) {
+                    kept.insert(key.into(), v);
+                }
+            }
+            Some(kept)
+        }
+        _ => None,
+    });
+    table.insert("provenance".into(), toml::Value::Table(shaders.unwrap_or_default()));
+    toml::to_string(&table).ok()
 }
 
-fn bundle_hash(dir: &Path) -> Option<u64> {
-    // report.json is written last: without it the bundle is not complete.
-    if !dir.join("report.json").is_file() {
+/// The hash a complete bundle of `desc`, rendered by `shaders`, holds.
+fn settings_hash(desc: &crate::scene::SceneDesc, shaders: toml::Table) -> Option<u64> {
+    // Through the text, as settings.toml holds it: f32 values keep their short form.
+    let mut table: toml::Table = toml::from_str(&toml::to_string(desc).ok()?).ok()?;
+    table.insert("provenance".into(), toml::Value::Table(shaders));
+    Some(fnv1a64(&comparable(table)?))
+}
+
+/// The hash of the bundle in `dir`, when it is complete: its report.json, written last, exists
+/// (and its buffers, when they are asked for).
+fn bundle_hash(dir: &Path, buffers: bool) -> Option<u64> {
+    if !dir.join("report.json").is_file() || (buffers && !dir.join("buffers").is_dir()) {
         return None;
     }
     let text = std::fs::read_to_string(dir.join("settings.toml")).ok()?;
-    let mut table: toml::Table = toml::from_str(&text).ok()?;
-    table.remove("provenance");
-    Some(fnv1a64(&toml::to_string(&table).ok()?))
+    Some(fnv1a64(&comparable(toml::from_str(&text).ok()?)?))
 }
 
 /// The scene of `cell`: the base overrides, then the cell's values.
@@ -310,11 +327,22 @@ pub fn run_sweep(
         let dir = run.out.join(&folder);
         let result = (|| -> Result<bool, String> {
             let scene = cell_scene(run, cell).map_err(|e| e.to_string())?;
+            // A user shader that does not validate would render without it: the cell fails.
+            if let Some(e) = scene.user_shader_errors().first() {
+                return Err(e.clone());
+            }
             let mut desc = scene.resolved_desc(&dir);
             desc.render.width = scene.desc.render.width;
             desc.render.height = scene.desc.render.height;
-            if bundle_hash(&dir).is_some() && bundle_hash(&dir) == settings_hash(&desc) {
+            let expected = settings_hash(&desc, crate::export::shader_provenance(renderer, &scene));
+            if expected.is_some() && bundle_hash(&dir, run.buffers) == expected {
                 return Ok(false);
+            }
+            // Until the new report.json lands, the bundle is not complete.
+            match std::fs::remove_file(dir.join("report.json")) {
+                Ok(()) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                Err(e) => return Err(format!("{}: {e}", dir.join("report.json").display())),
             }
             let (w, h) = (scene.desc.render.width, scene.desc.render.height);
             let frame = renderer.render(&scene, w, h).map_err(|e| e.to_string())?;
@@ -382,6 +410,11 @@ pub fn merge_shards(dir: &Path, cell_size: (u32, u32)) -> Result<Index, BatchErr
     for p in &parts {
         let text = std::fs::read_to_string(p).map_err(|e| io(p, e))?;
         let index: Index = serde_json::from_str(&text).map_err(|e| io(p, e))?;
+        if let Some(first) = &merged
+            && (first.sweeps != index.sweeps || first.scene != index.scene)
+        {
+            return Err(io(p, format!("a different sweep than {}: remove the stale index", parts[0].display())));
+        }
         for c in &index.cells {
             // A cell rendered by any shard wins over a failure recorded by another.
             let keep = cells.get(&c.index).is_none_or(|old| old.status != "ok");
@@ -441,6 +474,11 @@ pub fn draw_text(
     pen - x
 }
 
+/// A cell's value of `key` as a label; `?` when an index lacks it.
+fn value_of(cell: &IndexCell, key: &str) -> String {
+    cell.params.get(key).map(label).unwrap_or_else(|| "?".into())
+}
+
 /// Cells per row of a sheet of one sweep.
 pub const SHEET_WRAP: usize = 8;
 
@@ -455,8 +493,9 @@ pub fn write_sheet(dir: &Path, index: &Index, cell_size: (u32, u32)) -> Result<(
         0 => wrap(index.cells.len()),
         1 => wrap(index.sweeps[0].values.len()),
         _ => {
-            let rows = index.sweeps[0].values.len();
-            (rows, index.cells.len().div_ceil(rows.max(1)).max(1))
+            // Every combination of the other sweeps is a column, whichever cells are on disk.
+            let rows = index.sweeps[0].values.len().max(1);
+            (rows, index.sweeps[1..].iter().map(|s| s.values.len()).product::<usize>().max(1))
         }
     };
     let (title_h, head_h, pad) = (34u32, 22u32, 6u32);
@@ -474,15 +513,16 @@ pub fn write_sheet(dir: &Path, index: &Index, cell_size: (u32, u32)) -> Result<(
     // show the value alone.
     let column_label = |cell: &IndexCell| -> String {
         if !grid {
-            return index.sweeps.first().map(|s| label(&cell.params[&s.key])).unwrap_or_default();
+            return index.sweeps.first().map(|s| value_of(cell, &s.key)).unwrap_or_default();
         }
-        index.sweeps[1..]
-            .iter()
-            .map(|s| format!("{}={}", s.key, label(&cell.params[&s.key])))
-            .collect::<Vec<_>>()
-            .join(", ")
+        index.sweeps[1..].iter().map(|s| format!("{}={}", s.key, value_of(cell, &s.key))).collect::<Vec<_>>().join(", ")
     };
-    for (i, cell) in index.cells.iter().enumerate() {
+    // Each cell sits where its index puts it, so a shard that never ran leaves gaps, not shifts.
+    for cell in &index.cells {
+        let i = cell.index;
+        if i >= rows * cols {
+            continue;
+        }
         let (r, c) = (i / cols, i % cols);
         let x = row_label_w + pad + c as u32 * (cw + pad);
         let y = if grid { title_h + head_h + pad + r as u32 * row_h } else { title_h + head_h + r as u32 * row_h };
@@ -501,7 +541,7 @@ pub fn write_sheet(dir: &Path, index: &Index, cell_size: (u32, u32)) -> Result<(
         }
         if c == 0 && index.sweeps.len() >= 2 {
             let s = &index.sweeps[0];
-            let text = format!("{}={}", s.key, label(&cell.params[&s.key]));
+            let text = format!("{}={}", s.key, value_of(cell, &s.key));
             draw_text(&mut img, 6.0, (y + ch / 2 - 8) as f32, 14.0, &text, [200, 200, 200], (row_label_w - 10) as f32);
         }
         let shown = (cell.status == "ok")
@@ -571,16 +611,20 @@ pub fn turntable_overrides(scene: &Scene, orbit: TurntableOrbit, deg: f64) -> Ve
             let pivot = glam::Vec3::from(c.target);
             out.push(ov("camera.position", array(turned(c.position, pivot, deg))));
             out.push(ov("camera.target", array(c.target)));
+            // A framed top view has −Z up: it turns with the camera.
+            out.push(ov("camera.up", array(turned(c.up, glam::Vec3::ZERO, deg))));
         }
         TurntableOrbit::Environment => {
             out.push(ov("camera.position", array(c.position)));
             out.push(ov("camera.target", array(c.target)));
+            out.push(ov("camera.up", array(c.up)));
             out.push(ov("environment.rotation_deg", toml::Value::Float(rotation + deg)));
         }
         TurntableOrbit::Object => {
             let pivot = crate::scene::framing::bounds(&scene.objects).map_or(glam::Vec3::ZERO, |(c, _)| c);
             out.push(ov("camera.position", array(turned(c.position, pivot, -deg))));
             out.push(ov("camera.target", array(turned(c.target, pivot, -deg))));
+            out.push(ov("camera.up", array(turned(c.up, glam::Vec3::ZERO, -deg))));
             for (i, l) in scene.desc.lights.iter().enumerate() {
                 out.push(ov(&format!("lights[{i}].position"), array(turned(l.position, pivot, -deg))));
             }
@@ -623,6 +667,7 @@ pub fn run_turntable(
     let angles: Vec<f64> = (0..run.frames).map(|k| 360.0 * k as f64 / run.frames as f64).collect();
     let mut cells = Vec::new();
     let mut frames = Vec::new();
+    let mut size = (0, 0);
     for (k, &deg) in angles.iter().enumerate() {
         progress(k, run.frames);
         let folder = format!("frame_{k:0digits$}");
@@ -631,12 +676,16 @@ pub fn run_turntable(
         ov.extend(turntable_overrides(&base, run.orbit, deg));
         let scene =
             Scene::load(run.scene.as_deref(), &ov).map_err(|inner| BatchError::Value { key: folder.clone(), inner })?;
+        // A user shader that does not validate would render without it.
+        if let Some(e) = scene.user_shader_errors().first() {
+            return Err(io(&dir, e));
+        }
         let (w, h) = (scene.desc.render.width, scene.desc.render.height);
+        size = (w, h);
         let frame = renderer.render(&scene, w, h).map_err(|e| io(&dir, e))?;
         crate::export::export_frame(renderer, &scene, &frame, &dir, run.buffers).map_err(|e| io(&dir, e))?;
-        let shown =
-            renderer.read_target(frame.target("final").expect("every frame has final")).map_err(|e| io(&dir, e))?;
-        frames.push(shown.to_rgba8());
+        // The animation reads each frame back from its bundle, one at a time.
+        frames.push(dir.join("final.png"));
         cells.push(IndexCell {
             index: k,
             folder,
@@ -646,7 +695,7 @@ pub fn run_turntable(
         });
     }
     progress(run.frames, run.frames);
-    write_apng(&run.out.join("turntable.png"), &frames, run.frame_ms)?;
+    write_apng(&run.out.join("turntable.png"), &frames, size, run.frame_ms)?;
     let index = Index {
         scene: scene_label(run.scene.as_deref()),
         sweeps: vec![Sweep { key: key.into(), values: angles.into_iter().map(toml::Value::Float).collect() }],
@@ -657,10 +706,12 @@ pub fn run_turntable(
     Ok(index)
 }
 
-/// Writes `frames` as an animated PNG that loops, each shown for `frame_ms` (atomically).
-pub fn write_apng(path: &Path, frames: &[image::RgbaImage], frame_ms: u16) -> Result<(), BatchError> {
-    let Some(first) = frames.first() else { return Ok(()) };
-    let (w, h) = first.dimensions();
+/// Writes the `frames` (PNG files of `size`, read one at a time) as an animated PNG that loops,
+/// each shown for `frame_ms` (atomically).
+pub fn write_apng(path: &Path, frames: &[PathBuf], (w, h): (u32, u32), frame_ms: u16) -> Result<(), BatchError> {
+    if frames.is_empty() {
+        return Ok(());
+    }
     crate::atomic_file::write_with(path, |out| {
         let mut encoder = png::Encoder::new(out, w, h);
         encoder.set_color(png::ColorType::Rgba);
@@ -669,7 +720,11 @@ pub fn write_apng(path: &Path, frames: &[image::RgbaImage], frame_ms: u16) -> Re
         encoder.set_frame_delay(frame_ms, 1000).map_err(std::io::Error::other)?;
         let mut writer = encoder.write_header().map_err(std::io::Error::other)?;
         for f in frames {
-            writer.write_image_data(f.as_raw()).map_err(std::io::Error::other)?;
+            let img = image::open(f).map_err(std::io::Error::other)?.to_rgba8();
+            if img.dimensions() != (w, h) {
+                return Err(std::io::Error::other(format!("{}: not {w}x{h}", f.display())));
+            }
+            writer.write_image_data(img.as_raw()).map_err(std::io::Error::other)?;
         }
         writer.finish().map_err(std::io::Error::other)
     })

@@ -40,6 +40,16 @@ pub enum CompareError {
     NotABundle { path: PathBuf },
     #[error("{path}: line {line}: {message}")]
     Settings { path: PathBuf, line: usize, message: String },
+    #[error(
+        "{a} holds {a_kind} values and {b} holds {b_kind} values: compare files of one kind (an EXR with an EXR, a PNG with a PNG)"
+    )]
+    MixedKinds { a: PathBuf, b: PathBuf, a_kind: &'static str, b_kind: &'static str },
+}
+
+/// Whether a target of this format (as `report.json` writes it, `Rgba8Unorm`) holds
+/// display-encoded values: the tone map's output and the passes after it.
+pub fn is_display_format(format: &str) -> bool {
+    format.starts_with("Rgba8")
 }
 
 /// How an image's values map to what FLIP sees.
@@ -281,14 +291,24 @@ impl Bundle {
         }
         let mut transform = DisplayTransform::default();
         let settings = dir.join("settings.toml");
-        if let Ok(text) = std::fs::read_to_string(&settings) {
+        // Only a missing file falls back to the defaults; one that cannot be read is an error.
+        let read = |path: &Path| match std::fs::read_to_string(path) {
+            Ok(text) => Ok(Some(text)),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+            Err(e) => Err(CompareError::Read { path: path.to_path_buf(), message: e.to_string() }),
+        };
+        if let Some(text) = read(&settings)? {
             let doc: toml::Table = toml::from_str(&text).map_err(|e| settings_error(&settings, &text, &e))?;
             if let Some(post) = doc.get("post") {
+                // The path of a bad value names its key and so its line.
                 let post: crate::settings::PostSettings =
-                    post.clone().try_into().map_err(|e: toml::de::Error| CompareError::Settings {
-                        path: settings.clone(),
-                        line: line_of_key(&text, "[post]"),
-                        message: format!("[post]: {}", e.message()),
+                    serde_path_to_error::deserialize(post.clone()).map_err(|e| {
+                        let key = format!("post.{}", e.path());
+                        CompareError::Settings {
+                            path: settings.clone(),
+                            line: line_of_key(&text, &key),
+                            message: format!("key `{key}`: {}", e.inner().message()),
+                        }
                     })?;
                 transform.tonemapper = post.tonemap;
                 transform.hdr = post.hdr;
@@ -299,7 +319,7 @@ impl Bundle {
                 let view: crate::settings::DebugView =
                     view.clone().try_into().map_err(|e: toml::de::Error| CompareError::Settings {
                         path: settings.clone(),
-                        line: line_of_key(&text, "debug_view"),
+                        line: line_of_key(&text, "render.debug_view"),
                         message: format!("render.debug_view: {}", e.message()),
                     })?;
                 transform.encoding = view.encoding();
@@ -309,18 +329,23 @@ impl Bundle {
             }
         }
         let mut display_targets = BTreeSet::new();
-        if let Ok(text) = std::fs::read_to_string(dir.join("report.json"))
-            && let Ok(report) = serde_json::from_str::<serde_json::Value>(&text)
-        {
-            for t in report["targets"].as_array().into_iter().flatten() {
-                if let (Some(name), Some(format)) = (t["name"].as_str(), t["format"].as_str())
-                    && format.starts_with("Rgba8")
-                {
-                    display_targets.insert(name.to_string());
+        let report_path = dir.join("report.json");
+        match read(&report_path)? {
+            Some(text) => {
+                let report: serde_json::Value = serde_json::from_str(&text)
+                    .map_err(|e| CompareError::Read { path: report_path.clone(), message: e.to_string() })?;
+                for t in report["targets"].as_array().into_iter().flatten() {
+                    if let (Some(name), Some(format)) = (t["name"].as_str(), t["format"].as_str())
+                        && is_display_format(format)
+                    {
+                        display_targets.insert(name.to_string());
+                    }
                 }
             }
-        } else {
-            display_targets.insert("final".into());
+            // A bundle without its report: only `final` is known to be display-encoded.
+            None => {
+                display_targets.insert("final".into());
+            }
         }
         Ok(Self { dir: dir.to_path_buf(), transform, display_targets })
     }
@@ -370,11 +395,11 @@ fn strip_path(path: &Path, message: String) -> String {
 }
 
 fn line_of_key(text: &str, key: &str) -> usize {
-    text.lines().position(|l| l.trim_start().starts_with(key)).map_or(1, |i| i + 1)
+    crate::toml_doc::line_of_key(text, key).unwrap_or(1)
 }
 
 fn settings_error(path: &Path, text: &str, e: &toml::de::Error) -> CompareError {
-    let line = e.span().map_or(1, |s| text[..s.start.min(text.len())].lines().count().max(1));
+    let line = e.span().map_or(1, |s| crate::toml_doc::line_of_offset(text, s.start));
     CompareError::Settings { path: path.to_path_buf(), line, message: e.message().to_string() }
 }
 
@@ -398,15 +423,23 @@ pub struct FileMaps {
     pub flip: Flip,
 }
 
-fn describe(encoding: Encoding) -> String {
+/// How FLIP saw the images, in words. `whose`: "A's" for a bundle's transform, "the default"
+/// for two loose files.
+pub fn describe(encoding: Encoding, whose: &str) -> String {
     match encoding {
         Encoding::Display => "display values as stored".into(),
-        Encoding::Linear(t) => {
-            let op =
-                serde_json::to_value(t.tonemapper).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default();
-            let ldr = if t.hdr { "" } else { ", LDR path" };
-            format!("A's tone map: {op} at exposure x{:.4}{ldr}", t.exposure)
-        }
+        Encoding::Linear(t) => match t.encoding {
+            crate::settings::DebugEncoding::LinearColor => "linear colour data, clamped and sRGB-encoded".into(),
+            crate::settings::DebugEncoding::Data => "material data, clamped, as stored".into(),
+            crate::settings::DebugEncoding::Radiance => {
+                let op = serde_json::to_value(t.tonemapper)
+                    .ok()
+                    .and_then(|v| v.as_str().map(String::from))
+                    .unwrap_or_default();
+                let ldr = if t.hdr { "" } else { ", LDR path" };
+                format!("{whose} tone map: {op} at exposure x{:.4}{ldr}", t.exposure)
+            }
+        },
     }
 }
 
@@ -427,14 +460,25 @@ pub fn diff_paths(a: &Path, b: &Path, keep_maps: bool) -> Result<(Vec<FileDiff>,
                encoding: Option<Encoding>|
      -> Result<(FileDiff, Option<FileMaps>), CompareError> {
         let (ia, a_display) = read_image(pa)?;
-        let (ib, _) = read_image(pb)?;
+        let (ib, b_display) = read_image(pb)?;
+        if a_display != b_display {
+            let kind = |display: bool| if display { "display-encoded (8-bit)" } else { "linear (EXR)" };
+            return Err(CompareError::MixedKinds {
+                a: pa.to_path_buf(),
+                b: pb.to_path_buf(),
+                a_kind: kind(a_display),
+                b_kind: kind(b_display),
+            });
+        }
+        let whose = if encoding.is_some() { "A's" } else { "the default" };
         let encoding = encoding.unwrap_or(if a_display {
             Encoding::Display
         } else {
             Encoding::Linear(DisplayTransform::default())
         });
         let (m, flip) = compare_images(&ia, &ib, encoding, pa, pb)?;
-        let diff = FileDiff { file: file.clone(), metrics: Some(m), missing_in: None, flip_on: describe(encoding) };
+        let diff =
+            FileDiff { file: file.clone(), metrics: Some(m), missing_in: None, flip_on: describe(encoding, whose) };
         let file_maps = keep_maps.then(|| FileMaps { file, difference: abs_difference(&ia, &ib), flip });
         Ok((diff, file_maps))
     };

@@ -141,6 +141,10 @@ fn a_target_one_bundle_lacks_is_named_as_missing() {
     assert_eq!(file(&report, "buffers/scene_hdr.exr")["missing_in"], "B");
     let o = kiln(&["diff", "a", "b"], dir.path());
     assert!(text(&o).contains("buffers/scene_hdr.exr") && text(&o).contains("missing in B"), "{}", text(&o));
+    // Under a threshold a missing file is no pass: a candidate without its buffers fails.
+    let o = kiln(&["diff", "a", "b", "--max-flip", "1"], dir.path());
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("exceeded: buffers/scene_hdr.exr: missing in B"), "{}", text(&o));
 }
 
 #[test]
@@ -184,6 +188,7 @@ fn malformed_inputs_exit_2_with_a_message() {
     fails_with(d, &["a", "empty"], &["empty", "not a render bundle"]);
     fails_with(d, &["a", "nowhere"], &["nowhere", "no such file"]);
     fails_with(d, &["a", "a", "--max-flip=-1"], &["--max-flip"]);
-    std::fs::write(d.join("a/settings.toml"), "[post]\ntonemap = \"sepia\"\n").unwrap();
-    fails_with(d, &["a", "a"], &["settings.toml", "line", "sepia"]);
+    fails_with(d, &["a/final.png", "a/final.exr"], &["display-encoded", "linear", "one kind"]);
+    std::fs::write(d.join("a/settings.toml"), "[post]\nexposure_ev = 0.0\ntonemap = \"sepia\"\n").unwrap();
+    fails_with(d, &["a", "a"], &["settings.toml: line 3", "post.tonemap", "sepia"]);
 }

@@ -270,3 +270,105 @@ fn object_and_environment_turntables_start_at_the_plain_render_too() {
     let object = read_exr(&d.join("tt_object/frame_001/scene.exr")).unwrap();
     assert_ne!(object.texels, plain.texels);
 }
+
+#[test]
+fn a_user_pass_that_does_not_validate_fails_its_cell_and_a_shader_edit_renders_again() {
+    let dir = setup();
+    let d = dir.path();
+    std::fs::create_dir(d.join("passes")).unwrap();
+    std::fs::copy(support::repo().join("shaders/user/vignette.wgsl"), d.join("passes/a_good.wgsl")).unwrap();
+    std::fs::write(d.join("passes/b_broken.wgsl"), "fn post(in: PostInput) -> vec4f { return undefined_x; }\n")
+        .unwrap();
+    std::fs::write(d.join("pass.toml"), format!("{SCENE}\n[[post.passes]]\nshader = \"passes/a_good.wgsl\"\n"))
+        .unwrap();
+    let args = ["render", "pass.toml", "--out", "p", "--sweep", "post.passes[0].shader=passes/*.wgsl"];
+    let o = kiln(&args, d);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let idx = index(&d.join("p"));
+    assert_eq!(idx["cells"][0]["status"], "ok");
+    assert_eq!(idx["cells"][1]["status"], "failed", "a broken pass must not render as ok: {idx}");
+    assert!(idx["cells"][1]["error"].as_str().unwrap().contains("b_broken.wgsl"), "{idx}");
+    // A rerun skips the complete cell; an edit of its shader makes it incomplete.
+    let o = kiln(&args, d);
+    assert!(text(&o).contains("rendered 0 cells, 1 already complete, 1 failed"), "{}", text(&o));
+    let good = d.join("passes/a_good.wgsl");
+    let edited = format!("{}\n// edited\n", std::fs::read_to_string(&good).unwrap());
+    std::fs::write(&good, edited).unwrap();
+    let o = kiln(&args, d);
+    assert!(text(&o).contains("rendered 1 cells, 0 already complete"), "{}", text(&o));
+}
+
+#[test]
+fn a_stale_index_of_another_sweep_is_refused_by_sheet() {
+    let dir = setup();
+    let d = dir.path();
+    let o = kiln(&["render", "scene.toml", "--out", "s", "--sweep", "post.exposure_ev=0,1", "--shard", "0/2"], d);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = kiln(&["render", "scene.toml", "--out", "s", "--sweep", "post.tonemap=aces,agx", "--shard", "1/2"], d);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = kiln(&["sheet", "s"], d);
+    assert!(!o.status.success());
+    assert!(text(&o).contains("index.1-of-2.json") && text(&o).contains("different sweep"), "{}", text(&o));
+    assert!(!text(&o).contains("panicked"));
+}
+
+#[test]
+fn turntable_orbits_turn_the_way_they_say() {
+    let dir = setup();
+    let d = dir.path();
+    // No lights, constant ambient and no map: turning the object by +θ about its bounds' axis
+    // is the camera turning by −θ about it. The bounds' centre is (0.3, 0, 0).
+    let text_scene = "[render]\nwidth = 48\nheight = 32\n[camera]\nposition = [0.3, 0.0, 4.0]\ntarget = [0.3, 0.0, 0.0]\n\
+        [environment]\nambient = [0.4, 0.4, 0.4]\n[post.bloom]\nenabled = false\n[post.shafts]\nenabled = false\n\
+        [[objects]]\nmesh = \"sphere\"\nmaterial = \"materials/red.toml\"\n\
+        [[objects]]\nmesh = \"cube\"\nscale = 0.4\ntranslation = [1.2, 0.3, 0.5]\nmaterial = \"materials/blue.toml\"\n";
+    std::fs::write(d.join("ambient.toml"), text_scene).unwrap();
+    for orbit in ["object", "camera"] {
+        let o =
+            kiln(&["render", "ambient.toml", "--out", &format!("t_{orbit}"), "--turntable", "4", "--orbit", orbit], d);
+        assert!(o.status.success(), "{orbit}: {}", text(&o));
+    }
+    let png = |p: &str| image::open(d.join(p)).unwrap().to_rgba8();
+    let flip = support::flip_mean(&png("t_camera/frame_003/final.png"), &png("t_object/frame_001/final.png"));
+    assert!(flip <= 0.005, "object at +90° against camera at 270°: FLIP {flip}");
+    assert!(support::flip_mean(&png("t_camera/frame_001/final.png"), &png("t_object/frame_001/final.png")) > 0.01);
+    // The environment orbit turns environment.rotation_deg: frame 1 of 4 is the map at 90°.
+    let env = "environment.map=builtin:assets/environments/studio.exr";
+    let o = kiln(
+        &["render", "ambient.toml", "--out", "t_env", "--turntable", "4", "--orbit", "environment", "--set", env],
+        d,
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let o =
+        kiln(&["render", "ambient.toml", "--out", "env90", "--set", env, "--set", "environment.rotation_deg=90"], d);
+    assert!(o.status.success(), "{}", text(&o));
+    let a = read_exr(&d.join("t_env/frame_001/scene.exr")).unwrap();
+    let b = read_exr(&d.join("env90/scene.exr")).unwrap();
+    assert_eq!(a.texels, b.texels);
+}
+
+#[test]
+fn a_top_view_turntable_of_a_model_renders_and_starts_at_the_plain_render() {
+    let dir = setup();
+    let d = dir.path();
+    let models = support::repo().join("assets/models");
+    for f in [
+        "textured_cube.gltf",
+        "textured_cube.bin",
+        "textured_cube_albedo.png",
+        "textured_cube_normal.png",
+        "textured_cube_orm.png",
+    ] {
+        std::fs::copy(models.join(f), d.join(f)).unwrap();
+    }
+    let o = kiln(
+        &["render", "textured_cube.gltf", "--out", "top", "--camera", "top", "--size", "48x32", "--turntable", "4"],
+        d,
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let o = kiln(&["render", "textured_cube.gltf", "--out", "plain", "--camera", "top", "--size", "48x32"], d);
+    assert!(o.status.success(), "{}", text(&o));
+    let a = read_exr(&d.join("top/frame_000/scene.exr")).unwrap();
+    let b = read_exr(&d.join("plain/scene.exr")).unwrap();
+    assert_eq!(a.texels, b.texels, "frame 0 keeps the framed top view's up");
+}

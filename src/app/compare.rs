@@ -360,13 +360,7 @@ pub fn compare_ui(ui: &mut egui::Ui, state: &mut CompareState, targets: &[String
             ))
             .monospace(),
         );
-        let flip_on = match a.encoding(&an.target) {
-            Encoding::Display => "FLIP on the stored display values".to_string(),
-            Encoding::Linear(t) => {
-                format!("FLIP on both tone-mapped with A's {:?} at ×{:.3}", t.tonemapper, t.exposure)
-            }
-        };
-        ui.small(flip_on);
+        ui.small(format!("FLIP on both, as {}", compare::describe(a.encoding(&an.target), "A's")));
         if m.nonfinite_a + m.nonfinite_b > 0 {
             ui.colored_label(
                 egui::Color32::from_rgb(255, 80, 255),

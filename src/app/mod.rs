@@ -694,7 +694,7 @@ impl Workbench {
                     return;
                 }
             }
-            if t.texture.format() == crate::render::passes::tonemap::OUTPUT_FORMAT {
+            if crate::compare::is_display_format(&format!("{:?}", t.texture.format())) {
                 display_targets.insert(t.name.clone());
             }
         }

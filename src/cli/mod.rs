@@ -118,7 +118,12 @@ fn diff_inner(args: &DiffArgs) -> anyhow::Result<Vec<String>> {
         anyhow::bail!("{} and {} have no image file in common", a.display(), b.display());
     }
     let mut exceeded = Vec::new();
+    let thresholds = max_flip.is_some() || max_rel_rmse.is_some();
     for f in &files {
+        // Under a threshold, a file the candidate lacks is no pass.
+        if let (true, Some(side)) = (thresholds, f.missing_in) {
+            exceeded.push(format!("{}: missing in {side}", f.file));
+        }
         let Some(m) = &f.metrics else { continue };
         if let Some(x) = max_flip
             && !(m.flip_mean <= *x)

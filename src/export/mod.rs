@@ -69,6 +69,35 @@ pub fn write_png_rgba8(path: &Path, img: &image::RgbaImage) -> Result<(), Export
     crate::atomic_file::write_with(path, encode).map_err(|e| write_err(path, e.source))
 }
 
+/// The `[provenance]` entries that say which shaders made a frame: `shader_fnv1a64` (every
+/// shader of the library) and `user_shader_fnv1a64` (each user pass by name, each user
+/// material as `material:<name>`). A sweep's resume compares them.
+pub fn shader_provenance(renderer: &Renderer, scene: &Scene) -> toml::Table {
+    let mut out = toml::Table::new();
+    let mut hashes = toml::Table::new();
+    for (name, h) in renderer.shaders().hashes() {
+        hashes.insert(name, format!("{h:016x}").into());
+    }
+    out.insert("shader_fnv1a64".into(), hashes.into());
+    // Each user pass's whole module (its file, imports and Kiln's prelude), by pass name, and
+    // each user material's files, by `material:<name>`.
+    let mut user = toml::Table::new();
+    for p in &scene.user_passes {
+        if let Some(s) = &p.shader {
+            user.insert(p.name.clone(), format!("{:016x}", s.hash).into());
+        }
+    }
+    for o in &scene.objects {
+        if let Some(s) = &o.material.shader {
+            user.insert(format!("material:{}", o.material.name), format!("{:016x}", s.hash).into());
+        }
+    }
+    if !user.is_empty() {
+        out.insert("user_shader_fnv1a64".into(), user.into());
+    }
+    out
+}
+
 /// What `kiln render` wrote, and the report it wrote.
 #[derive(Debug, Clone, Serialize)]
 pub struct ExportSummary {
@@ -182,27 +211,7 @@ pub fn export_frame_with_progress(
     provenance.insert("kiln_version".into(), env!("CARGO_PKG_VERSION").into());
     provenance.insert("adapter".into(), renderer.context().adapter_description().into());
     provenance.insert("source".into(), scene.source.display_path().display().to_string().into());
-    let mut hashes = toml::Table::new();
-    for (name, h) in renderer.shaders().hashes() {
-        hashes.insert(name, format!("{h:016x}").into());
-    }
-    provenance.insert("shader_fnv1a64".into(), hashes.into());
-    // Each user pass's whole module (its file, imports and Kiln's prelude), by pass name, and
-    // each user material's files, by `material:<name>`.
-    let mut user = toml::Table::new();
-    for p in &scene.user_passes {
-        if let Some(s) = &p.shader {
-            user.insert(p.name.clone(), format!("{:016x}", s.hash).into());
-        }
-    }
-    for o in &scene.objects {
-        if let Some(s) = &o.material.shader {
-            user.insert(format!("material:{}", o.material.name), format!("{:016x}", s.hash).into());
-        }
-    }
-    if !user.is_empty() {
-        provenance.insert("user_shader_fnv1a64".into(), user.into());
-    }
+    provenance.extend(shader_provenance(renderer, scene));
     desc.provenance = Some(provenance);
     let text = format!(
         "# Written by `kiln render`: the fully resolved scene and settings of this render.\n\
