@@ -596,3 +596,29 @@ fn an_unknown_camera_view_is_refused_with_the_choices() {
     let e = stderr(&o);
     assert!(e.contains("diagonal") && e.contains("three-quarter"), "{e}");
 }
+
+#[test]
+fn a_frame_over_the_memory_budget_fails_clearly_before_anything_is_made() {
+    // 16384² with 4× MSAA in rgba32_float: 16 GiB for the multisampled target alone. On a
+    // software driver such an allocation can be killed by the OS before any error scope reports.
+    let dir = tempfile::tempdir().unwrap();
+    let o = kiln(
+        &[
+            "render",
+            "--out",
+            "out",
+            "--size",
+            "16384x16384",
+            "--set",
+            "render.msaa=4",
+            "--set",
+            "render.hdr_format=rgba32_float",
+        ],
+        dir.path(),
+    );
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("memory budget") && err.contains("scene_hdr_msaa") && err.contains("16384×16384"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!dir.path().join("out").exists(), "nothing is written");
+}

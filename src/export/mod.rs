@@ -131,6 +131,13 @@ pub fn export_frame_with_progress(
     all_buffers: bool,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<ExportSummary, ExportError> {
+    // Every readback fits the device's largest buffer, checked before a file is written.
+    let limits = renderer.limits();
+    // (Every readable target is read back: for its non-finite count, and with --buffers its EXR.)
+    for t in frame.targets.iter().filter(|t| t.readable) {
+        let (w, h) = ((t.texture.width() >> t.mip).max(1), (t.texture.height() >> t.mip).max(1));
+        crate::render::plan::check_readback(&t.name, t.texture.format(), w, h, &limits).map_err(RenderError::from)?;
+    }
     std::fs::create_dir_all(dir).map_err(|e| write_err(dir, e))?;
     // The environment's baked maps and the DFG table: long-lived, so no frame targets.
     let baked = if all_buffers { renderer.read_environment().map_err(RenderError::from)? } else { Vec::new() };

@@ -82,6 +82,8 @@ pub enum RenderError {
         "render.hdr_format = {format:?}: this adapter cannot blend into that format, and the scene has BLEND materials"
     )]
     UnsupportedBlend { format: HdrFormat },
+    #[error(transparent)]
+    Limits(#[from] plan::LimitError),
 }
 
 pub struct Renderer {
@@ -133,6 +135,16 @@ impl Renderer {
             lighting_override: LightingOverride::default(),
             stale: Vec::new(),
         })
+    }
+
+    /// What this device allows a frame (its texture and buffer limits, and the memory budget).
+    pub fn limits(&self) -> plan::FrameLimits {
+        let l = self.ctx.device.limits();
+        plan::FrameLimits {
+            max_texture_dimension_2d: l.max_texture_dimension_2d,
+            max_buffer_size: l.max_buffer_size,
+            memory_budget: plan::DEFAULT_MEMORY_BUDGET,
+        }
     }
 
     pub fn context(&self) -> &GpuContext {
@@ -276,10 +288,12 @@ impl Renderer {
     fn render_inner(&mut self, scene: &Scene, width: u32, height: u32) -> Result<Frame, RenderError> {
         let render = &scene.desc.render;
         let hdr_format = passes::pbr_forward::hdr_texture_format(render.hdr_format);
+        let plan = FramePlan::new(scene, FrameView::of_scene(scene, width, height));
+        // What the device cannot hold is refused before anything is created.
+        plan.check_limits(&self.limits())?;
         if render.msaa > 1 && !self.ctx.can_multisample(hdr_format, render.msaa) {
             return Err(RenderError::UnsupportedMultisample { msaa: render.msaa, format: render.hdr_format });
         }
-        let plan = FramePlan::new(scene, FrameView::of_scene(scene, width, height));
         // Resources first: the environment, meshes, maps and pipeline variants, so that a
         // failure allocates no target.
         let lighting = self.environment.prepare(&self.ctx, scene)?;

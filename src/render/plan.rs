@@ -240,6 +240,106 @@ impl FramePlan {
     pub fn total_bytes(&self) -> u64 {
         self.targets.iter().map(|t| t.desc.bytes()).sum()
     }
+
+    /// Whether the device can hold this frame, checked before anything is created: every target
+    /// within the largest texture, and all of them together within the memory budget.
+    pub fn check_limits(&self, limits: &FrameLimits) -> Result<(), LimitError> {
+        for t in &self.targets {
+            let (w, h) = (t.desc.width, t.desc.height);
+            if w.max(h) > limits.max_texture_dimension_2d {
+                return Err(LimitError::TextureTooLarge {
+                    target: t.name.clone(),
+                    width: w,
+                    height: h,
+                    max: limits.max_texture_dimension_2d,
+                });
+            }
+        }
+        let need = self.total_bytes();
+        if need > limits.memory_budget {
+            let largest = self.targets.iter().max_by_key(|t| t.desc.bytes()).expect("a frame has targets");
+            return Err(LimitError::OverBudget {
+                width: self.view.width,
+                height: self.view.height,
+                count: self.targets.len(),
+                need: mib(need),
+                largest: largest.name.clone(),
+                largest_bytes: mib(largest.desc.bytes()),
+                budget: mib(limits.memory_budget),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// What a device allows a frame: plain data, so the checks run without a GPU.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameLimits {
+    pub max_texture_dimension_2d: u32,
+    pub max_buffer_size: u64,
+    /// What the frame's targets may take together.
+    pub memory_budget: u64,
+}
+
+/// The default memory budget of a frame's targets: 4 GiB. Past it a software driver's
+/// allocation can be killed by the OS before any error scope reports it, so Kiln refuses first.
+pub const DEFAULT_MEMORY_BUDGET: u64 = 4 << 30;
+
+fn mib(bytes: u64) -> String {
+    format!("{:.1} MiB", bytes as f64 / 1048576.0)
+}
+
+/// The staging buffer a readback of a `width`×`height` level of `format` needs: rows padded to
+/// wgpu's copy alignment.
+pub fn readback_bytes(format: wgpu::TextureFormat, width: u32, height: u32) -> u64 {
+    let texel = format.block_copy_size(Some(wgpu::TextureAspect::All)).unwrap_or(4) as u64;
+    let row = (width as u64 * texel).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT as u64);
+    row * height as u64
+}
+
+/// A frame the device cannot hold, found before anything is created.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LimitError {
+    #[error(
+        "target `{target}` would be {width}×{height} texels, and this adapter's max_texture_dimension_2d is {max}: lower --size (or render.width and render.height)"
+    )]
+    TextureTooLarge { target: String, width: u32, height: u32, max: u32 },
+    #[error(
+        "at {width}×{height} the frame's {count} targets need {need} (`{largest}` alone {largest_bytes}), over the memory budget of {budget}: lower --size, render.msaa or render.hdr_format"
+    )]
+    OverBudget {
+        width: u32,
+        height: u32,
+        count: usize,
+        need: String,
+        largest: String,
+        largest_bytes: String,
+        budget: String,
+    },
+    #[error(
+        "reading `{target}` back needs a buffer of {need}, and this adapter's max_buffer_size is {max}: lower --size or render.hdr_format"
+    )]
+    ReadbackTooLarge { target: String, need: String, max: String },
+}
+
+/// Whether `target` (a `format` level of `width`×`height`) can be read back on a device with
+/// `limits`.
+pub fn check_readback(
+    target: &str,
+    format: wgpu::TextureFormat,
+    width: u32,
+    height: u32,
+    limits: &FrameLimits,
+) -> Result<(), LimitError> {
+    let need = readback_bytes(format, width, height);
+    if need > limits.max_buffer_size {
+        return Err(LimitError::ReadbackTooLarge {
+            target: target.to_string(),
+            need: mib(need),
+            max: mib(limits.max_buffer_size),
+        });
+    }
+    Ok(())
 }
 
 /// The wgpu format of the lighting target.
@@ -399,6 +499,48 @@ impl PlanBuilder<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn limits() -> FrameLimits {
+        FrameLimits {
+            max_texture_dimension_2d: 16384,
+            max_buffer_size: 256 << 20,
+            memory_budget: DEFAULT_MEMORY_BUDGET,
+        }
+    }
+
+    fn plan_at(w: u32, h: u32, overrides: &[&str]) -> FramePlan {
+        let ov: Vec<crate::toml_doc::Override> = overrides.iter().map(|s| s.parse().unwrap()).collect();
+        let scene = crate::scene::Scene::load(None, &ov).unwrap();
+        FramePlan::new(&scene, FrameView::of_scene(&scene, w, h))
+    }
+
+    #[test]
+    fn a_huge_multisampled_float_frame_is_over_the_budget_before_anything_is_made() {
+        let p = plan_at(16384, 16384, &["render.msaa=4", "render.hdr_format=\"rgba32_float\""]);
+        let e = p.check_limits(&limits()).unwrap_err();
+        let text = e.to_string();
+        assert!(matches!(e, LimitError::OverBudget { ref largest, .. } if largest == "scene_hdr_msaa"), "{text}");
+        assert!(text.contains("16384×16384") && text.contains("4096.0 MiB"), "{text}");
+        // The default scene at 1280×720 fits.
+        assert_eq!(plan_at(1280, 720, &[]).check_limits(&limits()), Ok(()));
+    }
+
+    #[test]
+    fn a_target_over_the_largest_texture_is_named() {
+        let small = FrameLimits { max_texture_dimension_2d: 1024, ..limits() };
+        let e = plan_at(2048, 512, &[]).check_limits(&small).unwrap_err();
+        assert!(matches!(e, LimitError::TextureTooLarge { width: 2048, max: 1024, .. }), "{e}");
+    }
+
+    #[test]
+    fn a_readback_over_the_largest_buffer_is_refused() {
+        // 16384 texels of Rgba32Float a row: 256 KiB a row, 4 GiB for 16384 rows.
+        let e = check_readback("scene_hdr", wgpu::TextureFormat::Rgba32Float, 16384, 16384, &limits()).unwrap_err();
+        assert!(e.to_string().contains("scene_hdr") && e.to_string().contains("max_buffer_size"), "{e}");
+        assert_eq!(check_readback("final", wgpu::TextureFormat::Rgba8Unorm, 1280, 720, &limits()), Ok(()));
+        // Rows are padded to 256 bytes: a 1-texel-wide Rgba8 image takes 256 bytes a row.
+        assert_eq!(readback_bytes(wgpu::TextureFormat::Rgba8Unorm, 1, 3), 768);
+    }
     use crate::toml_doc::Override;
 
     fn scene(overrides: &[&str]) -> Scene {
