@@ -99,6 +99,21 @@ fn safe_normalize(v: vec3f, fallback: vec3f) -> vec3f {
     return select(fallback, v * inverseSqrt(len_sq), len_sq > 1e-20);
 }
 
+// The frame a tangent-space normal map is read in: the vertex tangent made orthogonal to the
+// geometric normal `n` (Gram-Schmidt), and the bitangent with the tangent's sign. The normal map
+// and the `tangent`/`bitangent` debug views share it.
+struct TangentFrame {
+    t: vec3f,
+    b: vec3f,
+}
+
+fn tangent_frame(n: vec3f, world_tangent: vec4f) -> TangentFrame {
+    var f: TangentFrame;
+    f.t = safe_normalize(world_tangent.xyz - n * dot(n, world_tangent.xyz), vec3f(1.0, 0.0, 0.0));
+    f.b = cross(n, f.t) * select(-1.0, 1.0, world_tangent.w >= 0.0);
+    return f;
+}
+
 // A built-in sphere's facets lie inside the sphere they tessellate, and their interpolated
 // normal is the sphere's normal at the facet point, not where the view ray meets the sphere: a
 // normal error of about h²/8 (h the edge angle) that a sharp GGX peak magnifies by ~2/α. With
@@ -225,8 +240,9 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
 #endif
 #ifdef NORMAL_MAP
     let tangent_space = textureSample(normal_map, material_sampler, in.uv).xyz * 2.0 - 1.0;
-    let t = safe_normalize(in.world_tangent.xyz - n * dot(n, in.world_tangent.xyz), vec3f(1.0, 0.0, 0.0));
-    let b = cross(n, t) * select(-1.0, 1.0, in.world_tangent.w >= 0.0);
+    let frame_tb = tangent_frame(n, in.world_tangent);
+    let t = frame_tb.t;
+    let b = frame_tb.b;
     let perturbed = vec3f(tangent_space.xy * object.normal_scale, max(tangent_space.z, 1e-3));
     n = safe_normalize(t * perturbed.x + b * perturbed.y + n * perturbed.z, n);
 #ifdef DEBUG_VIEW
@@ -321,9 +337,9 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     var exposed = finite_or3(radiance * frame.exposure, 0.0);
 #ifdef DEBUG_VIEW
     // The tangent frame the normal map uses, from the geometric normal.
-    let debug_tangent = safe_normalize(in.world_tangent.xyz - n_geometry * dot(n_geometry, in.world_tangent.xyz),
-                                       vec3f(1.0, 0.0, 0.0));
-    let debug_bitangent = cross(n_geometry, debug_tangent) * select(-1.0, 1.0, in.world_tangent.w >= 0.0);
+    let debug_frame = tangent_frame(n_geometry, in.world_tangent);
+    let debug_tangent = debug_frame.t;
+    let debug_bitangent = debug_frame.b;
     exposed = finite_or3(debug_value(DebugInputs(s.albedo, s.perceptual_roughness, s.metallic, occlusion, emissive,
                                                  alpha, n_geometry, normal_sample, n, debug_tangent, debug_bitangent,
                                                  in.uv, debug_diffuse, debug_specular, debug_environment_diffuse,

@@ -767,7 +767,7 @@ mod tests {
     fn a_glob_matches_files_from_the_scene_folder() {
         let dir = tempfile::tempdir().unwrap();
         for f in ["b.toml", "a.toml", "notes.txt"] {
-            std::fs::write(dir.path().join(f), "").unwrap();
+            crate::atomic_file::write(&dir.path().join(f), "").unwrap();
         }
         let s = parse_sweep("objects[0].material=*.toml", dir.path()).unwrap();
         assert_eq!(s.values.iter().map(label).collect::<Vec<_>>(), ["a.toml", "b.toml"]);

@@ -521,22 +521,6 @@ fn new_material_writes_a_template_that_renders() {
     assert!(o.status.success() && stderr(&o).contains("a material with 2 param(s)"), "{}", stderr(&o));
 }
 
-/// `assets/models/textured_cube.gltf` (written by examples/make_gltf.rs) copied into `dir`,
-/// scaled to 1000 units across and moved far from the origin.
-fn kilometre_cube(dir: &Path) -> PathBuf {
-    let models = support::repo().join("assets/models");
-    for f in ["textured_cube.bin", "textured_cube_albedo.png", "textured_cube_normal.png", "textured_cube_orm.png"] {
-        std::fs::copy(models.join(f), dir.join(f)).unwrap();
-    }
-    let mut doc: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(models.join("textured_cube.gltf")).unwrap()).unwrap();
-    doc["nodes"][0]["scale"] = serde_json::json!([500.0, 500.0, 500.0]);
-    doc["nodes"][0]["translation"] = serde_json::json!([3000.0, -200.0, 100.0]);
-    let path = dir.join("big_cube.gltf");
-    std::fs::write(&path, serde_json::to_string(&doc).unwrap()).unwrap();
-    path
-}
-
 /// The share of texels the model covers (scene.exr's alpha is coverage).
 fn coverage(dir: &Path) -> f64 {
     let img = read_exr(&dir.join("scene.exr")).unwrap();
@@ -546,7 +530,7 @@ fn coverage(dir: &Path) -> f64 {
 #[test]
 fn a_model_renders_on_its_own_framed_by_its_bounds_at_any_scale() {
     let dir = tempfile::tempdir().unwrap();
-    let model = kilometre_cube(dir.path());
+    let model = support::kilometre_cube(dir.path());
     let o = kiln(&["render", model.to_str().unwrap(), "--out", "out", "--size", "96x64"], dir.path());
     assert!(o.status.success(), "{}", stderr(&o));
     let c = coverage(&dir.path().join("out"));
@@ -578,7 +562,7 @@ fn a_scene_without_framing_misses_the_same_model() {
     // What the framing fixes: the default camera (4 m from the origin, far plane 100 m) sees
     // nothing of a model 1000 units across placed 3 km away.
     let dir = tempfile::tempdir().unwrap();
-    kilometre_cube(dir.path());
+    support::kilometre_cube(dir.path());
     std::fs::write(dir.path().join("scene.toml"), "[[objects]]\nmesh = \"big_cube.gltf\"\n").unwrap();
     let o = kiln(&["render", "scene.toml", "--out", "plain", "--size", "64x64"], dir.path());
     assert!(o.status.success(), "{}", stderr(&o));

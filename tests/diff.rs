@@ -4,15 +4,9 @@
 mod support;
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn kiln(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_kiln")).args(args).current_dir(cwd).output().expect("run kiln")
-}
-
-fn text(o: &Output) -> String {
-    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
-}
+use support::{kiln, output_text as text};
 
 /// Lit spheres with bloom and shafts off, and nothing near the f16 clamp: exposure scales every
 /// texel of `final.exr` exactly, so the mean ratio of one stop is 2.

@@ -8,13 +8,7 @@ use std::process::{Command, Output};
 
 use kiln::export::read_exr;
 
-fn kiln(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_kiln")).args(args).current_dir(cwd).output().expect("run kiln")
-}
-
-fn text(o: &Output) -> String {
-    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
-}
+use support::{kiln, output_text as text};
 
 /// A small scene: a sphere under one light, post effects off so cells render fast.
 const SCENE: &str = r#"

@@ -692,16 +692,7 @@ fn an_inspected_hdr_target_shows_through_exposure_zooms_to_texels_and_exports() 
 fn a_model_opened_on_its_own_is_framed_whatever_its_size() {
     // `kiln model.glb`: the textured cube scaled to 1000 units and placed 3 km away.
     let dir = tempfile::tempdir().unwrap();
-    let models = support::repo().join("assets/models");
-    for f in ["textured_cube.bin", "textured_cube_albedo.png", "textured_cube_normal.png", "textured_cube_orm.png"] {
-        std::fs::copy(models.join(f), dir.path().join(f)).unwrap();
-    }
-    let mut doc: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(models.join("textured_cube.gltf")).unwrap()).unwrap();
-    doc["nodes"][0]["scale"] = serde_json::json!([500.0, 500.0, 500.0]);
-    doc["nodes"][0]["translation"] = serde_json::json!([3000.0, -200.0, 100.0]);
-    let path = dir.path().join("big_cube.gltf");
-    std::fs::write(&path, serde_json::to_string(&doc).unwrap()).unwrap();
+    let path = support::kilometre_cube(dir.path());
     let mut h = harness_on(path, support::shaders());
     let covered = |h: &Harness<'_, Workbench>| {
         let app = h.state();

@@ -465,7 +465,7 @@ mod tests {
         let img = ImageF32 { width: 4, height: 2, texels: vec![[0.25, 0.5, 1.0, 1.0]; 8] };
         crate::export::write_exr(&dir.path().join("scene.exr"), &img).unwrap();
         crate::export::write_png(&dir.path().join("final.png"), &img).unwrap();
-        std::fs::write(dir.path().join("settings.toml"), "[post]\nexposure_ev = 1.0\n").unwrap();
+        crate::atomic_file::write(&dir.path().join("settings.toml"), "[post]\nexposure_ev = 1.0\n").unwrap();
         let r = Reference::from_bundle(dir.path()).unwrap();
         assert_eq!(r.size, (4, 2));
         assert_eq!(r.targets["scene_hdr"].texels[0], [0.5, 1.0, 2.0, 1.0], "× 2^1");

@@ -123,3 +123,29 @@ fn write_flip_diff(reference: &image::RgbaImage, test: &image::RgbaImage, path: 
     let magma = err.apply_color_lut(&nv_flip::magma_lut());
     image::RgbImage::from_raw(w, h, magma.to_vec()).unwrap().save(path).unwrap();
 }
+
+/// Runs the `kiln` binary with `args` in `cwd`.
+pub fn kiln(args: &[&str], cwd: &Path) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_kiln")).args(args).current_dir(cwd).output().expect("run kiln")
+}
+
+/// A command's stdout and stderr together, for messages and `contains` checks.
+pub fn output_text(o: &std::process::Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+/// `assets/models/textured_cube.gltf` (written by examples/make_gltf.rs) copied into `dir`,
+/// scaled to 1000 units across and moved 3 km from the origin.
+pub fn kilometre_cube(dir: &Path) -> PathBuf {
+    let models = repo().join("assets/models");
+    for f in ["textured_cube.bin", "textured_cube_albedo.png", "textured_cube_normal.png", "textured_cube_orm.png"] {
+        std::fs::copy(models.join(f), dir.join(f)).unwrap();
+    }
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(models.join("textured_cube.gltf")).unwrap()).unwrap();
+    doc["nodes"][0]["scale"] = serde_json::json!([500.0, 500.0, 500.0]);
+    doc["nodes"][0]["translation"] = serde_json::json!([3000.0, -200.0, 100.0]);
+    let path = dir.join("big_cube.gltf");
+    kiln::atomic_file::write(&path, serde_json::to_string(&doc).unwrap()).unwrap();
+    path
+}
