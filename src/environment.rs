@@ -38,6 +38,12 @@ pub enum EnvironmentError {
         max = MAX_MAP_SIDE
     )]
     TooLarge { path: std::path::PathBuf, width: u32, height: u32 },
+    #[error(
+        "{}: environment map is {width}×{height} texels; decoding it needs about {}, over the memory limit of {} \
+         (raise it with --memory-limit, or downsample the map)",
+        path.display(), crate::limits::show(*need), crate::limits::show(*limit)
+    )]
+    OverMemoryLimit { path: std::path::PathBuf, width: u32, height: u32, need: u64, limit: u64 },
 }
 
 /// Something about a map that was repaired or is worth knowing; the map still renders.
@@ -101,8 +107,15 @@ impl EnvironmentMap {
         if width > MAX_MAP_SIDE || height > MAX_MAP_SIDE {
             return Err(EnvironmentError::TooLarge { path, width, height });
         }
+        // The decoded image, its RGBA f32 copy and the texel list: 16 bytes a texel each.
+        let (need, limit) = ((width as u64 * height as u64).saturating_mul(48), crate::limits::memory_limit());
+        if need > limit {
+            return Err(EnvironmentError::OverMemoryLimit { path, width, height, need, limit });
+        }
         reader = image::ImageReader::with_format(Cursor::new(bytes), format);
-        reader.no_limits();
+        let mut decoder_limits = image::Limits::default();
+        decoder_limits.max_alloc = Some(limit);
+        reader.limits(decoder_limits);
         let decoded = reader.decode().map_err(decode_err)?;
         let ldr = !matches!(decoded.color(), image::ColorType::Rgb32F | image::ColorType::Rgba32F);
         let rgba = decoded.to_rgba32f();

@@ -324,6 +324,21 @@ fn check_ranges(doc: &gltf::Document, buffers: &[Vec<u8>]) -> Result<(), String>
     for v in doc.views() {
         view_ok(&v)?;
     }
+    // Sparse accessors and accessors without a bufferView take their size from `count` alone,
+    // so a few bytes of JSON can ask for any amount of memory: add up what reading every
+    // accessor would allocate before reading any.
+    let accessor_bytes = doc.accessors().fold(0u64, |sum, a| {
+        let elem = (component_size(a.data_type()) * component_count(a.dimensions())) as u64;
+        sum.saturating_add(elem.saturating_mul(a.count() as u64))
+    });
+    let limit = crate::limits::memory_limit();
+    if accessor_bytes > limit {
+        return Err(format!(
+            "the accessors add up to {}, over the memory limit of {} (raise it with --memory-limit)",
+            crate::limits::show(accessor_bytes),
+            crate::limits::show(limit)
+        ));
+    }
     for a in doc.accessors() {
         let elem = component_size(a.data_type()) * component_count(a.dimensions());
         if let Some(v) = a.view() {
@@ -583,6 +598,14 @@ pub fn load_model(path: &AssetPath) -> Result<Model, GltfError> {
     })?;
     let base_dir: Option<PathBuf> = path.disk_path().map(|p| p.parent().map(Path::to_path_buf).unwrap_or_default());
     let (json, mut blob): (Vec<u8>, Option<Vec<u8>>) = if bytes.starts_with(b"glTF") {
+        // gltf's reader subtracts the header's 12 bytes from the declared length unchecked.
+        if let Some(declared) = bytes.get(8..12).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            && declared < 12
+        {
+            return Err(err(format!(
+                "not a valid .glb: the header declares a length of {declared} bytes, less than the header's own 12"
+            )));
+        }
         let glb = gltf::Glb::from_slice(&bytes).map_err(|e| {
             err(match e {
                 gltf::Error::Binary(gltf::binary::Error::Length { length, length_read }) => {
@@ -654,8 +677,7 @@ pub fn load_model(path: &AssetPath) -> Result<Model, GltfError> {
                     read_uri(uri, base_dir.as_deref(), &what, &mut files).map_err(err)?
                 }
             };
-            let decoded =
-                image::load_from_memory(&encoded).map_err(|e| err(format!("{what} cannot be decoded: {e}")))?;
+            let decoded = crate::map_image::decode(&encoded).map_err(|e| err(format!("{what}: {e}")))?;
             images[image.index()] = Some(decoded);
         }
     }

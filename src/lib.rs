@@ -15,12 +15,14 @@
 //! Dependencies point one way, from the bottom up (checked by `tests/dependencies.rs`):
 //!
 //! 0. `toml_doc`, `assets`, `mesh`, `shaders` (naga, no wgpu), `settings` (plain data),
-//!    `image_f32`, `atomic_file` (every file Kiln writes);
+//!    `image_f32`, `atomic_file` (every file Kiln writes), `limits` (the per-file memory limit),
+//!    `map_image` (maps decoded within it, and their mip chains);
 //! 1. `material`, `gltf_import` (returns its own types), `environment` (maps as linear radiance,
 //!    the orientation convention, spherical-harmonic irradiance);
 //! 2. `scene`;
 //! 3. `render` (wgpu, no egui), `reference` (the f64 references; knows the scene, not the GPU);
-//! 4. `bench`, `export`, `compare` (`kiln diff` and the compare view), `batch` (sweeps);
+//! 4. `bench`, `export`, `compare` (`kiln diff` and the compare view), `batch` (sweeps), `fuzz`
+//!    (the loaders under mutated inputs);
 //! 5. `app` (egui), `cli`.
 //!
 //! `app` and `cli` read what the renderer returns and never reach into it.
@@ -40,8 +42,11 @@ pub mod cli;
 pub mod compare;
 pub mod environment;
 pub mod export;
+pub mod fuzz;
 pub mod gltf_import;
 pub mod image_f32;
+pub mod limits;
+pub mod map_image;
 pub mod material;
 pub mod mesh;
 pub mod reference;

@@ -6,6 +6,8 @@ use kiln::cli::{Cli, Command};
 fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
+    kiln::limits::set_memory_limit(cli.memory_limit);
+    kiln::limits::set_gpu_budget(cli.gpu_budget);
     let result = match &cli.command {
         Some(Command::Render(args)) => kiln::cli::render(args, cli.shaders.as_ref()),
         Some(Command::Watch(args)) => {

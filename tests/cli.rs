@@ -582,6 +582,48 @@ fn an_unknown_camera_view_is_refused_with_the_choices() {
 }
 
 #[test]
+fn the_gpu_budget_is_set_on_the_command_line() {
+    // 256×256 needs several MiB of targets; a 1 MiB budget refuses it before anything is made.
+    let dir = tempfile::tempdir().unwrap();
+    let o = kiln(&["render", "--out", "out", "--size", "256x256", "--gpu-budget", "1MiB"], dir.path());
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("over the memory budget of 1.0 MiB") && err.contains("--gpu-budget"), "{err}");
+    assert!(!dir.path().join("out").exists(), "nothing is written");
+    let o = kiln(&["render", "--out", "out", "--gpu-budget", "lots"], dir.path());
+    assert_eq!(o.status.code(), Some(2), "a bad size is a usage error");
+    assert!(stderr(&o).contains("`lots`"), "{}", stderr(&o));
+}
+
+#[test]
+fn a_gltf_whose_accessors_exceed_the_memory_limit_is_refused_before_they_are_read() {
+    // A sparse accessor of 400 million VEC3 floats (zeros but one) takes its size from `count`:
+    // 4.8 GB from a few bytes of JSON, over the default 4 GiB limit.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("huge.gltf"),
+        r#"{"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],
+           "meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],
+           "buffers":[{"byteLength":16,"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAAAAAA=="}],
+           "bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":4},{"buffer":0,"byteOffset":4,"byteLength":12}],
+           "accessors":[{"componentType":5126,"count":400000000,"type":"VEC3","min":[0,0,0],"max":[1,1,1],
+             "sparse":{"count":1,"indices":{"bufferView":0,"componentType":5125},"values":{"bufferView":1}}}]}"#,
+    )
+    .unwrap();
+    let (err, _) = render_fails_in(dir.path(), "[[objects]]\nmesh = \"huge.gltf\"\n", &[]);
+    assert!(err.contains("huge.gltf") && err.contains("accessors add up to"), "{err}");
+    assert!(err.contains("over the memory limit of 4.0 GiB") && err.contains("--memory-limit"), "{err}");
+}
+
+#[test]
+fn a_map_over_the_memory_limit_is_refused_with_its_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = "[[objects]]\nmesh = \"sphere\"\nmaterial = \"builtin:materials/worn_tiles.toml\"\n";
+    let (err, _) = render_fails_in(dir.path(), scene, &["--memory-limit", "1MiB"]);
+    assert!(err.contains("tiles_") && err.contains("over the memory limit of 1.0 MiB"), "{err}");
+}
+
+#[test]
 fn a_frame_over_the_memory_budget_fails_clearly_before_anything_is_made() {
     // 16384² with 4× MSAA in rgba32_float: 16 GiB for the multisampled target alone. On a
     // software driver such an allocation can be killed by the OS before any error scope reports.

@@ -8,11 +8,11 @@ use std::path::Path;
 
 /// From the bottom up.
 const TIERS: &[&[&str]] = &[
-    &["toml_doc", "assets", "mesh", "shaders", "settings", "image_f32", "atomic_file"],
+    &["toml_doc", "assets", "mesh", "shaders", "settings", "image_f32", "atomic_file", "limits", "map_image"],
     &["material", "gltf_import", "environment"],
     &["scene"],
     &["render", "reference"],
-    &["bench", "export", "compare", "batch"],
+    &["bench", "export", "compare", "batch", "fuzz"],
     &["app", "cli"],
 ];
 
@@ -141,7 +141,8 @@ fn source_files() -> Vec<(String, String)> {
             let rel = p.strip_prefix(&src).unwrap();
             let first = rel.components().next()?.as_os_str().to_string_lossy().into_owned();
             let module = first.strip_suffix(".rs").unwrap_or(&first).to_string();
-            if module == "lib" || module == "main" {
+            // The binaries (main.rs, bin/) use the library from outside, as `kiln::…`.
+            if module == "lib" || module == "main" || module == "bin" {
                 return None;
             }
             Some((module, std::fs::read_to_string(&p).unwrap()))

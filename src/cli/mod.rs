@@ -18,6 +18,14 @@ pub struct Cli {
     /// Hot reload: quiet time after the last file event before a change is applied, ms.
     #[arg(long, global = true, default_value_t = crate::shaders::watcher::DEFAULT_DEBOUNCE.as_millis() as u64)]
     pub debounce_ms: u64,
+    /// The most CPU memory one input file may need (a glTF's accessors, a map's decode and mip
+    /// chain); a file over it is refused with its estimate. `4GiB`, `512MiB`, or bytes.
+    #[arg(long, global = true, value_name = "SIZE", default_value = "4GiB", value_parser = crate::limits::parse_size)]
+    pub memory_limit: u64,
+    /// The most GPU memory a frame's targets may take together; a larger frame is refused before
+    /// anything is allocated.
+    #[arg(long, global = true, value_name = "SIZE", default_value = "4GiB", value_parser = crate::limits::parse_size)]
+    pub gpu_budget: u64,
     #[command(subcommand)]
     pub command: Option<Command>,
     /// Scene to open in the workbench (default: the built-in default scene).

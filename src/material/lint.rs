@@ -233,7 +233,7 @@ mod tests {
         lint(&m, &|s| match s {
             MapSource::File(p) => {
                 let bytes = p.read_bytes().ok()?;
-                let img = image::load_from_memory(&bytes).ok()?;
+                let img = crate::map_image::decode(&bytes).ok()?;
                 Some((bytes, img))
             }
             MapSource::Gltf { .. } => None,

@@ -143,7 +143,7 @@ impl Renderer {
         plan::FrameLimits {
             max_texture_dimension_2d: l.max_texture_dimension_2d,
             max_buffer_size: l.max_buffer_size,
-            memory_budget: plan::DEFAULT_MEMORY_BUDGET,
+            memory_budget: crate::limits::gpu_budget(),
         }
     }
 

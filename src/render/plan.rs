@@ -281,9 +281,8 @@ pub struct FrameLimits {
     pub memory_budget: u64,
 }
 
-/// The default memory budget of a frame's targets: 4 GiB. Past it a software driver's
-/// allocation can be killed by the OS before any error scope reports it, so Kiln refuses first.
-pub const DEFAULT_MEMORY_BUDGET: u64 = 4 << 30;
+/// The default memory budget of a frame's targets (`--gpu-budget` sets another).
+pub const DEFAULT_MEMORY_BUDGET: u64 = crate::limits::DEFAULT_GPU_BUDGET;
 
 fn mib(bytes: u64) -> String {
     format!("{:.1} MiB", bytes as f64 / 1048576.0)
@@ -305,7 +304,7 @@ pub enum LimitError {
     )]
     TextureTooLarge { target: String, width: u32, height: u32, max: u32 },
     #[error(
-        "at {width}×{height} the frame's {count} targets need {need} (`{largest}` alone {largest_bytes}), over the memory budget of {budget}: lower --size, render.msaa or render.hdr_format"
+        "at {width}×{height} the frame's {count} targets need {need} (`{largest}` alone {largest_bytes}), over the memory budget of {budget}: lower --size, render.msaa or render.hdr_format, or raise --gpu-budget"
     )]
     OverBudget {
         width: u32,

@@ -1,15 +1,16 @@
-//! Material maps on the GPU: decoded with `image`, mipmapped, uploaded once and cached.
+//! Material maps on the GPU: decoded and mipmapped by `map_image`, uploaded once and cached.
 //!
-//! Integer images (PNG, JPEG; 8 or 16 bits) in a colour slot (albedo, emissive) are sRGB-encoded
-//! and stored as `Rgba8UnormSrgb`; in a data slot as `Rgba8Unorm`. Float images (EXR, HDR) hold
-//! linear values whatever the slot, and are stored as `Rgba16Float`, so an emissive EXR keeps
-//! values above 1.
+//! Integer images in a colour slot (albedo, emissive) are stored as `Rgba8UnormSrgb`, in a data
+//! slot as `Rgba8Unorm`; float images (EXR, HDR) as `Rgba16Float`, so an emissive EXR keeps
+//! values above 1. A map larger than the adapter's `max_texture_dimension_2d` is refused with
+//! its size and the limit.
 
 use std::collections::HashMap;
 
-use image::{DynamicImage, Rgba32FImage, imageops::FilterType};
+use image::DynamicImage;
 
 use crate::assets::AssetPath;
+use crate::map_image::{is_float, mip_chain};
 use crate::material::MapSource;
 
 #[derive(Debug, Clone, thiserror::Error)]
@@ -34,68 +35,6 @@ pub(crate) fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
         (Ok(a), Ok(b)) => a == b,
         _ => a == b,
     }
-}
-
-fn linear_from_srgb(c: f32) -> f32 {
-    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
-}
-
-fn srgb_from_linear(c: f32) -> f32 {
-    let c = c.clamp(0.0, 1.0);
-    if c <= 0.0031308 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
-}
-
-/// Whether the decoded image holds float (linear, possibly > 1) values.
-fn is_float(img: &DynamicImage) -> bool {
-    matches!(img, DynamicImage::ImageRgb32F(_) | DynamicImage::ImageRgba32F(_))
-}
-
-/// The mip chain as RGBA8 (or RGBA16F for float images), each level filtered from the full
-/// image in linear light.
-fn mip_chain(img: &DynamicImage, srgb: bool) -> Vec<(u32, u32, Vec<u8>)> {
-    let float = is_float(img);
-    let srgb = srgb && !float;
-    let mut linear: Rgba32FImage = img.to_rgba32f();
-    if float {
-        // Non-finite or negative texels would poison every mip level above them.
-        for p in linear.pixels_mut() {
-            for c in &mut p.0 {
-                *c = if c.is_finite() { c.clamp(0.0, crate::settings::F16_MAX) } else { 0.0 };
-            }
-        }
-    }
-    if srgb {
-        for p in linear.pixels_mut() {
-            for c in &mut p.0[..3] {
-                *c = linear_from_srgb(*c);
-            }
-        }
-    }
-    let (w0, h0) = linear.dimensions();
-    let levels = 32 - w0.max(h0).max(1).leading_zeros();
-    let mut out = Vec::new();
-    for level in 0..levels {
-        let (w, h) = ((w0 >> level).max(1), (h0 >> level).max(1));
-        let scaled =
-            if level == 0 { linear.clone() } else { image::imageops::resize(&linear, w, h, FilterType::Triangle) };
-        if float {
-            let halves: Vec<half::f16> = scaled.pixels().flat_map(|p| p.0.map(half::f16::from_f32)).collect();
-            out.push((w, h, bytemuck::cast_slice(&halves).to_vec()));
-            continue;
-        }
-        let bytes = scaled
-            .pixels()
-            .flat_map(|p| {
-                let [r, g, b, a] = p.0;
-                let enc = |c: f32| {
-                    if srgb { srgb_from_linear(c) } else { c.clamp(0.0, 1.0) }
-                };
-                [enc(r), enc(g), enc(b), a.clamp(0.0, 1.0)].map(|c| (c * 255.0 + 0.5) as u8)
-            })
-            .collect();
-        out.push((w, h, bytes));
-    }
-    out
 }
 
 impl TextureCache {
@@ -131,7 +70,7 @@ impl TextureCache {
         let err = |message: String| TextureError { path: path.display_path().display().to_string(), message };
         self.get_or_upload(device, queue, &source, srgb, || {
             let bytes = path.read_bytes().map_err(|e| err(e.to_string()))?;
-            image::load_from_memory(&bytes).map_err(|e| err(e.to_string()))
+            crate::map_image::decode(&bytes).map_err(|e| err(e.to_string()))
         })
     }
 
@@ -147,8 +86,20 @@ impl TextureCache {
         let key = (source.clone(), srgb);
         if !self.textures.contains_key(&key) {
             let img = decode()?;
+            let max_side = device.limits().max_texture_dimension_2d;
+            if img.width() > max_side || img.height() > max_side {
+                return Err(TextureError {
+                    path: source.display_path().display().to_string(),
+                    message: format!(
+                        "the image is {}×{} texels; this GPU's largest texture is {max_side} texels a side \
+                         (downsample the image)",
+                        img.width(),
+                        img.height()
+                    ),
+                });
+            }
             let mips = mip_chain(&img, srgb);
-            let (w, h) = (mips[0].0, mips[0].1);
+            let (w, h) = (mips[0].width, mips[0].height);
             let format = if is_float(&img) {
                 wgpu::TextureFormat::Rgba16Float
             } else if srgb {
@@ -167,7 +118,7 @@ impl TextureCache {
                 usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
                 view_formats: &[],
             });
-            for (level, (lw, lh, data)) in mips.iter().enumerate() {
+            for (level, crate::map_image::MipLevel { width: lw, height: lh, bytes: data }) in mips.iter().enumerate() {
                 queue.write_texture(
                     wgpu::TexelCopyTextureInfo {
                         texture: &texture,

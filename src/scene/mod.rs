@@ -982,7 +982,7 @@ impl Scene {
         let from_file = |s: &MapSource| match s {
             MapSource::File(p) => {
                 let bytes = p.read_bytes().ok()?;
-                let img = image::load_from_memory(&bytes).ok()?;
+                let img = crate::map_image::decode(&bytes).ok()?;
                 Some((bytes, img))
             }
             MapSource::Gltf { .. } => None,

@@ -6,7 +6,7 @@
 //! from any directory; when a `shaders/` folder is given, the files on disk win.
 
 pub mod params;
-mod preprocess;
+pub mod preprocess;
 pub mod user;
 pub mod watcher;
 
