@@ -311,3 +311,47 @@ fn kiln_watch_follows_a_material_file_and_keeps_the_last_good_scene_on_a_broken_
     assert!(stdout.contains("paint.toml:") && stdout.contains("last good scene"), "{stdout}");
     assert_eq!(std::fs::read(&png).unwrap(), blue, "a broken material file leaves the picture as it was");
 }
+
+/// A solid `width`×`height` PNG of one colour.
+fn solid_png(rgb: [u8; 3], width: u32, height: u32) -> Vec<u8> {
+    let img = image::RgbImage::from_pixel(width, height, image::Rgb(rgb));
+    let mut out = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut out), image::ImageFormat::Png).unwrap();
+    out
+}
+
+#[test]
+fn a_map_caught_half_written_keeps_its_last_good_texture_until_it_loads() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = dir.path().join("albedo.png");
+    std::fs::write(&map, solid_png([200, 40, 40], 32, 32)).unwrap();
+    let text = "[camera]\nposition = [0.0, 0.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\n[environment]\nambient = [1.0, 1.0, 1.0]\n\
+                [[objects]]\nmesh = \"plane\"\nrotation_deg = [90.0, 0.0, 0.0]\nscale = 4.0\n\
+                material = { albedo_map = \"albedo.png\", roughness = 1.0 }\n";
+    let scene =
+        kiln::scene::Scene::from_text(kiln::assets::AssetPath::File(dir.path().join("s.toml")), text, &[]).unwrap();
+    let mut r = support::renderer();
+    let centre = |r: &mut Renderer| {
+        let (hdr, _, report) = support::render(r, &scene, 16, 16);
+        (hdr.get(8, 8), report)
+    };
+    let (red, report) = centre(&mut r);
+    assert!(red[0] > 2.0 * red[1], "the plane shows the red map: {red:?}");
+    assert!(report.stale_maps.is_empty());
+
+    // An editor part way through a save: the new file holds half its bytes.
+    let blue = solid_png([40, 40, 200], 32, 32);
+    std::fs::write(&map, &blue[..blue.len() / 2]).unwrap();
+    r.apply_file_changes(std::slice::from_ref(&map));
+    let (still, report) = centre(&mut r);
+    assert_eq!(still, red, "the frame draws the last good texture, never a half image");
+    assert_eq!(report.stale_maps.len(), 1, "{:?}", report.stale_maps);
+    assert!(report.stale_maps[0].path.ends_with("albedo.png") && report.stale_maps[0].message.contains("decode"));
+
+    // The save completes: the next change loads it.
+    std::fs::write(&map, &blue).unwrap();
+    r.apply_file_changes(std::slice::from_ref(&map));
+    let (now, report) = centre(&mut r);
+    assert!(now[2] > 2.0 * now[0], "the finished map is drawn: {now:?}");
+    assert!(report.stale_maps.is_empty(), "{:?}", report.stale_maps);
+}

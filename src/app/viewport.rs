@@ -252,6 +252,13 @@ impl Workbench {
         for s in &stale {
             line(s, egui::Color32::from_rgb(255, 140, 60));
         }
+        // A map caught part way through a save (or broken) draws its last good texture.
+        if let Some(f) = &self.viewport.frame {
+            for m in &f.report.stale_maps {
+                let text = format!("STALE map {}: {} (drawing the last good texture)", m.path, m.message);
+                line(&text, egui::Color32::from_rgb(255, 140, 60));
+            }
+        }
         if let Some(e) = &self.viewport.error {
             line(&format!("{e} (showing the last good frame)"), egui::Color32::LIGHT_RED);
         }

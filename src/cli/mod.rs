@@ -644,6 +644,9 @@ pub fn watch(args: &WatchArgs, shaders: Option<&PathBuf>, debounce: std::time::D
         let started = std::time::Instant::now();
         let frame = renderer.render(scene, w, h)?;
         crate::export::export_frame(renderer, scene, &frame, &args.render.out, args.render.buffers)?;
+        for m in &frame.report.stale_maps {
+            println!("warning: {}: {} (this render drew its last good texture)", m.path, m.message);
+        }
         println!(
             "rendered {w}x{h} into {} in {:.0} ms",
             args.render.out.display(),

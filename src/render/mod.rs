@@ -424,6 +424,7 @@ impl Renderer {
             targets: target_reports,
             total_target_bytes: plan.total_bytes(),
             material_warnings: Vec::new(),
+            stale_maps: self.scene_gpu.stale_maps(),
             environment: None,
         };
         Frame {

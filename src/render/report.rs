@@ -44,6 +44,9 @@ pub struct FrameReport {
     pub total_target_bytes: u64,
     /// Lint of the scene's materials; filled in by whoever runs it (`kiln render` does).
     pub material_warnings: Vec<crate::material::lint::MaterialWarning>,
+    /// Maps that changed on disk and did not load again: the frame drew their last good texture.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub stale_maps: Vec<crate::render::textures::StaleMap>,
     /// The environment map lighting the frame, its bake and its time; absent without a map.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub environment: Option<crate::render::environment::EnvironmentReport>,

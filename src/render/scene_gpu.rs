@@ -287,6 +287,11 @@ impl SceneGpu {
         }
     }
 
+    /// Maps that changed on disk and did not load again (drawn with their last good texture).
+    pub fn stale_maps(&self) -> Vec<crate::render::textures::StaleMap> {
+        self.textures.stale_maps()
+    }
+
     /// Forgets every texture, mesh and model read from `path` (it changed on disk).
     pub fn invalidate_file(&mut self, path: &Path) {
         self.textures.invalidate(path);
