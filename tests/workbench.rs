@@ -714,3 +714,38 @@ fn a_model_opened_on_its_own_is_framed_whatever_its_size() {
     h.run_steps(3);
     assert!(covered(&h) > 0.05, "after F the model covers {:.1}%", covered(&h) * 100.0);
 }
+
+#[test]
+fn unsaved_edits_survive_a_crash_and_the_next_start_offers_them_back() {
+    let recovery = tempfile::tempdir().unwrap();
+    let mut h = harness();
+    h.state_mut().enable_recovery(recovery.path().to_path_buf());
+    assert!(h.state().pending_recovery().is_empty(), "a clean folder offers nothing");
+    let copy = h.state().recovery_file().unwrap().to_path_buf();
+    roughness_slider(&h).set_value_accesskit(0.8);
+    h.run_steps(2);
+    // The undo step wrote the copy: a scene file with the edit.
+    let kept = Scene::load(Some(&copy), &[]).unwrap_or_else(|e| panic!("the recovery copy: {e}"));
+    assert!((kept.objects[0].material.roughness - 0.8).abs() < 1e-6);
+    // The process dies here: no save, no clean exit.
+    std::mem::forget(h);
+
+    let mut h = harness();
+    h.state_mut().enable_recovery_where(recovery.path().to_path_buf(), |_| false);
+    let offered = h.state().pending_recovery().to_vec();
+    assert_eq!(offered.len(), 1, "{offered:?}");
+    assert_eq!(offered[0].info.original.as_deref(), Some(scene_path().as_path()));
+    h.run_steps(2);
+    h.get_by_label("Restore").click();
+    h.run_steps(3);
+    assert!((h.state().scene.objects[0].material.roughness - 0.8).abs() < 1e-6, "the edit is back");
+    assert_eq!(h.state().title(), "*workbench.toml — Kiln", "restored edits are unsaved edits of the original");
+    assert!(!copy.exists(), "the restored copy is replaced by this session's own");
+
+    // Saving leaves nothing to recover.
+    let tmp = tempfile::tempdir().unwrap();
+    h.state_mut().save(&tmp.path().join("saved.toml"));
+    h.run_steps(2);
+    let left: Vec<_> = std::fs::read_dir(recovery.path()).unwrap().collect();
+    assert!(left.is_empty(), "{left:?}");
+}

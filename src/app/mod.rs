@@ -16,6 +16,7 @@ pub mod document;
 pub mod export;
 pub mod inspector;
 pub mod picking;
+pub mod recovery;
 pub mod undo;
 
 mod panels;
@@ -103,6 +104,9 @@ pub fn run(opts: Options) -> anyhow::Result<()> {
                 crate::shaders::ShaderLibrary::from_dir_or_cwd(shader_dir.as_deref()),
             )?;
             app.exit_after = exit;
+            if let Some(dir) = recovery::default_dir() {
+                app.enable_recovery(dir);
+            }
             app.start_watching(&cc.egui_ctx, debounce);
             Ok(Box::new(app))
         }),
@@ -191,6 +195,10 @@ pub struct Workbench {
     /// The material lint of the scene as loaded (maps are read to compute it, so it is refreshed
     /// when the scene or its files change, never per frame).
     pub lint: Vec<crate::material::lint::MaterialWarning>,
+    /// The recovery copy of unsaved edits (off until [`Workbench::enable_recovery`]).
+    recovery: Option<recovery::Recovery>,
+    /// Copies a crashed session left, offered at start.
+    pending_recovery: Vec<recovery::FoundCopy>,
 }
 
 impl Workbench {
@@ -234,7 +242,92 @@ impl Workbench {
             overlay: None,
             title: String::new(),
             frames_drawn: 0,
+            recovery: None,
+            pending_recovery: Vec::new(),
         }
+    }
+
+    /// Keeps recovery copies of unsaved edits in `dir`, and offers the copies a crashed session
+    /// left there.
+    pub fn enable_recovery(&mut self, dir: PathBuf) {
+        self.enable_recovery_where(dir, recovery::process_alive);
+    }
+
+    /// [`Workbench::enable_recovery`], with `alive` telling which writers still run (a test
+    /// stands in for a crashed process with it).
+    pub fn enable_recovery_where(&mut self, dir: PathBuf, alive: impl Fn(u32) -> bool) {
+        self.pending_recovery = recovery::find(&dir, alive);
+        self.recovery = Some(recovery::Recovery::new(dir, self.path.as_deref()));
+    }
+
+    /// The recovery copy's file, while recovery is on.
+    pub fn recovery_file(&self) -> Option<&Path> {
+        self.recovery.as_ref().map(|r| r.file())
+    }
+
+    /// Copies a crashed session left, not yet restored or discarded.
+    pub fn pending_recovery(&self) -> &[recovery::FoundCopy] {
+        &self.pending_recovery
+    }
+
+    /// Opens the `i`th pending copy as unsaved edits of its original file.
+    pub fn restore_recovery(&mut self, i: usize) {
+        if i >= self.pending_recovery.len() {
+            return;
+        }
+        let copy = self.pending_recovery.remove(i);
+        let scene = match Scene::load(Some(&copy.file), &[]) {
+            Ok(s) => s,
+            Err(e) => {
+                self.file_error = Some(format!("cannot restore the recovery copy: {e}"));
+                return;
+            }
+        };
+        // What is on disk is the saved state; the restored edits are unsaved against it.
+        let on_disk = copy.info.original.as_deref().and_then(|p| Scene::load(Some(p), &[]).ok());
+        self.replace_scene(scene);
+        if let Some(disk) = on_disk {
+            self.saved = (Params::of(&disk), Orbit::from_camera(&disk.desc.camera));
+            self.undo.reset(self.saved.0.clone());
+        } else {
+            // Never saved, or gone: unsaved against the scene a new session starts with.
+            if let Ok(default) = Scene::load(None, &[]) {
+                self.saved.0 = Params::of(&default);
+            }
+        }
+        self.path = copy.info.original.clone();
+        if let Some(p) = &self.path {
+            self.path_field = p.display().to_string();
+        }
+        self.sync_recovery();
+        if let Some(r) = &mut self.recovery {
+            r.write(&self.scene);
+        }
+        let _ = std::fs::remove_file(&copy.file);
+    }
+
+    /// Deletes the `i`th pending copy.
+    pub fn discard_recovery(&mut self, i: usize) {
+        if i < self.pending_recovery.len() {
+            let copy = self.pending_recovery.remove(i);
+            let _ = std::fs::remove_file(&copy.file);
+        }
+    }
+
+    /// A new document path gets a copy of its own (the old one is removed).
+    fn sync_recovery(&mut self) {
+        let Some(r) = &mut self.recovery else { return };
+        let want = self.path.as_deref().map(|p| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf()));
+        if r.original() != want.as_deref() {
+            r.clear();
+            let dir = r.dir().to_path_buf();
+            *r = recovery::Recovery::new(dir, self.path.as_deref());
+        }
+    }
+
+    /// Whether the scene or camera differ from what was last loaded or saved.
+    pub fn unsaved(&self) -> bool {
+        Params::of(&self.scene) != self.saved.0 || self.orbit != self.saved.1
     }
 
     /// A workbench on eframe's own wgpu device (a window, or egui_kittest's wgpu harness).
@@ -281,7 +374,7 @@ impl Workbench {
 
     /// The window title: the scene's file, `*` while it has unsaved changes.
     pub fn title(&self) -> String {
-        let unsaved = Params::of(&self.scene) != self.saved.0 || self.orbit != self.saved.1;
+        let unsaved = self.unsaved();
         let source = self.scene.source.display_path();
         let name = source.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into());
         document::title(self.path.as_deref(), &name, unsaved)
@@ -393,6 +486,11 @@ impl Workbench {
                 self.saved = (Params::of(&self.scene), self.orbit);
                 self.home = self.scene.desc.camera.clone();
                 self.file_error = None;
+                // Saved: nothing left to recover.
+                if let Some(r) = &mut self.recovery {
+                    r.clear();
+                }
+                self.sync_recovery();
             }
             Err(e) => self.file_error = Some(e.to_string()),
         }
@@ -761,7 +859,9 @@ impl Workbench {
         // One undo step per settled edit: a slider drag records when the button is released, a
         // typed value when its field loses focus.
         let editing = ui.input(|i| i.pointer.any_down()) || ui.ctx().egui_wants_keyboard_input();
-        self.undo.observe(&Params::of(&self.scene), editing);
+        let stepped = self.undo.observe(&Params::of(&self.scene), editing);
+        self.recovery_step(stepped);
+        self.recovery_window(ui);
         if self.continuous {
             // User shaders see the time pass (render.time, wrapped within its valid range).
             let t = self.scene.desc.render.time + ui.input(|i| i.stable_dt);
@@ -801,6 +901,57 @@ impl Workbench {
                     path.display()
                 ));
             }
+        }
+    }
+
+    /// Writes the recovery copy on an undo step, or when the periodic copy is due, while there
+    /// are unsaved edits; removes it once there are none.
+    fn recovery_step(&mut self, stepped: bool) {
+        if self.recovery.is_none() {
+            return;
+        }
+        self.sync_recovery();
+        let unsaved = self.unsaved();
+        let Some(r) = &mut self.recovery else { return };
+        if !unsaved {
+            if r.holds_copy() {
+                r.clear();
+            }
+            return;
+        }
+        if stepped || r.due() {
+            self.orbit.write_to(&mut self.scene.desc.camera);
+            r.write(&self.scene);
+        }
+    }
+
+    /// The offer to restore what a crashed session left.
+    fn recovery_window(&mut self, ui: &egui::Ui) {
+        if self.pending_recovery.is_empty() {
+            return;
+        }
+        let mut action = None;
+        egui::Window::new("Restore unsaved edits?").collapsible(false).resizable(false).show(ui.ctx(), |ui| {
+            ui.label("Kiln did not close cleanly. It kept copies of these unsaved edits:");
+            let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
+            for (i, copy) in self.pending_recovery.iter().enumerate() {
+                let what = copy.info.original.as_ref().map_or("an unsaved scene".into(), |p| p.display().to_string());
+                let ago = now.saturating_sub(copy.info.saved_at);
+                ui.horizontal(|ui| {
+                    ui.label(format!("{what}, {} ago", human_duration(ago)));
+                    if ui.button("Restore").on_hover_text("Open the edits, unsaved, over the file as saved").clicked() {
+                        action = Some((i, true));
+                    }
+                    if ui.button("Discard").on_hover_text("Delete the copy").clicked() {
+                        action = Some((i, false));
+                    }
+                });
+            }
+        });
+        match action {
+            Some((i, true)) => self.restore_recovery(i),
+            Some((i, false)) => self.discard_recovery(i),
+            None => {}
         }
     }
 
@@ -845,5 +996,19 @@ impl eframe::App for Workbench {
         if let Some(job) = self.export.job.take() {
             let _ = job.wait();
         }
+        // Closing the window is leaving: only a crash leaves a recovery copy behind.
+        if let Some(r) = &mut self.recovery {
+            r.clear();
+        }
+    }
+}
+
+/// `seconds` as "42 s", "5 min", "3 h" or "2 days".
+fn human_duration(seconds: u64) -> String {
+    match seconds {
+        s if s < 120 => format!("{s} s"),
+        s if s < 7200 => format!("{} min", s / 60),
+        s if s < 172_800 => format!("{} h", s / 3600),
+        s => format!("{} days", s / 86_400),
     }
 }

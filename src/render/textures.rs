@@ -116,7 +116,11 @@ impl TextureCache {
             .iter()
             .filter_map(|((source, _), e)| {
                 let (message, attempts, _) = e.failed.as_ref()?;
-                Some(StaleMap { path: source.display_path().display().to_string(), message: message.clone(), attempts: *attempts })
+                Some(StaleMap {
+                    path: source.display_path().display().to_string(),
+                    message: message.clone(),
+                    attempts: *attempts,
+                })
             })
             .collect();
         out.sort_by(|a, b| a.path.cmp(&b.path));
@@ -208,7 +212,8 @@ impl TextureCache {
                 );
             }
             let view = texture.create_view(&Default::default());
-            self.textures.insert(key.clone(), Entry { texture: GpuTexture { texture, view }, stale: false, failed: None });
+            self.textures
+                .insert(key.clone(), Entry { texture: GpuTexture { texture, view }, stale: false, failed: None });
         }
         Ok(&self.textures[&key].texture)
     }
@@ -229,4 +234,3 @@ fn upload_checks(img: &DynamicImage, source: &MapSource, device: &wgpu::Device) 
     }
     Ok(())
 }
-
