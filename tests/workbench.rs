@@ -749,3 +749,24 @@ fn unsaved_edits_survive_a_crash_and_the_next_start_offers_them_back() {
     let left: Vec<_> = std::fs::read_dir(recovery.path()).unwrap().collect();
     assert!(left.is_empty(), "{left:?}");
 }
+
+#[test]
+fn a_lost_device_keeps_the_document_says_so_and_the_scene_still_saves() {
+    let mut h = harness();
+    roughness_slider(&h).set_value_accesskit(0.8);
+    h.run_steps(2);
+    // What a driver reset does to the window's device; egui-wgpu does not make a new one.
+    h.state().renderer().context().device.destroy();
+    h.run_steps(3);
+    let reason = h.state().device_lost().expect("the loss is detected");
+    assert!(reason.contains("destroyed"), "{reason}");
+    let _ = h.get_by_label("The GPU device was lost");
+    assert!((h.state().scene.objects[0].material.roughness - 0.8).abs() < 1e-6, "the edit is kept");
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("after_loss.toml");
+    h.state_mut().save(&path);
+    h.run_steps(1);
+    assert_eq!(h.state().file_error(), None);
+    let saved = Scene::load(Some(&path), &[]).unwrap_or_else(|e| panic!("{e}"));
+    assert!((saved.objects[0].material.roughness - 0.8).abs() < 1e-6);
+}

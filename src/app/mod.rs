@@ -153,6 +153,8 @@ struct ViewportState {
     error: Option<String>,
     /// Where the viewport image was drawn, in points.
     rect: Option<egui::Rect>,
+    /// The last error wgpu raised outside an error scope.
+    gpu_error: Option<String>,
 }
 
 /// The workbench: every piece of state the window shows, independent of eframe.
@@ -323,6 +325,11 @@ impl Workbench {
             let dir = r.dir().to_path_buf();
             *r = recovery::Recovery::new(dir, self.path.as_deref());
         }
+    }
+
+    /// Why the window's GPU device was lost, once it has been.
+    pub fn device_lost(&self) -> Option<String> {
+        self.renderer.context().lost_reason()
     }
 
     /// Whether the scene or camera differ from what was last loaded or saved.
@@ -996,8 +1003,11 @@ impl eframe::App for Workbench {
         if let Some(job) = self.export.job.take() {
             let _ = job.wait();
         }
-        // Closing the window is leaving: only a crash leaves a recovery copy behind.
-        if let Some(r) = &mut self.recovery {
+        // Closing the window is leaving: only a crash, or a lost device, leaves a recovery copy.
+        let keep = self.renderer.context().lost_reason().is_some() && self.unsaved();
+        if let Some(r) = &mut self.recovery
+            && !keep
+        {
             r.clear();
         }
     }

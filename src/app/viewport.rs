@@ -29,6 +29,23 @@ impl Workbench {
         }
     }
 
+    /// In place of the viewport once the device is lost: what happened and what to do.
+    fn device_lost_ui(&mut self, ui: &mut egui::Ui, reason: &str) {
+        ui.vertical_centered(|ui| {
+            ui.add_space(40.0);
+            ui.heading("The GPU device was lost");
+            ui.label(format!("{reason}. A driver reset, an unplugged GPU or a suspend can cause this."));
+            ui.label("Your scene and its unsaved edits are kept. Save them, then restart Kiln to render again.");
+            let path = std::path::PathBuf::from(self.path_field.trim());
+            if ui.button(format!("Save to {}", path.display())).clicked() {
+                self.save(&path);
+            }
+            if let Some(e) = &self.file_error {
+                ui.colored_label(egui::Color32::LIGHT_RED, e);
+            }
+        });
+    }
+
     /// Brings the inspector's view and readback up to date with the current frame. Returns the
     /// texture to show instead of `final`, if a target is being inspected.
     fn update_inspector(&mut self, ui: &egui::Ui, wgpu: &egui_wgpu::RenderState) -> Option<egui::TextureId> {
@@ -182,6 +199,15 @@ impl Workbench {
             ui.label("no wgpu device: the viewport needs eframe's wgpu renderer");
             return;
         };
+        if let Some(e) = self.renderer.context().take_uncaptured_error() {
+            self.viewport.gpu_error = Some(e);
+        }
+        // The window's device is eframe's, which egui-wgpu does not recreate: nothing more
+        // renders, and the document stays to be saved.
+        if let Some(reason) = self.renderer.context().lost_reason() {
+            self.device_lost_ui(ui, &reason);
+            return;
+        }
         if self.dirty || self.continuous || self.viewport.texture.map(|t| t.1) != Some(size) {
             self.render_viewport(wgpu, size);
             self.dirty = false;
@@ -261,6 +287,9 @@ impl Workbench {
         }
         if let Some(e) = &self.viewport.error {
             line(&format!("{e} (showing the last good frame)"), egui::Color32::LIGHT_RED);
+        }
+        if let Some(e) = &self.viewport.gpu_error {
+            line(&format!("GPU error: {}", e.lines().next().unwrap_or("")), egui::Color32::LIGHT_RED);
         }
         if self.hud {
             self.draw_hud(&painter, response.rect);

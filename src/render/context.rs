@@ -1,6 +1,6 @@
 //! The GPU device: headless creation, adapter choice and capabilities.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 /// A device and queue, with what the adapter can do.
 #[derive(Clone)]
@@ -11,6 +11,11 @@ pub struct GpuContext {
     pub adapter_info: wgpu::AdapterInfo,
     /// Timestamp queries are available, so passes can be timed on the GPU.
     pub timestamps: bool,
+    /// Set by the device-lost callback: why the device is gone (a driver reset, an unplugged
+    /// GPU, `Device::destroy`). Nothing made on the device works after it.
+    lost: Arc<Mutex<Option<String>>>,
+    /// The last error wgpu raised outside any error scope.
+    uncaptured: Arc<Mutex<Option<String>>>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -83,10 +88,45 @@ impl GpuContext {
     /// Wraps a device made elsewhere (eframe's), so the workbench renders on the window's device.
     pub fn from_parts(adapter: Arc<wgpu::Adapter>, device: wgpu::Device, queue: wgpu::Queue) -> Self {
         // A wgpu error without an error scope panics by default; Kiln reports errors instead.
-        device.on_uncaptured_error(Arc::new(|e| log::error!("wgpu: {e}")));
+        let uncaptured = Arc::new(Mutex::new(None));
+        let slot = uncaptured.clone();
+        device.on_uncaptured_error(Arc::new(move |e| {
+            log::error!("wgpu: {e}");
+            if let Ok(mut s) = slot.lock() {
+                *s = Some(e.to_string());
+            }
+        }));
+        let lost = Arc::new(Mutex::new(None));
+        let slot = lost.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            let why = match reason {
+                wgpu::DeviceLostReason::Destroyed => "the device was destroyed".to_string(),
+                wgpu::DeviceLostReason::Unknown if message.is_empty() => "the driver lost the device".to_string(),
+                wgpu::DeviceLostReason::Unknown => message.clone(),
+            };
+            log::error!("wgpu: device lost: {why}");
+            if let Ok(mut s) = slot.lock() {
+                *s = Some(why);
+            }
+        });
         let adapter_info = adapter.get_info();
         let timestamps = device.features().contains(wgpu::Features::TIMESTAMP_QUERY);
-        GpuContext { adapter, device, queue, adapter_info, timestamps }
+        GpuContext { adapter, device, queue, adapter_info, timestamps, lost, uncaptured }
+    }
+
+    /// Why the device was lost, once it has been. Polls the device (without waiting), which is
+    /// where wgpu runs the device-lost callback.
+    pub fn lost_reason(&self) -> Option<String> {
+        if let Some(reason) = self.lost.lock().ok().and_then(|s| s.clone()) {
+            return Some(reason);
+        }
+        let _ = self.device.poll(wgpu::PollType::Poll);
+        self.lost.lock().ok().and_then(|s| s.clone())
+    }
+
+    /// The last error wgpu raised outside an error scope, taken (so each is reported once).
+    pub fn take_uncaptured_error(&self) -> Option<String> {
+        self.uncaptured.lock().ok().and_then(|mut s| s.take())
     }
 
     /// "name (backend, device type)" for reports.

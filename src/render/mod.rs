@@ -84,6 +84,8 @@ pub enum RenderError {
     UnsupportedBlend { format: HdrFormat },
     #[error(transparent)]
     Limits(#[from] plan::LimitError),
+    #[error("the GPU device was lost ({reason}); nothing more renders on it")]
+    DeviceLost { reason: String },
 }
 
 pub struct Renderer {
@@ -275,14 +277,43 @@ impl Renderer {
     /// Renders `scene` at `width`×`height` pixels. Each pass is submitted and completed on its
     /// own so that its CPU wall time can be reported; GPU timestamps are reported where available.
     pub fn render(&mut self, scene: &Scene, width: u32, height: u32) -> Result<Frame, RenderError> {
+        if let Some(reason) = self.ctx.lost_reason() {
+            return Err(RenderError::DeviceLost { reason });
+        }
         let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let result = self.render_inner(scene, width, height);
         let gpu_error = pollster::block_on(scope.pop());
+        // A device lost part way through fails every call after it: say that, not the symptom.
+        if let Some(reason) = self.ctx.lost_reason() {
+            return Err(RenderError::DeviceLost { reason });
+        }
         let frame = result?;
         if let Some(e) = gpu_error {
             return Err(RenderError::Gpu { stage: "rendering", message: e.to_string() });
         }
         Ok(frame)
+    }
+
+    /// A new headless device in place of a lost one, with every pass rebuilt on it. What the
+    /// renderer cached (maps, meshes, the environment's bake) is made again on the next frame.
+    pub fn recreate_headless(&mut self) -> Result<(), RenderError> {
+        let ctx = GpuContext::new_headless()
+            .map_err(|e| RenderError::DeviceLost { reason: format!("a new device could not be made: {e}") })?;
+        *self = Renderer::new(ctx, self.shaders.clone())?;
+        Ok(())
+    }
+
+    /// [`Renderer::render`], and once the device is found lost, the same frame again on a new
+    /// headless device (what `kiln watch` does: a driver reset does not end the session).
+    pub fn render_recovering(&mut self, scene: &Scene, width: u32, height: u32) -> Result<Frame, RenderError> {
+        match self.render(scene, width, height) {
+            Err(RenderError::DeviceLost { reason }) => {
+                log::warn!("the GPU device was lost ({reason}); rendering on a new device");
+                self.recreate_headless()?;
+                self.render(scene, width, height)
+            }
+            other => other,
+        }
     }
 
     fn render_inner(&mut self, scene: &Scene, width: u32, height: u32) -> Result<Frame, RenderError> {
