@@ -340,6 +340,13 @@ fn check_ranges(doc: &gltf::Document, buffers: &[Vec<u8>]) -> Result<(), String>
         ));
     }
     for a in doc.accessors() {
+        // The specification's minimum; gltf's reader computes `count - 1` unchecked.
+        if a.count() == 0 {
+            return Err(format!("accessor {} has count 0; glTF requires at least 1", a.index()));
+        }
+        if a.sparse().is_some_and(|s| s.count() == 0) {
+            return Err(format!("accessor {}: its sparse count is 0; glTF requires at least 1", a.index()));
+        }
         let elem = component_size(a.data_type()) * component_count(a.dimensions());
         if let Some(v) = a.view() {
             let stride = v.stride().unwrap_or(elem);
