@@ -21,6 +21,7 @@ pub mod undo;
 
 mod panels;
 pub mod settings_ui;
+pub mod soak;
 mod viewport;
 
 use std::path::{Path, PathBuf};
@@ -325,6 +326,12 @@ impl Workbench {
             let dir = r.dir().to_path_buf();
             *r = recovery::Recovery::new(dir, self.path.as_deref());
         }
+    }
+
+    /// Marks the document changed after a value was set from outside the panels (what each
+    /// panel does after its edit): the next UI pass renders it and records the undo step.
+    pub fn edited(&mut self) {
+        self.changed();
     }
 
     /// Why the window's GPU device was lost, once it has been.

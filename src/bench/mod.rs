@@ -481,7 +481,7 @@ pub struct Progress {
 }
 
 impl Progress {
-    fn new(steps: u64) -> Self {
+    pub fn new(steps: u64) -> Self {
         use std::io::IsTerminal;
         let bar = std::io::stderr().is_terminal().then(|| {
             let bar = indicatif::ProgressBar::new(steps);
@@ -506,7 +506,7 @@ impl Progress {
         }
     }
 
-    fn finish(&self) {
+    pub fn finish(&self) {
         if let Some(bar) = &self.bar {
             bar.finish_and_clear();
         }

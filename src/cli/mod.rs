@@ -296,7 +296,8 @@ pub struct BenchArgs {
     #[arg(long)]
     pub reload: bool,
     /// Run a long hot-reload session instead (1000 material, shader and broken-shader edits; 60
-    /// with --quick) and report resident memory and wgpu's live objects.
+    /// with --quick), then the workbench under 1000 parameter edits and 100 scene reloads (60 and
+    /// 6), and report resident memory and wgpu's live objects of each.
     #[arg(long)]
     pub soak: bool,
 }
@@ -318,6 +319,11 @@ pub fn bench(args: &BenchArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> 
         crate::bench::run_hard_cases(&config, library())?;
     } else if args.soak {
         crate::bench::soak::run_soak(&config, if args.quick { 60 } else { 1000 })?;
+        let workbench = crate::app::soak::run(if args.quick { 60 } else { 1000 })?;
+        let md = crate::app::soak::markdown(&workbench);
+        crate::atomic_file::write(&config.out.join("workbench_soak.md"), &md)?;
+        crate::atomic_file::write(&config.out.join("workbench_soak.json"), serde_json::to_string_pretty(&workbench)?)?;
+        println!("{md}");
     } else if args.reload {
         crate::bench::run_reload(&config, if args.quick { 5 } else { 30 })?;
     } else {
