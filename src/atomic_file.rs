@@ -27,18 +27,54 @@ pub fn write_with(
     path: &Path,
     fill: impl FnOnce(&mut BufWriter<std::fs::File>) -> std::io::Result<()>,
 ) -> Result<(), WriteError> {
+    write_through(&RealFileSystem, path, fill)
+}
+
+/// The file-system steps of an atomic write, each of which can fail: a read-only folder refuses
+/// the temporary, a full disk fails the flush, a rename can be refused. Tests make each fail.
+pub trait FileSystem {
+    fn create_temp(&self, dir: &Path) -> std::io::Result<tempfile::NamedTempFile>;
+    fn sync(&self, file: &std::fs::File) -> std::io::Result<()>;
+    fn rename(&self, temp: tempfile::TempPath, to: &Path) -> std::io::Result<()>;
+}
+
+/// The real file system.
+pub struct RealFileSystem;
+
+impl FileSystem for RealFileSystem {
+    fn create_temp(&self, dir: &Path) -> std::io::Result<tempfile::NamedTempFile> {
+        tempfile::Builder::new().prefix(".kiln-").suffix(".tmp").tempfile_in(dir)
+    }
+
+    fn sync(&self, file: &std::fs::File) -> std::io::Result<()> {
+        file.sync_all()
+    }
+
+    fn rename(&self, temp: tempfile::TempPath, to: &Path) -> std::io::Result<()> {
+        temp.persist(to).map_err(|e| e.error)
+    }
+}
+
+/// [`write_with`] through the steps of `fs`. A failed step removes the temporary (it is
+/// dropped) and leaves `path` as it was.
+pub fn write_through(
+    fs: &dyn FileSystem,
+    path: &Path,
+    fill: impl FnOnce(&mut BufWriter<std::fs::File>) -> std::io::Result<()>,
+) -> Result<(), WriteError> {
     let err = |source| WriteError { path: path.to_path_buf(), source };
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let temp = tempfile::Builder::new().prefix(".kiln-").suffix(".tmp").tempfile_in(dir).map_err(err)?;
+    let temp = fs.create_temp(dir).map_err(err)?;
     let (file, temp_path) = temp.into_parts();
     let mut writer = BufWriter::new(file);
     fill(&mut writer).map_err(err)?;
     let file = writer.into_inner().map_err(|e| err(e.into_error()))?;
-    file.sync_all().map_err(err)?;
-    temp_path.persist(path).map_err(|e| err(e.error))?;
+    fs.sync(&file).map_err(err)?;
+    drop(file);
+    fs.rename(temp_path, path).map_err(err)?;
     Ok(())
 }
 
@@ -77,6 +113,55 @@ mod tests {
         assert!(e.to_string().contains("final.exr") && e.to_string().contains("disk full"), "{e}");
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "the old render");
         assert!(leftovers(dir.path()).is_empty(), "the temporary is removed: {:?}", leftovers(dir.path()));
+    }
+
+    /// A file system whose `fail` step fails with `kind`, as a read-only folder, a full disk or
+    /// a refused rename do.
+    struct Failing {
+        fail: &'static str,
+        kind: std::io::ErrorKind,
+    }
+
+    impl FileSystem for Failing {
+        fn create_temp(&self, dir: &Path) -> std::io::Result<tempfile::NamedTempFile> {
+            if self.fail == "create" {
+                return Err(std::io::Error::new(self.kind, "read-only file system"));
+            }
+            RealFileSystem.create_temp(dir)
+        }
+
+        fn sync(&self, file: &std::fs::File) -> std::io::Result<()> {
+            if self.fail == "sync" {
+                return Err(std::io::Error::new(self.kind, "no space left on device"));
+            }
+            RealFileSystem.sync(file)
+        }
+
+        fn rename(&self, temp: tempfile::TempPath, to: &Path) -> std::io::Result<()> {
+            if self.fail == "rename" {
+                return Err(std::io::Error::new(self.kind, "permission denied"));
+            }
+            RealFileSystem.rename(temp, to)
+        }
+    }
+
+    #[test]
+    fn every_failing_step_leaves_the_old_file_intact_and_says_why() {
+        use std::io::ErrorKind::*;
+        for (step, kind, why) in [
+            ("create", ReadOnlyFilesystem, "read-only"),
+            ("sync", StorageFull, "no space"),
+            ("rename", PermissionDenied, "permission denied"),
+        ] {
+            let dir = tempfile::tempdir().unwrap();
+            let path = dir.path().join("scene.toml");
+            std::fs::write(&path, "the saved scene").unwrap();
+            let e = write_through(&Failing { fail: step, kind }, &path, |w| w.write_all(b"the new scene")).unwrap_err();
+            assert!(e.to_string().contains("scene.toml") && e.to_string().contains(why), "{step}: {e}");
+            assert_eq!(e.source.kind(), kind);
+            assert_eq!(std::fs::read_to_string(&path).unwrap(), "the saved scene", "{step}");
+            assert!(leftovers(dir.path()).is_empty(), "{step}: {:?}", leftovers(dir.path()));
+        }
     }
 
     #[test]

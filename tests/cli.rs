@@ -648,3 +648,67 @@ fn a_frame_over_the_memory_budget_fails_clearly_before_anything_is_made() {
     assert!(!err.contains("panicked"), "{err}");
     assert!(!dir.path().join("out").exists(), "nothing is written");
 }
+
+/// The killed writer's side of the test below: it writes and then waits to be killed.
+fn write_until_killed(path: &Path, marker: &Path) -> ! {
+    let _ = kiln::atomic_file::write_with(path, |w| {
+        use std::io::Write;
+        w.write_all(b"the new scene, written but never renamed")?;
+        w.flush()?;
+        std::fs::write(marker, "")?;
+        std::thread::sleep(std::time::Duration::from_secs(60));
+        Ok(())
+    });
+    std::process::exit(3)
+}
+
+#[test]
+fn a_process_killed_between_write_and_rename_leaves_the_old_file_intact() {
+    // This test runs itself again in a child process, which is the writer that gets killed.
+    if let (Ok(path), Ok(marker)) = (std::env::var("KILN_KILLED_WRITER"), std::env::var("KILN_KILLED_MARKER")) {
+        write_until_killed(Path::new(&path), Path::new(&marker));
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let (path, marker) = (dir.path().join("scene.toml"), dir.path().join("written"));
+    std::fs::write(&path, "the saved scene").unwrap();
+    let mut child = Command::new(std::env::current_exe().unwrap())
+        .args(["a_process_killed_between_write_and_rename_leaves_the_old_file_intact", "--exact", "--nocapture"])
+        .env("KILN_KILLED_WRITER", &path)
+        .env("KILN_KILLED_MARKER", &marker)
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while !marker.exists() {
+        assert!(started.elapsed().as_secs() < 60, "the writer never wrote");
+        assert!(child.try_wait().unwrap().is_none(), "the writer ended before it was killed");
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let temporaries = || -> Vec<PathBuf> {
+        std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with(".kiln-"))
+            .collect()
+    };
+    assert_eq!(temporaries().len(), 1, "the new bytes are in a temporary beside the file");
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), "the saved scene", "the old file is intact");
+    // The next save succeeds beside the leftover temporary (which the file watcher ignores).
+    kiln::atomic_file::write(&path, "saved again").unwrap();
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), "saved again");
+}
+
+#[test]
+fn an_export_into_a_folder_of_other_files_touches_only_the_bundles_own() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir_all(out.join("buffers")).unwrap();
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    std::fs::write(out.join("buffers/sketch.exr"), "also mine").unwrap();
+    let o = kiln(&["render", "--out", out.to_str().unwrap(), "--size", "32x24", "--buffers"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.join("final.png").is_file() && out.join("buffers").read_dir().unwrap().count() > 1);
+    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
+    assert_eq!(std::fs::read_to_string(out.join("buffers/sketch.exr")).unwrap(), "also mine");
+}
