@@ -592,6 +592,25 @@ fn triangles(mode: gltf::mesh::Mode, indices: &[u32]) -> Option<Vec<u32>> {
     })
 }
 
+/// The names of a glTF file's materials, by index (`None` where a material has none), read
+/// from its JSON alone: what a scene's per-material overrides are checked against.
+pub fn material_names(path: &AssetPath) -> Result<Vec<Option<String>>, GltfError> {
+    let display = path.display_path().display().to_string();
+    let err = |message: String| GltfError { path: display.clone(), message };
+    let bytes = path.read_bytes().map_err(|e| err(e.to_string()))?;
+    let json: Vec<u8> = if bytes.starts_with(b"glTF") {
+        if bytes.get(8..12).is_some_and(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) < 12) {
+            return Err(err("not a valid .glb: the header declares a length less than its own 12 bytes".into()));
+        }
+        gltf::Glb::from_slice(&bytes).map_err(|e| err(format!("not a valid .glb: {e}")))?.json.into_owned()
+    } else {
+        bytes
+    };
+    let root: gltf::json::Root =
+        gltf::json::deserialize::from_slice(&json).map_err(|e| err(format!("invalid glTF JSON: {e}")))?;
+    Ok(root.materials.iter().map(|m| m.name.clone()).collect())
+}
+
 /// Loads a glTF file: every mesh of its default scene (or its first scene), its materials and
 /// the images they sample, its cameras and point lights.
 pub fn load_model(path: &AssetPath) -> Result<Model, GltfError> {

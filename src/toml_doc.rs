@@ -57,23 +57,36 @@ enum Step {
     Index(usize),
 }
 
+/// `a.b[0].c`, with TOML's quoted keys for names holding dots or spaces:
+/// `objects[0].materials."Metal Parts.001".roughness`.
 fn parse_key_path(key: &str) -> Option<Vec<Step>> {
     let mut steps = Vec::new();
-    for part in key.split('.') {
-        let (name, mut rest) = match part.find('[') {
-            Some(i) => (&part[..i], &part[i..]),
-            None => (part, ""),
+    let mut rest = key;
+    loop {
+        // One segment: a quoted or bare name (either may be empty before an index), then indices.
+        let (name, after) = if let Some(quoted) = rest.strip_prefix('"') {
+            let end = quoted.find('"')?;
+            (Some(&quoted[..end]), &quoted[end + 1..])
+        } else {
+            let end = rest.find(['.', '[', ']', '"']).unwrap_or(rest.len());
+            ((end > 0).then_some(&rest[..end]), &rest[end..])
         };
-        if !name.is_empty() {
-            steps.push(Step::Key(name.to_string()));
+        match name {
+            Some(name) => steps.push(Step::Key(name.to_string())),
+            None if !after.starts_with('[') => return None,
+            None => {}
         }
+        rest = after;
         while let Some(stripped) = rest.strip_prefix('[') {
             let end = stripped.find(']')?;
             steps.push(Step::Index(stripped[..end].parse().ok()?));
             rest = &stripped[end + 1..];
         }
-        if !rest.is_empty() {
-            return None;
+        match rest.strip_prefix('.') {
+            Some(next) if !next.is_empty() => rest = next,
+            Some(_) => return None,
+            None if rest.is_empty() => break,
+            None => return None,
         }
     }
     (!steps.is_empty()).then_some(steps)
@@ -266,6 +279,25 @@ mod tests {
         let o: Override = "camera.position=[1,2,3]".parse().unwrap();
         assert!(o.value.is_array());
         assert!("nokey".parse::<Override>().is_err());
+    }
+
+    #[test]
+    fn key_paths_take_quoted_names_with_dots() {
+        let steps = parse_key_path(r#"objects[0].materials."Metal Parts.001".roughness"#).unwrap();
+        assert_eq!(
+            steps,
+            [
+                Step::Key("objects".into()),
+                Step::Index(0),
+                Step::Key("materials".into()),
+                Step::Key("Metal Parts.001".into()),
+                Step::Key("roughness".into())
+            ]
+        );
+        assert_eq!(parse_key_path("a.b[2][3].c").unwrap().len(), 5);
+        for bad in ["a..b", "a.", "a[x]", "\"open", "a]b"] {
+            assert!(parse_key_path(bad).is_none(), "{bad}");
+        }
     }
 
     #[test]

@@ -632,3 +632,130 @@ fn a_broken_model_is_not_reread_every_frame_until_a_file_changes() {
     r.invalidate_file(&bin);
     support::render(&mut r, &scene, 16, 16);
 }
+
+/// The two-node model seen from +X (as above), msaa off and no post effects, so that a pixel
+/// changes only where its own primitive's shading does.
+const TWO_NODES_VIEW: &str = "[camera]\nposition = [6.0, 1.2, -0.3]\ntarget = [1.0, 1.2, -0.3]\nfov_y_deg = 40.0\n\
+    [[lights]]\nposition = [4.0, 2.0, 1.0]\nintensity = 30.0\n[render]\nmsaa = 1\n\
+    [post.bloom]\nenabled = false\n[post.shafts]\nenabled = false\n\
+    [[objects]]\nmesh = \"assets/models/two_nodes.gltf\"\n";
+
+#[test]
+fn a_material_override_changes_only_the_pixels_of_the_primitives_that_use_it() {
+    let mut r = support::renderer();
+    let scene = |extra: &str| support::scene(&format!("{TWO_NODES_VIEW}{extra}"));
+    // The mask of a material: the texels whose base colour follows its albedo factor (white
+    // against black, the other material held black; vertex colours multiply the factor).
+    let mut base_colour = |red: f32, green: f32| {
+        let mut s = scene(&format!(
+            "[objects.materials.red]\nalbedo = [{red:.1}, {red:.1}, {red:.1}]\n\
+             [objects.materials.green]\nalbedo = [{green:.1}, {green:.1}, {green:.1}]\n"
+        ));
+        s.desc.render.debug_view = kiln::settings::DebugView::BaseColor;
+        support::render(&mut r, &s, 64, 64).0
+    };
+    let (black, red_white, green_white) = (base_colour(0.0, 0.0), base_colour(1.0, 0.0), base_colour(0.0, 1.0));
+    let differs = |a: &kiln::image_f32::ImageF32, b: &kiln::image_f32::ImageF32| -> Vec<bool> {
+        a.texels.iter().zip(&b.texels).map(|(x, y)| (0..3).any(|c| (x[c] - y[c]).abs() > 1e-6)).collect()
+    };
+    let (red, green) = (differs(&black, &red_white), differs(&black, &green_white));
+    assert!(red.iter().any(|&m| m) && green.iter().any(|&m| m), "both materials are in view");
+
+    let (before, _, _) = support::render(&mut r, &scene(""), 64, 64);
+    let (after, _, _) = support::render(&mut r, &scene("[objects.materials.red]\nroughness = 0.05\n"), 64, 64);
+    let changed: Vec<bool> =
+        before.texels.iter().zip(&after.texels).map(|(a, b)| (0..3).any(|c| (a[c] - b[c]).abs() > 1e-6)).collect();
+    let n = changed.iter().filter(|&&c| c).count();
+    assert!(n > 20, "the red material's new roughness shows: {n} pixels changed");
+    let outside: usize = changed.iter().zip(&red).filter(|(c, m)| **c && !**m).count();
+    assert_eq!(outside, 0, "{outside} of {n} changed pixels are not the red material's");
+}
+
+#[test]
+fn overrides_are_keyed_by_name_or_index_and_reach_through_set() {
+    let by_name = support::scene(&format!("{TWO_NODES_VIEW}[objects.materials.green]\nroughness = 0.2\n"));
+    let by_index = support::scene(&format!("{TWO_NODES_VIEW}[objects.materials.\"#1\"]\nroughness = 0.2\n"));
+    let by_set = support::scene_with(TWO_NODES_VIEW, &["objects[0].materials.\"green\".roughness=0.2"]);
+    assert_eq!(by_name.objects[0].material_patches.keys().collect::<Vec<_>>(), [&1]);
+    assert_eq!(by_name.objects[0].material_patches, by_index.objects[0].material_patches);
+    assert_eq!(by_name.objects[0].material_patches, by_set.objects[0].material_patches);
+}
+
+#[test]
+fn a_saved_scene_keeps_every_override_and_renders_the_same() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!(
+        "{TWO_NODES_VIEW}[objects.materials.red]\nroughness = 0.1\nmetallic = 1.0\nalbedo_map = \"assets/textures/tiles_albedo.png\"\n\
+         [objects.materials.green]\nemissive = [0.0, 0.5, 0.0]\ndouble_sided = true\n"
+    );
+    let scene = support::scene(&text);
+    let saved = toml::to_string(&scene.resolved_desc(dir.path())).unwrap();
+    let path = dir.path().join("settings.toml");
+    std::fs::write(&path, &saved).unwrap();
+    let again = kiln::scene::Scene::load(Some(&path), &[]).unwrap_or_else(|e| panic!("{e}\n{saved}"));
+    assert_eq!(again.desc.objects[0].materials.len(), 2, "{saved}");
+    // The same values, and the texture (written relative to the new folder) the same file.
+    for (i, patch) in &scene.objects[0].material_patches {
+        let other = &again.objects[0].material_patches[i];
+        assert_eq!(patch.map_sources().collect::<Vec<_>>(), other.map_sources().collect::<Vec<_>>());
+        let (mut x, mut y) = (patch.desc.clone(), other.desc.clone());
+        (x.albedo_map, y.albedo_map) = (None, None);
+        assert_eq!(x, y);
+    }
+    let mut r = support::renderer();
+    let (a, _, _) = support::render(&mut r, &scene, 48, 48);
+    let (b, _, _) = support::render(&mut r, &again, 48, 48);
+    assert_eq!(a.texels, b.texels);
+}
+
+#[test]
+fn an_override_of_a_material_the_model_lacks_lists_the_ones_it_has() {
+    let text = format!("{TWO_NODES_VIEW}[objects.materials.MetalPartsMat]\nroughness = 0.3\n");
+    let e = kiln::scene::Scene::from_text(kiln::assets::AssetPath::File(support::repo().join("s.toml")), &text, &[])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("s.toml:") && e.contains("objects[0].materials.MetalPartsMat"), "{e}");
+    assert!(e.contains("\"MetalPartsMat\"") && e.contains("\"red\" (#0)") && e.contains("\"green\" (#1)"), "{e}");
+    let line = text.lines().position(|l| l.contains("MetalPartsMat")).unwrap() + 1;
+    assert!(e.contains(&format!("s.toml:{line}:")), "names the line {line}: {e}");
+}
+
+#[test]
+fn bad_overrides_are_refused_with_the_key() {
+    let err = |extra: &str| {
+        kiln::scene::Scene::from_text(
+            kiln::assets::AssetPath::File(support::repo().join("s.toml")),
+            &format!("{TWO_NODES_VIEW}{extra}"),
+            &[],
+        )
+        .unwrap_err()
+        .to_string()
+    };
+    let e = err("[objects.materials.red]\nroughness = 1.5\n");
+    assert!(e.contains("objects[0].materials.red.roughness") && e.contains("[0, 1]"), "{e}");
+    let e = err("material = { roughness = 0.5 }\n[objects.materials.red]\nroughness = 0.5\n");
+    assert!(e.contains("give one of the two"), "{e}");
+    let e = err("[objects.materials.red]\nalbedo_map = true\n");
+    assert!(e.contains("albedo_map") && e.contains("`false` to switch it off"), "{e}");
+    let e = err("[objects.materials.red]\nrougness = 0.5\n");
+    assert!(e.contains("unknown field `rougness`"), "{e}");
+}
+
+#[test]
+fn an_override_switches_a_texture_off_or_replaces_it() {
+    let mut r = support::renderer();
+    let view = "[camera]\nposition = [0.0, 0.0, 4.0]\nfov_y_deg = 40.0\n[environment]\nambient = [0.3, 0.3, 0.3]\n\
+                [[objects]]\nmesh = \"assets/models/textured_cube.gltf\"\nrotation_deg = [25.0, -35.0, 0.0]\n";
+    let scene = |extra: &str| support::scene(&format!("{view}{extra}"));
+    let own = scene("");
+    assert!(own.objects[0].material_patches.is_empty());
+    let off = scene("[objects.materials.tiles]\nalbedo_map = false\nalbedo = [0.2, 0.4, 0.9]\n");
+    let replaced = scene("[objects.materials.tiles]\nalbedo_map = \"assets/models/textured_cube_orm.png\"\n");
+    let (a, _, _) = support::render(&mut r, &own, 48, 48);
+    let (b, _, _) = support::render(&mut r, &off, 48, 48);
+    let (c, _, _) = support::render(&mut r, &replaced, 48, 48);
+    let centre = |img: &kiln::image_f32::ImageF32| img.get(24, 24);
+    let blue = centre(&b);
+    assert!(blue[2] > 1.5 * blue[0], "the factor alone, bluish: {blue:?}");
+    assert_ne!(a.texels, c.texels, "the replaced texture shows");
+}

@@ -458,9 +458,14 @@ impl SceneGpu {
                     let loaded = &self.models[p];
                     for inst in &loaded.model.instances {
                         let world = o.world_from_local * inst.model_from_mesh;
-                        let own;
+                        let mut own;
                         let material = if o.model_materials {
                             own = loaded.model.material_of(inst.mesh);
+                            // The scene's override of this glTF material, if it has one.
+                            let index = loaded.model.meshes[inst.mesh].material;
+                            if let Some(patch) = index.and_then(|i| o.material_patches.get(&i)) {
+                                patch.apply(&mut own);
+                            }
                             &own
                         } else {
                             &o.material

@@ -7,6 +7,7 @@
 
 pub mod framing;
 
+use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -14,6 +15,7 @@ use glam::{EulerRot, Mat4, Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
 use crate::assets::{AssetError, AssetPath, DEFAULT_SCENE};
+use crate::material::overrides::{MapOverride as MaterialOverrideMap, MaterialOverride, MaterialPatch};
 use crate::material::{Material, MaterialDesc, MaterialError, load_material};
 use crate::settings::{BloomSettings, BrdfModel, PostSettings, RenderSettings, ShaftsSettings};
 use crate::shaders::user::UserPostShader;
@@ -288,6 +290,10 @@ pub struct ObjectDesc {
     /// glTF model it replaces every material of the model; without it the model's own are used.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub material: Option<MaterialRef>,
+    /// glTF only: overrides of the model's own materials, keyed by glTF material name or by
+    /// index as `"#2"` (`[objects.materials."MetalPartsMat"]`). Not with `material`.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub materials: BTreeMap<String, MaterialOverride>,
     /// World-space translation, metres.
     pub translation: [f32; 3],
     /// Rotation, degrees about X, then Y, then Z.
@@ -312,6 +318,7 @@ impl Default for ObjectDesc {
             name: None,
             mesh: "sphere".into(),
             material: None,
+            materials: BTreeMap::new(),
             translation: [0.0; 3],
             rotation_deg: [0.0; 3],
             scale: Scale::default(),
@@ -384,6 +391,8 @@ pub struct Object {
     /// A glTF object without a `material` key: its primitives use the model's own materials
     /// (and `material` is unused).
     pub model_materials: bool,
+    /// The scene's overrides of the model's materials, by glTF material index.
+    pub material_patches: BTreeMap<usize, MaterialPatch>,
     pub world_from_local: Mat4,
     pub emitter: bool,
 }
@@ -450,6 +459,54 @@ pub enum SceneError {
     /// A glTF model whose cameras or lights the scene imports failed to load.
     #[error("{}: key `{key}`: {inner}", at.display())]
     Model { at: std::path::PathBuf, key: String, inner: crate::gltf_import::GltfError },
+    /// A per-material override names a material the model does not have.
+    #[error(
+        "{}{}: key `{key}`: {model} has no material {wanted}; its materials are {}",
+        at.display(), line.map(|l| format!(":{l}")).unwrap_or_default(), available.join(", ")
+    )]
+    UnknownModelMaterial {
+        at: std::path::PathBuf,
+        line: Option<usize>,
+        key: String,
+        model: String,
+        wanted: String,
+        /// Every key that works: each unique name, and `"#i"` for every index.
+        available: Vec<String>,
+    },
+}
+
+/// `name` as a TOML key: bare where it can be, quoted otherwise.
+fn toml_key(name: &str) -> String {
+    if !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
+        name.to_string()
+    } else {
+        format!("\"{}\"", name.replace('\\', "\\\\").replace('"', "\\\""))
+    }
+}
+
+/// The glTF material index an override key names: `"#2"`, or a name only one material has.
+/// Errors give every key that works.
+pub fn model_material_index(names: &[Option<String>], key: &str) -> Result<usize, Vec<String>> {
+    let available = || -> Vec<String> {
+        names
+            .iter()
+            .enumerate()
+            .map(|(i, n)| match n {
+                Some(n) if names.iter().filter(|m| m.as_deref() == Some(n)).count() == 1 => format!("\"{n}\" (#{i})"),
+                Some(n) => format!("\"#{i}\" (\"{n}\" is not unique)"),
+                None => format!("\"#{i}\" (unnamed)"),
+            })
+            .collect()
+    };
+    if let Some(i) = key.strip_prefix('#').and_then(|i| i.parse::<usize>().ok()) {
+        return if i < names.len() { Ok(i) } else { Err(available()) };
+    }
+    let hits: Vec<usize> =
+        names.iter().enumerate().filter(|(_, n)| n.as_deref() == Some(key)).map(|(i, _)| i).collect();
+    match hits[..] {
+        [i] => Ok(i),
+        _ => Err(available()),
+    }
 }
 
 /// An override of a key inside a material given by path (`objects[0].material.roughness`,
@@ -598,6 +655,23 @@ impl SceneDesc {
                     out.push((format!("objects[{i}].material.{mk}"), msg));
                 }
             }
+            if !o.materials.is_empty() {
+                if o.material.is_some() {
+                    out.push((
+                        k("materials"),
+                        "`material` replaces every material of the model and `materials` overrides them one by one: \
+                         give one of the two"
+                            .into(),
+                    ));
+                } else if BuiltinMesh::from_name(&o.mesh).is_some() {
+                    out.push((k("materials"), format!("overrides a glTF model's materials; `{}` is built in", o.mesh)));
+                }
+                for (name, ov) in &o.materials {
+                    for (mk, msg) in ov.problems() {
+                        out.push((format!("objects[{i}].materials.{}.{mk}", toml_key(name)), msg));
+                    }
+                }
+            }
         }
         out.extend(self.post.problems().into_iter().map(|(k, m)| (format!("post.{k}"), m)));
         out.extend(self.render.problems().into_iter().map(|(k, m)| (format!("render.{k}"), m)));
@@ -657,6 +731,10 @@ impl Scene {
         let scene = Self::from_desc(source, desc).map_err(|e| match e {
             SceneError::Material { at, key, inner, .. } => {
                 SceneError::Material { line: crate::toml_doc::line_of_key(text, &key), at, key, inner }
+            }
+            SceneError::UnknownModelMaterial { at, key, model, wanted, available, .. } => {
+                let line = crate::toml_doc::line_of_key(text, &key);
+                SceneError::UnknownModelMaterial { at, line, key, model, wanted, available }
             }
             other => other,
         })?;
@@ -741,8 +819,30 @@ impl Scene {
                 Some(b) => MeshRef::Builtin(b),
                 None => MeshRef::Gltf(base.join(&o.mesh)?),
             };
+            let mut material_patches = BTreeMap::new();
+            if let (MeshRef::Gltf(model), false) = (&mesh, o.materials.is_empty()) {
+                let names = crate::gltf_import::material_names(model).map_err(|inner| SceneError::Model {
+                    at: source.display_path(),
+                    key: format!("objects[{i}].materials"),
+                    inner,
+                })?;
+                for (name, ov) in &o.materials {
+                    let key = format!("objects[{i}].materials.{}", toml_key(name));
+                    let index =
+                        model_material_index(&names, name).map_err(|available| SceneError::UnknownModelMaterial {
+                            at: source.display_path(),
+                            line: None,
+                            key: key.clone(),
+                            model: model.display_path().display().to_string(),
+                            wanted: format!("\"{name}\""),
+                            available,
+                        })?;
+                    material_patches.insert(index, ov.resolve(&base)?);
+                }
+            }
             objects.push(Object {
                 name: o.name.clone().unwrap_or_else(|| format!("{}#{i}", o.mesh)),
+                material_patches,
                 model_materials: matches!(mesh, MeshRef::Gltf(_)) && o.material.is_none(),
                 mesh,
                 material,
@@ -900,6 +1000,25 @@ impl Scene {
             if let MeshRef::Gltf(p) = &obj.mesh {
                 o.mesh = p.relative_to(dir);
             }
+            // Override textures resolve from the scene's folder; rewritten to resolve from `dir`.
+            for ov in o.materials.values_mut() {
+                for map in [
+                    &mut ov.albedo_map,
+                    &mut ov.metallic_roughness_map,
+                    &mut ov.normal_map,
+                    &mut ov.occlusion_map,
+                    &mut ov.emissive_map,
+                ]
+                .into_iter()
+                .flatten()
+                {
+                    if let MaterialOverrideMap::Path(p) = map
+                        && let Ok(a) = self.source.parent().join(p)
+                    {
+                        *p = a.relative_to(dir);
+                    }
+                }
+            }
             if obj.model_materials {
                 continue;
             }
@@ -950,6 +1069,7 @@ impl Scene {
                 files.push(self.source.parent().join(p).ok().and_then(|a| a.disk_path()));
             }
             files.extend(o.material.maps.iter().map(|(_, m)| m.disk_path()));
+            files.extend(o.material_patches.values().flat_map(|p| p.map_sources()).map(|m| m.disk_path()));
             if let Some(shader) = &o.material.shader {
                 files.extend(shader.files().iter().cloned().map(Some));
             }
@@ -995,8 +1115,17 @@ impl Scene {
                         MapSource::Gltf { image, .. } => model.images.get(*image)?.clone().map(|img| (Vec::new(), img)),
                         MapSource::File(_) => None,
                     };
-                    for m in &model.materials {
-                        once(m, &from_model);
+                    for (i, m) in model.materials.iter().enumerate() {
+                        match o.material_patches.get(&i) {
+                            Some(patch) => {
+                                let mut patched = m.clone();
+                                patch.apply(&mut patched);
+                                // Replaced textures are files; the model's own stay its images.
+                                let both = |s: &MapSource| from_model(s).or_else(|| from_file(s));
+                                once(&patched, &both);
+                            }
+                            None => once(m, &from_model),
+                        }
                     }
                 }
                 _ => once(&o.material, &from_file),
