@@ -108,7 +108,9 @@ impl EnvironmentMap {
             return Err(EnvironmentError::TooLarge { path, width, height });
         }
         // The decoded image, its RGBA f32 copy and the texel list: 16 bytes a texel each.
-        let (need, limit) = ((width as u64 * height as u64).saturating_mul(48), crate::limits::memory_limit());
+        let blocks = if format == image::ImageFormat::OpenExr { crate::map_image::exr_block_bytes(bytes) } else { 0 };
+        let need = (width as u64 * height as u64).saturating_mul(48).saturating_add(blocks);
+        let limit = crate::limits::memory_limit();
         if need > limit {
             return Err(EnvironmentError::OverMemoryLimit { path, width, height, need, limit });
         }

@@ -25,6 +25,12 @@ pub enum MapImageError {
         limits::show(*need), limits::show(*limit)
     )]
     OverMemoryLimit { width: u32, height: u32, need: u64, limit: u64 },
+    #[error(
+        "the EXR header declares blocks (tiles or groups of scan lines) that take up to {} to read, over the \
+         memory limit of {} (is the file damaged?)",
+        limits::show(*need), limits::show(*limit)
+    )]
+    ExrBlocksOverLimit { need: u64, limit: u64 },
 }
 
 /// One level of a mip chain: its size and its texels (RGBA8, or RGBA16F for float images).
@@ -43,6 +49,28 @@ pub fn peak_bytes(width: u32, height: u32) -> u64 {
     texels.saturating_mul(16 + 16 + 16 + 8 * 4 / 3)
 }
 
+/// What an OpenEXR file's reader may allocate for its blocks, from the header alone: the exr
+/// crate sizes each chunk's buffer up to the header's largest block (a tile, or a scan-line
+/// block), not from the bytes the file holds, so a few hundred bytes can declare a gigabyte.
+/// Blocks may be decompressed several at a time; four are counted. 0 when the header does not
+/// parse (the decoder then reports why).
+pub fn exr_block_bytes(bytes: &[u8]) -> u64 {
+    let Ok(meta) = exr::meta::MetaData::read_from_buffered(Cursor::new(bytes), false) else { return 0 };
+    meta.headers
+        .iter()
+        .map(|h| {
+            let texels = match h.blocks {
+                exr::meta::BlockDescription::Tiles(t) => (t.tile_size.0 as u64).saturating_mul(t.tile_size.1 as u64),
+                exr::meta::BlockDescription::ScanLines => {
+                    (h.compression.scan_lines_per_block() as u64).saturating_mul(h.layer_size.0 as u64)
+                }
+            };
+            texels.saturating_mul(h.channels.bytes_per_pixel as u64).saturating_mul(4)
+        })
+        .max()
+        .unwrap_or(0)
+}
+
 /// Decodes an image file's `bytes` (the format is read from its first bytes), refusing one whose
 /// decode and mip chain would exceed the memory limit before allocating for it.
 pub fn decode(bytes: &[u8]) -> Result<DynamicImage, MapImageError> {
@@ -54,7 +82,11 @@ pub fn decode(bytes: &[u8]) -> Result<DynamicImage, MapImageError> {
     if width == 0 || height == 0 {
         return Err(MapImageError::Empty { width, height });
     }
-    let (need, limit) = (peak_bytes(width, height), limits::memory_limit());
+    let exr_blocks = if reader_format(bytes) == Some(image::ImageFormat::OpenExr) { exr_block_bytes(bytes) } else { 0 };
+    let (need, limit) = (peak_bytes(width, height).saturating_add(exr_blocks), limits::memory_limit());
+    if exr_blocks > limit / 2 {
+        return Err(MapImageError::ExrBlocksOverLimit { need: exr_blocks, limit });
+    }
     if need > limit {
         return Err(MapImageError::OverMemoryLimit { width, height, need, limit });
     }
@@ -76,6 +108,10 @@ pub fn decode(bytes: &[u8]) -> Result<DynamicImage, MapImageError> {
         });
     }
     Ok(img)
+}
+
+fn reader_format(bytes: &[u8]) -> Option<image::ImageFormat> {
+    image::ImageReader::new(Cursor::new(bytes)).with_guessed_format().ok()?.format()
 }
 
 pub fn linear_from_srgb(c: f32) -> f32 {
@@ -165,6 +201,38 @@ mod tests {
         let bytes = png(64, 64);
         let e = decode(&bytes[..bytes.len() / 2]).unwrap_err();
         assert!(matches!(e, MapImageError::Decode { .. }), "{e}");
+    }
+
+    #[test]
+    fn an_exr_declaring_huge_tiles_is_refused_before_its_blocks_are_read() {
+        // A 4×2 image whose header declares 65536² tiles: exr would size a chunk buffer from it.
+        let img = image::Rgba32FImage::from_pixel(4, 2, image::Rgba([1.0, 0.5, 0.25, 1.0]));
+        let layer = exr::image::Layer::new(
+            (4, 2),
+            exr::meta::header::LayerAttributes::default(),
+            exr::image::Encoding {
+                compression: exr::compression::Compression::Uncompressed,
+                blocks: exr::image::Blocks::Tiles(exr::math::Vec2(65536, 65536)),
+                line_order: exr::meta::attribute::LineOrder::Increasing,
+            },
+            exr::image::SpecificChannels::rgba(|exr::math::Vec2(x, y)| {
+                let p = img.get_pixel(x as u32, y as u32).0;
+                (p[0], p[1], p[2], p[3])
+            }),
+        );
+        let mut bytes = Vec::new();
+        exr::image::write::WritableImage::write(&exr::image::Image::from_layer(layer))
+            .to_buffered(Cursor::new(&mut bytes))
+            .unwrap();
+        assert!(exr_block_bytes(&bytes) > limits::DEFAULT_MEMORY_LIMIT);
+        let e = decode(&bytes).unwrap_err();
+        assert!(matches!(e, MapImageError::ExrBlocksOverLimit { .. }), "{e}");
+        // The same image in ordinary 64² tiles decodes.
+        let mut small = Vec::new();
+        image::DynamicImage::ImageRgba32F(img)
+            .write_to(&mut Cursor::new(&mut small), image::ImageFormat::OpenExr)
+            .unwrap();
+        assert!(decode(&small).is_ok());
     }
 
     #[test]
