@@ -4,6 +4,13 @@ use clap::Parser;
 use kiln::cli::{Cli, Command};
 
 fn main() -> ExitCode {
+    // Rust ignores SIGPIPE, so printing to a closed pipe (`kiln render … | head`) panics; a
+    // command-line tool should end quietly there, as the default action does.
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to its default before any other thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
     kiln::limits::set_memory_limit(cli.memory_limit);

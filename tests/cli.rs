@@ -712,3 +712,21 @@ fn an_export_into_a_folder_of_other_files_touches_only_the_bundles_own() {
     assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
     assert_eq!(std::fs::read_to_string(out.join("buffers/sketch.exr")).unwrap(), "also mine");
 }
+
+#[test]
+fn printing_into_a_closed_pipe_ends_quietly_not_in_a_panic() {
+    // `kiln render … | head -c 0`: the reader is gone before kiln prints its summary.
+    let dir = tempfile::tempdir().unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_kiln"))
+        .args(["render", "--out", "out", "--size", "16x16"])
+        .current_dir(dir.path())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let err = stderr(&o);
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(dir.path().join("out/final.png").is_file(), "the bundle is written before the summary: {err}");
+}
