@@ -759,3 +759,31 @@ fn an_override_switches_a_texture_off_or_replaces_it() {
     assert!(blue[2] > 1.5 * blue[0], "the factor alone, bluish: {blue:?}");
     assert_ne!(a.texels, c.texels, "the replaced texture shows");
 }
+
+#[test]
+fn a_model_changed_on_disk_keeps_the_overrides_whose_names_remain_and_warns_for_the_rest() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("two_nodes.gltf");
+    let original = std::fs::read_to_string(support::repo().join("assets/models/two_nodes.gltf")).unwrap();
+    std::fs::write(&model, &original).unwrap();
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(
+        &scene,
+        "[[objects]]\nmesh = \"two_nodes.gltf\"\n[objects.materials.red]\nroughness = 0.1\n\
+         [objects.materials.green]\nroughness = 0.9\n",
+    )
+    .unwrap();
+    let loaded = kiln::scene::Scene::load(Some(&scene), &[]).unwrap();
+    assert_eq!(loaded.objects[0].material_patches.len(), 2);
+    assert!(loaded.warnings.is_empty());
+    // The model is edited elsewhere: its green material is now called lime.
+    std::fs::write(&model, original.replace("\"name\": \"green\"", "\"name\": \"lime\"")).unwrap();
+    let reloaded = kiln::scene::Scene::reload(Some(&scene), &[]).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(reloaded.objects[0].material_patches.keys().collect::<Vec<_>>(), [&0], "red's override stays");
+    assert_eq!(reloaded.warnings.len(), 1, "{:?}", reloaded.warnings);
+    let w = &reloaded.warnings[0];
+    assert!(w.contains("\"green\"") && w.contains("\"lime\" (#1)") && w.contains("applies to nothing"), "{w}");
+    assert_eq!(reloaded.desc.objects[0].materials.len(), 2, "the override stays in the scene, to be saved");
+    // Opening the scene afresh is strict: the name is an error.
+    assert!(kiln::scene::Scene::load(Some(&scene), &[]).is_err());
+}

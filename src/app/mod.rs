@@ -632,10 +632,12 @@ impl Workbench {
             let path = self.scene.source.disk_path();
             let reloaded = match &path {
                 Some(p) if !p.exists() => Scene::from_desc(self.scene.source.clone(), self.scene.desc.clone()),
-                _ => Scene::load(path.as_deref(), &[]),
+                _ => Scene::reload(path.as_deref(), &[]),
             };
             match reloaded {
                 Ok(s) => {
+                    // Overrides of materials a changed model no longer has: said, not fatal.
+                    self.reload.error = (!s.warnings.is_empty()).then(|| s.warnings.join("\n"));
                     let mut s = s.with_last_good_user_shaders(&self.scene);
                     // The camera stays; the files win for everything else.
                     s.desc.camera = self.scene.desc.camera.clone();
@@ -644,7 +646,6 @@ impl Workbench {
                     // The files on disk are now the document: nothing unsaved, nothing to undo.
                     self.saved.0 = Params::of(&self.scene);
                     self.undo.reset(self.saved.0.clone());
-                    self.reload.error = None;
                     summary.push(format!("scene and materials reloaded ({} files)", applied.assets.len()));
                 }
                 Err(e) => {

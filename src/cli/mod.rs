@@ -688,8 +688,13 @@ pub fn watch(args: &WatchArgs, shaders: Option<&PathBuf>, debounce: std::time::D
             }
         }
         if applied.scene_needs_reload() {
-            match Scene::load(args.render.scene.as_deref(), &ov) {
-                Ok(s) => scene = s.with_last_good_user_shaders(&scene),
+            match Scene::reload(args.render.scene.as_deref(), &ov) {
+                Ok(s) => {
+                    for w in &s.warnings {
+                        println!("warning: {w}");
+                    }
+                    scene = s.with_last_good_user_shaders(&scene);
+                }
                 Err(e) => println!("error: {e} (the last good scene keeps rendering)"),
             }
         } else if applied.user_shaders_need_refresh() && scene.has_user_shaders() {

@@ -414,6 +414,18 @@ pub struct Scene {
     pub environment_map: Option<AssetPath>,
     /// `[[post.passes]]`, resolved: one per entry of `desc.post.passes`, in its order.
     pub user_passes: Vec<UserPass>,
+    /// What a reload let pass ([`Scene::reload`]): overrides of materials a changed model no
+    /// longer has, kept in the description but applied to nothing.
+    pub warnings: Vec<String>,
+}
+
+/// How a load treats an override of a material its model does not have.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Strictness {
+    /// An error (a scene being opened).
+    Refuse,
+    /// A warning, the rest applies (a model changed on disk under a running session).
+    Warn,
 }
 
 /// A `[[post.passes]]` entry with its shader resolved and checked.
@@ -682,6 +694,17 @@ impl SceneDesc {
 impl Scene {
     /// Loads a scene file, or the embedded default scene when `path` is `None`.
     pub fn load(path: Option<&Path>, overrides: &[Override]) -> Result<Scene, SceneError> {
+        Self::load_as(path, overrides, Strictness::Refuse)
+    }
+
+    /// [`Scene::load`] after files changed under a running session (`kiln watch`, the
+    /// workbench): an override of a material its model no longer has becomes a warning in
+    /// [`Scene::warnings`], and the overrides whose names still exist apply.
+    pub fn reload(path: Option<&Path>, overrides: &[Override]) -> Result<Scene, SceneError> {
+        Self::load_as(path, overrides, Strictness::Warn)
+    }
+
+    fn load_as(path: Option<&Path>, overrides: &[Override], strictness: Strictness) -> Result<Scene, SceneError> {
         if let Some(p) = path.filter(|p| is_model_path(p)) {
             return Self::for_model(p, overrides);
         }
@@ -690,7 +713,7 @@ impl Scene {
             None => AssetPath::Builtin(DEFAULT_SCENE.to_string()),
         };
         let text = source.read_to_string()?;
-        Self::from_text(source, &text, overrides)
+        Self::from_text_as(source, &text, overrides, strictness)
     }
 
     /// A glTF model on its own: lit by the studio environment map alone (no point lights, so
@@ -713,6 +736,15 @@ impl Scene {
 
     /// Parses scene text that came from `source` (used for paths and messages).
     pub fn from_text(source: AssetPath, text: &str, overrides: &[Override]) -> Result<Scene, SceneError> {
+        Self::from_text_as(source, text, overrides, Strictness::Refuse)
+    }
+
+    fn from_text_as(
+        source: AssetPath,
+        text: &str,
+        overrides: &[Override],
+        strictness: Strictness,
+    ) -> Result<Scene, SceneError> {
         let mut doc = TomlDoc::parse(&source.display_path(), text)?;
         for ov in overrides {
             inline_referenced_material(&mut doc, &source, &ov.key)?;
@@ -728,7 +760,7 @@ impl Scene {
         if let Some((key, msg)) = desc.problems().into_iter().next() {
             return Err(doc.error(Some(&key), msg).into());
         }
-        let scene = Self::from_desc(source, desc).map_err(|e| match e {
+        let scene = Self::from_desc_as(source, desc, strictness).map_err(|e| match e {
             SceneError::Material { at, key, inner, .. } => {
                 SceneError::Material { line: crate::toml_doc::line_of_key(text, &key), at, key, inner }
             }
@@ -747,7 +779,12 @@ impl Scene {
     /// Resolves a checked description: loads materials, resolves mesh paths, and adds the
     /// cameras and lights that objects import from their glTF models (into `desc`, so the
     /// settings file lists them explicitly).
-    pub fn from_desc(source: AssetPath, mut desc: SceneDesc) -> Result<Scene, SceneError> {
+    pub fn from_desc(source: AssetPath, desc: SceneDesc) -> Result<Scene, SceneError> {
+        Self::from_desc_as(source, desc, Strictness::Refuse)
+    }
+
+    fn from_desc_as(source: AssetPath, mut desc: SceneDesc, strictness: Strictness) -> Result<Scene, SceneError> {
+        let mut warnings = Vec::new();
         let base = source.parent();
         for i in 0..desc.objects.len() {
             let o = &desc.objects[i];
@@ -828,16 +865,22 @@ impl Scene {
                 })?;
                 for (name, ov) in &o.materials {
                     let key = format!("objects[{i}].materials.{}", toml_key(name));
-                    let index =
-                        model_material_index(&names, name).map_err(|available| SceneError::UnknownModelMaterial {
-                            at: source.display_path(),
-                            line: None,
-                            key: key.clone(),
-                            model: model.display_path().display().to_string(),
-                            wanted: format!("\"{name}\""),
-                            available,
-                        })?;
-                    material_patches.insert(index, ov.resolve(&base)?);
+                    let unknown = |available| SceneError::UnknownModelMaterial {
+                        at: source.display_path(),
+                        line: None,
+                        key: key.clone(),
+                        model: model.display_path().display().to_string(),
+                        wanted: format!("\"{name}\""),
+                        available,
+                    };
+                    match (model_material_index(&names, name), strictness) {
+                        (Ok(index), _) => {
+                            material_patches.insert(index, ov.resolve(&base)?);
+                        }
+                        (Err(available), Strictness::Refuse) => return Err(unknown(available)),
+                        (Err(available), Strictness::Warn) => warnings
+                            .push(format!("{} (the override is kept, and applies to nothing)", unknown(available))),
+                    }
                 }
             }
             objects.push(Object {
@@ -869,7 +912,7 @@ impl Scene {
             });
         }
         // The materials' shaders were loaded with them.
-        let mut scene = Scene { source, desc, objects, environment_map, user_passes };
+        let mut scene = Scene { source, desc, objects, environment_map, user_passes, warnings };
         scene.load_user_passes();
         Ok(scene)
     }
