@@ -1,12 +1,16 @@
-//! The fuzz harness as part of the suite: a bounded slice of every target (20 s each, so CI's
-//! 60 s bound holds), every input that ever crashed a loader replayed as a regression test, and
-//! the memory limit shown to stop a run. The slices are seeded, so a failure here reproduces with
-//! `target/debug/kiln-fuzz TARGET --seconds 20 --seed 2026`.
+//! The fuzz harness as part of the suite: a bounded slice of every target, every input that ever
+//! crashed a loader replayed as a regression test, and the memory limit shown to stop a run.
+//!
+//! A slice is the first `execs` inputs of one seed's sequence, stopped early at 50 s so CI's 60 s
+//! bound holds on a slow machine. A count, not a time, so that every run tries the same inputs
+//! (or fewer): a faster machine does not wander into inputs no run has tried. A failure here
+//! reproduces with `target/debug/kiln-fuzz TARGET --execs N --seed 2026`; the long runs
+//! (`scripts/fuzz.sh`) explore further.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-const SLICE_SECONDS: &str = "20";
+const SLICE_SECONDS: &str = "50";
 const SLICE_SEED: &str = "2026";
 
 fn repo() -> &'static Path {
@@ -53,9 +57,13 @@ fn walk(dir: &Path) -> Vec<PathBuf> {
     out
 }
 
-fn slice(target: &str) {
+fn slice(target: &str, execs: u64) {
     let work = tempfile::tempdir().unwrap();
-    let out = kiln_fuzz(&[target, "--seconds", SLICE_SECONDS, "--seed", SLICE_SEED, "--json"], work.path());
+    let execs = execs.to_string();
+    let out = kiln_fuzz(
+        &[target, "--execs", &execs, "--seconds", SLICE_SECONDS, "--seed", SLICE_SEED, "--json"],
+        work.path(),
+    );
     assert!(out.status.success(), "the {target} fuzz slice found a failure:\n{}", explain(&out, work.path()));
     let reports: serde_json::Value = serde_json::from_slice(&out.stdout).expect("the report is JSON");
     let report = &reports[0];
@@ -69,32 +77,32 @@ fn slice(target: &str) {
 
 #[test]
 fn scene_files_with_overrides_survive_a_fuzz_slice() {
-    slice("scene");
+    slice("scene", 20000);
 }
 
 #[test]
 fn material_files_survive_a_fuzz_slice() {
-    slice("material");
+    slice("material", 20000);
 }
 
 #[test]
 fn gltf_and_glb_files_survive_a_fuzz_slice() {
-    slice("gltf");
+    slice("gltf", 15000);
 }
 
 #[test]
 fn image_maps_survive_a_fuzz_slice() {
-    slice("image");
+    slice("image", 15000);
 }
 
 #[test]
 fn the_wgsl_preprocessor_survives_a_fuzz_slice() {
-    slice("wgsl");
+    slice("wgsl", 5000);
 }
 
 #[test]
 fn user_shader_annotations_survive_a_fuzz_slice() {
-    slice("user_shader");
+    slice("user_shader", 15000);
 }
 
 #[test]
