@@ -155,7 +155,7 @@ mod tests {
         ] {
             let dir = tempfile::tempdir().unwrap();
             let path = dir.path().join("scene.toml");
-            std::fs::write(&path, "the saved scene").unwrap();
+            write(&path, "the saved scene").unwrap();
             let e = write_through(&Failing { fail: step, kind }, &path, |w| w.write_all(b"the new scene")).unwrap_err();
             assert!(e.to_string().contains("scene.toml") && e.to_string().contains(why), "{step}: {e}");
             assert_eq!(e.source.kind(), kind);

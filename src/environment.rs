@@ -126,7 +126,7 @@ impl EnvironmentMap {
         if ldr {
             for t in &mut texels {
                 for c in &mut t[..3] {
-                    *c = linear_from_srgb(*c);
+                    *c = crate::map_image::linear_from_srgb(*c);
                 }
             }
             warnings.push(EnvironmentWarning::LowDynamicRange);
@@ -209,11 +209,6 @@ fn sanitize(texels: &mut [[f32; 4]]) -> (usize, usize) {
 fn content_hash(image: &ImageF32) -> u64 {
     let texels = crate::shaders::content_hash(bytemuck::cast_slice(&image.texels));
     texels ^ ((image.width as u64) << 32 | image.height as u64).rotate_left(17)
-}
-
-/// The sRGB transfer function's inverse (IEC 61966-2-1).
-pub fn linear_from_srgb(c: f32) -> f32 {
-    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
 }
 
 /// The map coordinates of direction `d` (any length but zero): u in [0, 1), v in [0, 1].

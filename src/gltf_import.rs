@@ -592,20 +592,38 @@ fn triangles(mode: gltf::mesh::Mode, indices: &[u32]) -> Option<Vec<u32>> {
     })
 }
 
+/// A file's glTF JSON and, for a `.glb`, its binary chunk; a `.gltf` is JSON as it stands.
+fn split_glb(bytes: Vec<u8>) -> Result<(Vec<u8>, Option<Vec<u8>>), String> {
+    if !bytes.starts_with(b"glTF") {
+        return Ok((bytes, None));
+    }
+    // gltf's reader subtracts the header's 12 bytes from the declared length unchecked.
+    if let Some(declared) = bytes.get(8..12).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        && declared < 12
+    {
+        return Err(format!(
+            "not a valid .glb: the header declares a length of {declared} bytes, less than the header's own 12"
+        ));
+    }
+    let glb = gltf::Glb::from_slice(&bytes).map_err(|e| match e {
+        gltf::Error::Binary(gltf::binary::Error::Length { length, length_read }) => {
+            format!("truncated .glb: the header declares {length} bytes, the file has {length_read}")
+        }
+        gltf::Error::Binary(gltf::binary::Error::ChunkLength { ty, length, length_read }) => {
+            format!("truncated .glb: the {ty:?} chunk declares {length} bytes, only {length_read} follow")
+        }
+        other => format!("not a valid .glb: {other}"),
+    })?;
+    Ok((glb.json.into_owned(), glb.bin.map(|b| b.into_owned())))
+}
+
 /// The names of a glTF file's materials, by index (`None` where a material has none), read
 /// from its JSON alone: what a scene's per-material overrides are checked against.
 pub fn material_names(path: &AssetPath) -> Result<Vec<Option<String>>, GltfError> {
     let display = path.display_path().display().to_string();
     let err = |message: String| GltfError { path: display.clone(), message };
     let bytes = path.read_bytes().map_err(|e| err(e.to_string()))?;
-    let json: Vec<u8> = if bytes.starts_with(b"glTF") {
-        if bytes.get(8..12).is_some_and(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) < 12) {
-            return Err(err("not a valid .glb: the header declares a length less than its own 12 bytes".into()));
-        }
-        gltf::Glb::from_slice(&bytes).map_err(|e| err(format!("not a valid .glb: {e}")))?.json.into_owned()
-    } else {
-        bytes
-    };
+    let (json, _) = split_glb(bytes).map_err(err)?;
     let root: gltf::json::Root =
         gltf::json::deserialize::from_slice(&json).map_err(|e| err(format!("invalid glTF JSON: {e}")))?;
     Ok(root.materials.iter().map(|m| m.name.clone()).collect())
@@ -623,30 +641,7 @@ pub fn load_model(path: &AssetPath) -> Result<Model, GltfError> {
         other => err(other.to_string()),
     })?;
     let base_dir: Option<PathBuf> = path.disk_path().map(|p| p.parent().map(Path::to_path_buf).unwrap_or_default());
-    let (json, mut blob): (Vec<u8>, Option<Vec<u8>>) = if bytes.starts_with(b"glTF") {
-        // gltf's reader subtracts the header's 12 bytes from the declared length unchecked.
-        if let Some(declared) = bytes.get(8..12).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-            && declared < 12
-        {
-            return Err(err(format!(
-                "not a valid .glb: the header declares a length of {declared} bytes, less than the header's own 12"
-            )));
-        }
-        let glb = gltf::Glb::from_slice(&bytes).map_err(|e| {
-            err(match e {
-                gltf::Error::Binary(gltf::binary::Error::Length { length, length_read }) => {
-                    format!("truncated .glb: the header declares {length} bytes, the file has {length_read}")
-                }
-                gltf::Error::Binary(gltf::binary::Error::ChunkLength { ty, length, length_read }) => {
-                    format!("truncated .glb: the {ty:?} chunk declares {length} bytes, only {length_read} follow")
-                }
-                other => format!("not a valid .glb: {other}"),
-            })
-        })?;
-        (glb.json.into_owned(), glb.bin.map(|b| b.into_owned()))
-    } else {
-        (bytes, None)
-    };
+    let (json, mut blob) = split_glb(bytes).map_err(err)?;
     let root: gltf::json::Root =
         gltf::json::deserialize::from_slice(&json).map_err(|e| err(format!("invalid glTF JSON: {e}")))?;
     check_references(&root).map_err(err)?;

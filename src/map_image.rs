@@ -78,11 +78,12 @@ pub fn decode(bytes: &[u8]) -> Result<DynamicImage, MapImageError> {
     let reader = image::ImageReader::new(Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|e| MapImageError::Decode { message: e.to_string() })?;
+    let exr = reader.format() == Some(image::ImageFormat::OpenExr);
     let (width, height) = reader.into_dimensions().map_err(decode_err)?;
     if width == 0 || height == 0 {
         return Err(MapImageError::Empty { width, height });
     }
-    let exr_blocks = if reader_format(bytes) == Some(image::ImageFormat::OpenExr) { exr_block_bytes(bytes) } else { 0 };
+    let exr_blocks = if exr { exr_block_bytes(bytes) } else { 0 };
     let (need, limit) = (peak_bytes(width, height).saturating_add(exr_blocks), limits::memory_limit());
     if exr_blocks > limit / 2 {
         return Err(MapImageError::ExrBlocksOverLimit { need: exr_blocks, limit });
@@ -110,10 +111,7 @@ pub fn decode(bytes: &[u8]) -> Result<DynamicImage, MapImageError> {
     Ok(img)
 }
 
-fn reader_format(bytes: &[u8]) -> Option<image::ImageFormat> {
-    image::ImageReader::new(Cursor::new(bytes)).with_guessed_format().ok()?.format()
-}
-
+/// The sRGB transfer function's inverse (IEC 61966-2-1).
 pub fn linear_from_srgb(c: f32) -> f32 {
     if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
 }

@@ -388,7 +388,10 @@ impl Workbench {
 
     /// The window title: the scene's file, `*` while it has unsaved changes.
     pub fn title(&self) -> String {
-        let unsaved = self.unsaved();
+        self.title_with(self.unsaved())
+    }
+
+    fn title_with(&self, unsaved: bool) -> String {
         let source = self.scene.source.display_path();
         let name = source.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into());
         document::title(self.path.as_deref(), &name, unsaved)
@@ -874,9 +877,12 @@ impl Workbench {
         // One undo step per settled edit: a slider drag records when the button is released, a
         // typed value when its field loses focus.
         let editing = ui.input(|i| i.pointer.any_down()) || ui.ctx().egui_wants_keyboard_input();
-        let stepped = self.undo.observe(&Params::of(&self.scene), editing);
-        self.recovery_step(stepped);
         self.recovery_window(ui);
+        // One snapshot a frame serves the undo stack, the recovery copy and the title.
+        let params = Params::of(&self.scene);
+        let stepped = self.undo.observe(&params, editing);
+        let unsaved = params != self.saved.0 || self.orbit != self.saved.1;
+        self.recovery_step(stepped, unsaved);
         if self.continuous {
             // User shaders see the time pass (render.time, wrapped within its valid range).
             let t = self.scene.desc.render.time + ui.input(|i| i.stable_dt);
@@ -885,7 +891,7 @@ impl Workbench {
         if self.dirty || self.continuous {
             ui.ctx().request_repaint();
         }
-        let title = self.title();
+        let title = self.title_with(unsaved);
         if title != self.title {
             ui.ctx().send_viewport_cmd(egui::ViewportCommand::Title(title.clone()));
             self.title = title;
@@ -921,12 +927,11 @@ impl Workbench {
 
     /// Writes the recovery copy on an undo step, or when the periodic copy is due, while there
     /// are unsaved edits; removes it once there are none.
-    fn recovery_step(&mut self, stepped: bool) {
+    fn recovery_step(&mut self, stepped: bool, unsaved: bool) {
         if self.recovery.is_none() {
             return;
         }
         self.sync_recovery();
-        let unsaved = self.unsaved();
         let Some(r) = &mut self.recovery else { return };
         if !unsaved {
             if r.holds_copy() {

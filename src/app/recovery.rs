@@ -68,7 +68,7 @@ pub fn find(dir: &Path, alive: impl Fn(u32) -> bool) -> Vec<FoundCopy> {
             (!alive(info.pid)).then_some(FoundCopy { file, info })
         })
         .collect();
-    out.sort_by(|a, b| b.info.saved_at.cmp(&a.info.saved_at));
+    out.sort_by_key(|c| std::cmp::Reverse(c.info.saved_at));
     out
 }
 
@@ -186,7 +186,7 @@ mod tests {
     fn a_copy_that_cannot_be_written_says_why() {
         let dir = tempfile::tempdir().unwrap();
         let blocker = dir.path().join("file");
-        std::fs::write(&blocker, "").unwrap();
+        crate::atomic_file::write(&blocker, "").unwrap();
         // The recovery folder would have to be inside a file.
         let mut r = Recovery::new(blocker.join("recovery"), None);
         r.write(&Scene::load(None, &[]).unwrap());

@@ -82,7 +82,7 @@ pub fn edit(app: &mut Workbench, i: usize) {
     let t = (i % 37) as f32 / 36.0;
     match i % 5 {
         0 => app.scene.objects[k].material.roughness = 0.05 + 0.9 * t,
-        1 => app.scene.objects[k].material.metallic = if i % 2 == 0 { 0.0 } else { 1.0 },
+        1 => app.scene.objects[k].material.metallic = if i.is_multiple_of(2) { 0.0 } else { 1.0 },
         2 => app.scene.objects[k].material.albedo = [0.2 + 0.7 * t, 0.4, 0.9 - 0.6 * t],
         3 => app.scene.desc.post.exposure_ev = -1.0 + 2.0 * t,
         _ => app.scene.desc.post.bloom.intensity = 0.02 + 0.2 * t,
@@ -265,8 +265,6 @@ pub fn markdown(r: &WorkbenchSoakReport) -> String {
         r.resident_at_end_mib,
         100.0 * r.growth
     );
-    for ((name, before), (_, after)) in r.live_objects_after_warm_up.iter().zip(&r.live_objects_at_end) {
-        s.push_str(&format!("| wgpu {name} | {before} | {after} |\n"));
-    }
+    s.push_str(&crate::bench::soak::live_object_rows(&r.live_objects_after_warm_up, &r.live_objects_at_end));
     s
 }

@@ -111,6 +111,11 @@ pub fn live_objects(r: &Renderer) -> Vec<(String, isize)> {
     .collect()
 }
 
+/// One Markdown table row per kind of wgpu object: its count at both points.
+pub fn live_object_rows(before: &[(String, isize)], after: &[(String, isize)]) -> String {
+    before.iter().zip(after).map(|((name, b), (_, a))| format!("| wgpu {name} | {b} | {a} |\n")).collect()
+}
+
 /// Saves `text` into `path` the way editor number `style` does. These writes are plain on
 /// purpose: they play the user's editor, whose half-written files the watcher must survive.
 fn save(path: &Path, text: &str, style: usize) -> std::io::Result<()> {
@@ -256,9 +261,7 @@ fn markdown(r: &SoakReport, adapter: &str) -> String {
         r.resident_at_end_mib,
         100.0 * r.growth
     );
-    for ((name, before), (_, after)) in r.live_objects_after_warm_up.iter().zip(&r.live_objects_at_end) {
-        s.push_str(&format!("| wgpu {name} | {before} | {after} |\n"));
-    }
+    s.push_str(&live_object_rows(&r.live_objects_after_warm_up, &r.live_objects_at_end));
     s.push_str(&format!(
         "\nThe last good image {} a fresh renderer's image of the same files.\n",
         if r.last_image_matches { "equals" } else { "DIFFERS from" }

@@ -648,9 +648,7 @@ pub fn watch(args: &WatchArgs, shaders: Option<&PathBuf>, debounce: std::time::D
     let render_once = |renderer: &mut Renderer, scene: &Scene| -> anyhow::Result<()> {
         let (w, h) = (scene.desc.render.width, scene.desc.render.height);
         let started = std::time::Instant::now();
-        if let Some(reason) = renderer.context().lost_reason() {
-            println!("the GPU device was lost ({reason}); rendering on a new device");
-        }
+        // A lost device is said once, by the renderer's log, and the frame renders on a new one.
         let frame = renderer.render_recovering(scene, w, h)?;
         crate::export::export_frame(renderer, scene, &frame, &args.render.out, args.render.buffers)?;
         for m in &frame.report.stale_maps {

@@ -30,11 +30,6 @@ pub fn begin_input() {
     ARMED.store(true, Ordering::Relaxed);
 }
 
-/// Bytes live now (counted only where `LimitedAllocator` is the global allocator).
-pub fn live_bytes() -> u64 {
-    LIVE.load(Ordering::Relaxed)
-}
-
 fn admit(size: u64) -> bool {
     let live = LIVE.fetch_add(size, Ordering::Relaxed) + size;
     if ARMED.load(Ordering::Relaxed)

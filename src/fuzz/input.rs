@@ -97,6 +97,8 @@ impl FuzzInput {
         for name in previous.drain(..) {
             let _ = std::fs::remove_file(dir.join(name));
         }
+        // Scratch copies in the harness's own folder, rewritten for every input: a plain write,
+        // since a flush to disk per input would cut the rate many times over.
         for (name, bytes) in &self.files {
             std::fs::write(dir.join(name), bytes)?;
             previous.push(name.clone());

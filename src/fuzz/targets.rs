@@ -383,11 +383,10 @@ impl Target {
                     .iter()
                     .filter_map(|p| Some((p.file_name()?.to_string_lossy().into_owned(), std::fs::read(p).ok()?)))
                     .collect();
-                for (i, (name, bytes)) in all.iter().enumerate() {
+                for (i, (_, bytes)) in all.iter().enumerate() {
                     let mut files = vec![("main.wgsl".to_string(), bytes.clone())];
                     files.extend(all.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, f)| f.clone()));
                     files.push((DEFINES_FILE.into(), b"MAP_ALBEDO\nMAP_NORMAL\n".to_vec()));
-                    let _ = name;
                     out.push(FuzzInput { files });
                 }
             }

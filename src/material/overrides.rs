@@ -129,6 +129,17 @@ impl MaterialOverride {
         ]
     }
 
+    /// The texture slots, to rewrite their paths (a settings file written elsewhere).
+    pub fn map_fields_mut(&mut self) -> [&mut Option<MapOverride>; 5] {
+        [
+            &mut self.albedo_map,
+            &mut self.metallic_roughness_map,
+            &mut self.normal_map,
+            &mut self.occlusion_map,
+            &mut self.emissive_map,
+        ]
+    }
+
     /// Resolves texture paths against `base` (the scene's folder).
     pub fn resolve(&self, base: &AssetPath) -> Result<MaterialPatch, AssetError> {
         let slots = |key: &str| match key {

@@ -1045,16 +1045,7 @@ impl Scene {
             }
             // Override textures resolve from the scene's folder; rewritten to resolve from `dir`.
             for ov in o.materials.values_mut() {
-                for map in [
-                    &mut ov.albedo_map,
-                    &mut ov.metallic_roughness_map,
-                    &mut ov.normal_map,
-                    &mut ov.occlusion_map,
-                    &mut ov.emissive_map,
-                ]
-                .into_iter()
-                .flatten()
-                {
+                for map in ov.map_fields_mut().into_iter().flatten() {
                     if let MaterialOverrideMap::Path(p) = map
                         && let Ok(a) = self.source.parent().join(p)
                     {
