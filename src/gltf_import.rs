@@ -87,6 +87,9 @@ pub struct Model {
     pub meshes: Vec<ModelMesh>,
     pub instances: Vec<ModelInstance>,
     pub materials: Vec<Material>,
+    /// The glTF name of each material, by index (`None` where it has none): the keys of a
+    /// scene's per-material overrides.
+    pub material_names: Vec<Option<String>>,
     /// Decoded images, by glTF image index; `None` for images no material samples.
     pub images: Vec<Option<image::DynamicImage>>,
     pub cameras: Vec<ModelCamera>,
@@ -705,7 +708,8 @@ pub fn load_model(path: &AssetPath) -> Result<Model, GltfError> {
 
     let scene =
         doc.default_scene().or_else(|| doc.scenes().next()).ok_or_else(|| err("the file has no scene".into()))?;
-    let mut model = Model { materials, images, files, ..Default::default() };
+    let material_names = doc.materials().map(|m| m.name().map(str::to_string)).collect();
+    let mut model = Model { materials, material_names, images, files, ..Default::default() };
     // (mesh index, primitive index) -> index into model.meshes
     let mut built: std::collections::HashMap<(usize, usize), usize> = Default::default();
     // Depth first in file order (the stack is filled in reverse), so "the first camera" and the

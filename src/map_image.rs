@@ -71,6 +71,10 @@ pub fn exr_block_bytes(bytes: &[u8]) -> u64 {
         .unwrap_or(0)
 }
 
+/// File extensions of the images Kiln's image decoder reads (lower case, no dot): what a dropped
+/// file must end with to be taken as a texture.
+pub const IMAGE_EXTENSIONS: [&str; 5] = ["png", "jpg", "jpeg", "exr", "hdr"];
+
 /// Decodes an image file's `bytes` (the format is read from its first bytes), refusing one whose
 /// decode and mip chain would exceed the memory limit before allocating for it.
 pub fn decode(bytes: &[u8]) -> Result<DynamicImage, MapImageError> {

@@ -686,6 +686,7 @@ fn a_saved_scene_keeps_every_override_and_renders_the_same() {
     let dir = tempfile::tempdir().unwrap();
     let text = format!(
         "{TWO_NODES_VIEW}[objects.materials.red]\nroughness = 0.1\nmetallic = 1.0\nalbedo_map = \"assets/textures/tiles_albedo.png\"\n\
+         uv_scale = [2.0, 3.0]\nuv_rotation = 0.5\nuv_offset = [0.25, 0.0]\n\
          [objects.materials.green]\nemissive = [0.0, 0.5, 0.0]\ndouble_sided = true\n"
     );
     let scene = support::scene(&text);

@@ -47,6 +47,7 @@ impl Params {
             (o.material.shader, o.material.shader_error) = (shader, error);
         }
         scene.sync_environment_map();
+        scene.sync_model_materials();
     }
 }
 

@@ -15,6 +15,7 @@ pub mod crash;
 pub mod document;
 pub mod export;
 pub mod inspector;
+pub mod model_material;
 pub mod picking;
 pub mod recovery;
 pub mod undo;
@@ -30,7 +31,7 @@ use std::sync::Arc;
 use eframe::egui;
 
 use crate::render::{Frame, GpuContext, Renderer};
-use crate::scene::{CameraDesc, Scene};
+use crate::scene::{CameraDesc, MeshRef, Scene};
 use crate::settings::DebugView;
 use camera::Orbit;
 use document::Params;
@@ -167,6 +168,16 @@ pub struct Workbench {
     home: CameraDesc,
     /// The object whose material the Material panel edits.
     pub selected: usize,
+    /// For a glTF object drawn with its model's materials: the glTF material (by index) the
+    /// Material panel edits, chosen by clicking a part or in the Scene panel.
+    pub selected_material: Option<usize>,
+    /// The glTF material whose primitives the viewport tints, and until when (UI time, s): a
+    /// moment after a selection, or while its row in the Scene panel is hovered.
+    highlight: Option<(usize, usize, f64)>,
+    /// Where the side panel was drawn (a dropped image there is for a texture slot).
+    side_panel_rect: Option<egui::Rect>,
+    /// The path field of "apply to all parts".
+    all_parts_field: String,
     /// The file the scene was loaded from or saved to.
     path: Option<PathBuf>,
     /// What was last loaded or saved, to mark unsaved changes.
@@ -220,6 +231,10 @@ impl Workbench {
             renderer,
             orbit,
             selected: 0,
+            selected_material: None,
+            highlight: None,
+            all_parts_field: String::new(),
+            side_panel_rect: None,
             path,
             saved,
             viewport: ViewportState::default(),
@@ -489,6 +504,8 @@ impl Workbench {
         self.saved = (Params::of(&scene), self.orbit);
         self.undo.reset(self.saved.0.clone());
         self.selected = 0;
+        self.selected_material = None;
+        self.highlight = None;
         self.lint = scene.material_warnings();
         self.scene = scene;
         self.changed();
@@ -857,6 +874,46 @@ impl Workbench {
     }
 
     /// Back to the camera as loaded or last saved.
+    /// Selects glTF material `material` of object `object` for the Material panel (`None`: no
+    /// part), and tints its parts in the viewport for a moment.
+    pub fn select_model_material(&mut self, object: usize, material: Option<usize>, now: f64) {
+        self.selected = object;
+        self.selected_material = material;
+        self.highlight = material.map(|m| (object, m, now + 0.8));
+    }
+
+    /// Lints the selected glTF material as it now renders (its override applied), after an edit
+    /// settled: the model's images are the ones the renderer decoded, a replacement is read.
+    fn relint_selected_model_material(&mut self) {
+        let Some(index) = self.selected_material else { return };
+        let Some(o) = self.scene.objects.get(self.selected) else { return };
+        let (MeshRef::Gltf(path), true) = (&o.mesh, o.model_materials) else { return };
+        let Some(model) = self.renderer.loaded_model(path) else { return };
+        let Some(own) = model.materials.get(index) else { return };
+        let mut m = own.clone();
+        if let Some(patch) = o.material_patches.get(&index) {
+            patch.apply(&mut m);
+        }
+        let load = |s: &crate::material::MapSource| match s {
+            crate::material::MapSource::Gltf { image, .. } => {
+                model.images.get(*image)?.clone().map(|img| (Vec::new(), img))
+            }
+            crate::material::MapSource::File(p) => {
+                let bytes = p.read_bytes().ok()?;
+                let img = crate::map_image::decode(&bytes).ok()?;
+                Some((bytes, img))
+            }
+        };
+        let fresh = crate::material::lint::lint(&m, &load);
+        self.lint.retain(|w| w.material != m.name);
+        self.lint.extend(fresh);
+    }
+
+    /// The glTF material whose parts the viewport tints now, as (object, material index).
+    pub fn highlighted(&self, now: f64) -> Option<(usize, usize)> {
+        self.highlight.filter(|h| now < h.2).map(|(o, m, _)| (o, m))
+    }
+
     pub fn reset_camera(&mut self) {
         self.orbit = Orbit::from_camera(&self.home);
         self.changed();
@@ -870,9 +927,10 @@ impl Workbench {
         self.dropped_files(ui);
         self.keys(ui);
         egui::Panel::top("menu").show(ui, |ui| self.menu_bar(ui));
-        egui::Panel::right("controls").default_size(320.0).show(ui, |ui| {
+        let side = egui::Panel::right("controls").default_size(320.0).show(ui, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| self.side_panel(ui));
         });
+        self.side_panel_rect = Some(side.response.rect);
         egui::CentralPanel::default().show(ui, |ui| self.viewport(ui, wgpu));
         // One undo step per settled edit: a slider drag records when the button is released, a
         // typed value when its field loses focus.
@@ -881,6 +939,9 @@ impl Workbench {
         // One snapshot a frame serves the undo stack, the recovery copy and the title.
         let params = Params::of(&self.scene);
         let stepped = self.undo.observe(&params, editing);
+        if stepped {
+            self.relint_selected_model_material();
+        }
         let unsaved = params != self.saved.0 || self.orbit != self.saved.1;
         self.recovery_step(stepped, unsaved);
         if self.continuous {
@@ -910,8 +971,14 @@ impl Workbench {
 
     fn dropped_files(&mut self, ui: &egui::Ui) {
         let dropped: Vec<PathBuf> = ui.input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).collect());
+        // An image dropped on the side panel is for a texture slot of the Material panel.
+        let on_panel =
+            ui.input(|i| i.pointer.hover_pos()).zip(self.side_panel_rect).is_some_and(|(p, r)| r.contains(p));
         for path in dropped {
             let lower = path.to_string_lossy().to_ascii_lowercase();
+            if on_panel && crate::map_image::IMAGE_EXTENSIONS.iter().any(|e| lower.ends_with(&format!(".{e}"))) {
+                continue;
+            }
             if [".toml", ".gltf", ".glb"].iter().any(|e| lower.ends_with(e)) {
                 self.open(ui.ctx(), &path);
             } else if [".hdr", ".exr"].iter().any(|e| lower.ends_with(e)) {

@@ -8,12 +8,13 @@ use eframe::egui;
 
 use super::Workbench;
 use super::document::sync_material_desc;
+use super::model_material::model_material_ui;
 use super::settings_ui::{
     bloom_ui, color_edit, debug_view_ui, environment_ui, lighting_ui, param, params_ui, post_ui, shafts_ui, stale_ui,
     user_passes_ui,
 };
 use crate::material::{DEFAULT_ALBEDO, DEFAULT_ROUGHNESS};
-use crate::scene::{LightDesc, Scene};
+use crate::scene::{LightDesc, MaterialRef, MeshRef, Scene};
 use crate::settings::BrdfModel;
 
 /// Cancelled, or no dialog could open: rfd cannot tell the two apart.
@@ -133,9 +134,14 @@ impl Workbench {
     fn scene_panel(&mut self, ui: &mut egui::Ui) -> bool {
         let mut changed = false;
         ui.label("Objects (click one here or in the viewport)");
+        let before = self.selected;
         for (i, o) in self.scene.objects.iter().enumerate() {
             ui.selectable_value(&mut self.selected, i, &o.name);
         }
+        if self.selected != before {
+            self.selected_material = None;
+        }
+        self.model_materials_list(ui);
         ui.separator();
         let defaults = LightDesc::default();
         let mut remove = None;
@@ -207,10 +213,28 @@ impl Workbench {
                 changed |= ui.selectable_value(&mut r.brdf, m, format!("{m:?}")).changed();
             }
         });
-        let Some(o) = self.scene.objects.get_mut(self.selected) else {
+        let Some(o) = self.scene.objects.get(self.selected) else {
             ui.label("the scene has no objects");
             return false;
         };
+        if matches!(o.mesh, MeshRef::Gltf(_)) {
+            if o.model_materials {
+                return self.model_material_panel(ui) || changed;
+            }
+            // One material for every part: offer the model's own back.
+            if ui
+                .button("Use the model's own materials")
+                .on_hover_text("drop this object's material; each part draws with its glTF material")
+                .clicked()
+            {
+                if let Some(d) = self.scene.desc.objects.get_mut(self.selected) {
+                    d.material = None;
+                }
+                self.scene.sync_model_materials();
+                return true;
+            }
+        }
+        let Some(o) = self.scene.objects.get_mut(self.selected) else { return changed };
         ui.label(format!("{} — material {}", o.name, o.material.name));
         let m = &mut o.material;
         ui.horizontal(|ui| {
@@ -446,5 +470,135 @@ impl Workbench {
                 }
             };
         }
+    }
+
+    /// The materials of the selected glTF object, each with the number of its primitives:
+    /// clicking one selects it for the Material panel; hovering one tints its parts.
+    fn model_materials_list(&mut self, ui: &mut egui::Ui) {
+        let Some(o) = self.scene.objects.get(self.selected) else { return };
+        let (MeshRef::Gltf(path), true) = (&o.mesh, o.model_materials) else { return };
+        let Some(model) = self.renderer.loaded_model(path) else { return };
+        let rows: Vec<(usize, String, usize)> = (0..model.materials.len())
+            .map(|i| {
+                let uses = model.instances.iter().filter(|inst| model.meshes[inst.mesh].material == Some(i)).count();
+                (i, material_label(&model.material_names, i), uses)
+            })
+            .collect();
+        let now = ui.input(|i| i.time);
+        ui.label(format!("Materials of {} (click a part in the viewport, or one here)", o.name));
+        let object = self.selected;
+        for (i, label, uses) in rows {
+            let plural = if uses == 1 { "" } else { "s" };
+            let text = format!("{label} — {uses} primitive{plural}");
+            let row = ui.selectable_label(self.selected_material == Some(i), text);
+            if row.clicked() {
+                self.select_model_material(object, Some(i), now);
+            }
+            if row.hovered() {
+                self.highlight = Some((object, i, now + 0.1));
+                ui.ctx().request_repaint_after(std::time::Duration::from_millis(100));
+            }
+        }
+    }
+
+    /// The Material panel of a glTF object drawn with its model's materials: the selected glTF
+    /// material, edited as the scene's override of it.
+    fn model_material_panel(&mut self, ui: &mut egui::Ui) -> bool {
+        let object = self.selected;
+        let o = &self.scene.objects[object];
+        let MeshRef::Gltf(path) = &o.mesh else { return false };
+        let Some(model) = self.renderer.loaded_model(path) else {
+            ui.label(format!("{}: the model has not loaded (see the viewport)", o.name));
+            return false;
+        };
+        let names = model.material_names.clone();
+        let Some(index) = self.selected_material.filter(|i| *i < model.materials.len()) else {
+            if model.materials.is_empty() {
+                ui.label(format!("{} has no materials: it draws with glTF's default material", o.name));
+            } else {
+                ui.label(format!(
+                    "{} has {} materials: click a part in the viewport, or a material in the Scene panel, to edit it",
+                    o.name,
+                    model.materials.len()
+                ));
+            }
+            return self.apply_to_all_parts_ui(ui);
+        };
+        let own = model.materials[index].clone();
+        ui.label(format!("{} — glTF material {}", o.name, material_label(&names, index)));
+        let key = self.scene.model_material_key(object, index, &names);
+        let mut ov = self.scene.desc.objects[object].materials.get(&key).cloned().unwrap_or_default();
+        let env = &self.scene.desc.environment;
+        let indirect = env.ambient.iter().any(|c| *c > 0.0) || self.scene.environment_map.is_some();
+        let changed =
+            ui.push_id(("model material", object, index), |ui| model_material_ui(ui, &own, &mut ov, indirect)).inner;
+        if changed && let Err(e) = self.scene.set_model_override(object, index, &names, ov.clone()) {
+            ui.colored_label(egui::Color32::LIGHT_RED, e.to_string());
+        }
+        for (k, message) in ov.problems() {
+            ui.colored_label(egui::Color32::YELLOW, format!("{k}: {message}"));
+        }
+        for w in self.lint.iter().filter(|w| w.material == own.name) {
+            let text = match &w.map {
+                Some(map) => format!("warning: {map}: {}", w.message),
+                None => format!("warning: {}", w.message),
+            };
+            ui.colored_label(egui::Color32::YELLOW, text);
+        }
+        ui.separator();
+        self.apply_to_all_parts_ui(ui) || changed
+    }
+
+    /// Replacing every material of the model with one material file: an explicit action.
+    fn apply_to_all_parts_ui(&mut self, ui: &mut egui::Ui) -> bool {
+        let mut apply = false;
+        ui.horizontal(|ui| {
+            let label = ui.label("material file");
+            ui.add(egui::TextEdit::singleline(&mut self.all_parts_field).hint_text("materials/….toml"))
+                .labelled_by(label.id);
+            apply = ui
+                .button("Apply to all parts")
+                .on_hover_text("every part draws with this material file instead of its glTF material")
+                .clicked();
+        });
+        if !apply {
+            return false;
+        }
+        let object = self.selected;
+        let file = self.all_parts_field.trim().to_string();
+        let loaded = self
+            .scene
+            .source
+            .parent()
+            .join(&file)
+            .map_err(|e| e.to_string())
+            .and_then(|p| crate::material::load_material(&p).map_err(|e| e.to_string()));
+        match loaded {
+            Ok(m) => {
+                let (Some(o), Some(d)) = (self.scene.objects.get_mut(object), self.scene.desc.objects.get_mut(object))
+                else {
+                    return false;
+                };
+                o.material = m;
+                d.material = Some(MaterialRef::Path(file));
+                // `material` and `materials` exclude each other: the overrides go (undo brings them back).
+                d.materials.clear();
+                self.scene.sync_model_materials();
+                self.file_error = None;
+                true
+            }
+            Err(e) => {
+                self.file_error = Some(e);
+                false
+            }
+        }
+    }
+}
+
+/// A glTF material as the workbench names it: `"name" (#i)`, or `#i (unnamed)`.
+pub fn material_label(names: &[Option<String>], index: usize) -> String {
+    match names.get(index).cloned().flatten() {
+        Some(n) => format!("\"{n}\" (#{index})"),
+        None => format!("#{index} (unnamed)"),
     }
 }

@@ -1,8 +1,12 @@
 //! Clicking in the viewport selects the object under the cursor: a CPU ray against each object's
-//! bounds (exact for the built-in sphere, the mesh's box for everything else).
+//! bounds (exact for the built-in sphere, the mesh's box for the other built-ins) and, for a
+//! loaded glTF model, against the triangles of each primitive, so a click selects a part and
+//! with it the part's glTF material.
 
 use glam::{Mat4, Vec2, Vec3, Vec4Swizzles};
 
+use crate::assets::AssetPath;
+use crate::gltf_import::Model;
 pub use crate::scene::framing::{local_bounds, world_bounds};
 use crate::scene::{BuiltinMesh, CameraDesc, MeshRef, Scene};
 
@@ -44,28 +48,133 @@ fn ray_unit_sphere(origin: Vec3, dir: Vec3) -> Option<f32> {
     (t >= 0.0).then_some(t)
 }
 
-/// The nearest object hit by the ray, with the world-space distance to it.
+/// Ray parameter of the nearest hit of the ray with a triangle (either side), Möller–Trumbore.
+fn ray_triangle(origin: Vec3, dir: Vec3, [a, b, c]: [Vec3; 3]) -> Option<f32> {
+    let (e1, e2) = (b - a, c - a);
+    let p = dir.cross(e2);
+    let det = e1.dot(p);
+    if det.abs() < 1e-12 {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = origin - a;
+    let u = s.dot(p) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let q = s.cross(e1);
+    let v = dir.dot(q) * inv;
+    if v < 0.0 || u + v > 1.0 {
+        return None;
+    }
+    let t = e2.dot(q) * inv;
+    (t >= 0.0).then_some(t)
+}
+
+/// What a click hit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pick {
+    /// Index into `scene.objects`.
+    pub object: usize,
+    /// For a part of a glTF model: the primitive's glTF material (`None`: glTF's default
+    /// material, or not a model part).
+    pub material: Option<usize>,
+    /// Distance along the ray (in the ray's parameter).
+    pub t: f32,
+}
+
+/// The nearest object hit by the ray, by bounds only (models unloaded).
 pub fn pick(scene: &Scene, origin: Vec3, dir: Vec3) -> Option<(usize, f32)> {
-    let mut best: Option<(usize, f32)> = None;
+    pick_part(scene, |_| None, origin, dir).map(|p| (p.object, p.t))
+}
+
+/// The nearest object hit by the ray; for a glTF object whose model `models` has loaded, the
+/// nearest triangle of its primitives, which names the part's material.
+pub fn pick_part<'m>(
+    scene: &Scene,
+    models: impl Fn(&AssetPath) -> Option<&'m Model>,
+    origin: Vec3,
+    dir: Vec3,
+) -> Option<Pick> {
+    let mut best: Option<Pick> = None;
+    let mut offer = |hit: Pick| {
+        if best.is_none_or(|b| hit.t < b.t) {
+            best = Some(hit);
+        }
+    };
     for (i, o) in scene.objects.iter().enumerate() {
         let local_from_world: Mat4 = o.world_from_local.inverse();
         let lo_origin = local_from_world.transform_point3(origin);
         let lo_dir = local_from_world.transform_vector3(dir);
-        let t = match &o.mesh {
-            MeshRef::Builtin(BuiltinMesh::Sphere) => ray_unit_sphere(lo_origin, lo_dir),
+        // t is in the local ray's parameter, which is the world ray's too (same affine map).
+        match &o.mesh {
+            MeshRef::Builtin(BuiltinMesh::Sphere) => {
+                if let Some(t) = ray_unit_sphere(lo_origin, lo_dir) {
+                    offer(Pick { object: i, material: None, t });
+                }
+            }
+            MeshRef::Gltf(path) if let Some(model) = models(path) => {
+                for inst in &model.instances {
+                    let mesh_from_local = inst.model_from_mesh.inverse();
+                    let (m_origin, m_dir) =
+                        (mesh_from_local.transform_point3(lo_origin), mesh_from_local.transform_vector3(lo_dir));
+                    let part = &model.meshes[inst.mesh];
+                    let position = |i: u32| Vec3::from(part.mesh.vertices[i as usize].position);
+                    let (lo, hi) = part.mesh.vertices.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), v| {
+                        (lo.min(v.position.into()), hi.max(v.position.into()))
+                    });
+                    if ray_box(m_origin, m_dir, lo, hi).is_none() {
+                        continue;
+                    }
+                    let nearest = part
+                        .mesh
+                        .indices
+                        .chunks_exact(3)
+                        .filter_map(|t| ray_triangle(m_origin, m_dir, [position(t[0]), position(t[1]), position(t[2])]))
+                        .min_by(f32::total_cmp);
+                    if let Some(t) = nearest {
+                        offer(Pick { object: i, material: part.material, t });
+                    }
+                }
+            }
             mesh => {
                 let (lo, hi) = local_bounds(mesh);
-                ray_box(lo_origin, lo_dir, lo, hi)
+                if let Some(t) = ray_box(lo_origin, lo_dir, lo, hi) {
+                    offer(Pick { object: i, material: None, t });
+                }
             }
-        };
-        // t is in the local ray's parameter, which is the world ray's too (same affine map).
-        if let Some(t) = t
-            && best.is_none_or(|(_, bt)| t < bt)
-        {
-            best = Some((i, t));
         }
     }
     best
+}
+
+/// The screen triangles of the primitives of object `object` that use glTF material
+/// `material`: what the viewport tints to show a selected material. `uv` maps a world point to
+/// 0..1 image coordinates (y down), or `None` behind the camera. At most `limit` triangles.
+pub fn material_triangles(
+    scene: &Scene,
+    model: &Model,
+    object: usize,
+    material: usize,
+    limit: usize,
+    uv: impl Fn(Vec3) -> Option<Vec2>,
+) -> Vec<[Vec2; 3]> {
+    let mut out = Vec::new();
+    let Some(o) = scene.objects.get(object) else { return out };
+    for inst in model.instances.iter().filter(|i| model.meshes[i.mesh].material == Some(material)) {
+        let world_from_mesh = o.world_from_local * inst.model_from_mesh;
+        let part = &model.meshes[inst.mesh].mesh;
+        for t in part.indices.chunks_exact(3) {
+            if out.len() >= limit {
+                return out;
+            }
+            let p = |i: u32| uv(world_from_mesh.transform_point3(part.vertices[i as usize].position.into()));
+            if let (Some(a), Some(b), Some(c)) = (p(t[0]), p(t[1]), p(t[2])) {
+                out.push([a, b, c]);
+            }
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -92,6 +201,16 @@ mod tests {
         assert_eq!(hit(0.5 + 0.373, 0.5).as_deref(), Some("right"));
         assert_eq!(hit(0.5, 0.5), None, "between the two");
         assert_eq!(hit(0.5 + 0.373, 0.1), None, "above the small cube");
+    }
+
+    #[test]
+    fn a_ray_meets_a_triangle_from_either_side_and_misses_past_its_edges() {
+        let tri = [Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, -1.0, 0.0), Vec3::new(0.0, 1.0, 0.0)];
+        let t = ray_triangle(Vec3::new(0.0, 0.0, 5.0), Vec3::NEG_Z, tri).unwrap();
+        assert!((t - 5.0).abs() < 1e-6, "{t}");
+        assert!(ray_triangle(Vec3::new(0.0, 0.0, -2.0), Vec3::Z, tri).is_some(), "its back face is hit too");
+        assert_eq!(ray_triangle(Vec3::new(0.9, 0.9, 5.0), Vec3::NEG_Z, tri), None, "outside the edge");
+        assert_eq!(ray_triangle(Vec3::new(0.0, 0.0, 5.0), Vec3::Z, tri), None, "behind the origin");
     }
 
     #[test]

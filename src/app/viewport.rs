@@ -239,6 +239,8 @@ impl Workbench {
         self.probe(ui, &response);
         if compared.is_some() {
             self.draw_compare_overlay(ui, &response);
+        } else if !self.image_view_active() {
+            self.draw_highlight(ui, response.rect);
         }
         let painter = ui.painter_at(response.rect);
         let mut y = response.rect.top() + 8.0;
@@ -302,6 +304,36 @@ impl Workbench {
                 self.overlay = None;
             }
         }
+    }
+
+    /// Tints the parts that use the highlighted glTF material: projected on the CPU and drawn
+    /// over the frame, never into it (the frame stays what exports write).
+    fn draw_highlight(&self, ui: &egui::Ui, rect: egui::Rect) {
+        /// Enough for the parts of a large model; past it the tint shows the first ones.
+        const MAX_TRIANGLES: usize = 300_000;
+        let now = ui.input(|i| i.time);
+        let Some((object, material)) = self.highlighted(now) else { return };
+        let Some(o) = self.scene.objects.get(object) else { return };
+        let crate::scene::MeshRef::Gltf(path) = &o.mesh else { return };
+        let Some(model) = self.renderer.loaded_model(path) else { return };
+        let cam = &self.scene.desc.camera;
+        let clip_from_world = cam.clip_from_view(rect.width() / rect.height().max(1.0)) * cam.view_from_world();
+        let uv = |p: glam::Vec3| {
+            let c = clip_from_world * p.extend(1.0);
+            (c.w > 1e-6).then(|| glam::Vec2::new(c.x / c.w * 0.5 + 0.5, 0.5 - c.y / c.w * 0.5))
+        };
+        let triangles = super::picking::material_triangles(&self.scene, model, object, material, MAX_TRIANGLES, uv);
+        let mut mesh = egui::Mesh::default();
+        let tint = egui::Color32::from_rgba_unmultiplied(255, 170, 40, 70);
+        for t in triangles {
+            let base = mesh.vertices.len() as u32;
+            for p in t {
+                mesh.colored_vertex(rect.min + egui::vec2(p.x * rect.width(), p.y * rect.height()), tint);
+            }
+            mesh.add_triangle(base, base + 1, base + 2);
+        }
+        ui.painter_at(rect).add(egui::Shape::mesh(mesh));
+        ui.ctx().request_repaint_after(std::time::Duration::from_millis(100));
     }
 
     /// The HUD, bottom-left: frame time with its per-pass breakdown, resolution, adapter.
@@ -414,12 +446,22 @@ impl Workbench {
             let aspect = response.rect.width() / response.rect.height().max(1.0);
             let (origin, dir) =
                 super::picking::camera_ray(&self.scene.desc.camera, aspect, glam::Vec2::new(uv.x, uv.y));
-            if let Some((i, _)) = super::picking::pick(&self.scene, origin, dir)
-                && i != self.selected
-            {
-                self.selected = i;
-                let name = self.scene.objects[i].name.clone();
-                self.show_overlay(ui, format!("selected {name}"));
+            let renderer = &self.renderer;
+            let hit = super::picking::pick_part(&self.scene, |p| renderer.loaded_model(p), origin, dir);
+            if let Some(hit) = hit {
+                let o = &self.scene.objects[hit.object];
+                // A part of a model drawn with its own materials selects its glTF material.
+                let material = hit.material.filter(|_| o.model_materials);
+                let mut text = format!("selected {}", o.name);
+                if let (Some(m), crate::scene::MeshRef::Gltf(p)) = (material, &o.mesh)
+                    && let Some(model) = self.renderer.loaded_model(p)
+                {
+                    text += &format!(": material {}", super::panels::material_label(&model.material_names, m));
+                }
+                if (hit.object, material) != (self.selected, self.selected_material) {
+                    self.select_model_material(hit.object, material, ui.input(|i| i.time));
+                    self.show_overlay(ui, text);
+                }
             }
         }
     }

@@ -52,6 +52,14 @@ pub struct MaterialOverride {
     pub alpha_cutoff: Option<f32>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub double_sided: Option<bool>,
+    /// The texture transform (KHR_texture_transform), one for every texture of the material:
+    /// uv' = offset + R(rotation)·(uv·scale). Offset in UV units, rotation in radians.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub uv_offset: Option<[f32; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub uv_rotation: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub uv_scale: Option<[f32; 2]>,
     /// Base colour texture (sRGB).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub albedo_map: Option<MapOverride>,
@@ -94,6 +102,18 @@ impl MaterialOverride {
         unit(&mut out, "normal_scale", self.normal_scale, 10.0);
         unit(&mut out, "occlusion_strength", self.occlusion_strength, 1.0);
         unit(&mut out, "alpha_cutoff", self.alpha_cutoff, 1.0);
+        if let Some(r) = self.uv_rotation
+            && !r.is_finite()
+        {
+            out.push(("uv_rotation".into(), format!("must be finite, got {r}")));
+        }
+        for (key, v) in [("uv_offset", self.uv_offset), ("uv_scale", self.uv_scale)] {
+            if let Some(v) = v
+                && v.iter().any(|c| !c.is_finite())
+            {
+                out.push((key.into(), format!("each component must be finite, got {v:?}")));
+            }
+        }
         if let Some(c) = self.albedo
             && c.iter().any(|v| !(v.is_finite() && (0.0..=1.0).contains(v)))
         {
@@ -120,13 +140,28 @@ impl MaterialOverride {
     }
 
     fn map_fields(&self) -> [(&'static str, &Option<MapOverride>); 5] {
-        [
-            ("albedo_map", &self.albedo_map),
-            ("metallic_roughness_map", &self.metallic_roughness_map),
-            ("normal_map", &self.normal_map),
-            ("occlusion_map", &self.occlusion_map),
-            ("emissive_map", &self.emissive_map),
-        ]
+        ModelTexture::ALL.map(|t| (t.key(), self.texture(t)))
+    }
+
+    /// A texture slot's override.
+    pub fn texture(&self, t: ModelTexture) -> &Option<MapOverride> {
+        match t {
+            ModelTexture::BaseColor => &self.albedo_map,
+            ModelTexture::MetallicRoughness => &self.metallic_roughness_map,
+            ModelTexture::Normal => &self.normal_map,
+            ModelTexture::Occlusion => &self.occlusion_map,
+            ModelTexture::Emissive => &self.emissive_map,
+        }
+    }
+
+    pub fn texture_mut(&mut self, t: ModelTexture) -> &mut Option<MapOverride> {
+        match t {
+            ModelTexture::BaseColor => &mut self.albedo_map,
+            ModelTexture::MetallicRoughness => &mut self.metallic_roughness_map,
+            ModelTexture::Normal => &mut self.normal_map,
+            ModelTexture::Occlusion => &mut self.occlusion_map,
+            ModelTexture::Emissive => &mut self.emissive_map,
+        }
     }
 
     /// The texture slots, to rewrite their paths (a settings file written elsewhere).
@@ -142,22 +177,74 @@ impl MaterialOverride {
 
     /// Resolves texture paths against `base` (the scene's folder).
     pub fn resolve(&self, base: &AssetPath) -> Result<MaterialPatch, AssetError> {
-        let slots = |key: &str| match key {
-            "albedo_map" => vec![MapSlot::Albedo],
-            "metallic_roughness_map" => vec![MapSlot::Roughness, MapSlot::Metallic],
-            "normal_map" => vec![MapSlot::Normal],
-            "occlusion_map" => vec![MapSlot::Occlusion],
-            _ => vec![MapSlot::Emissive],
-        };
         let mut maps = Vec::new();
-        for (key, map) in self.map_fields() {
-            match map {
+        for t in ModelTexture::ALL {
+            match self.texture(t) {
                 None => {}
-                Some(MapOverride::Enabled(_)) => maps.push((slots(key), None)),
-                Some(MapOverride::Path(p)) => maps.push((slots(key), Some(MapSource::File(base.join(p)?)))),
+                Some(MapOverride::Enabled(_)) => maps.push((t.slots().to_vec(), None)),
+                Some(MapOverride::Path(p)) => maps.push((t.slots().to_vec(), Some(MapSource::File(base.join(p)?)))),
             }
         }
         Ok(MaterialPatch { desc: self.clone(), maps })
+    }
+}
+
+/// glTF's five material textures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ModelTexture {
+    BaseColor,
+    /// One image: roughness in G, metalness in B.
+    MetallicRoughness,
+    Normal,
+    Occlusion,
+    Emissive,
+}
+
+impl ModelTexture {
+    pub const ALL: [ModelTexture; 5] = [
+        ModelTexture::BaseColor,
+        ModelTexture::MetallicRoughness,
+        ModelTexture::Normal,
+        ModelTexture::Occlusion,
+        ModelTexture::Emissive,
+    ];
+
+    /// The override's key in a scene file.
+    pub fn key(self) -> &'static str {
+        match self {
+            ModelTexture::BaseColor => "albedo_map",
+            ModelTexture::MetallicRoughness => "metallic_roughness_map",
+            ModelTexture::Normal => "normal_map",
+            ModelTexture::Occlusion => "occlusion_map",
+            ModelTexture::Emissive => "emissive_map",
+        }
+    }
+
+    /// Its name in the workbench.
+    pub fn label(self) -> &'static str {
+        match self {
+            ModelTexture::BaseColor => "base colour texture",
+            ModelTexture::MetallicRoughness => "metallic-roughness texture",
+            ModelTexture::Normal => "normal texture",
+            ModelTexture::Occlusion => "occlusion texture",
+            ModelTexture::Emissive => "emissive texture",
+        }
+    }
+
+    /// The renderer's map slots it fills.
+    pub fn slots(self) -> &'static [MapSlot] {
+        match self {
+            ModelTexture::BaseColor => &[MapSlot::Albedo],
+            ModelTexture::MetallicRoughness => &[MapSlot::Roughness, MapSlot::Metallic],
+            ModelTexture::Normal => &[MapSlot::Normal],
+            ModelTexture::Occlusion => &[MapSlot::Occlusion],
+            ModelTexture::Emissive => &[MapSlot::Emissive],
+        }
+    }
+
+    /// The image a material samples for it, if any.
+    pub fn source(self, m: &Material) -> Option<&MapSource> {
+        m.maps.iter().find(|(s, _)| *s == self.slots()[0]).map(|(_, src)| src)
     }
 }
 
@@ -180,6 +267,9 @@ impl MaterialPatch {
             alpha_mode,
             alpha_cutoff,
             double_sided,
+            uv_offset,
+            uv_rotation,
+            uv_scale,
             // The texture slots are applied from `maps` below.
             albedo_map: _,
             metallic_roughness_map: _,
@@ -209,6 +299,13 @@ impl MaterialPatch {
         }
         if let Some(d) = double_sided {
             m.double_sided = *d;
+        }
+        if let Some(v) = uv_offset {
+            m.uv_offset = *v;
+        }
+        set(&mut m.uv_rotation, uv_rotation);
+        if let Some(v) = uv_scale {
+            m.uv_scale = *v;
         }
         for (slots, source) in &self.maps {
             m.maps.retain(|(s, _)| !slots.contains(s));

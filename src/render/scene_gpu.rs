@@ -366,6 +366,11 @@ impl SceneGpu {
         Ok(Geometry { items, frame_bind: self.frame_bind.clone(), frame_uniforms })
     }
 
+    /// The glTF model at `path` if a frame has loaded it (picking and the material editor read it).
+    pub fn loaded_model(&self, path: &AssetPath) -> Option<&crate::gltf_import::Model> {
+        self.models.get(path).map(|m| &m.model)
+    }
+
     /// The glTF model at `path`, loaded on first use.
     fn model(&mut self, path: &AssetPath) -> Result<&LoadedModel, RenderError> {
         if let Some(e) = self.failed_models.get(path) {

@@ -1168,6 +1168,82 @@ impl Scene {
         out
     }
 
+    /// The key glTF material `index` of object `object` has in `desc.objects[object].materials`:
+    /// the key the scene already gives it, else its name where that is unique, else `"#index"`.
+    pub fn model_material_key(&self, object: usize, index: usize, names: &[Option<String>]) -> String {
+        if let Some(o) = self.desc.objects.get(object)
+            && let Some(key) = o.materials.keys().find(|k| model_material_index(names, k) == Ok(index))
+        {
+            return key.clone();
+        }
+        match names.get(index).cloned().flatten() {
+            Some(n) if !n.starts_with('#') && model_material_index(names, &n) == Ok(index) => n,
+            _ => format!("#{index}"),
+        }
+    }
+
+    /// Sets the scene's override of glTF material `index` of object `object`, in the
+    /// description (what saving writes) and in the resolved patches (what renders). An empty
+    /// override removes the entry: the material is the model's again.
+    pub fn set_model_override(
+        &mut self,
+        object: usize,
+        index: usize,
+        names: &[Option<String>],
+        value: MaterialOverride,
+    ) -> Result<(), AssetError> {
+        let key = self.model_material_key(object, index, names);
+        let base = self.source.parent();
+        let (Some(o), Some(desc)) = (self.objects.get_mut(object), self.desc.objects.get_mut(object)) else {
+            return Ok(());
+        };
+        if value == MaterialOverride::default() {
+            desc.materials.remove(&key);
+            o.material_patches.remove(&index);
+        } else {
+            o.material_patches.insert(index, value.resolve(&base)?);
+            desc.materials.insert(key, value);
+        }
+        Ok(())
+    }
+
+    /// Re-derives what each object draws with from its description, after the description was
+    /// edited (undo, a whole-model material set or cleared): whether a glTF object uses its
+    /// model's materials, and its resolved overrides. An override that no longer resolves is a
+    /// warning, as on a reload.
+    pub fn sync_model_materials(&mut self) {
+        let base = self.source.parent();
+        for (o, desc) in self.objects.iter_mut().zip(&self.desc.objects) {
+            let MeshRef::Gltf(model) = &o.mesh else { continue };
+            o.model_materials = desc.material.is_none();
+            if desc.materials.is_empty() {
+                o.material_patches.clear();
+                continue;
+            }
+            let names = match crate::gltf_import::material_names(model) {
+                Ok(n) => n,
+                Err(e) => {
+                    self.warnings.push(e.to_string());
+                    continue;
+                }
+            };
+            o.material_patches.clear();
+            for (key, ov) in &desc.materials {
+                match model_material_index(&names, key).map(|i| (i, ov.resolve(&base))) {
+                    Ok((i, Ok(patch))) => {
+                        o.material_patches.insert(i, patch);
+                    }
+                    Ok((_, Err(e))) => self.warnings.push(e.to_string()),
+                    Err(available) => self.warnings.push(format!(
+                        "{}: no material {key:?} (it has {})",
+                        model.display_path().display(),
+                        available.join(", ")
+                    )),
+                }
+            }
+        }
+    }
+
     /// Re-resolves [`Scene::environment_map`] from `desc.environment.map` against the scene
     /// file, after the description was edited (the workbench's panel, undo). A path that does
     /// not resolve leaves no map.

@@ -1,0 +1,358 @@
+//! Editing the materials of a real glTF model in the workbench: a click on a part selects its
+//! glTF material, the Material panel edits that material as the scene's override of it, and
+//! every control it shows reaches the render.
+
+mod support;
+
+use egui::accesskit::Role;
+use egui_kittest::Harness;
+use egui_kittest::kittest::{NodeT, Queryable};
+use kiln::app::Workbench;
+use kiln::app::model_material::model_material_ui;
+use kiln::image_f32::ImageF32;
+use kiln::material::Material;
+use kiln::material::overrides::MaterialOverride;
+use kiln::scene::Scene;
+
+/// `two_nodes.gltf` (materials "red" #0 on the triangle and on the quad's triangle, "green" #1
+/// on the quad) seen from +X, no post effects.
+fn parts_scene_path() -> std::path::PathBuf {
+    support::repo().join("tests/scenes/two_nodes_parts.toml")
+}
+
+fn workbench() -> Harness<'static, Workbench> {
+    let path = parts_scene_path();
+    let scene = Scene::load(Some(&path), &[]).unwrap_or_else(|e| panic!("{e}"));
+    let mut h = Harness::builder().wgpu().with_size(egui::vec2(900.0, 640.0)).build_eframe(move |cc| {
+        Workbench::from_creation_context(cc, scene, Some(path), support::shaders())
+            .unwrap_or_else(|e| panic!("the workbench needs a wgpu adapter: {e}"))
+    });
+    h.run_steps(3);
+    assert!(h.state().frames_rendered() > 0, "the viewport never rendered");
+    h
+}
+
+fn target(h: &Harness<'_, Workbench>, name: &str) -> ImageF32 {
+    let app = h.state();
+    let frame = app.frame().expect("a rendered frame");
+    app.renderer().read_target(frame.target(name).unwrap()).unwrap()
+}
+
+fn texels_differing(a: &ImageF32, b: &ImageF32) -> usize {
+    assert_eq!((a.width, a.height), (b.width, b.height), "the frame changed size");
+    a.texels.iter().zip(&b.texels).filter(|(x, y)| (0..3).any(|c| (x[c] - y[c]).abs() > 1e-6)).count()
+}
+
+fn click_at(h: &mut Harness<'_, Workbench>, pos: egui::Pos2) {
+    h.hover_at(pos);
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: Default::default(),
+        });
+    }
+    h.run_steps(2);
+}
+
+/// A screen position whose pixel shows the material with base colour `want` (red or green)
+/// and not the other: read from the workbench's own base-colour view of the frame, so that it
+/// does not depend on the picking under test.
+fn pixel_of(h: &mut Harness<'_, Workbench>, green: bool) -> egui::Pos2 {
+    h.state_mut().scene.desc.render.debug_view = kiln::settings::DebugView::BaseColor;
+    h.state_mut().edited();
+    h.run_steps(2);
+    let img = target(h, "final");
+    h.state_mut().scene.desc.render.debug_view = kiln::settings::DebugView::Off;
+    h.state_mut().edited();
+    h.run_steps(2);
+    let rect = h.state().viewport_rect().expect("the viewport was drawn");
+    // The texel nearest the middle of the material's region (away from its edges).
+    let hits: Vec<(u32, u32)> = (0..img.height)
+        .flat_map(|y| (0..img.width).map(move |x| (x, y)))
+        .filter(|&(x, y)| {
+            let t = img.texels[(y * img.width + x) as usize];
+            let (own, other) = if green { (t[1], t[0]) } else { (t[0], t[1]) };
+            own > 0.5 && other < 0.1
+        })
+        .collect();
+    assert!(hits.len() > 20, "the material is in view ({} texels)", hits.len());
+    let (sx, sy) = hits.iter().fold((0u64, 0u64), |(a, b), &(x, y)| (a + x as u64, b + y as u64));
+    let (cx, cy) = (sx as f32 / hits.len() as f32, sy as f32 / hits.len() as f32);
+    let &(x, y) = hits
+        .iter()
+        .min_by(|a, b| {
+            let d = |p: &(u32, u32)| (p.0 as f32 - cx).powi(2) + (p.1 as f32 - cy).powi(2);
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap();
+    egui::pos2(
+        rect.left() + (x as f32 + 0.5) / img.width as f32 * rect.width(),
+        rect.top() + (y as f32 + 0.5) / img.height as f32 * rect.height(),
+    )
+}
+
+#[test]
+fn the_material_panel_of_a_model_shows_no_controls_until_a_part_is_selected() {
+    let h = workbench();
+    // The object's own `material` draws nothing here: no slider may pretend to edit it.
+    assert!(h.query_by_role_and_label(Role::Slider, "roughness").is_none());
+    assert!(h.query_by_label_contains("to edit it").is_some());
+}
+
+#[test]
+fn clicking_a_part_selects_its_gltf_material() {
+    let mut h = workbench();
+    let green = pixel_of(&mut h, true);
+    let red = pixel_of(&mut h, false);
+    click_at(&mut h, green);
+    assert_eq!(h.state().selected_material, Some(1), "the click at {green:?} did not select \"green\"");
+    assert!(h.query_by_label_contains("glTF material \"green\" (#1)").is_some(), "the Material panel");
+    click_at(&mut h, red);
+    assert_eq!(h.state().selected_material, Some(0), "the click at {red:?} did not select \"red\"");
+    assert!(h.query_by_label_contains("glTF material \"red\" (#0)").is_some());
+}
+
+#[test]
+fn the_scene_panel_lists_the_models_materials_with_their_primitives_and_highlights_one() {
+    let mut h = workbench();
+    // From the file: "red" is the triangle's material and the quad mesh's second primitive's.
+    h.get_by_label("\"red\" (#0) — 2 primitives").click();
+    h.run_steps(2);
+    assert!(h.query_by_label("\"green\" (#1) — 1 primitive").is_some());
+    assert_eq!(h.state().selected_material, Some(0));
+    let now = h.ctx.input(|i| i.time);
+    assert_eq!(h.state().highlighted(now), Some((0, 0)), "selecting it tints its parts");
+}
+
+#[test]
+fn an_edit_changes_only_its_materials_override_and_undo_restores_the_gltf_value() {
+    let mut h = workbench();
+    h.get_by_label("\"green\" (#1) — 1 primitive").click();
+    h.run_steps(2);
+    let before = target(&h, "scene_hdr");
+    let slider = h.get_by_role_and_label(Role::Slider, "roughness");
+    // The panel shows the glTF's own factor.
+    let roughness = |n: &egui_kittest::Node<'_>| n.accesskit_node().numeric_value().unwrap();
+    assert!((roughness(&slider) - 0.8).abs() < 1e-6, "{}", roughness(&slider));
+    slider.set_value_accesskit(0.1);
+    h.run_steps(3);
+    let app = h.state();
+    let ov = &app.scene.desc.objects[0].materials;
+    assert_eq!(ov.keys().collect::<Vec<_>>(), ["green"], "the override is keyed by the material's name");
+    assert_eq!(ov["green"], MaterialOverride { roughness: Some(0.1), ..Default::default() });
+    let after = target(&h, "scene_hdr");
+    assert!(texels_differing(&before, &after) > 20, "the edit changed the frame");
+
+    assert!(h.state_mut().undo());
+    h.run_steps(3);
+    assert!(h.state().scene.desc.objects[0].materials.is_empty(), "undo leaves no override");
+    assert!(h.state().scene.objects[0].material_patches.is_empty());
+    let slider = h.get_by_role_and_label(Role::Slider, "roughness");
+    let back = slider.accesskit_node().numeric_value().unwrap();
+    assert!((back - 0.8).abs() < 1e-6, "the glTF's own value is back: {back}");
+    assert_eq!(texels_differing(&before, &target(&h, "scene_hdr")), 0, "and so is the frame");
+}
+
+#[test]
+fn apply_to_all_parts_is_an_explicit_undoable_action() {
+    let mut h = workbench();
+    let field = h.get_by_role_and_label(Role::TextInput, "material file");
+    field.focus();
+    h.run_steps(1);
+    h.get_by_role_and_label(Role::TextInput, "material file").type_text("../../materials/gold.toml");
+    h.run_steps(1);
+    h.get_by_label("Apply to all parts").click();
+    h.run_steps(3);
+    let app = h.state();
+    assert!(!app.scene.objects[0].model_materials, "{:?}", app.file_error());
+    assert_eq!(app.scene.objects[0].material.name, "gold");
+    assert!(h.query_by_label("Use the model's own materials").is_some());
+    assert!(h.state_mut().undo());
+    h.run_steps(2);
+    assert!(h.state().scene.objects[0].model_materials, "undo gives the model its materials back");
+}
+
+// ---- The walk: every control of the editor changes the frame ----
+
+/// A scene made so that every control of the editor can show: `textured_cube.gltf` with its
+/// base colour, metallic-roughness, normal and occlusion textures plus an emissive one, as a
+/// `MASK` material (alpha 0.6, cutoff 0.4), with the face towards the camera removed so that
+/// back faces are in view, and ambient light for the occlusion to darken.
+fn walk_scene(dir: &std::path::Path) -> Scene {
+    let models = support::repo().join("assets/models");
+    for f in ["textured_cube.bin", "textured_cube_albedo.png", "textured_cube_normal.png", "textured_cube_orm.png"] {
+        std::fs::copy(models.join(f), dir.join(f)).unwrap();
+    }
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(models.join("textured_cube.gltf")).unwrap()).unwrap();
+    let m = &mut doc["materials"][0];
+    m["alphaMode"] = "MASK".into();
+    m["alphaCutoff"] = 0.4.into();
+    m["doubleSided"] = true.into();
+    m["pbrMetallicRoughness"]["baseColorFactor"] = serde_json::json!([1.0, 1.0, 1.0, 0.6]);
+    m["emissiveTexture"] = serde_json::json!({ "index": 0 });
+    m["emissiveFactor"] = serde_json::json!([0.3, 0.3, 0.3]);
+    // The last face of the cube is its −Z face: 30 of its 36 indices leave it open there.
+    let indices = doc["meshes"][0]["primitives"][0]["indices"].as_u64().unwrap() as usize;
+    assert_eq!(doc["accessors"][indices]["count"], 36);
+    doc["accessors"][indices]["count"] = 30.into();
+    std::fs::write(dir.join("walk.gltf"), serde_json::to_string_pretty(&doc).unwrap()).unwrap();
+    let text = "[camera]\nposition = [0.8, 0.6, -5.0]\ntarget = [0.0, 0.0, 0.0]\nfov_y_deg = 40.0\n\
+                [environment]\nambient = [0.5, 0.5, 0.5]\n\
+                [[lights]]\nposition = [1.5, 2.0, -4.0]\nintensity = 40.0\n\
+                [render]\nmsaa = 1\n[post.bloom]\nenabled = false\n[post.shafts]\nenabled = false\n\
+                [[objects]]\nmesh = \"walk.gltf\"\n";
+    let path = dir.join("walk.toml");
+    std::fs::write(&path, text).unwrap();
+    Scene::load(Some(&path), &[]).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The walk's editor, in a scene with ambient light (as the walk's scene has).
+struct Editor {
+    own: Material,
+    ov: MaterialOverride,
+}
+
+fn editor(own: &Material) -> Harness<'static, Editor> {
+    let mut h = Harness::builder().with_size(egui::vec2(480.0, 1400.0)).build_ui_state(
+        |ui, e: &mut Editor| {
+            model_material_ui(ui, &e.own, &mut e.ov, true);
+        },
+        Editor { own: own.clone(), ov: MaterialOverride::default() },
+    );
+    h.run_steps(2);
+    h
+}
+
+const WALKED: [Role; 5] = [Role::Slider, Role::SpinButton, Role::CheckBox, Role::ComboBox, Role::TextInput];
+
+fn controls<'a>(h: &'a Harness<'_, Editor>) -> Vec<(Role, String, egui_kittest::Node<'a>)> {
+    WALKED
+        .iter()
+        .flat_map(|&role| {
+            h.query_all_by_role(role).map(move |n| (role, n.accesskit_node().label().unwrap_or_default(), n))
+        })
+        .collect()
+}
+
+/// Changes control `k` of a fresh editor, and returns the override it left with what it did.
+fn change(own: &Material, k: usize, replacement: &str) -> (String, MaterialOverride) {
+    let mut h = editor(own);
+    let (role, label, what) = {
+        let all = controls(&h);
+        let (role, label, node) = &all[k];
+        let what = match role {
+            Role::Slider | Role::SpinButton => {
+                let a = node.accesskit_node();
+                let v = a.numeric_value().unwrap();
+                let (lo, hi) = (a.min_numeric_value().unwrap_or(f64::MIN), a.max_numeric_value().unwrap_or(f64::MAX));
+                // A step of about a third of a bounded range, away from the nearer end.
+                let new = if hi - lo < 1e4 {
+                    if v < (lo + hi) / 2.0 { v + 0.37 * (hi - lo) } else { v - 0.37 * (hi - lo) }
+                } else {
+                    v + 0.37
+                };
+                node.set_value_accesskit(new);
+                format!("{v} → {new}")
+            }
+            Role::CheckBox | Role::ComboBox => {
+                node.click();
+                "clicked".to_string()
+            }
+            _ => {
+                node.focus();
+                "typed".to_string()
+            }
+        };
+        (*role, label.clone(), what)
+    };
+    h.run_steps(2);
+    match role {
+        Role::ComboBox => {
+            // MASK is the model's mode: choose another.
+            h.get_by_label("Blend").click();
+            h.run_steps(2);
+        }
+        Role::TextInput => {
+            h.query_all_by_role(Role::TextInput)
+                .nth(k - controls(&h).iter().position(|c| c.0 == Role::TextInput).unwrap())
+                .unwrap()
+                .type_text(replacement);
+            h.run_steps(1);
+            h.key_press(egui::Key::Enter);
+            h.run_steps(2);
+        }
+        _ => {}
+    }
+    (format!("{role:?} \"{label}\" ({what})"), h.state().ov.clone())
+}
+
+#[test]
+fn every_control_of_a_gltf_material_changes_the_lighting_target() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut scene = walk_scene(dir.path());
+    let mut r = support::renderer();
+    let baseline = support::render(&mut r, &scene, 48, 48).0;
+    let kiln::scene::MeshRef::Gltf(path) = &scene.objects[0].mesh else { panic!("a model") };
+    let model = kiln::gltf_import::load_model(path).unwrap();
+    let own = model.materials[0].clone();
+
+    let h = editor(&own);
+    let all: Vec<(Role, String)> = controls(&h).into_iter().map(|(r, l, _)| (r, l)).collect();
+    drop(h);
+    // Everything the scene was made to show is shown.
+    for (role, label) in [
+        (Role::Slider, "alpha"),
+        (Role::Slider, "metallic"),
+        (Role::Slider, "roughness"),
+        (Role::Slider, "normal scale"),
+        (Role::Slider, "occlusion strength"),
+        (Role::Slider, "emissive strength"),
+        (Role::Slider, "alpha cutoff"),
+        (Role::Slider, "rotation"),
+        (Role::CheckBox, "double-sided"),
+        (Role::CheckBox, "base colour texture"),
+        (Role::CheckBox, "metallic-roughness texture"),
+        (Role::CheckBox, "normal texture"),
+        (Role::CheckBox, "occlusion texture"),
+        (Role::CheckBox, "emissive texture"),
+    ] {
+        assert!(all.iter().any(|(r, l)| *r == role && l.contains(label)), "no {role:?} \"{label}\" in {all:?}");
+    }
+    let count = |role| all.iter().filter(|(r, _)| *r == role).count();
+    // Base colour R G B, emissive R G B, offset U V, scale U V (and each slider's value box);
+    // one path field per texture.
+    let components =
+        all.iter().filter(|(r, l)| *r == Role::SpinButton && ["R", "G", "B", "U", "V"].contains(&l.as_str()));
+    assert_eq!(components.count(), 10, "{all:?}");
+    assert_eq!(count(Role::TextInput), 5, "{all:?}");
+    assert_eq!(count(Role::ComboBox), 1, "{all:?}");
+
+    // Replacement images that differ from what each slot holds.
+    let text_inputs: Vec<usize> = (0..all.len()).filter(|&k| all[k].0 == Role::TextInput).collect();
+    let replacement = |k: usize| {
+        let nth = text_inputs.iter().position(|&t| t == k).unwrap_or(0);
+        [
+            "textured_cube_normal.png",
+            "textured_cube_albedo.png",
+            "textured_cube_albedo.png",
+            "textured_cube_albedo.png",
+            "textured_cube_normal.png",
+        ][nth]
+    };
+    let mut without_effect = Vec::new();
+    for k in 0..all.len() {
+        let (what, ov) = change(&own, k, replacement(k));
+        assert_ne!(ov, MaterialOverride::default(), "{what} set nothing");
+        let names = model.material_names.clone();
+        scene.set_model_override(0, 0, &names, ov.clone()).unwrap();
+        let after = support::render(&mut r, &scene, 48, 48).0;
+        scene.set_model_override(0, 0, &names, MaterialOverride::default()).unwrap();
+        if texels_differing(&baseline, &after) == 0 {
+            without_effect.push(format!("{what}: {ov:?}"));
+        }
+    }
+    assert!(without_effect.is_empty(), "controls without effect on scene_hdr:\n{}", without_effect.join("\n"));
+}
