@@ -596,7 +596,7 @@ fn triangles(mode: gltf::mesh::Mode, indices: &[u32]) -> Option<Vec<u32>> {
 }
 
 /// A file's glTF JSON and, for a `.glb`, its binary chunk; a `.gltf` is JSON as it stands.
-fn split_glb(bytes: Vec<u8>) -> Result<(Vec<u8>, Option<Vec<u8>>), String> {
+pub fn split_glb(bytes: Vec<u8>) -> Result<(Vec<u8>, Option<Vec<u8>>), String> {
     if !bytes.starts_with(b"glTF") {
         return Ok((bytes, None));
     }

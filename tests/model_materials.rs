@@ -356,3 +356,30 @@ fn every_control_of_a_gltf_material_changes_the_lighting_target() {
     }
     assert!(without_effect.is_empty(), "controls without effect on scene_hdr:\n{}", without_effect.join("\n"));
 }
+
+#[test]
+fn export_model_writes_the_edited_material_into_a_glb() {
+    let mut h = workbench();
+    h.get_by_label("\"green\" (#1) — 1 primitive").click();
+    h.run_steps(2);
+    h.get_by_role_and_label(Role::Slider, "roughness").set_value_accesskit(0.25);
+    h.run_steps(2);
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("edited.glb");
+    // The panel is taller than the window: bring the export row into view.
+    h.get_by_role_and_label(Role::TextInput, "model file").scroll_to_me();
+    h.run_steps(2);
+    h.get_by_role_and_label(Role::TextInput, "model file").focus();
+    h.run_steps(1);
+    // Replace the field's default with the path.
+    h.get_by_role_and_label(Role::TextInput, "model file").set_text_value_accesskit(&out.display().to_string());
+    h.run_steps(1);
+    h.get_by_label("Export model").click();
+    h.run_steps(2);
+    let report =
+        h.query_all_by_label_contains("edited.glb").filter_map(|n| n.accesskit_node().label()).collect::<Vec<_>>();
+    assert!(h.query_by_label_contains("1 material changed").is_some(), "no report of the export: {report:?}");
+    let m = kiln::gltf_import::load_model(&kiln::assets::AssetPath::File(out)).unwrap_or_else(|e| panic!("{e}"));
+    assert!((m.materials[1].roughness - 0.25).abs() < 1e-6, "{}", m.materials[1].roughness);
+    assert!((m.materials[0].roughness - 0.5).abs() < 1e-6, "\"red\" is the model's own");
+}

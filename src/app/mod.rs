@@ -178,6 +178,9 @@ pub struct Workbench {
     side_panel_rect: Option<egui::Rect>,
     /// The path field of "apply to all parts".
     all_parts_field: String,
+    /// The path field of "Export model", and what the last export did.
+    model_export_field: String,
+    model_export_status: Option<Result<String, String>>,
     /// The file the scene was loaded from or saved to.
     path: Option<PathBuf>,
     /// What was last loaded or saved, to mark unsaved changes.
@@ -234,6 +237,8 @@ impl Workbench {
             selected_material: None,
             highlight: None,
             all_parts_field: String::new(),
+            model_export_field: "model.glb".into(),
+            model_export_status: None,
             side_panel_rect: None,
             path,
             saved,

@@ -522,7 +522,9 @@ impl Workbench {
                     model.materials.len()
                 ));
             }
-            return self.apply_to_all_parts_ui(ui);
+            let applied = self.apply_to_all_parts_ui(ui);
+            self.export_model_ui(ui);
+            return applied;
         };
         let own = model.materials[index].clone();
         ui.label(format!("{} — glTF material {}", o.name, material_label(&names, index)));
@@ -546,7 +548,43 @@ impl Workbench {
             ui.colored_label(egui::Color32::YELLOW, text);
         }
         ui.separator();
-        self.apply_to_all_parts_ui(ui) || changed
+        let applied = self.apply_to_all_parts_ui(ui);
+        self.export_model_ui(ui);
+        applied || changed
+    }
+
+    /// "Export model": the model with the scene's overrides applied to its materials, as a
+    /// `.glb` or `.gltf` (what `kiln export-model` writes).
+    fn export_model_ui(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            let label = ui.label("model file");
+            ui.add(egui::TextEdit::singleline(&mut self.model_export_field).hint_text("edited.glb"))
+                .labelled_by(label.id);
+            if ui
+                .button("Export model")
+                .on_hover_text("write the model with these materials: .glb (one file) or .gltf (files beside it)")
+                .clicked()
+            {
+                let out = std::path::PathBuf::from(self.model_export_field.trim());
+                self.model_export_status = Some(
+                    crate::export::model::export_model(&self.scene, self.selected, &out)
+                        .map(|w| {
+                            let n = w.materials.len();
+                            format!("wrote {} ({n} material{} changed)", out.display(), if n == 1 { "" } else { "s" })
+                        })
+                        .map_err(|e| e.to_string()),
+                );
+            }
+        });
+        match &self.model_export_status {
+            Some(Ok(s)) => {
+                ui.small(s);
+            }
+            Some(Err(e)) => {
+                ui.colored_label(egui::Color32::LIGHT_RED, e);
+            }
+            None => {}
+        }
     }
 
     /// Replacing every material of the model with one material file: an explicit action.

@@ -62,6 +62,43 @@ pub enum Command {
     /// error, mean ratio, FLIP and non-finite texels per file. Exit 1 when a threshold is
     /// exceeded, 2 on bad input.
     Diff(DiffArgs),
+    /// Write a glTF object of a scene as a .glb or .gltf with the scene's overrides of its
+    /// materials applied (everything else of the model carried over unchanged).
+    ExportModel(ExportModelArgs),
+}
+
+#[derive(Debug, Clone, clap::Args)]
+pub struct ExportModelArgs {
+    /// The scene file.
+    pub scene: PathBuf,
+    /// The object: its index in `objects`, or its name.
+    pub object: String,
+    /// The model to write: a .glb, or a .gltf (its buffers and images are written beside it).
+    #[arg(long, short)]
+    pub out: PathBuf,
+    /// Override any scene key first, e.g. --set 'objects[0].materials."red".roughness=0.3'.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<Override>,
+}
+
+/// `kiln export-model`.
+pub fn export_model(args: &ExportModelArgs) -> anyhow::Result<()> {
+    let ExportModelArgs { scene, object, out, set } = args;
+    let scene = Scene::load(Some(scene), set)?;
+    let index = crate::export::model::find_object(&scene, object)?;
+    let written = crate::export::model::export_model(&scene, index, out)?;
+    let changed = written.materials.len();
+    eprintln!(
+        "wrote {} ({changed} material{} changed){}",
+        out.display(),
+        if changed == 1 { "" } else { "s" },
+        if written.files.len() > 1 {
+            format!(" and {} files beside it", written.files.len() - 1)
+        } else {
+            String::new()
+        }
+    );
+    Ok(())
 }
 
 #[derive(Debug, Clone, clap::Args)]

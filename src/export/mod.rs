@@ -5,6 +5,8 @@
 //! target as `buffers/<name>.exr`, plus `settings.toml` (the resolved scene, which renders the same
 //! image again) and `report.json`. The workbench's export uses this same code.
 
+pub mod model;
+
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;

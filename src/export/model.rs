@@ -1,0 +1,602 @@
+//! `kiln export-model` and the workbench's "Export model…": a glTF object of a scene written as
+//! a `.glb` or `.gltf` with the scene's overrides of its materials applied to the materials
+//! themselves.
+//!
+//! The file is read and written through gltf-json's types, with gltf's `extensions` feature,
+//! so that what Kiln does not render (KHR_materials_transmission, extras, unknown extensions)
+//! passes through. Only the overridden materials change; every buffer, accessor, node and image
+//! is carried over with the same bytes. A `.glb` holds all the data in its one binary chunk (the
+//! source's buffers, in order, then its images given by URI, then new images), a `.gltf` keeps
+//! the source's files beside it.
+//!
+//! How each override maps to glTF:
+//! * factors, alpha mode and cutoff, double-sided, normal scale and occlusion strength: the
+//!   material's own properties;
+//! * emission: `emissiveFactor`, with `KHR_materials_emissive_strength` for radiance above 1;
+//! * a texture switched off: the material's texture reference removed (the image stays);
+//! * a replaced texture: a new image (PNG or JPEG, as glTF requires) and texture, with the
+//!   sampler the slot had;
+//! * the texture transform, one for every texture in Kiln: repacked as `KHR_texture_transform`
+//!   on every texture of the material.
+//!
+//! Refused: an object drawn with one material file for every part (`material = …`). A material
+//! file has separate roughness and metallic images, channel choices and its own sampler, which
+//! have no exact glTF form; the message says how to export the model's own materials instead.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use gltf::json;
+use json::validation::{Checked, USize64};
+
+use crate::assets::AssetPath;
+use crate::material::AlphaMode;
+use crate::material::overrides::{MapOverride, MaterialOverride, ModelTexture};
+use crate::scene::{MeshRef, Scene};
+
+#[derive(Debug, thiserror::Error)]
+pub enum ModelExportError {
+    #[error("the scene has no object `{wanted}` (it has {available})")]
+    NoSuchObject { wanted: String, available: String },
+    #[error("object `{object}` is the built-in mesh `{mesh}`, not a glTF model")]
+    NotAModel { object: String, mesh: String },
+    #[error(
+        "object `{object}` draws every part with one material file; export-model writes the model's own materials \
+         with the scene's overrides of them, and a material file's separate roughness and metallic images and \
+         channel choices have no exact glTF form. Remove the object's `material` (the workbench's \"Use the \
+         model's own materials\") and set per-material overrides instead"
+    )]
+    WholeModelMaterial { object: String },
+    #[error("{path}: {message}")]
+    Read { path: String, message: String },
+    #[error(
+        "{key}: {path} is not a PNG or JPEG image, the formats a glTF texture holds; convert it, or keep the model's texture"
+    )]
+    UnsupportedImage { key: String, path: String },
+    #[error("{out}: a model is written as .glb or .gltf")]
+    OutputKind { out: PathBuf },
+    #[error(
+        "{uri}: the model names a file outside its folder, which a .gltf written elsewhere cannot name; export a .glb"
+    )]
+    OutsideFolder { uri: String },
+    #[error("{path}: {message}")]
+    Write { path: PathBuf, message: String },
+}
+
+/// What an export wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelExport {
+    /// The model and, for a `.gltf`, the files written beside it.
+    pub files: Vec<PathBuf>,
+    /// The glTF indices of the materials that changed.
+    pub materials: Vec<usize>,
+}
+
+/// The index of the object `wanted` names: its index, or its name.
+pub fn find_object(scene: &Scene, wanted: &str) -> Result<usize, ModelExportError> {
+    if let Ok(i) = wanted.parse::<usize>()
+        && i < scene.objects.len()
+    {
+        return Ok(i);
+    }
+    scene.objects.iter().position(|o| o.name == wanted).ok_or_else(|| ModelExportError::NoSuchObject {
+        wanted: wanted.to_string(),
+        available: scene
+            .objects
+            .iter()
+            .enumerate()
+            .map(|(i, o)| format!("{i} `{}`", o.name))
+            .collect::<Vec<_>>()
+            .join(", "),
+    })
+}
+
+/// Writes object `object` of `scene` to `out` (`.glb` or `.gltf`), its materials overridden as
+/// the scene overrides them.
+pub fn export_model(scene: &Scene, object: usize, out: &Path) -> Result<ModelExport, ModelExportError> {
+    let o = &scene.objects[object];
+    let source = match &o.mesh {
+        MeshRef::Gltf(p) => p,
+        MeshRef::Builtin(b) => {
+            return Err(ModelExportError::NotAModel { object: o.name.clone(), mesh: format!("{b:?}").to_lowercase() });
+        }
+    };
+    if !o.model_materials {
+        return Err(ModelExportError::WholeModelMaterial { object: o.name.clone() });
+    }
+    let glb_out = match out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("glb") => true,
+        Some("gltf") => false,
+        _ => return Err(ModelExportError::OutputKind { out: out.to_path_buf() }),
+    };
+    let shown = source.display_path().display().to_string();
+    let read_err = |message: String| ModelExportError::Read { path: shown.clone(), message };
+    let bytes = source.read_bytes().map_err(|e| read_err(e.to_string()))?;
+    let (json_bytes, glb_bin) = crate::gltf_import::split_glb(bytes).map_err(read_err)?;
+    let mut root: json::Root =
+        json::deserialize::from_slice(&json_bytes).map_err(|e| read_err(format!("invalid glTF JSON: {e}")))?;
+    let source_dir = source.disk_path().and_then(|p| p.parent().map(Path::to_path_buf));
+    let out_dir = out.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_path_buf();
+
+    let mut writer = if glb_out {
+        Writer::Glb(GlbData::gather(&mut root, glb_bin, source_dir.as_deref()).map_err(read_err)?)
+    } else {
+        Writer::Gltf(GltfFiles::gather(&mut root, glb_bin, source_dir.as_deref(), &out_dir, out)?)
+    };
+
+    let mut changed = Vec::new();
+    for (&index, patch) in &o.material_patches {
+        if index >= root.materials.len() {
+            continue;
+        }
+        apply_override(&mut root, index, &patch.desc, &scene.source.parent(), &mut writer)?;
+        changed.push(index);
+    }
+
+    let write_err = |path: &Path, e: &dyn std::fmt::Display| ModelExportError::Write {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let mut files = Vec::new();
+    match writer {
+        Writer::Glb(data) => {
+            let bin = data.bin;
+            root.buffers = if bin.is_empty() {
+                Vec::new()
+            } else {
+                vec![json::Buffer {
+                    byte_length: USize64(bin.len() as u64),
+                    name: None,
+                    uri: None,
+                    extensions: None,
+                    extras: Default::default(),
+                }]
+            };
+            let json_text = root.to_vec().map_err(|e| write_err(out, &e))?;
+            let glb = gltf::binary::Glb {
+                header: gltf::binary::Header { magic: *b"glTF", version: 2, length: 0 },
+                json: json_text.into(),
+                bin: (!bin.is_empty()).then(|| bin.into()),
+            };
+            let bytes = glb.to_vec().map_err(|e| write_err(out, &e))?;
+            crate::atomic_file::write(out, bytes).map_err(|e| write_err(out, &e.source))?;
+        }
+        Writer::Gltf(data) => {
+            for (path, bytes) in &data.files {
+                crate::atomic_file::write(path, bytes).map_err(|e| write_err(path, &e.source))?;
+                files.push(path.clone());
+            }
+            let text = root.to_string_pretty().map_err(|e| write_err(out, &e))?;
+            crate::atomic_file::write(out, text).map_err(|e| write_err(out, &e.source))?;
+        }
+    }
+    files.insert(0, out.to_path_buf());
+    Ok(ModelExport { files, materials: changed })
+}
+
+/// Where the data of the written model goes.
+enum Writer {
+    Glb(GlbData),
+    Gltf(GltfFiles),
+}
+
+/// A `.glb`'s binary chunk, being built.
+struct GlbData {
+    bin: Vec<u8>,
+}
+
+impl GlbData {
+    /// Moves every buffer into one binary chunk and every image given by URI into a buffer
+    /// view of it: the same bytes, one file.
+    fn gather(root: &mut json::Root, glb_bin: Option<Vec<u8>>, dir: Option<&Path>) -> Result<GlbData, String> {
+        let mut data = GlbData { bin: Vec::new() };
+        let mut glb_bin = glb_bin;
+        let mut base = Vec::with_capacity(root.buffers.len());
+        for (i, buffer) in root.buffers.iter().enumerate() {
+            let bytes = match &buffer.uri {
+                None => glb_bin.take().ok_or_else(|| format!("buffer {i} has no URI and the file no binary chunk"))?,
+                Some(uri) => read_uri(uri, dir, &format!("buffer {i}"))?,
+            };
+            let len = buffer.byte_length.0 as usize;
+            if bytes.len() < len {
+                return Err(format!("buffer {i} holds {} bytes, fewer than its byteLength {len}", bytes.len()));
+            }
+            // 8-byte alignment keeps every view's offset as aligned as it was in its own buffer.
+            data.bin.resize(data.bin.len().next_multiple_of(8), 0);
+            base.push(data.bin.len() as u64);
+            data.bin.extend_from_slice(&bytes[..len]);
+        }
+        for view in &mut root.buffer_views {
+            let b = view.buffer.value();
+            let offset = base.get(b).ok_or_else(|| format!("a buffer view names buffer {b}, which does not exist"))?;
+            let moved = view.byte_offset.map_or(0, |o| o.0).checked_add(*offset);
+            view.byte_offset = Some(USize64(moved.ok_or("a buffer view's byteOffset is past any buffer")?));
+            view.buffer = json::Index::new(0);
+        }
+        let images: Vec<(usize, String)> =
+            root.images.iter().enumerate().filter_map(|(i, im)| im.uri.clone().map(|u| (i, u))).collect();
+        for (i, uri) in images {
+            let bytes = read_uri(&uri, dir, &format!("image {i}"))?;
+            let mime = mime_of(&bytes).ok_or_else(|| format!("image {i} `{uri}` is neither PNG nor JPEG"))?;
+            let view = data.push_view(root, &bytes);
+            let image = &mut root.images[i];
+            image.uri = None;
+            image.buffer_view = Some(view);
+            image.mime_type = Some(json::image::MimeType(mime.to_string()));
+        }
+        Ok(data)
+    }
+
+    fn push_view(&mut self, root: &mut json::Root, bytes: &[u8]) -> json::Index<json::buffer::View> {
+        self.bin.resize(self.bin.len().next_multiple_of(4), 0);
+        let view = json::buffer::View {
+            buffer: json::Index::new(0),
+            byte_length: USize64(bytes.len() as u64),
+            byte_offset: Some(USize64(self.bin.len() as u64)),
+            byte_stride: None,
+            name: None,
+            target: None,
+            extensions: None,
+            extras: Default::default(),
+        };
+        self.bin.extend_from_slice(bytes);
+        root.push(view)
+    }
+}
+
+/// A `.gltf`'s files besides its JSON, being gathered.
+struct GltfFiles {
+    files: BTreeMap<PathBuf, Vec<u8>>,
+    out_dir: PathBuf,
+    /// File names the model uses, so that a new one takes a free name.
+    taken: Vec<String>,
+}
+
+impl GltfFiles {
+    /// Keeps the source's files (buffers, images) beside the written model under the names it
+    /// gives them; a `.glb` source's binary chunk becomes `<name>.bin`.
+    fn gather(
+        root: &mut json::Root,
+        glb_bin: Option<Vec<u8>>,
+        dir: Option<&Path>,
+        out_dir: &Path,
+        out: &Path,
+    ) -> Result<GltfFiles, ModelExportError> {
+        let mut data = GltfFiles { files: BTreeMap::new(), out_dir: out_dir.to_path_buf(), taken: Vec::new() };
+        let same_dir = dir.zip(std::path::absolute(out_dir).ok()).is_some_and(|(d, o)| {
+            std::path::absolute(d).is_ok_and(|d| d == o)
+                || std::fs::canonicalize(d).ok().zip(std::fs::canonicalize(&o).ok()).is_some_and(|(a, b)| a == b)
+        });
+        let mut uris: Vec<String> = root.buffers.iter().filter_map(|b| b.uri.clone()).collect();
+        uris.extend(root.images.iter().filter_map(|i| i.uri.clone()));
+        for uri in uris.iter().filter(|u| !u.starts_with("data:")) {
+            data.taken.push(uri.clone());
+            if same_dir {
+                continue;
+            }
+            let decoded = uri.replace("%20", " ");
+            let rel = Path::new(&decoded);
+            if rel.is_absolute() || rel.components().any(|c| matches!(c, std::path::Component::ParentDir)) {
+                return Err(ModelExportError::OutsideFolder { uri: uri.clone() });
+            }
+            let bytes =
+                read_uri(uri, dir, uri).map_err(|message| ModelExportError::Read { path: uri.clone(), message })?;
+            data.files.insert(out_dir.join(rel), bytes);
+        }
+        if let Some(bin) = glb_bin
+            && let Some(i) = root.buffers.iter().position(|b| b.uri.is_none())
+        {
+            let stem = out.file_stem().map_or("model".into(), |s| s.to_string_lossy().into_owned());
+            let name = data.free_name(&format!("{stem}.bin"));
+            let len = root.buffers[i].byte_length.0 as usize;
+            data.files.insert(out_dir.join(&name), bin[..len.min(bin.len())].to_vec());
+            root.buffers[i].uri = Some(name);
+        }
+        Ok(data)
+    }
+
+    fn free_name(&mut self, wanted: &str) -> String {
+        let path = Path::new(wanted);
+        let (stem, ext) = (
+            path.file_stem().map_or(String::new(), |s| s.to_string_lossy().into_owned()),
+            path.extension().map_or(String::new(), |e| format!(".{}", e.to_string_lossy())),
+        );
+        let mut name = wanted.to_string();
+        let mut n = 1;
+        while self.taken.contains(&name) || self.files.contains_key(&self.out_dir.join(&name)) {
+            n += 1;
+            name = format!("{stem}_{n}{ext}");
+        }
+        self.taken.push(name.clone());
+        name
+    }
+}
+
+fn read_uri(uri: &str, dir: Option<&Path>, what: &str) -> Result<Vec<u8>, String> {
+    if uri.starts_with("data:") {
+        return gltf::buffer::Data::from_source(gltf::buffer::Source::Uri(uri), dir.or(Some(Path::new("."))))
+            .map(|d| d.0)
+            .map_err(|e| format!("{what}: invalid data URI: {e}"));
+    }
+    let dir = dir.ok_or_else(|| format!("{what} names the file `{uri}`, but the model is not on disk"))?;
+    let file = dir.join(uri.replace("%20", " "));
+    std::fs::read(&file).map_err(|e| format!("{what} `{uri}` ({}): {e}", file.display()))
+}
+
+fn mime_of(bytes: &[u8]) -> Option<&'static str> {
+    match image::guess_format(bytes).ok()? {
+        image::ImageFormat::Png => Some("image/png"),
+        image::ImageFormat::Jpeg => Some("image/jpeg"),
+        _ => None,
+    }
+}
+
+fn use_extension(root: &mut json::Root, name: &str) {
+    if !root.extensions_used.iter().any(|e| e == name) {
+        root.extensions_used.push(name.to_string());
+    }
+}
+
+/// Writes `ov` into material `index` of `root`.
+fn apply_override(
+    root: &mut json::Root,
+    index: usize,
+    ov: &MaterialOverride,
+    scene_dir: &AssetPath,
+    writer: &mut Writer,
+) -> Result<(), ModelExportError> {
+    let MaterialOverride {
+        albedo,
+        alpha,
+        metallic,
+        roughness,
+        normal_scale,
+        occlusion_strength,
+        emissive,
+        alpha_mode,
+        alpha_cutoff,
+        double_sided,
+        uv_offset,
+        uv_rotation,
+        uv_scale,
+        // Written below, slot by slot.
+        albedo_map: _,
+        metallic_roughness_map: _,
+        normal_map: _,
+        occlusion_map: _,
+        emissive_map: _,
+    } = ov;
+    // New textures first: they need `root` whole.
+    let mut replaced: Vec<(ModelTexture, json::Index<json::Texture>)> = Vec::new();
+    for t in ModelTexture::ALL {
+        let Some(MapOverride::Path(p)) = ov.texture(t) else { continue };
+        let path = scene_dir.join(p).map_err(|e| ModelExportError::Read { path: p.clone(), message: e.to_string() })?;
+        let shown = path.display_path().display().to_string();
+        let bytes =
+            path.read_bytes().map_err(|e| ModelExportError::Read { path: shown.clone(), message: e.to_string() })?;
+        let Some(mime) = mime_of(&bytes) else {
+            return Err(ModelExportError::UnsupportedImage { key: t.key().into(), path: shown });
+        };
+        let image = match writer {
+            Writer::Glb(data) => {
+                let view = data.push_view(root, &bytes);
+                json::Image {
+                    buffer_view: Some(view),
+                    mime_type: Some(json::image::MimeType(mime.into())),
+                    name: Some(shown.clone()),
+                    uri: None,
+                    extensions: None,
+                    extras: Default::default(),
+                }
+            }
+            Writer::Gltf(files) => {
+                let file_name = match &path {
+                    AssetPath::File(f) => f.file_name().map(|n| n.to_string_lossy().into_owned()),
+                    _ => None,
+                }
+                .unwrap_or_else(|| format!("{}.{}", t.key(), if mime == "image/png" { "png" } else { "jpg" }));
+                let name = files.free_name(&file_name);
+                files.files.insert(files.out_dir.join(&name), bytes);
+                json::Image {
+                    buffer_view: None,
+                    mime_type: None,
+                    name: Some(shown.clone()),
+                    uri: Some(name),
+                    extensions: None,
+                    extras: Default::default(),
+                }
+            }
+        };
+        let image = root.push(image);
+        // The sampler the slot had, else the one the material's other textures use.
+        let sampler = slot_texture(&root.materials[index], t)
+            .or_else(|| ModelTexture::ALL.into_iter().find_map(|s| slot_texture(&root.materials[index], s)))
+            .and_then(|tex| root.textures.get(tex.value()).and_then(|t| t.sampler));
+        let texture = root.push(json::Texture {
+            name: None,
+            sampler,
+            source: image,
+            extensions: None,
+            extras: Default::default(),
+        });
+        replaced.push((t, texture));
+    }
+
+    let m = &mut root.materials[index];
+    let pbr = &mut m.pbr_metallic_roughness;
+    let [r, g, b, a] = &mut pbr.base_color_factor.0;
+    if let Some(c) = albedo {
+        [*r, *g, *b] = *c;
+    }
+    if let Some(v) = alpha {
+        *a = *v;
+    }
+    if let Some(v) = metallic {
+        pbr.metallic_factor.0 = *v;
+    }
+    if let Some(v) = roughness {
+        pbr.roughness_factor.0 = *v;
+    }
+    if let Some(mode) = alpha_mode {
+        m.alpha_mode = Checked::Valid(match mode {
+            AlphaMode::Opaque => json::material::AlphaMode::Opaque,
+            AlphaMode::Mask => json::material::AlphaMode::Mask,
+            AlphaMode::Blend => json::material::AlphaMode::Blend,
+        });
+    }
+    if let Some(v) = alpha_cutoff {
+        m.alpha_cutoff = Some(json::material::AlphaCutoff(*v));
+    }
+    if let Some(d) = double_sided {
+        m.double_sided = *d;
+    }
+    for t in ModelTexture::ALL {
+        let new = replaced.iter().find(|(s, _)| *s == t).map(|(_, tex)| *tex);
+        match (ov.texture(t), new) {
+            (Some(MapOverride::Enabled(false)), _) => clear_slot(m, t),
+            (_, Some(tex)) => set_slot(m, t, tex),
+            _ => {}
+        }
+    }
+    if let (Some(v), Some(n)) = (normal_scale, &mut m.normal_texture) {
+        n.scale = *v;
+    }
+    if let (Some(v), Some(o)) = (occlusion_strength, &mut m.occlusion_texture) {
+        o.strength.0 = *v;
+    }
+    let mut strength_used = false;
+    if let Some(e) = emissive {
+        // glTF's factor is at most 1; the rest is KHR_materials_emissive_strength.
+        let peak = e.iter().copied().fold(0.0f32, f32::max);
+        let ext = m.extensions.get_or_insert_with(Default::default);
+        if peak > 1.0 {
+            m.emissive_factor.0 = e.map(|c| c / peak);
+            ext.emissive_strength = Some(json::extensions::material::EmissiveStrength {
+                emissive_strength: json::extensions::material::EmissiveStrengthFactor(peak),
+            });
+            strength_used = true;
+        } else {
+            m.emissive_factor.0 = *e;
+            ext.emissive_strength = None;
+        }
+    }
+    let transform = uv_offset.is_some() || uv_rotation.is_some() || uv_scale.is_some();
+    if transform {
+        let (offset, rotation, scale) =
+            (uv_offset.unwrap_or([0.0; 2]), uv_rotation.unwrap_or(0.0), uv_scale.unwrap_or([1.0; 2]));
+        // Kiln has one transform for every texture: each texture of the material gets it.
+        for t in ModelTexture::ALL {
+            set_transform(m, t, offset, rotation, scale);
+        }
+    }
+    if transform {
+        use_extension(root, "KHR_texture_transform");
+    }
+    if strength_used {
+        use_extension(root, "KHR_materials_emissive_strength");
+    }
+    Ok(())
+}
+
+fn slot_texture(m: &json::Material, t: ModelTexture) -> Option<json::Index<json::Texture>> {
+    match t {
+        ModelTexture::BaseColor => m.pbr_metallic_roughness.base_color_texture.as_ref().map(|i| i.index),
+        ModelTexture::MetallicRoughness => {
+            m.pbr_metallic_roughness.metallic_roughness_texture.as_ref().map(|i| i.index)
+        }
+        ModelTexture::Normal => m.normal_texture.as_ref().map(|i| i.index),
+        ModelTexture::Occlusion => m.occlusion_texture.as_ref().map(|i| i.index),
+        ModelTexture::Emissive => m.emissive_texture.as_ref().map(|i| i.index),
+    }
+}
+
+fn clear_slot(m: &mut json::Material, t: ModelTexture) {
+    match t {
+        ModelTexture::BaseColor => m.pbr_metallic_roughness.base_color_texture = None,
+        ModelTexture::MetallicRoughness => m.pbr_metallic_roughness.metallic_roughness_texture = None,
+        ModelTexture::Normal => m.normal_texture = None,
+        ModelTexture::Occlusion => m.occlusion_texture = None,
+        ModelTexture::Emissive => m.emissive_texture = None,
+    }
+}
+
+/// Points slot `t` at `texture`, keeping what else its reference held (scale, strength,
+/// extensions).
+fn set_slot(m: &mut json::Material, t: ModelTexture, texture: json::Index<json::Texture>) {
+    let info = |old: &mut Option<json::texture::Info>| match old {
+        Some(i) => i.index = texture,
+        None => {
+            *old =
+                Some(json::texture::Info { index: texture, tex_coord: 0, extensions: None, extras: Default::default() })
+        }
+    };
+    match t {
+        ModelTexture::BaseColor => info(&mut m.pbr_metallic_roughness.base_color_texture),
+        ModelTexture::MetallicRoughness => info(&mut m.pbr_metallic_roughness.metallic_roughness_texture),
+        ModelTexture::Emissive => info(&mut m.emissive_texture),
+        ModelTexture::Normal => match &mut m.normal_texture {
+            Some(n) => n.index = texture,
+            None => {
+                m.normal_texture = Some(json::material::NormalTexture {
+                    index: texture,
+                    scale: 1.0,
+                    tex_coord: 0,
+                    extensions: None,
+                    extras: Default::default(),
+                })
+            }
+        },
+        ModelTexture::Occlusion => match &mut m.occlusion_texture {
+            Some(o) => o.index = texture,
+            None => {
+                m.occlusion_texture = Some(json::material::OcclusionTexture {
+                    index: texture,
+                    strength: json::material::StrengthFactor(1.0),
+                    tex_coord: 0,
+                    extensions: None,
+                    extras: Default::default(),
+                })
+            }
+        },
+    }
+}
+
+/// Sets `KHR_texture_transform` on slot `t`'s texture reference, if the material has one.
+fn set_transform(m: &mut json::Material, t: ModelTexture, offset: [f32; 2], rotation: f32, scale: [f32; 2]) {
+    use json::extensions::texture as ext;
+    let typed = || ext::TextureTransform {
+        offset: ext::TextureTransformOffset(offset),
+        rotation: ext::TextureTransformRotation(rotation),
+        scale: ext::TextureTransformScale(scale),
+        tex_coord: None,
+        extras: Default::default(),
+    };
+    // Normal and occlusion references have no typed field for it in gltf-json: the same JSON.
+    let untyped = || serde_json::json!({ "offset": offset, "rotation": rotation, "scale": scale });
+    let info = |i: &mut Option<json::texture::Info>| {
+        if let Some(i) = i {
+            i.extensions.get_or_insert_with(Default::default).texture_transform = Some(typed());
+        }
+    };
+    match t {
+        ModelTexture::BaseColor => info(&mut m.pbr_metallic_roughness.base_color_texture),
+        ModelTexture::MetallicRoughness => info(&mut m.pbr_metallic_roughness.metallic_roughness_texture),
+        ModelTexture::Emissive => info(&mut m.emissive_texture),
+        ModelTexture::Normal => {
+            if let Some(n) = &mut m.normal_texture {
+                n.extensions
+                    .get_or_insert_with(Default::default)
+                    .others
+                    .insert("KHR_texture_transform".into(), untyped());
+            }
+        }
+        ModelTexture::Occlusion => {
+            if let Some(o) = &mut m.occlusion_texture {
+                o.extensions
+                    .get_or_insert_with(Default::default)
+                    .others
+                    .insert("KHR_texture_transform".into(), untyped());
+            }
+        }
+    }
+}
