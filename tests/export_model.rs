@@ -302,3 +302,77 @@ fn every_shared_sample_exports_as_glb_and_gltf_with_the_same_geometry_and_materi
         }
     }
 }
+
+fn glb_json(path: &Path) -> serde_json::Value {
+    let bytes = std::fs::read(path).unwrap();
+    let glb = gltf::binary::Glb::from_slice(&bytes).unwrap();
+    serde_json::from_slice(&glb.json).unwrap()
+}
+
+#[test]
+fn a_partial_transform_keeps_the_models_other_parts_and_is_written_as_valid_gltf() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = support::repo().join("assets/models/embedded_textures.glb").display().to_string().replace('\\', "/");
+    // The model's textures have offset [0.5, 0] and scale [2, 2]; only the rotation changes, and
+    // emission rises past what a factor holds.
+    let scene = scene_in(
+        dir.path(),
+        &model,
+        "[objects.materials.embedded]\nuv_rotation = 0.3\nemissive = [6.0, 3.0, 1.5]\nalpha_cutoff = 0.2\n",
+    );
+    let out = dir.path().join("rotated.glb");
+    export_model(&scene, 0, &out).unwrap_or_else(|e| panic!("{e}"));
+    let exported = load_model(&asset(&out)).unwrap();
+    let m = &exported.materials[0];
+    assert_eq!((m.uv_offset, m.uv_rotation, m.uv_scale), ([0.5, 0.0], 0.3, [2.0, 2.0]));
+    let doc = glb_json(&out);
+    let mat = &doc["materials"][0];
+    for slot in [&mat["pbrMetallicRoughness"]["baseColorTexture"], &mat["emissiveTexture"]] {
+        let t = &slot["extensions"]["KHR_texture_transform"];
+        assert_eq!(t, &serde_json::json!({ "offset": [0.5, 0.0], "rotation": 0.3, "scale": [2.0, 2.0] }), "{slot}");
+    }
+    // glTF's factor stays within [0, 1]; the rest is the strength extension.
+    assert_eq!(mat["emissiveFactor"], serde_json::json!([1.0, 0.5, 0.25]));
+    assert_eq!(mat["extensions"]["KHR_materials_emissive_strength"]["emissiveStrength"], 6.0);
+    assert!(doc["extensionsUsed"].as_array().unwrap().contains(&"KHR_materials_emissive_strength".into()));
+    // A cutoff is MASK's only: the material is OPAQUE.
+    assert!(mat.get("alphaCutoff").is_none(), "{mat}");
+}
+
+#[test]
+fn a_gltf_export_makes_the_models_subfolders_and_never_writes_over_another_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path().join("src");
+    std::fs::create_dir_all(src.join("tex")).unwrap();
+    let models = support::repo().join("assets/models");
+    std::fs::copy(models.join("textured_cube.bin"), src.join("textured_cube.bin")).unwrap();
+    for f in ["albedo", "normal", "orm"] {
+        std::fs::copy(models.join(format!("textured_cube_{f}.png")), src.join(format!("tex/{f}.png"))).unwrap();
+    }
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(models.join("textured_cube.gltf")).unwrap()).unwrap();
+    for (i, f) in ["albedo", "normal", "orm"].iter().enumerate() {
+        doc["images"][i]["uri"] = format!("tex/{f}.png").into();
+    }
+    std::fs::write(src.join("cube.gltf"), serde_json::to_string(&doc).unwrap()).unwrap();
+    let scene = scene_in(dir.path(), "src/cube.gltf", "[objects.materials.tiles]\nroughness = 0.4\n");
+    let out = dir.path().join("out/cube.gltf");
+    export_model(&scene, 0, &out).unwrap_or_else(|e| panic!("{e}"));
+    assert!(dir.path().join("out/tex/orm.png").is_file());
+    let exported = load_model(&asset(&out)).unwrap_or_else(|e| panic!("{e}"));
+    assert_same_geometry(&model_of(&scene), &exported);
+
+    // A .glb written as .gltf beside a file that has the name its buffer would take.
+    let glb_scene = scene_in(dir.path(), "out/cube.gltf", "");
+    let beside = dir.path().join("out");
+    export_model(&glb_scene, 0, &beside.join("one.glb")).unwrap();
+    std::fs::write(beside.join("two.bin"), b"somebody else's file").unwrap();
+    let from_glb = scene_in(dir.path(), "out/one.glb", "[objects.materials.tiles]\nroughness = 0.6\n");
+    export_model(&from_glb, 0, &beside.join("two.gltf")).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(std::fs::read(beside.join("two.bin")).unwrap(), b"somebody else's file");
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(beside.join("two.gltf")).unwrap()).unwrap();
+    assert_eq!(written["buffers"][0]["uri"], "two_2.bin");
+    let again = load_model(&asset(&beside.join("two.gltf"))).unwrap_or_else(|e| panic!("{e}"));
+    assert_same_geometry(&exported, &again);
+}

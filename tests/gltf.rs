@@ -788,3 +788,15 @@ fn a_model_changed_on_disk_keeps_the_overrides_whose_names_remain_and_warns_for_
     // Opening the scene afresh is strict: the name is an error.
     assert!(kiln::scene::Scene::load(Some(&scene), &[]).is_err());
 }
+
+#[test]
+fn two_overrides_of_one_material_are_refused() {
+    let text = format!(
+        "{TWO_NODES_VIEW}[objects.materials.red]\nroughness = 0.1\n[objects.materials.\"#0\"]\nroughness = 0.2\n"
+    );
+    let e = kiln::scene::Scene::from_text(AssetPath::File(support::repo().join("test_scene.toml")), &text, &[])
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(e.contains("same material") && e.contains("#0") && e.contains("red"), "{e}");
+}

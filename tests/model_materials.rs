@@ -383,3 +383,40 @@ fn export_model_writes_the_edited_material_into_a_glb() {
     assert!((m.materials[1].roughness - 0.25).abs() < 1e-6, "{}", m.materials[1].roughness);
     assert!((m.materials[0].roughness - 0.5).abs() < 1e-6, "\"red\" is the model's own");
 }
+
+#[derive(Debug)]
+struct Dropped(std::path::PathBuf);
+
+impl egui::DroppedFile for Dropped {
+    fn path(&self) -> &std::path::Path {
+        &self.0
+    }
+    fn bytes(&self) -> Result<Vec<u8>, String> {
+        std::fs::read(&self.0).map_err(|e| e.to_string())
+    }
+}
+
+#[test]
+fn an_image_dropped_on_a_texture_slot_replaces_that_texture_and_nothing_else() {
+    let mut h = workbench();
+    h.get_by_label("\"green\" (#1) — 1 primitive").click();
+    h.run_steps(2);
+    let before = target(&h, "scene_hdr");
+    let field = h.get_by_role_and_label(Role::TextInput, "albedo_map: an image file, resolved from the scene's folder");
+    field.scroll_to_me();
+    h.run_steps(2);
+    let at = h
+        .get_by_role_and_label(Role::TextInput, "albedo_map: an image file, resolved from the scene's folder")
+        .rect()
+        .center();
+    h.hover_at(at);
+    let image = support::repo().join("assets/textures/tiles_albedo.png");
+    h.input_mut().dropped_files.push(std::sync::Arc::new(Dropped(image.clone())));
+    h.run_steps(3);
+    let app = h.state();
+    let ov = &app.scene.desc.objects[0].materials["green"];
+    assert_eq!(ov.albedo_map, Some(kiln::material::overrides::MapOverride::Path(image.display().to_string())));
+    assert_eq!(app.scene.desc.environment.map, None, "a texture is no environment map");
+    assert_eq!(app.file_error(), None);
+    assert!(texels_differing(&before, &target(&h, "scene_hdr")) > 20, "the texture shows");
+}

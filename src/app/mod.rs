@@ -174,8 +174,6 @@ pub struct Workbench {
     /// The glTF material whose primitives the viewport tints, and until when (UI time, s): a
     /// moment after a selection, or while its row in the Scene panel is hovered.
     highlight: Option<(usize, usize, f64)>,
-    /// Where the side panel was drawn (a dropped image there is for a texture slot).
-    side_panel_rect: Option<egui::Rect>,
     /// The path field of "apply to all parts".
     all_parts_field: String,
     /// The path field of "Export model", and what the last export did.
@@ -239,7 +237,6 @@ impl Workbench {
             all_parts_field: String::new(),
             model_export_field: "model.glb".into(),
             model_export_status: None,
-            side_panel_rect: None,
             path,
             saved,
             viewport: ViewportState::default(),
@@ -929,13 +926,13 @@ impl Workbench {
         self.frames_drawn += 1;
         self.poll_files(ui);
         self.poll_export(ui);
-        self.dropped_files(ui);
         self.keys(ui);
         egui::Panel::top("menu").show(ui, |ui| self.menu_bar(ui));
-        let side = egui::Panel::right("controls").default_size(320.0).show(ui, |ui| {
+        egui::Panel::right("controls").default_size(320.0).show(ui, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| self.side_panel(ui));
         });
-        self.side_panel_rect = Some(side.response.rect);
+        // After the panels: a texture slot may have taken a dropped image.
+        self.dropped_files(ui);
         egui::CentralPanel::default().show(ui, |ui| self.viewport(ui, wgpu));
         // One undo step per settled edit: a slider drag records when the button is released, a
         // typed value when its field loses focus.
@@ -976,14 +973,12 @@ impl Workbench {
 
     fn dropped_files(&mut self, ui: &egui::Ui) {
         let dropped: Vec<PathBuf> = ui.input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).collect());
-        // An image dropped on the side panel is for a texture slot of the Material panel.
-        let on_panel =
-            ui.input(|i| i.pointer.hover_pos()).zip(self.side_panel_rect).is_some_and(|(p, r)| r.contains(p));
+        // A file a texture slot of the Material panel took is its texture.
+        if model_material::texture_took_drop(ui.ctx()) {
+            return;
+        }
         for path in dropped {
             let lower = path.to_string_lossy().to_ascii_lowercase();
-            if on_panel && crate::map_image::IMAGE_EXTENSIONS.iter().any(|e| lower.ends_with(&format!(".{e}"))) {
-                continue;
-            }
             if [".toml", ".gltf", ".glb"].iter().any(|e| lower.ends_with(e)) {
                 self.open(ui.ctx(), &path);
             } else if [".hdr", ".exr"].iter().any(|e| lower.ends_with(e)) {

@@ -169,12 +169,15 @@ fn components<const N: usize>(
 /// (KHR_materials_emissive_strength); the override stores their product, the radiance.
 fn emissive_ui(ui: &mut egui::Ui, slot: &mut Option<[f32; 3]>, current: Option<[f32; 3]>, own: [f32; 3]) -> bool {
     let radiance = current.unwrap_or(own);
-    // The strength the user set is remembered, so that dimming the colour keeps it; a radiance
-    // it cannot express with a colour in [0, 1] (an undo, another material) picks it again.
+    // The strength the user set is remembered with the radiance it gave, so that dimming the
+    // colour keeps it; any other radiance (an undo, another material) starts from the split an
+    // export writes: the largest channel of the factor at 1.
     let id = ui.make_persistent_id("emissive strength");
     let peak = radiance.iter().copied().fold(0.0f32, f32::max);
-    let strength =
-        ui.data(|d| d.get_temp::<f32>(id)).filter(|s| *s >= 1.0 && peak <= *s * (1.0 + 1e-4)).unwrap_or(peak.max(1.0));
+    let strength = ui
+        .data(|d| d.get_temp::<(f32, [f32; 3])>(id))
+        .filter(|(s, r)| *r == radiance && *s >= 1.0 && peak <= *s * (1.0 + 1e-4))
+        .map_or(peak.max(1.0), |(s, _)| s);
     let mut colour = radiance.map(|c| c / strength);
     let mut new_strength = strength;
     let mut changed = false;
@@ -185,15 +188,17 @@ fn emissive_ui(ui: &mut egui::Ui, slot: &mut Option<[f32; 3]>, current: Option<[
         }
     });
     if colour.iter().any(|c| *c > 0.0) {
-        let slider = egui::Slider::new(&mut new_strength, 1.0..=1000.0).logarithmic(true).text("emissive strength");
+        // The range grows to hold any strength, so that the slider never clamps what it shows.
+        let top = strength.max(1000.0);
+        let slider = egui::Slider::new(&mut new_strength, 1.0..=top).logarithmic(true).text("emissive strength");
         changed |= ui
             .add(slider)
             .on_hover_text("KHR_materials_emissive_strength: multiplies the factor; W/(sr·m²) per unit of colour")
             .changed();
     }
     if changed {
-        ui.data_mut(|d| d.insert_temp(id, new_strength));
         let v = colour.map(|c| c * new_strength);
+        ui.data_mut(|d| d.insert_temp(id, (new_strength, v)));
         *slot = (v != own).then_some(v);
     }
     changed
@@ -233,14 +238,25 @@ fn texture_ui(ui: &mut egui::Ui, t: ModelTexture, own: &Material, out: &mut Mate
     let entered = field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
     let dropped = (row.response.contains_pointer() || field.contains_pointer())
         .then(|| ui.input(|i| i.raw.dropped_files.first().map(|f| f.path().to_path_buf())))
-        .flatten();
+        .flatten()
+        .filter(|p| is_image_path(p));
+    if dropped.is_some() {
+        // The workbench's own drop handling (scenes, environment maps) leaves this file alone.
+        let pass = ui.ctx().cumulative_pass_nr();
+        ui.data_mut(|d| d.insert_temp(drop_taken_id(), pass));
+    }
     let was_dropped = dropped.is_some();
     if let Some(path) = dropped {
         text = path.display().to_string();
     }
     if entered || was_dropped {
         let trimmed = text.trim();
-        let new = if trimmed.is_empty() { None } else { Some(MapOverride::Path(trimmed.to_string())) };
+        let new = match (trimmed.is_empty(), out.texture(t)) {
+            // An empty field clears a replacement; a texture switched off stays off.
+            (true, Some(MapOverride::Path(_))) => None,
+            (true, other) => other.clone(),
+            (false, _) => Some(MapOverride::Path(trimmed.to_string())),
+        };
         if new.as_ref() != out.texture(t).as_ref() {
             *out.texture_mut(t) = new;
             changed = true;
@@ -252,4 +268,18 @@ fn texture_ui(ui: &mut egui::Ui, t: ModelTexture, own: &Material, out: &mut Mate
         ui.data_mut(|d| d.remove::<String>(id));
     }
     changed
+}
+
+fn drop_taken_id() -> egui::Id {
+    egui::Id::unique("kiln: a texture slot took the dropped file")
+}
+
+/// Whether a texture slot took this pass's dropped file (so nothing else opens it).
+pub fn texture_took_drop(ctx: &egui::Context) -> bool {
+    ctx.data(|d| d.get_temp::<u64>(drop_taken_id())) == Some(ctx.cumulative_pass_nr())
+}
+
+fn is_image_path(p: &std::path::Path) -> bool {
+    let lower = p.to_string_lossy().to_ascii_lowercase();
+    crate::map_image::IMAGE_EXTENSIONS.iter().any(|e| lower.ends_with(&format!(".{e}")))
 }

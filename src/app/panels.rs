@@ -480,7 +480,8 @@ impl Workbench {
         let Some(model) = self.renderer.loaded_model(path) else { return };
         let rows: Vec<(usize, String, usize)> = (0..model.materials.len())
             .map(|i| {
-                let uses = model.instances.iter().filter(|inst| model.meshes[inst.mesh].material == Some(i)).count();
+                // glTF primitives (each drawn by however many nodes use its mesh).
+                let uses = model.meshes.iter().filter(|m| m.material == Some(i)).count();
                 (i, material_label(&model.material_names, i), uses)
             })
             .collect();
@@ -565,7 +566,12 @@ impl Workbench {
                 .on_hover_text("write the model with these materials: .glb (one file) or .gltf (files beside it)")
                 .clicked()
             {
-                let out = std::path::PathBuf::from(self.model_export_field.trim());
+                // Like every path the panels take: from the scene's folder.
+                let typed = std::path::PathBuf::from(self.model_export_field.trim());
+                let out = match self.scene.source.parent().disk_path() {
+                    Some(dir) if typed.is_relative() => dir.join(typed),
+                    _ => typed,
+                };
                 self.model_export_status = Some(
                     crate::export::model::export_model(&self.scene, self.selected, &out)
                         .map(|w| {

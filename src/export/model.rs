@@ -61,6 +61,10 @@ pub enum ModelExportError {
     OutsideFolder { uri: String },
     #[error("{path}: {message}")]
     Write { path: PathBuf, message: String },
+    #[error(
+        "the model uses {extension}, whose buffer views name buffers a .glb's single chunk would renumber; export a .gltf"
+    )]
+    Unmergeable { extension: String },
 }
 
 /// What an export wrote.
@@ -79,22 +83,23 @@ pub fn find_object(scene: &Scene, wanted: &str) -> Result<usize, ModelExportErro
     {
         return Ok(i);
     }
-    scene.objects.iter().position(|o| o.name == wanted).ok_or_else(|| ModelExportError::NoSuchObject {
-        wanted: wanted.to_string(),
-        available: scene
-            .objects
-            .iter()
-            .enumerate()
-            .map(|(i, o)| format!("{i} `{}`", o.name))
-            .collect::<Vec<_>>()
-            .join(", "),
-    })
+    scene
+        .objects
+        .iter()
+        .position(|o| o.name == wanted)
+        .ok_or_else(|| ModelExportError::NoSuchObject { wanted: wanted.to_string(), available: object_list(scene) })
+}
+
+fn object_list(scene: &Scene) -> String {
+    scene.objects.iter().enumerate().map(|(i, o)| format!("{i} `{}`", o.name)).collect::<Vec<_>>().join(", ")
 }
 
 /// Writes object `object` of `scene` to `out` (`.glb` or `.gltf`), its materials overridden as
 /// the scene overrides them.
 pub fn export_model(scene: &Scene, object: usize, out: &Path) -> Result<ModelExport, ModelExportError> {
-    let o = &scene.objects[object];
+    let Some(o) = scene.objects.get(object) else {
+        return Err(ModelExportError::NoSuchObject { wanted: object.to_string(), available: object_list(scene) });
+    };
     let source = match &o.mesh {
         MeshRef::Gltf(p) => p,
         MeshRef::Builtin(b) => {
@@ -118,6 +123,9 @@ pub fn export_model(scene: &Scene, object: usize, out: &Path) -> Result<ModelExp
     let source_dir = source.disk_path().and_then(|p| p.parent().map(Path::to_path_buf));
     let out_dir = out.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_path_buf();
 
+    if glb_out && root.extensions_used.iter().any(|e| e == "EXT_meshopt_compression") {
+        return Err(ModelExportError::Unmergeable { extension: "EXT_meshopt_compression".into() });
+    }
     let mut writer = if glb_out {
         Writer::Glb(GlbData::gather(&mut root, glb_bin, source_dir.as_deref()).map_err(read_err)?)
     } else {
@@ -158,11 +166,18 @@ pub fn export_model(scene: &Scene, object: usize, out: &Path) -> Result<ModelExp
                 json: json_text.into(),
                 bin: (!bin.is_empty()).then(|| bin.into()),
             };
+            // The GLB header holds lengths as u32.
+            if glb.json.len() as u64 + glb.bin.as_ref().map_or(0, |b| b.len() as u64) + 64 > u32::MAX as u64 {
+                return Err(write_err(out, &"the model would exceed the 4 GiB a .glb can hold: export a .gltf"));
+            }
             let bytes = glb.to_vec().map_err(|e| write_err(out, &e))?;
             crate::atomic_file::write(out, bytes).map_err(|e| write_err(out, &e.source))?;
         }
         Writer::Gltf(data) => {
             for (path, bytes) in &data.files {
+                if let Some(dir) = path.parent() {
+                    std::fs::create_dir_all(dir).map_err(|e| write_err(dir, &e))?;
+                }
                 crate::atomic_file::write(path, bytes).map_err(|e| write_err(path, &e.source))?;
                 files.push(path.clone());
             }
@@ -217,12 +232,17 @@ impl GlbData {
             root.images.iter().enumerate().filter_map(|(i, im)| im.uri.clone().map(|u| (i, u))).collect();
         for (i, uri) in images {
             let bytes = read_uri(&uri, dir, &format!("image {i}"))?;
-            let mime = mime_of(&bytes).ok_or_else(|| format!("image {i} `{uri}` is neither PNG nor JPEG"))?;
+            // An image in a buffer view needs its type: the one the model gives, else read from
+            // its bytes (images Kiln does not sample, WebP or KTX2 beside a fallback, included).
+            let given = root.images[i].mime_type.as_ref().map(|m| m.0.clone());
+            let mime = given
+                .or_else(|| carried_mime(&bytes, &uri).map(str::to_string))
+                .ok_or_else(|| format!("image {i} `{uri}`: its type is neither given (mimeType) nor recognisable"))?;
             let view = data.push_view(root, &bytes);
             let image = &mut root.images[i];
             image.uri = None;
             image.buffer_view = Some(view);
-            image.mime_type = Some(json::image::MimeType(mime.to_string()));
+            image.mime_type = Some(json::image::MimeType(mime));
         }
         Ok(data)
     }
@@ -287,15 +307,18 @@ impl GltfFiles {
             && let Some(i) = root.buffers.iter().position(|b| b.uri.is_none())
         {
             let stem = out.file_stem().map_or("model".into(), |s| s.to_string_lossy().into_owned());
-            let name = data.free_name(&format!("{stem}.bin"));
             let len = root.buffers[i].byte_length.0 as usize;
-            data.files.insert(out_dir.join(&name), bin[..len.min(bin.len())].to_vec());
+            let bin = bin[..len.min(bin.len())].to_vec();
+            let name = data.free_name(&format!("{stem}.bin"), &bin);
+            data.files.insert(out_dir.join(&name), bin);
             root.buffers[i].uri = Some(name);
         }
         Ok(data)
     }
 
-    fn free_name(&mut self, wanted: &str) -> String {
+    /// A file name beside the model for `bytes`: `wanted`, or `<stem>_2.<ext>`, … where that is
+    /// taken by the model or by a file on disk with other bytes.
+    fn free_name(&mut self, wanted: &str, bytes: &[u8]) -> String {
         let path = Path::new(wanted);
         let (stem, ext) = (
             path.file_stem().map_or(String::new(), |s| s.to_string_lossy().into_owned()),
@@ -303,7 +326,13 @@ impl GltfFiles {
         );
         let mut name = wanted.to_string();
         let mut n = 1;
-        while self.taken.contains(&name) || self.files.contains_key(&self.out_dir.join(&name)) {
+        let clashes = |this: &Self, name: &str| {
+            let path = this.out_dir.join(name);
+            this.taken.iter().any(|t| t == name)
+                || this.files.contains_key(&path)
+                || (path.exists() && std::fs::read(&path).map_or(true, |on_disk| on_disk != bytes))
+        };
+        while clashes(self, &name) {
             n += 1;
             name = format!("{stem}_{n}{ext}");
         }
@@ -329,6 +358,21 @@ fn mime_of(bytes: &[u8]) -> Option<&'static str> {
         image::ImageFormat::Jpeg => Some("image/jpeg"),
         _ => None,
     }
+}
+
+/// The media type of an image carried into a `.glb`.
+fn carried_mime(bytes: &[u8], uri: &str) -> Option<&'static str> {
+    if let Some(m) = mime_of(bytes) {
+        return Some(m);
+    }
+    if bytes.len() >= 12 && &bytes[..4] == b"RIFF" && &bytes[8..12] == b"WEBP" {
+        return Some("image/webp");
+    }
+    if bytes.starts_with(&[0xAB, 0x4B, 0x54, 0x58, 0x20, 0x32, 0x30, 0xBB]) {
+        return Some("image/ktx2");
+    }
+    let lower = uri.to_ascii_lowercase();
+    [(".webp", "image/webp"), (".ktx2", "image/ktx2")].into_iter().find(|(e, _)| lower.ends_with(e)).map(|(_, m)| m)
 }
 
 fn use_extension(root: &mut json::Root, name: &str) {
@@ -395,7 +439,7 @@ fn apply_override(
                     _ => None,
                 }
                 .unwrap_or_else(|| format!("{}.{}", t.key(), if mime == "image/png" { "png" } else { "jpg" }));
-                let name = files.free_name(&file_name);
+                let name = files.free_name(&file_name, &bytes);
                 files.files.insert(files.out_dir.join(&name), bytes);
                 json::Image {
                     buffer_view: None,
@@ -423,6 +467,7 @@ fn apply_override(
     }
 
     let m = &mut root.materials[index];
+    let own = own_transform(m);
     let pbr = &mut m.pbr_metallic_roughness;
     let [r, g, b, a] = &mut pbr.base_color_factor.0;
     if let Some(c) = albedo {
@@ -446,6 +491,10 @@ fn apply_override(
     }
     if let Some(v) = alpha_cutoff {
         m.alpha_cutoff = Some(json::material::AlphaCutoff(*v));
+    }
+    // glTF gives a cutoff only to MASK.
+    if m.alpha_mode != Checked::Valid(json::material::AlphaMode::Mask) {
+        m.alpha_cutoff = None;
     }
     if let Some(d) = double_sided {
         m.double_sided = *d;
@@ -480,17 +529,18 @@ fn apply_override(
             ext.emissive_strength = None;
         }
     }
-    let transform = uv_offset.is_some() || uv_rotation.is_some() || uv_scale.is_some();
-    if transform {
-        let (offset, rotation, scale) =
-            (uv_offset.unwrap_or([0.0; 2]), uv_rotation.unwrap_or(0.0), uv_scale.unwrap_or([1.0; 2]));
-        // Kiln has one transform for every texture: each texture of the material gets it.
-        for t in ModelTexture::ALL {
-            set_transform(m, t, offset, rotation, scale);
+    // Kiln draws every texture of a material with one transform. Where the override changes it,
+    // or changes which textures there are, every texture gets the transform Kiln draws with.
+    let touches_textures = ModelTexture::ALL.into_iter().any(|t| ov.texture(t).is_some());
+    if uv_offset.is_some() || uv_rotation.is_some() || uv_scale.is_some() || touches_textures {
+        let (o, r, sc) = own;
+        let drawn = (uv_offset.unwrap_or(o), uv_rotation.unwrap_or(r), uv_scale.unwrap_or(sc));
+        if drawn != ([0.0; 2], 0.0, [1.0; 2]) {
+            for t in ModelTexture::ALL {
+                set_transform(m, t, drawn.0, drawn.1, drawn.2);
+            }
+            use_extension(root, "KHR_texture_transform");
         }
-    }
-    if transform {
-        use_extension(root, "KHR_texture_transform");
     }
     if strength_used {
         use_extension(root, "KHR_materials_emissive_strength");
@@ -561,21 +611,32 @@ fn set_slot(m: &mut json::Material, t: ModelTexture, texture: json::Index<json::
     }
 }
 
-/// Sets `KHR_texture_transform` on slot `t`'s texture reference, if the material has one.
+/// Sets `KHR_texture_transform` on slot `t`'s texture reference, if the material has one,
+/// keeping the `texCoord` an existing transform gave.
 fn set_transform(m: &mut json::Material, t: ModelTexture, offset: [f32; 2], rotation: f32, scale: [f32; 2]) {
-    use json::extensions::texture as ext;
-    let typed = || ext::TextureTransform {
-        offset: ext::TextureTransformOffset(offset),
-        rotation: ext::TextureTransformRotation(rotation),
-        scale: ext::TextureTransformScale(scale),
-        tex_coord: None,
-        extras: Default::default(),
+    const KEY: &str = "KHR_texture_transform";
+    // Written as plain JSON for every slot: gltf-json's typed transform writes `"texCoord": null`
+    // when it has none, which glTF forbids, and normal and occlusion references have no typed
+    // field for it.
+    let value = |tex_coord: Option<u32>| {
+        let mut v = serde_json::json!({
+            "offset": offset.map(json_number),
+            "rotation": json_number(rotation),
+            "scale": scale.map(json_number),
+        });
+        if let Some(c) = tex_coord {
+            v["texCoord"] = c.into();
+        }
+        v
     };
-    // Normal and occlusion references have no typed field for it in gltf-json: the same JSON.
-    let untyped = || serde_json::json!({ "offset": offset, "rotation": rotation, "scale": scale });
+    let untyped_tex_coord = |others: &serde_json::Map<String, serde_json::Value>| {
+        others.get(KEY).and_then(|v| v["texCoord"].as_u64()).map(|c| c as u32)
+    };
     let info = |i: &mut Option<json::texture::Info>| {
         if let Some(i) = i {
-            i.extensions.get_or_insert_with(Default::default).texture_transform = Some(typed());
+            let ext = i.extensions.get_or_insert_with(Default::default);
+            let tex_coord = ext.texture_transform.take().and_then(|t| t.tex_coord).or(untyped_tex_coord(&ext.others));
+            ext.others.insert(KEY.into(), value(tex_coord));
         }
     };
     match t {
@@ -584,19 +645,44 @@ fn set_transform(m: &mut json::Material, t: ModelTexture, offset: [f32; 2], rota
         ModelTexture::Emissive => info(&mut m.emissive_texture),
         ModelTexture::Normal => {
             if let Some(n) = &mut m.normal_texture {
-                n.extensions
-                    .get_or_insert_with(Default::default)
-                    .others
-                    .insert("KHR_texture_transform".into(), untyped());
+                let ext = n.extensions.get_or_insert_with(Default::default);
+                let tex_coord = untyped_tex_coord(&ext.others);
+                ext.others.insert(KEY.into(), value(tex_coord));
             }
         }
         ModelTexture::Occlusion => {
             if let Some(o) = &mut m.occlusion_texture {
-                o.extensions
-                    .get_or_insert_with(Default::default)
-                    .others
-                    .insert("KHR_texture_transform".into(), untyped());
+                let ext = o.extensions.get_or_insert_with(Default::default);
+                let tex_coord = untyped_tex_coord(&ext.others);
+                ext.others.insert(KEY.into(), value(tex_coord));
             }
         }
     }
+}
+
+/// An f32 as the JSON number with its shortest decimal form (`0.3`, not the f64 widening
+/// `0.30000001192092896`), as gltf-json writes its own f32 fields.
+fn json_number(v: f32) -> serde_json::Value {
+    v.to_string().parse::<f64>().ok().and_then(serde_json::Number::from_f64).map_or(serde_json::Value::Null, Into::into)
+}
+
+/// The texture transform Kiln draws material `m` with before any override: the importer's,
+/// that of the first texture in the order base colour, metallic-roughness, normal, occlusion,
+/// emissive (a normal or occlusion texture first means none).
+fn own_transform(m: &json::Material) -> ([f32; 2], f32, [f32; 2]) {
+    let identity = ([0.0; 2], 0.0, [1.0; 2]);
+    let of = |i: &json::texture::Info| {
+        i.extensions
+            .as_ref()
+            .and_then(|e| e.texture_transform.as_ref())
+            .map_or(identity, |t| (t.offset.0, t.rotation.0, t.scale.0))
+    };
+    let pbr = &m.pbr_metallic_roughness;
+    if let Some(i) = pbr.base_color_texture.as_ref().or(pbr.metallic_roughness_texture.as_ref()) {
+        return of(i);
+    }
+    if m.normal_texture.is_some() || m.occlusion_texture.is_some() {
+        return identity;
+    }
+    m.emissive_texture.as_ref().map_or(identity, of)
 }

@@ -485,6 +485,12 @@ pub enum SceneError {
         /// Every key that works: each unique name, and `"#i"` for every index.
         available: Vec<String>,
     },
+    /// Two override keys of one object name the same glTF material (`"red"` and `"#0"`).
+    #[error(
+        "{}{}: key `{key}`: names the same material of {model} as `{other}`; give one override per material",
+        at.display(), line.map(|l| format!(":{l}")).unwrap_or_default()
+    )]
+    DuplicateModelMaterial { at: std::path::PathBuf, line: Option<usize>, key: String, model: String, other: String },
 }
 
 /// `name` as a TOML key: bare where it can be, quoted otherwise.
@@ -768,6 +774,10 @@ impl Scene {
                 let line = crate::toml_doc::line_of_key(text, &key);
                 SceneError::UnknownModelMaterial { at, line, key, model, wanted, available }
             }
+            SceneError::DuplicateModelMaterial { at, key, model, other, .. } => {
+                let line = crate::toml_doc::line_of_key(text, &key);
+                SceneError::DuplicateModelMaterial { at, line, key, model, other }
+            }
             other => other,
         })?;
         if let Some((key, msg)) = scene.user_param_problems().into_iter().next() {
@@ -875,6 +885,27 @@ impl Scene {
                     };
                     match (model_material_index(&names, name), strictness) {
                         (Ok(index), _) => {
+                            if let Some(other) = o
+                                .materials
+                                .keys()
+                                .take_while(|k| *k != name)
+                                .find(|k| model_material_index(&names, k) == Ok(index))
+                            {
+                                let duplicate = SceneError::DuplicateModelMaterial {
+                                    at: source.display_path(),
+                                    line: None,
+                                    key: key.clone(),
+                                    model: model.display_path().display().to_string(),
+                                    other: other.clone(),
+                                };
+                                match strictness {
+                                    Strictness::Refuse => return Err(duplicate),
+                                    Strictness::Warn => {
+                                        warnings.push(format!("{duplicate} (the first applies)"));
+                                        continue;
+                                    }
+                                }
+                            }
                             material_patches.insert(index, ov.resolve(&base)?);
                         }
                         (Err(available), Strictness::Refuse) => return Err(unknown(available)),
@@ -1197,6 +1228,8 @@ impl Scene {
         let (Some(o), Some(desc)) = (self.objects.get_mut(object), self.desc.objects.get_mut(object)) else {
             return Ok(());
         };
+        // One key per material: any other naming the same one goes.
+        desc.materials.retain(|k, _| *k == key || model_material_index(names, k) != Ok(index));
         if value == MaterialOverride::default() {
             desc.materials.remove(&key);
             o.material_patches.remove(&index);
@@ -1216,25 +1249,30 @@ impl Scene {
         for (o, desc) in self.objects.iter_mut().zip(&self.desc.objects) {
             let MeshRef::Gltf(model) = &o.mesh else { continue };
             o.model_materials = desc.material.is_none();
+            // What the description no longer says must not keep rendering.
+            o.material_patches.clear();
             if desc.materials.is_empty() {
-                o.material_patches.clear();
                 continue;
             }
+            let mut warn = |w: String| {
+                if !self.warnings.contains(&w) {
+                    self.warnings.push(w);
+                }
+            };
             let names = match crate::gltf_import::material_names(model) {
                 Ok(n) => n,
                 Err(e) => {
-                    self.warnings.push(e.to_string());
+                    warn(e.to_string());
                     continue;
                 }
             };
-            o.material_patches.clear();
             for (key, ov) in &desc.materials {
                 match model_material_index(&names, key).map(|i| (i, ov.resolve(&base))) {
                     Ok((i, Ok(patch))) => {
-                        o.material_patches.insert(i, patch);
+                        o.material_patches.entry(i).or_insert(patch);
                     }
-                    Ok((_, Err(e))) => self.warnings.push(e.to_string()),
-                    Err(available) => self.warnings.push(format!(
+                    Ok((_, Err(e))) => warn(e.to_string()),
+                    Err(available) => warn(format!(
                         "{}: no material {key:?} (it has {})",
                         model.display_path().display(),
                         available.join(", ")
