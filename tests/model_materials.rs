@@ -420,3 +420,25 @@ fn an_image_dropped_on_a_texture_slot_replaces_that_texture_and_nothing_else() {
     assert_eq!(app.file_error(), None);
     assert!(texels_differing(&before, &target(&h, "scene_hdr")) > 20, "the texture shows");
 }
+
+#[test]
+fn a_saved_edit_is_an_override_in_the_scene_file_that_renders_the_same() {
+    let mut h = workbench();
+    h.get_by_label("\"red\" (#0) — 2 primitives").click();
+    h.run_steps(2);
+    h.get_by_role_and_label(Role::Slider, "metallic").set_value_accesskit(1.0);
+    h.run_steps(3);
+    let edited = target(&h, "scene_hdr");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("saved.toml");
+    h.state_mut().save(&path);
+    assert_eq!(h.state().file_error(), None);
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains("[objects.materials.red]"), "{text}");
+    let saved = Scene::load(Some(&path), &[]).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    assert_eq!(saved.desc.objects[0].materials["red"].metallic, Some(1.0));
+    let mut r = support::renderer();
+    let (w, hh) = (edited.width, edited.height);
+    let again = support::render(&mut r, &saved, w, hh).0;
+    assert_eq!(texels_differing(&edited, &again), 0, "the saved scene renders as the edit did");
+}

@@ -530,6 +530,16 @@ impl Workbench {
         let own = model.materials[index].clone();
         ui.label(format!("{} — glTF material {}", o.name, material_label(&names, index)));
         let key = self.scene.model_material_key(object, index, &names);
+        if key.starts_with('#') {
+            let why = match names.get(index).cloned().flatten() {
+                Some(n) => format!("its name \"{n}\" is not unique in the model"),
+                None => "it has no name".into(),
+            };
+            ui.colored_label(
+                egui::Color32::YELLOW,
+                format!("warning: the scene keys this material as \"{key}\": {why}"),
+            );
+        }
         let mut ov = self.scene.desc.objects[object].materials.get(&key).cloned().unwrap_or_default();
         let env = &self.scene.desc.environment;
         let indirect = env.ambient.iter().any(|c| *c > 0.0) || self.scene.environment_map.is_some();

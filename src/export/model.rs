@@ -94,9 +94,8 @@ fn object_list(scene: &Scene) -> String {
     scene.objects.iter().enumerate().map(|(i, o)| format!("{i} `{}`", o.name)).collect::<Vec<_>>().join(", ")
 }
 
-/// Writes object `object` of `scene` to `out` (`.glb` or `.gltf`), its materials overridden as
-/// the scene overrides them.
-pub fn export_model(scene: &Scene, object: usize, out: &Path) -> Result<ModelExport, ModelExportError> {
+/// What exporting object `object` of `scene` to `out` would write, without writing it.
+pub fn export_model_files(scene: &Scene, object: usize, out: &Path) -> Result<ExportedFiles, ModelExportError> {
     let Some(o) = scene.objects.get(object) else {
         return Err(ModelExportError::NoSuchObject { wanted: object.to_string(), available: object_list(scene) });
     };
@@ -145,8 +144,7 @@ pub fn export_model(scene: &Scene, object: usize, out: &Path) -> Result<ModelExp
         path: path.to_path_buf(),
         message: e.to_string(),
     };
-    let mut files = Vec::new();
-    match writer {
+    let (model, beside) = match writer {
         Writer::Glb(data) => {
             let bin = data.bin;
             root.buffers = if bin.is_empty() {
@@ -170,23 +168,42 @@ pub fn export_model(scene: &Scene, object: usize, out: &Path) -> Result<ModelExp
             if glb.json.len() as u64 + glb.bin.as_ref().map_or(0, |b| b.len() as u64) + 64 > u32::MAX as u64 {
                 return Err(write_err(out, &"the model would exceed the 4 GiB a .glb can hold: export a .gltf"));
             }
-            let bytes = glb.to_vec().map_err(|e| write_err(out, &e))?;
-            crate::atomic_file::write(out, bytes).map_err(|e| write_err(out, &e.source))?;
+            (glb.to_vec().map_err(|e| write_err(out, &e))?, BTreeMap::new())
         }
-        Writer::Gltf(data) => {
-            for (path, bytes) in &data.files {
-                if let Some(dir) = path.parent() {
-                    std::fs::create_dir_all(dir).map_err(|e| write_err(dir, &e))?;
-                }
-                crate::atomic_file::write(path, bytes).map_err(|e| write_err(path, &e.source))?;
-                files.push(path.clone());
-            }
-            let text = root.to_string_pretty().map_err(|e| write_err(out, &e))?;
-            crate::atomic_file::write(out, text).map_err(|e| write_err(out, &e.source))?;
+        Writer::Gltf(data) => (root.to_string_pretty().map_err(|e| write_err(out, &e))?.into_bytes(), data.files),
+    };
+    Ok(ExportedFiles { model, beside, materials: changed })
+}
+
+/// Writes object `object` of `scene` to `out` (`.glb` or `.gltf`), its materials overridden as
+/// the scene overrides them; the files beside a `.gltf` first, the model last, each atomically.
+pub fn export_model(scene: &Scene, object: usize, out: &Path) -> Result<ModelExport, ModelExportError> {
+    let ExportedFiles { model, beside, materials } = export_model_files(scene, object, out)?;
+    let write_err = |path: &Path, e: &dyn std::fmt::Display| ModelExportError::Write {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let mut files = vec![out.to_path_buf()];
+    for (path, bytes) in &beside {
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir).map_err(|e| write_err(dir, &e))?;
         }
+        crate::atomic_file::write(path, bytes).map_err(|e| write_err(path, &e.source))?;
+        files.push(path.clone());
     }
-    files.insert(0, out.to_path_buf());
-    Ok(ModelExport { files, materials: changed })
+    crate::atomic_file::write(out, model).map_err(|e| write_err(out, &e.source))?;
+    Ok(ModelExport { files, materials })
+}
+
+/// An export's bytes, before anything is written.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExportedFiles {
+    /// The `.glb` or the `.gltf`'s JSON.
+    pub model: Vec<u8>,
+    /// For a `.gltf`: the files beside it, by path.
+    pub beside: BTreeMap<PathBuf, Vec<u8>>,
+    /// The glTF indices of the materials that changed.
+    pub materials: Vec<usize>,
 }
 
 /// Where the data of the written model goes.

@@ -456,6 +456,18 @@ impl Target {
                 }
                 let scene = crate::scene::Scene::for_model(&main_path, &[]).map_err(|e| e.to_string())?;
                 let _ = crate::scene::framing::bounds(&scene.objects);
+                // What `kiln export-model` writes of a model that loads must load again, with the
+                // same geometry. (Its refusals are not this target's messages.)
+                let out = dir.join("exported.glb");
+                if let Ok(files) = crate::export::model::export_model_files(&scene, 0, &out) {
+                    std::fs::write(&out, &files.model).map_err(|e| format!("{}: {e}", out.display()))?;
+                    let again = crate::gltf_import::load_model(&AssetPath::File(out))
+                        .unwrap_or_else(|e| panic!("an exported model does not load: {e}"));
+                    let shape = |m: &crate::gltf_import::Model| {
+                        m.meshes.iter().map(|p| (p.mesh.vertices.len(), p.mesh.indices.len())).collect::<Vec<_>>()
+                    };
+                    assert_eq!(shape(&model), shape(&again), "an exported model has other geometry");
+                }
                 Ok(())
             }
             Target::Image => {
