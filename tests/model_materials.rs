@@ -442,3 +442,26 @@ fn a_saved_edit_is_an_override_in_the_scene_file_that_renders_the_same() {
     let again = support::render(&mut r, &saved, w, hh).0;
     assert_eq!(texels_differing(&edited, &again), 0, "the saved scene renders as the edit did");
 }
+
+#[test]
+fn a_texture_that_does_not_load_is_named_and_the_last_good_frame_stays_until_undo() {
+    let mut h = workbench();
+    h.get_by_label("\"green\" (#1) — 1 primitive").click();
+    h.run_steps(2);
+    let before = target(&h, "scene_hdr");
+    let label = "albedo_map: an image file, resolved from the scene's folder";
+    h.get_by_role_and_label(Role::TextInput, label).scroll_to_me();
+    h.run_steps(2);
+    h.get_by_role_and_label(Role::TextInput, label).focus();
+    h.run_steps(1);
+    h.get_by_role_and_label(Role::TextInput, label).type_text("no_such_texture.png");
+    h.run_steps(1);
+    h.key_press(egui::Key::Enter);
+    h.run_steps(3);
+    let e = h.state().render_error().map(str::to_string).expect("the render names the problem");
+    assert!(e.contains("no_such_texture.png"), "{e}");
+    assert_eq!(texels_differing(&before, &target(&h, "scene_hdr")), 0, "the last good frame stays");
+    assert!(h.state_mut().undo());
+    h.run_steps(3);
+    assert_eq!(h.state().render_error(), None, "undo renders again");
+}

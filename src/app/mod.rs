@@ -384,6 +384,11 @@ impl Workbench {
     }
 
     /// Where the viewport image was last drawn, in points.
+    /// Why the last render failed (the viewport keeps the last good frame), if it did.
+    pub fn render_error(&self) -> Option<&str> {
+        self.viewport.error.as_deref()
+    }
+
     pub fn viewport_rect(&self) -> Option<egui::Rect> {
         self.viewport.rect
     }
