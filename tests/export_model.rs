@@ -17,8 +17,13 @@ fn asset(path: &Path) -> kiln::assets::AssetPath {
 
 /// A scene file in `dir` drawing `model` (a path from `dir`) seen from +X, with `overrides`.
 fn scene_in(dir: &Path, model: &str, overrides: &str) -> Scene {
+    scene_seen_from(dir, "position = [6.0, 1.2, -0.3]\ntarget = [1.0, 1.2, -0.3]", model, overrides)
+}
+
+/// As [`scene_in`], the camera given by its `[camera]` position and target.
+fn scene_seen_from(dir: &Path, camera: &str, model: &str, overrides: &str) -> Scene {
     let text = format!(
-        "[camera]\nposition = [6.0, 1.2, -0.3]\ntarget = [1.0, 1.2, -0.3]\nfov_y_deg = 40.0\n\
+        "[camera]\n{camera}\nfov_y_deg = 40.0\n\
          [environment]\nambient = [0.2, 0.2, 0.2]\n\
          [[lights]]\nposition = [4.0, 2.0, 1.0]\nintensity = 30.0\n[render]\nmsaa = 1\n\
          [post.bloom]\nenabled = false\n[post.shafts]\nenabled = false\n\
@@ -142,6 +147,10 @@ fn an_exported_glb_reimports_with_the_edited_materials_and_the_same_geometry_and
         assert_same_material(w, &original, g, &exported);
     }
     assert_eq!(exported.material_names, original.material_names);
+    // The new image is named by its file alone: no local path travels with the model.
+    let images = glb_json(&out)["images"].clone();
+    assert!(images.as_array().unwrap().iter().any(|i| i["name"] == "tiles_albedo.png"), "{images}");
+    assert!(!images.to_string().contains(&dir.path().display().to_string()), "{images}");
 
     // The exported model alone renders as the scene with its overrides does.
     let plain = scene_in(dir.path(), "out/edited.glb", "");
@@ -197,11 +206,27 @@ fn extensions_and_extras_kiln_does_not_render_survive_the_round_trip() {
     std::fs::write(&path, serde_json::to_string(&doc).unwrap()).unwrap();
 
     let scene = scene_in(dir.path(), "two_nodes.gltf", "[objects.materials.red]\nroughness = 0.2\n");
-    let out = dir.path().join("edited.gltf");
-    export_model(&scene, 0, &out).unwrap_or_else(|e| panic!("{e}"));
-    let written: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    for name in ["edited.gltf", "edited.glb"] {
+        let out = dir.path().join(name);
+        export_model(&scene, 0, &out).unwrap_or_else(|e| panic!("{e}"));
+        let written = if name.ends_with(".glb") {
+            glb_json(&out)
+        } else {
+            serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap()
+        };
+        extensions_and_extras_survive(&doc, &written, &transmission);
+        load_model(&asset(&out)).unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+}
+
+/// `written`, exported from `doc` with red's roughness at 0.2, keeps what Kiln does not render.
+fn extensions_and_extras_survive(
+    doc: &serde_json::Value,
+    written: &serde_json::Value,
+    transmission: &serde_json::Value,
+) {
     let m = &written["materials"][0];
-    assert_eq!(m["extensions"]["KHR_materials_transmission"], transmission, "{m}");
+    assert_eq!(&m["extensions"]["KHR_materials_transmission"], transmission, "{m}");
     assert_eq!(m["extras"]["author"], "kiln tests");
     assert_eq!(written["nodes"][0]["extras"]["tag"], 7);
     assert!(written["extensionsUsed"].as_array().unwrap().contains(&"KHR_materials_transmission".into()));
@@ -211,6 +236,8 @@ fn extensions_and_extras_kiln_does_not_render_survive_the_round_trip() {
     let normalised: gltf::json::Material = serde_json::from_value(doc["materials"][1].clone()).unwrap();
     let normalised: serde_json::Value = serde_json::from_str(&serde_json::to_string(&normalised).unwrap()).unwrap();
     assert_eq!(written["materials"][1], normalised);
+    // A .glb moves the data into its one chunk: the buffer views' offsets change, the accessors
+    // do not.
     assert_eq!(written["accessors"], doc["accessors"]);
     assert_eq!(written["nodes"][1], doc["nodes"][1]);
 }
@@ -296,6 +323,7 @@ fn every_shared_sample_exports_as_glb_and_gltf_with_the_same_geometry_and_materi
             export_model(&scene, 0, &out).unwrap_or_else(|e| panic!("{file} as .{ext}: {e}"));
             let exported = load_model(&asset(&out)).unwrap_or_else(|e| panic!("{file} as .{ext}: {e}"));
             assert_same_geometry(&original, &exported);
+            assert_eq!(original.materials.len(), exported.materials.len(), "{file} as .{ext}");
             for (w, g) in original.materials.iter().zip(&exported.materials) {
                 assert_same_material(w, &original, g, &exported);
             }
@@ -356,11 +384,27 @@ fn a_gltf_export_makes_the_models_subfolders_and_never_writes_over_another_file(
     }
     std::fs::write(src.join("cube.gltf"), serde_json::to_string(&doc).unwrap()).unwrap();
     let scene = scene_in(dir.path(), "src/cube.gltf", "[objects.materials.tiles]\nroughness = 0.4\n");
+    // The output folder already holds somebody's own tex/normal.png.
+    std::fs::create_dir_all(dir.path().join("out/tex")).unwrap();
+    std::fs::write(dir.path().join("out/tex/normal.png"), b"another model's normal map").unwrap();
     let out = dir.path().join("out/cube.gltf");
     export_model(&scene, 0, &out).unwrap_or_else(|e| panic!("{e}"));
     assert!(dir.path().join("out/tex/orm.png").is_file());
+    assert_eq!(std::fs::read(dir.path().join("out/tex/normal.png")).unwrap(), b"another model's normal map");
+    assert_eq!(
+        std::fs::read(dir.path().join("out/tex/normal_2.png")).unwrap(),
+        std::fs::read(src.join("tex/normal.png")).unwrap()
+    );
+    let written: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let uris: Vec<&str> = written["images"].as_array().unwrap().iter().map(|i| i["uri"].as_str().unwrap()).collect();
+    assert_eq!(uris, ["tex/albedo.png", "tex/normal_2.png", "tex/orm.png"]);
     let exported = load_model(&asset(&out)).unwrap_or_else(|e| panic!("{e}"));
     assert_same_geometry(&model_of(&scene), &exported);
+    let want = drawn_materials(&scene);
+    assert_same_material(&want[0], &model_of(&scene), &exported.materials[0], &exported);
+    // Exported again, the files it wrote are its own: nothing new is numbered.
+    export_model(&scene, 0, &out).unwrap_or_else(|e| panic!("{e}"));
+    assert!(!dir.path().join("out/tex/normal_3.png").exists() && !dir.path().join("out/tex/orm_2.png").exists());
 
     // A .glb written as .gltf beside a file that has the name its buffer would take.
     let glb_scene = scene_in(dir.path(), "out/cube.gltf", "");
@@ -375,4 +419,60 @@ fn a_gltf_export_makes_the_models_subfolders_and_never_writes_over_another_file(
     assert_eq!(written["buffers"][0]["uri"], "two_2.bin");
     let again = load_model(&asset(&beside.join("two.gltf"))).unwrap_or_else(|e| panic!("{e}"));
     assert_same_geometry(&exported, &again);
+}
+
+/// Every JSON null under `v`, by path: glTF has no nulls.
+fn nulls(v: &serde_json::Value, at: &str, out: &mut Vec<String>) {
+    match v {
+        serde_json::Value::Null => out.push(at.to_string()),
+        serde_json::Value::Array(a) => a.iter().enumerate().for_each(|(i, x)| nulls(x, &format!("{at}[{i}]"), out)),
+        serde_json::Value::Object(o) => o.iter().for_each(|(k, x)| nulls(x, &format!("{at}.{k}"), out)),
+        _ => {}
+    }
+}
+
+#[test]
+fn texture_transforms_an_override_leaves_alone_are_written_as_glb_spells_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = support::repo().join("assets/models/embedded_textures.glb").display().to_string().replace('\\', "/");
+    // The model's textures have offset [0.5, 0] and scale [2, 2]: with no override, and with one
+    // that changes no texture, they stay as they are, and without a null texCoord.
+    for overrides in ["", "[objects.materials.embedded]\nroughness = 0.35\n"] {
+        let scene = scene_in(dir.path(), &model, overrides);
+        let out = dir.path().join("same.glb");
+        export_model(&scene, 0, &out).unwrap_or_else(|e| panic!("{e}"));
+        let doc = glb_json(&out);
+        let mut found = Vec::new();
+        nulls(&doc, "", &mut found);
+        assert!(found.is_empty(), "{overrides:?}: nulls at {found:?}");
+        // The base colour texture has the transform, the emissive one none, as in the model.
+        let mat = &doc["materials"][0];
+        let base = &mat["pbrMetallicRoughness"]["baseColorTexture"];
+        let t = &base["extensions"]["KHR_texture_transform"];
+        assert_eq!(t, &serde_json::json!({ "offset": [0.5, 0.0], "rotation": 0.0, "scale": [2.0, 2.0] }), "{base}");
+        assert_eq!(mat["emissiveTexture"], serde_json::json!({ "index": 1, "texCoord": 0 }));
+        let m = &load_model(&asset(&out)).unwrap().materials[0];
+        assert_eq!((m.uv_offset, m.uv_scale), ([0.5, 0.0], [2.0, 2.0]));
+    }
+}
+
+#[test]
+fn a_texture_transform_set_back_to_identity_replaces_the_models_own() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = support::repo().join("assets/models/embedded_textures.glb").display().to_string().replace('\\', "/");
+    let front = "position = [0.0, 0.0, 4.0]\ntarget = [0.0, 0.0, 0.0]";
+    let identity = "[objects.materials.embedded]\nuv_offset = [0.0, 0.0]\nuv_scale = [1.0, 1.0]\n";
+    let scene = scene_seen_from(dir.path(), front, &model, identity);
+    assert_eq!(drawn_materials(&scene)[0].uv_offset, [0.0, 0.0], "the override draws with no transform");
+    let out = dir.path().join("identity.glb");
+    export_model(&scene, 0, &out).unwrap_or_else(|e| panic!("{e}"));
+    let exported = load_model(&asset(&out)).unwrap();
+    let m = &exported.materials[0];
+    assert_eq!((m.uv_offset, m.uv_rotation, m.uv_scale), ([0.0, 0.0], 0.0, [1.0, 1.0]));
+    let (a, b) = (render(&scene), render(&scene_seen_from(dir.path(), front, "identity.glb", "")));
+    let d = max_difference(&a, &b);
+    assert!(d <= 1e-5, "max |Δ| = {d}");
+    // The model is in view, and its own transform shows: the comparison can fail.
+    let own = render(&scene_seen_from(dir.path(), front, &model, ""));
+    assert!(max_difference(&a, &own) > 0.01, "the transform changes the frame");
 }

@@ -11,7 +11,7 @@ use kiln::app::Workbench;
 use kiln::app::model_material::model_material_ui;
 use kiln::image_f32::ImageF32;
 use kiln::material::Material;
-use kiln::material::overrides::MaterialOverride;
+use kiln::material::overrides::{MapOverride, MaterialOverride};
 use kiln::scene::Scene;
 
 /// `two_nodes.gltf` (materials "red" #0 on the triangle and on the quad's triangle, "green" #1
@@ -153,6 +153,27 @@ fn an_edit_changes_only_its_materials_override_and_undo_restores_the_gltf_value(
     let back = slider.accesskit_node().numeric_value().unwrap();
     assert!((back - 0.8).abs() < 1e-6, "the glTF's own value is back: {back}");
     assert_eq!(texels_differing(&before, &target(&h, "scene_hdr")), 0, "and so is the frame");
+}
+
+#[test]
+fn undo_lints_again_each_material_it_changes_selected_or_not() {
+    let mut h = workbench();
+    let metallic_warnings =
+        |h: &Harness<'_, Workbench>| h.state().lint.iter().filter(|w| w.message.contains("metallic = 0.5")).count();
+    h.get_by_label("\"red\" (#0) — 2 primitives").click();
+    h.run_steps(2);
+    h.get_by_role_and_label(Role::Slider, "metallic").set_value_accesskit(0.5);
+    h.run_steps(3);
+    assert_eq!(metallic_warnings(&h), 1, "{:?}", h.state().lint);
+    // Another material is selected and edited; undoing both steps restores red too.
+    h.get_by_label("\"green\" (#1) — 1 primitive").click();
+    h.run_steps(2);
+    h.get_by_role_and_label(Role::Slider, "roughness").set_value_accesskit(0.1);
+    h.run_steps(3);
+    assert!(h.state_mut().undo() && h.state_mut().undo());
+    h.run_steps(2);
+    assert!(h.state().scene.desc.objects[0].materials.is_empty());
+    assert_eq!(metallic_warnings(&h), 0, "red's warning went with its edit: {:?}", h.state().lint);
 }
 
 #[test]
@@ -358,6 +379,37 @@ fn every_control_of_a_gltf_material_changes_the_lighting_target() {
 }
 
 #[test]
+fn under_black_emission_the_emissive_texture_has_no_control_as_it_has_no_effect() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut scene = walk_scene(dir.path());
+    let kiln::scene::MeshRef::Gltf(path) = &scene.objects[0].mesh else { panic!("a model") };
+    let model = kiln::gltf_import::load_model(path).unwrap();
+    let names = model.material_names.clone();
+    // Why the control goes: with the emission black, the texture on or off draws the same.
+    let mut r = support::renderer();
+    let black = MaterialOverride { emissive: Some([0.0; 3]), ..Default::default() };
+    scene.set_model_override(0, 0, &names, black.clone()).unwrap();
+    let on = support::render(&mut r, &scene, 48, 48).0;
+    let off = MaterialOverride { emissive_map: Some(MapOverride::Enabled(false)), ..black };
+    scene.set_model_override(0, 0, &names, off).unwrap();
+    assert_eq!(texels_differing(&on, &support::render(&mut r, &scene, 48, 48).0), 0);
+
+    let mut own = model.materials[0].clone();
+    own.emissive = [0.0; 3];
+    let mut h = editor(&own);
+    assert!(h.query_by_label("emissive texture").is_none(), "no emissive texture checkbox");
+    assert!(h.query_by_label_contains("emissive texture: no effect while the emission is black").is_some());
+    assert_eq!(h.query_all_by_role(Role::TextInput).count(), 4, "no path field for the emissive texture");
+    // An emissive colour brings the control back.
+    // The second G is the emissive colour's (the first, the base colour's).
+    let g =
+        h.query_all_by_role(Role::SpinButton).filter(|n| n.accesskit_node().label().unwrap_or_default().trim() == "G");
+    g.skip(1).next().expect("an emissive G").set_value_accesskit(0.5);
+    h.run_steps(2);
+    assert!(h.query_by_label("emissive texture").is_some(), "{:?}", h.state().ov);
+}
+
+#[test]
 fn export_model_writes_the_edited_material_into_a_glb() {
     let mut h = workbench();
     h.get_by_label("\"green\" (#1) — 1 primitive").click();
@@ -419,6 +471,17 @@ fn an_image_dropped_on_a_texture_slot_replaces_that_texture_and_nothing_else() {
     assert_eq!(app.scene.desc.environment.map, None, "a texture is no environment map");
     assert_eq!(app.file_error(), None);
     assert!(texels_differing(&before, &target(&h, "scene_hdr")) > 20, "the texture shows");
+
+    // Dropped away from every slot, an image is no texture and the message says where to go.
+    h.hover_at(egui::pos2(20.0, 200.0));
+    let other = support::repo().join("assets/models/textured_cube_normal.png");
+    h.input_mut().dropped_files.push(std::sync::Arc::new(Dropped(other)));
+    h.run_steps(3);
+    let app = h.state();
+    let kept = &app.scene.desc.objects[0].materials["green"].albedo_map;
+    assert_eq!(kept, &Some(MapOverride::Path(image.display().to_string())), "the first drop stays");
+    let error = app.file_error().unwrap_or_default();
+    assert!(error.contains("textured_cube_normal.png") && error.contains("onto a texture slot"), "{error}");
 }
 
 #[test]

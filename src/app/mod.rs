@@ -540,8 +540,7 @@ impl Workbench {
     pub fn undo(&mut self) -> bool {
         match self.undo.undo(&Params::of(&self.scene)) {
             Some(p) => {
-                p.apply(&mut self.scene);
-                self.changed();
+                self.restore(&p);
                 true
             }
             None => false,
@@ -551,12 +550,29 @@ impl Workbench {
     pub fn redo(&mut self) -> bool {
         match self.undo.redo(&Params::of(&self.scene)) {
             Some(p) => {
-                p.apply(&mut self.scene);
-                self.changed();
+                self.restore(&p);
                 true
             }
             None => false,
         }
+    }
+
+    /// Puts an undo step's parameters back, and lints again each glTF material whose override
+    /// the step changed (of any object, not only the selected one).
+    fn restore(&mut self, p: &Params) {
+        let before: Vec<_> = self.scene.objects.iter().map(|o| o.material_patches.clone()).collect();
+        p.apply(&mut self.scene);
+        let mut changed = Vec::new();
+        for (object, (o, was)) in self.scene.objects.iter().zip(&before).enumerate() {
+            let indices: std::collections::BTreeSet<usize> =
+                o.material_patches.keys().chain(was.keys()).copied().collect();
+            changed
+                .extend(indices.into_iter().filter(|i| o.material_patches.get(i) != was.get(i)).map(|i| (object, i)));
+        }
+        for (object, index) in changed {
+            self.relint_model_material(object, index);
+        }
+        self.changed();
     }
 
     /// Starts an export of the current view at the export panel's size.
@@ -892,8 +908,14 @@ impl Workbench {
     /// Lints the selected glTF material as it now renders (its override applied), after an edit
     /// settled: the model's images are the ones the renderer decoded, a replacement is read.
     fn relint_selected_model_material(&mut self) {
-        let Some(index) = self.selected_material else { return };
-        let Some(o) = self.scene.objects.get(self.selected) else { return };
+        if let Some(index) = self.selected_material {
+            self.relint_model_material(self.selected, index);
+        }
+    }
+
+    /// Lints glTF material `index` of object `object` as it now renders.
+    fn relint_model_material(&mut self, object: usize, index: usize) {
+        let Some(o) = self.scene.objects.get(object) else { return };
         let (MeshRef::Gltf(path), true) = (&o.mesh, o.model_materials) else { return };
         let Some(model) = self.renderer.loaded_model(path) else { return };
         let Some(own) = model.materials.get(index) else { return };
@@ -988,6 +1010,12 @@ impl Workbench {
                 self.open(ui.ctx(), &path);
             } else if [".hdr", ".exr"].iter().any(|e| lower.ends_with(e)) {
                 self.use_environment_map(&path);
+            } else if self.selected_material.is_some() && model_material::is_image_path(&path) {
+                // No slot was under the pointer where it was dropped.
+                self.file_error = Some(format!(
+                    "{}: drop an image onto a texture slot of the Material panel to use it there",
+                    path.display()
+                ));
             } else {
                 self.file_error = Some(format!(
                     "{}: only .toml scenes, .gltf/.glb models and .hdr/.exr environment maps open here",

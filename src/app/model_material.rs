@@ -7,8 +7,8 @@
 //! A control whose value cannot reach the render is not shown: alpha with `OPAQUE`, the cutoff
 //! outside `MASK`, the normal scale without a normal texture, the occlusion strength without an
 //! occlusion texture, occlusion in a scene without ambient or environment light, the emissive
-//! strength of a black emission, the texture transform of a
-//! material without textures.
+//! strength and the emissive texture of a black emission, the texture transform of a material
+//! without textures.
 
 use eframe::egui;
 
@@ -104,9 +104,15 @@ pub fn model_material_ui(ui: &mut egui::Ui, own: &Material, ov: &mut MaterialOve
             ui.label(format!("{}: no effect without ambient or environment light", t.label()));
             continue;
         }
+        // The emissive factor multiplies the texture: under black emission it shows nothing.
+        if t == ModelTexture::Emissive && out.emissive.unwrap_or(own.emissive) == [0.0; 3] {
+            ui.label(format!("{}: no effect while the emission is black", t.label()));
+            continue;
+        }
         changed |= texture_ui(ui, t, own, &mut out);
     }
-    if ModelTexture::ALL.into_iter().any(present) {
+    let black = out.emissive.unwrap_or(own.emissive) == [0.0; 3];
+    if ModelTexture::ALL.into_iter().any(|t| present(t) && !(t == ModelTexture::Emissive && black)) {
         ui.label("texture transform (every texture)")
             .on_hover_text("KHR_texture_transform: uv' = offset + R(rotation)·(uv·scale)");
         ui.horizontal(|ui| {
@@ -279,7 +285,7 @@ pub fn texture_took_drop(ctx: &egui::Context) -> bool {
     ctx.data(|d| d.get_temp::<u64>(drop_taken_id())) == Some(ctx.cumulative_pass_nr())
 }
 
-fn is_image_path(p: &std::path::Path) -> bool {
+pub(super) fn is_image_path(p: &std::path::Path) -> bool {
     let lower = p.to_string_lossy().to_ascii_lowercase();
     crate::map_image::IMAGE_EXTENSIONS.iter().any(|e| lower.ends_with(&format!(".{e}")))
 }

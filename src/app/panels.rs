@@ -571,17 +571,35 @@ impl Workbench {
             let label = ui.label("model file");
             ui.add(egui::TextEdit::singleline(&mut self.model_export_field).hint_text("edited.glb"))
                 .labelled_by(label.id);
+            let mut out = None;
             if ui
                 .button("Export model")
-                .on_hover_text("write the model with these materials: .glb (one file) or .gltf (files beside it)")
+                .on_hover_text("write the model with these materials to the file named on the left: .glb (one file) or .gltf (files beside it)")
                 .clicked()
             {
                 // Like every path the panels take: from the scene's folder.
                 let typed = std::path::PathBuf::from(self.model_export_field.trim());
-                let out = match self.scene.source.parent().disk_path() {
+                out = Some(match self.scene.source.parent().disk_path() {
                     Some(dir) if typed.is_relative() => dir.join(typed),
                     _ => typed,
-                };
+                });
+            }
+            if ui.button("Export model…").on_hover_text("choose where in the system's file dialog").clicked() {
+                let mut dialog = rfd::FileDialog::new().add_filter("glTF model", &["glb", "gltf"]);
+                if let Some(dir) = self.scene.source.parent().disk_path() {
+                    dialog = dialog.set_directory(dir);
+                }
+                let typed = std::path::PathBuf::from(self.model_export_field.trim());
+                let name = typed.file_name().map_or("model.glb".into(), |n| n.to_string_lossy().into_owned());
+                match dialog.set_file_name(name).save_file() {
+                    Some(path) => {
+                        self.model_export_field = path.display().to_string();
+                        out = Some(path);
+                    }
+                    None => self.model_export_status = Some(Err(NO_FILE_CHOSEN.into())),
+                }
+            }
+            if let Some(out) = out {
                 self.model_export_status = Some(
                     crate::export::model::export_model(&self.scene, self.selected, &out)
                         .map(|w| {

@@ -140,6 +140,17 @@ pub fn export_model_files(scene: &Scene, object: usize, out: &Path) -> Result<Ex
         changed.push(index);
     }
 
+    // Every transform, overridden or not, as glTF spells it (see `plain_transform`).
+    for m in &mut root.materials {
+        let pbr = &mut m.pbr_metallic_roughness;
+        for info in [&mut pbr.base_color_texture, &mut pbr.metallic_roughness_texture, &mut m.emissive_texture] {
+            if let Some(ext) = info.as_mut().and_then(|i| i.extensions.as_mut())
+                && let Some(t) = ext.texture_transform.take()
+            {
+                ext.others.insert(TRANSFORM.into(), plain_transform(&t));
+            }
+        }
+    }
     let write_err = |path: &Path, e: &dyn std::fmt::Display| ModelExportError::Write {
         path: path.to_path_buf(),
         message: e.to_string(),
@@ -306,11 +317,12 @@ impl GltfFiles {
         });
         let mut uris: Vec<String> = root.buffers.iter().filter_map(|b| b.uri.clone()).collect();
         uris.extend(root.images.iter().filter_map(|i| i.uri.clone()));
-        for uri in uris.iter().filter(|u| !u.starts_with("data:")) {
-            data.taken.push(uri.clone());
-            if same_dir {
-                continue;
-            }
+        uris.retain(|u| !u.starts_with("data:"));
+        uris.sort_unstable();
+        uris.dedup();
+        data.taken.extend(uris.iter().cloned());
+        let mut renamed: Vec<(String, String)> = Vec::new();
+        for uri in uris.iter().filter(|_| !same_dir) {
             let decoded = uri.replace("%20", " ");
             let rel = Path::new(&decoded);
             if rel.is_absolute() || rel.components().any(|c| matches!(c, std::path::Component::ParentDir)) {
@@ -318,8 +330,35 @@ impl GltfFiles {
             }
             let bytes =
                 read_uri(uri, dir, uri).map_err(|message| ModelExportError::Read { path: uri.clone(), message })?;
-            data.files.insert(out_dir.join(rel), bytes);
+            // A file of the output folder with other bytes is somebody else's: the carried one
+            // takes a free name beside it.
+            let clashes = |data: &GltfFiles, name: &str| {
+                let path = out_dir.join(name.replace("%20", " "));
+                (name != uri && data.taken.iter().any(|t| t == name))
+                    || data.files.get(&path).is_some_and(|b| *b != bytes)
+                    || (path.exists() && std::fs::read(&path).map_or(true, |on_disk| on_disk != bytes))
+            };
+            let mut name = uri.clone();
+            let mut n = 1;
+            while clashes(&data, &name) {
+                n += 1;
+                name = numbered(uri, n);
+            }
+            if name != *uri {
+                data.taken.push(name.clone());
+                renamed.push((uri.clone(), name.clone()));
+            }
+            data.files.insert(out_dir.join(name.replace("%20", " ")), bytes);
         }
+        let rename = |u: &mut Option<String>| {
+            if let Some(u) = u
+                && let Some((_, new)) = renamed.iter().find(|(old, _)| old == u)
+            {
+                *u = new.clone();
+            }
+        };
+        root.buffers.iter_mut().for_each(|b| rename(&mut b.uri));
+        root.images.iter_mut().for_each(|i| rename(&mut i.uri));
         if let Some(bin) = glb_bin
             && let Some(i) = root.buffers.iter().position(|b| b.uri.is_none())
         {
@@ -336,11 +375,6 @@ impl GltfFiles {
     /// A file name beside the model for `bytes`: `wanted`, or `<stem>_2.<ext>`, … where that is
     /// taken by the model or by a file on disk with other bytes.
     fn free_name(&mut self, wanted: &str, bytes: &[u8]) -> String {
-        let path = Path::new(wanted);
-        let (stem, ext) = (
-            path.file_stem().map_or(String::new(), |s| s.to_string_lossy().into_owned()),
-            path.extension().map_or(String::new(), |e| format!(".{}", e.to_string_lossy())),
-        );
         let mut name = wanted.to_string();
         let mut n = 1;
         let clashes = |this: &Self, name: &str| {
@@ -351,11 +385,21 @@ impl GltfFiles {
         };
         while clashes(self, &name) {
             n += 1;
-            name = format!("{stem}_{n}{ext}");
+            name = numbered(wanted, n);
         }
         self.taken.push(name.clone());
         name
     }
+}
+
+/// `uri` with `_n` before its file's extension: `tex/orm.png` → `tex/orm_2.png`.
+fn numbered(uri: &str, n: u32) -> String {
+    let (dir, file) = uri.rsplit_once('/').map_or(("", uri), |(d, f)| (d, f));
+    let file = match file.rsplit_once('.') {
+        Some((stem, ext)) if !stem.is_empty() => format!("{stem}_{n}.{ext}"),
+        _ => format!("{file}_{n}"),
+    };
+    if dir.is_empty() { file } else { format!("{dir}/{file}") }
 }
 
 fn read_uri(uri: &str, dir: Option<&Path>, what: &str) -> Result<Vec<u8>, String> {
@@ -433,6 +477,8 @@ fn apply_override(
         let Some(MapOverride::Path(p)) = ov.texture(t) else { continue };
         let path = scene_dir.join(p).map_err(|e| ModelExportError::Read { path: p.clone(), message: e.to_string() })?;
         let shown = path.display_path().display().to_string();
+        // The image is named by its file alone: an exported model carries no local paths.
+        let image_name = path.display_path().file_name().map(|n| n.to_string_lossy().into_owned());
         let bytes =
             path.read_bytes().map_err(|e| ModelExportError::Read { path: shown.clone(), message: e.to_string() })?;
         let Some(mime) = mime_of(&bytes) else {
@@ -444,7 +490,7 @@ fn apply_override(
                 json::Image {
                     buffer_view: Some(view),
                     mime_type: Some(json::image::MimeType(mime.into())),
-                    name: Some(shown.clone()),
+                    name: image_name.clone(),
                     uri: None,
                     extensions: None,
                     extras: Default::default(),
@@ -461,7 +507,7 @@ fn apply_override(
                 json::Image {
                     buffer_view: None,
                     mime_type: None,
-                    name: Some(shown.clone()),
+                    name: image_name.clone(),
                     uri: Some(name),
                     extensions: None,
                     extras: Default::default(),
@@ -552,7 +598,9 @@ fn apply_override(
     if uv_offset.is_some() || uv_rotation.is_some() || uv_scale.is_some() || touches_textures {
         let (o, r, sc) = own;
         let drawn = (uv_offset.unwrap_or(o), uv_rotation.unwrap_or(r), uv_scale.unwrap_or(sc));
-        if drawn != ([0.0; 2], 0.0, [1.0; 2]) {
+        // An identity transform is written too where a texture has one of its own, which would
+        // otherwise stay (an override back to identity, a base colour texture switched off).
+        if drawn != ([0.0; 2], 0.0, [1.0; 2]) || ModelTexture::ALL.into_iter().any(|t| has_transform(m, t)) {
             for t in ModelTexture::ALL {
                 set_transform(m, t, drawn.0, drawn.1, drawn.2);
             }
@@ -628,10 +676,55 @@ fn set_slot(m: &mut json::Material, t: ModelTexture, texture: json::Index<json::
     }
 }
 
+const TRANSFORM: &str = "KHR_texture_transform";
+
+/// A typed texture transform as plain JSON: gltf-json's own writes `"texCoord": null` when it
+/// has none, which glTF forbids.
+fn plain_transform(t: &json::extensions::texture::TextureTransform) -> serde_json::Value {
+    let mut v = serde_json::json!({
+        "offset": t.offset.0.map(json_number),
+        "rotation": json_number(t.rotation.0),
+        "scale": t.scale.0.map(json_number),
+    });
+    if let Some(c) = t.tex_coord {
+        v["texCoord"] = c.into();
+    }
+    if let Some(extras) = &t.extras
+        && let Ok(extras) = serde_json::from_str::<serde_json::Value>(extras.get())
+    {
+        v["extras"] = extras;
+    }
+    v
+}
+
+/// Whether slot `t` of `m` has a texture with a `KHR_texture_transform`.
+fn has_transform(m: &json::Material, t: ModelTexture) -> bool {
+    let info = |i: &Option<json::texture::Info>| {
+        i.as_ref()
+            .and_then(|i| i.extensions.as_ref())
+            .is_some_and(|e| e.texture_transform.is_some() || e.others.contains_key(TRANSFORM))
+    };
+    match t {
+        ModelTexture::BaseColor => info(&m.pbr_metallic_roughness.base_color_texture),
+        ModelTexture::MetallicRoughness => info(&m.pbr_metallic_roughness.metallic_roughness_texture),
+        ModelTexture::Emissive => info(&m.emissive_texture),
+        ModelTexture::Normal => m
+            .normal_texture
+            .as_ref()
+            .and_then(|n| n.extensions.as_ref())
+            .is_some_and(|e| e.others.contains_key(TRANSFORM)),
+        ModelTexture::Occlusion => m
+            .occlusion_texture
+            .as_ref()
+            .and_then(|o| o.extensions.as_ref())
+            .is_some_and(|e| e.others.contains_key(TRANSFORM)),
+    }
+}
+
 /// Sets `KHR_texture_transform` on slot `t`'s texture reference, if the material has one,
 /// keeping the `texCoord` an existing transform gave.
 fn set_transform(m: &mut json::Material, t: ModelTexture, offset: [f32; 2], rotation: f32, scale: [f32; 2]) {
-    const KEY: &str = "KHR_texture_transform";
+    const KEY: &str = TRANSFORM;
     // Written as plain JSON for every slot: gltf-json's typed transform writes `"texCoord": null`
     // when it has none, which glTF forbids, and normal and occlusion references have no typed
     // field for it.

@@ -393,6 +393,9 @@ pub struct Object {
     pub model_materials: bool,
     /// The scene's overrides of the model's materials, by glTF material index.
     pub material_patches: BTreeMap<usize, MaterialPatch>,
+    /// The model's material names as read when its overrides were first resolved (`None`:
+    /// not read yet), so that an undo does not read the model again. A reload reads them anew.
+    pub model_material_names: Option<Vec<Option<String>>>,
     pub world_from_local: Mat4,
     pub emitter: bool,
 }
@@ -867,12 +870,14 @@ impl Scene {
                 None => MeshRef::Gltf(base.join(&o.mesh)?),
             };
             let mut material_patches = BTreeMap::new();
+            let mut model_material_names = None;
             if let (MeshRef::Gltf(model), false) = (&mesh, o.materials.is_empty()) {
                 let names = crate::gltf_import::material_names(model).map_err(|inner| SceneError::Model {
                     at: source.display_path(),
                     key: format!("objects[{i}].materials"),
                     inner,
                 })?;
+                let names = &*model_material_names.insert(names);
                 for (name, ov) in &o.materials {
                     let key = format!("objects[{i}].materials.{}", toml_key(name));
                     let unknown = |available| SceneError::UnknownModelMaterial {
@@ -917,6 +922,7 @@ impl Scene {
             objects.push(Object {
                 name: o.name.clone().unwrap_or_else(|| format!("{}#{i}", o.mesh)),
                 material_patches,
+                model_material_names,
                 model_materials: matches!(mesh, MeshRef::Gltf(_)) && o.material.is_none(),
                 mesh,
                 material,
@@ -1259,13 +1265,16 @@ impl Scene {
                     self.warnings.push(w);
                 }
             };
-            let names = match crate::gltf_import::material_names(model) {
-                Ok(n) => n,
-                Err(e) => {
-                    warn(e.to_string());
-                    continue;
+            if o.model_material_names.is_none() {
+                match crate::gltf_import::material_names(model) {
+                    Ok(n) => o.model_material_names = Some(n),
+                    Err(e) => {
+                        warn(e.to_string());
+                        continue;
+                    }
                 }
-            };
+            }
+            let Some(names) = &o.model_material_names else { continue };
             for (key, ov) in &desc.materials {
                 match model_material_index(&names, key).map(|i| (i, ov.resolve(&base))) {
                     Ok((i, Ok(patch))) => {
