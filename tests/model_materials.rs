@@ -436,18 +436,6 @@ fn export_model_writes_the_edited_material_into_a_glb() {
     assert!((m.materials[0].roughness - 0.5).abs() < 1e-6, "\"red\" is the model's own");
 }
 
-#[derive(Debug)]
-struct Dropped(std::path::PathBuf);
-
-impl egui::DroppedFile for Dropped {
-    fn path(&self) -> &std::path::Path {
-        &self.0
-    }
-    fn bytes(&self) -> Result<Vec<u8>, String> {
-        std::fs::read(&self.0).map_err(|e| e.to_string())
-    }
-}
-
 #[test]
 fn an_image_dropped_on_a_texture_slot_replaces_that_texture_and_nothing_else() {
     let mut h = workbench();
@@ -463,7 +451,7 @@ fn an_image_dropped_on_a_texture_slot_replaces_that_texture_and_nothing_else() {
         .center();
     h.hover_at(at);
     let image = support::repo().join("assets/textures/tiles_albedo.png");
-    h.input_mut().dropped_files.push(std::sync::Arc::new(Dropped(image.clone())));
+    h.input_mut().dropped_files.push(std::sync::Arc::new(support::Dropped(image.clone())));
     h.run_steps(3);
     let app = h.state();
     let ov = &app.scene.desc.objects[0].materials["green"];
@@ -475,7 +463,7 @@ fn an_image_dropped_on_a_texture_slot_replaces_that_texture_and_nothing_else() {
     // Dropped away from every slot, an image is no texture and the message says where to go.
     h.hover_at(egui::pos2(20.0, 200.0));
     let other = support::repo().join("assets/models/textured_cube_normal.png");
-    h.input_mut().dropped_files.push(std::sync::Arc::new(Dropped(other)));
+    h.input_mut().dropped_files.push(std::sync::Arc::new(support::Dropped(other)));
     h.run_steps(3);
     let app = h.state();
     let kept = &app.scene.desc.objects[0].materials["green"].albedo_map;

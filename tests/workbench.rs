@@ -221,18 +221,6 @@ fn the_inspector_shows_a_chosen_target_and_probes_its_float_values() {
     assert!(h.query_by_label(&format!("texel ({x}, {y})")).is_some(), "the probe is not shown");
 }
 
-#[derive(Debug)]
-struct Dropped(std::path::PathBuf);
-
-impl egui::DroppedFile for Dropped {
-    fn path(&self) -> &std::path::Path {
-        &self.0
-    }
-    fn bytes(&self) -> Result<Vec<u8>, String> {
-        std::fs::read(&self.0).map_err(|e| e.to_string())
-    }
-}
-
 fn object_names(h: &Harness<'_, Workbench>) -> Vec<String> {
     h.state().scene.objects.iter().map(|o| o.name.clone()).collect()
 }
@@ -261,7 +249,7 @@ fn a_bad_gltf_dropped_on_the_window_is_reported_and_a_good_one_opens() {
     let bad = tmp.path().join("broken.glb");
     std::fs::write(&bad, b"this is not a glTF file").unwrap();
     let before = object_names(&h);
-    h.input_mut().dropped_files.push(std::sync::Arc::new(Dropped(bad)));
+    h.input_mut().dropped_files.push(std::sync::Arc::new(support::Dropped(bad)));
     h.run_steps(2);
     let e = h.state().file_error().expect("no error shown").to_string();
     assert!(e.contains("broken.glb"), "{e}");
@@ -269,7 +257,7 @@ fn a_bad_gltf_dropped_on_the_window_is_reported_and_a_good_one_opens() {
 
     let good = support::repo().join("../shared/gltf-samples/cube/cube.gltf");
     assert!(good.is_file(), "{} is missing", good.display());
-    h.input_mut().dropped_files.push(std::sync::Arc::new(Dropped(good)));
+    h.input_mut().dropped_files.push(std::sync::Arc::new(support::Dropped(good)));
     h.run_steps(3);
     assert_eq!(h.state().file_error(), None);
     assert_eq!(object_names(&h), vec!["cube".to_string()]);

@@ -149,3 +149,16 @@ pub fn kilometre_cube(dir: &Path) -> PathBuf {
     kiln::atomic_file::write(&path, serde_json::to_string(&doc).unwrap()).unwrap();
     path
 }
+
+/// A file dropped on a window, as egui hands it over.
+#[derive(Debug)]
+pub struct Dropped(pub PathBuf);
+
+impl egui::DroppedFile for Dropped {
+    fn path(&self) -> &Path {
+        &self.0
+    }
+    fn bytes(&self) -> Result<Vec<u8>, String> {
+        std::fs::read(&self.0).map_err(|e| e.to_string())
+    }
+}
