@@ -271,6 +271,24 @@ fn what_has_no_gltf_form_is_refused_and_the_old_file_stays() {
     assert!(e.contains("edited.obj") && e.contains(".glb or .gltf"), "{e}");
     assert_eq!(std::fs::read(&out).unwrap(), b"the previous export", "a refused export leaves the old file");
 
+    // A value past f32's range, which gltf-json reads as infinity and would write as null.
+    let path = dir.path().join("two_nodes.gltf");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+    doc["materials"][1]["pbrMetallicRoughness"]["metallicFactor"] = serde_json::json!(3.5e38);
+    std::fs::write(&path, serde_json::to_string(&doc).unwrap()).unwrap();
+    let huge = scene_in(dir.path(), "two_nodes.gltf", "");
+    for out in [&out, &dir.path().join("edited.gltf")] {
+        let e = export_error(&huge, 0, out);
+        assert!(
+            e.contains("materials[1].pbrMetallicRoughness.metallicFactor is 3.5e+38") && e.contains("32-bit"),
+            "{e}"
+        );
+    }
+    assert!(!dir.path().join("edited.gltf").exists());
+    std::fs::write(&path, text).unwrap();
+    assert_eq!(std::fs::read(&out).unwrap(), b"the previous export", "a refused export leaves the old file");
+
     let sphere = support::scene("[[objects]]\nmesh = \"sphere\"\n");
     assert!(matches!(export_model(&sphere, 0, &out), Err(ModelExportError::NotAModel { .. })));
 }

@@ -516,3 +516,47 @@ fn a_texture_that_does_not_load_is_named_and_the_last_good_frame_stays_until_und
     h.run_steps(3);
     assert_eq!(h.state().render_error(), None, "undo renders again");
 }
+
+#[test]
+fn a_model_opened_alone_is_tuned_by_a_click_and_saved_as_a_scene_and_as_a_glb_leaving_it_as_it_was() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir_all(dir.path().join("models")).unwrap();
+    let model = dir.path().join("models/two_nodes.gltf");
+    std::fs::copy(support::repo().join("assets/models/two_nodes.gltf"), &model).unwrap();
+    let original = std::fs::read(&model).unwrap();
+    // `kiln models/two_nodes.gltf`: no scene file.
+    let scene = Scene::load(Some(&model), &[]).unwrap_or_else(|e| panic!("{e}"));
+    let opened = model.clone();
+    let mut h = Harness::builder().wgpu().with_size(egui::vec2(900.0, 640.0)).build_eframe(move |cc| {
+        Workbench::from_creation_context(cc, scene, Some(opened), support::shaders())
+            .unwrap_or_else(|e| panic!("the workbench needs a wgpu adapter: {e}"))
+    });
+    h.run_steps(3);
+    let at = pixel_of(&mut h, true);
+    click_at(&mut h, at);
+    assert!(h.query_by_label_contains("glTF material \"green\" (#1)").is_some(), "the click selected green");
+    let before = target(&h, "scene_hdr");
+    h.get_by_role_and_label(Role::Slider, "roughness").set_value_accesskit(0.1);
+    h.run_steps(3);
+    assert!(texels_differing(&before, &target(&h, "scene_hdr")) > 20, "the edit shows live");
+
+    // Saved as overrides in a scene file of another folder.
+    let saved = dir.path().join("scenes/tuned.toml");
+    std::fs::create_dir_all(saved.parent().unwrap()).unwrap();
+    h.state_mut().save(&saved);
+    assert_eq!(h.state().file_error(), None);
+    let loaded = Scene::load(Some(&saved), &[]).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(
+        loaded.desc.objects[0].materials["green"],
+        MaterialOverride { roughness: Some(0.1), ..Default::default() }
+    );
+    // Saved as a new .glb: green is tuned, red is the model's.
+    let glb = dir.path().join("tuned.glb");
+    kiln::export::model::export_model(&h.state().scene, 0, &glb).unwrap_or_else(|e| panic!("{e}"));
+    let own = kiln::gltf_import::load_model(&kiln::assets::AssetPath::File(model.clone())).unwrap();
+    let tuned = kiln::gltf_import::load_model(&kiln::assets::AssetPath::File(glb)).unwrap();
+    assert_eq!(tuned.materials[1].roughness, 0.1);
+    let factors = |m: &Material| (m.albedo, m.alpha, m.metallic, m.roughness, m.emissive, m.alpha_mode);
+    assert_eq!(factors(&tuned.materials[0]), factors(&own.materials[0]));
+    assert_eq!(std::fs::read(&model).unwrap(), original, "the model file is untouched");
+}

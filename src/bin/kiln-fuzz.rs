@@ -124,8 +124,14 @@ fn main() -> ExitCode {
                 return ExitCode::from(2);
             };
             let input = FuzzInput::decode(&bytes, &target.plain_name_for(path));
-            let Outcome::Panicked(location, message) = driver::run_once(target, &input, &dir, &ctx, &mut Vec::new())
-            else {
+            // The files this check writes go before the minimiser runs: a smaller input must
+            // panic on its own files, never on ones left from a larger one.
+            let mut written = Vec::new();
+            let outcome = driver::run_once(target, &input, &dir, &ctx, &mut written);
+            for name in written {
+                let _ = std::fs::remove_file(dir.join(name));
+            }
+            let Outcome::Panicked(location, message) = outcome else {
                 eprintln!("kiln-fuzz: {}: does not panic", path.display());
                 return ExitCode::from(2);
             };
@@ -139,13 +145,15 @@ fn main() -> ExitCode {
             return ExitCode::SUCCESS;
         }
         let mut panicked = 0;
+        // One list of written files for the run: each input's files replace the last one's.
+        let mut written = Vec::new();
         for path in stored_inputs(&args.replay) {
             let Ok(bytes) = std::fs::read(&path) else {
                 eprintln!("kiln-fuzz: {}: cannot read", path.display());
                 return ExitCode::from(2);
             };
             let input = FuzzInput::decode(&bytes, &target.plain_name_for(&path));
-            match driver::run_once(target, &input, &dir, &ctx, &mut Vec::new()) {
+            match driver::run_once(target, &input, &dir, &ctx, &mut written) {
                 Outcome::Loaded => println!("{}: loads", path.display()),
                 Outcome::Rejected(m) => println!("{}: refused: {}", path.display(), m.lines().next().unwrap_or("")),
                 Outcome::Panicked(l, m) => {

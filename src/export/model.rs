@@ -62,6 +62,11 @@ pub enum ModelExportError {
     #[error("{path}: {message}")]
     Write { path: PathBuf, message: String },
     #[error(
+        "{model}: {at} is {value}, beyond what glTF's 32-bit floats hold; it would be written as null, which no glTF \
+         reader takes. Give it a finite value in the model"
+    )]
+    NotFinite { model: String, at: String, value: String },
+    #[error(
         "the model uses {extension}, whose buffer views name buffers a .glb's single chunk would renumber; export a .gltf"
     )]
     Unmergeable { extension: String },
@@ -170,6 +175,7 @@ pub fn export_model_files(scene: &Scene, object: usize, out: &Path) -> Result<Ex
                 }]
             };
             let json_text = root.to_vec().map_err(|e| write_err(out, &e))?;
+            check_finite(&json_bytes, &json_text, &shown)?;
             let glb = gltf::binary::Glb {
                 header: gltf::binary::Header { magic: *b"glTF", version: 2, length: 0 },
                 json: json_text.into(),
@@ -181,7 +187,11 @@ pub fn export_model_files(scene: &Scene, object: usize, out: &Path) -> Result<Ex
             }
             (glb.to_vec().map_err(|e| write_err(out, &e))?, BTreeMap::new())
         }
-        Writer::Gltf(data) => (root.to_string_pretty().map_err(|e| write_err(out, &e))?.into_bytes(), data.files),
+        Writer::Gltf(data) => {
+            let json_text = root.to_string_pretty().map_err(|e| write_err(out, &e))?.into_bytes();
+            check_finite(&json_bytes, &json_text, &shown)?;
+            (json_text, data.files)
+        }
     };
     Ok(ExportedFiles { model, beside, materials: changed })
 }
@@ -389,6 +399,61 @@ impl GltfFiles {
         }
         self.taken.push(name.clone());
         name
+    }
+}
+
+/// Refuses an export whose JSON holds a `null` where the source had a number: a value past
+/// f32's range (`3.5e38`), which gltf-json reads as infinity and serde writes as `null`.
+fn check_finite(source: &[u8], written: &[u8], model: &str) -> Result<(), ModelExportError> {
+    fn first_null(v: &serde_json::Value, at: &mut Vec<String>) -> bool {
+        match v {
+            serde_json::Value::Null => true,
+            serde_json::Value::Array(a) => a.iter().enumerate().any(|(i, x)| within(at, i.to_string(), x)),
+            serde_json::Value::Object(o) => o.iter().any(|(k, x)| within(at, k.clone(), x)),
+            _ => false,
+        }
+    }
+    /// Whether `x`, under key `key`, holds a null; `at` ends with the path to it if so.
+    fn within(at: &mut Vec<String>, key: String, x: &serde_json::Value) -> bool {
+        at.push(key);
+        let found = first_null(x, at);
+        if !found {
+            at.pop();
+        }
+        found
+    }
+    // Quick: most exports hold no null at all.
+    if !written.windows(4).any(|w| w == b"null") {
+        return Ok(());
+    }
+    let (Ok(source), Ok(mut written)) =
+        (serde_json::from_slice::<serde_json::Value>(source), serde_json::from_slice::<serde_json::Value>(written))
+    else {
+        return Ok(());
+    };
+    loop {
+        let mut at = Vec::new();
+        if !first_null(&written, &mut at) {
+            return Ok(());
+        }
+        let pointer: String = at.iter().map(|k| format!("/{}", k.replace('~', "~0").replace('/', "~1"))).collect();
+        match source.pointer(&pointer) {
+            // The model's own null (in extras, say) passes through as it was.
+            Some(serde_json::Value::Null) => {
+                if let Some(v) = written.pointer_mut(&pointer) {
+                    *v = serde_json::Value::Bool(false);
+                }
+            }
+            found => {
+                let shown_at = at.iter().fold(String::new(), |s, k| match k.parse::<usize>() {
+                    Ok(_) => format!("{s}[{k}]"),
+                    Err(_) if s.is_empty() => k.clone(),
+                    Err(_) => format!("{s}.{k}"),
+                });
+                let value = found.map_or("not a finite number".to_string(), |v| v.to_string());
+                return Err(ModelExportError::NotFinite { model: model.to_string(), at: shown_at, value });
+            }
+        }
     }
 }
 

@@ -277,6 +277,9 @@ pub fn minimise(target: Target, input: &FuzzInput, location: &str, dir: &Path, c
             chunk /= 2;
         }
     }
+    for name in written {
+        let _ = std::fs::remove_file(dir.join(name));
+    }
     best
 }
 
