@@ -207,6 +207,18 @@ fn check_references(root: &gltf::json::Root) -> Result<(), String> {
     }
     for (vi, v) in root.buffer_views.iter().enumerate() {
         check(format!("bufferView {vi} buffer"), v.buffer.value(), root.buffers.len(), "buffer")?;
+        // glTF §5.11: a view lies within its buffer's byteLength (what an exporter carries over,
+        // whatever bytes the URI happens to hold past it).
+        let declared = root.buffers[v.buffer.value()].byte_length.0;
+        let start = v.byte_offset.map_or(0, |o| o.0);
+        let end = start.checked_add(v.byte_length.0);
+        if end.is_none_or(|end| end > declared) {
+            return Err(format!(
+                "bufferView {vi} (bytes {start} to {}) runs past the byteLength {declared} of buffer {}",
+                end.map_or("past 2^64".to_string(), |e| e.to_string()),
+                v.buffer.value()
+            ));
+        }
     }
     for (ii, i) in root.images.iter().enumerate() {
         if let Some(v) = &i.buffer_view {

@@ -162,8 +162,19 @@ fn hard_case_bench_finds_no_nonfinite_texel() {
     assert!(cases.len() >= 10);
     let debug_views = cases.iter().filter(|c| c["case"].as_str().unwrap().starts_with("debug view")).count();
     assert!(debug_views >= 3, "the debug views are hard cases too");
+    assert!(
+        cases.iter().any(|c| c["case"].as_str().unwrap().starts_with("glTF overrides")),
+        "a glTF model's overrides are a hard case too"
+    );
     for c in cases {
         assert_eq!(c["nonfinite_texels"].as_u64(), Some(0), "{c}");
+        if c["case"].as_str().unwrap().starts_with("glTF") {
+            // The f64 reference traces the built-in meshes only; every pass still runs.
+            assert_eq!(c["no_reference"], "glTF model", "{c}");
+            assert!(c["rel_rmse"].is_null(), "{c}");
+            assert!(c["targets"].as_array().unwrap().len() >= 7, "every pass's targets are checked: {c}");
+            continue;
+        }
         if c["case"].as_str().unwrap().starts_with("debug view") {
             // Under a debug view only the lighting pass and the tone map run, and its target
             // holds no radiance to compare with the f64 reference.

@@ -429,6 +429,17 @@ fn accessor_past_the_end_of_its_buffer_is_an_error() {
 }
 
 #[test]
+fn a_buffer_view_past_its_buffers_byte_length_is_an_error_though_the_file_holds_the_bytes() {
+    // The .bin still holds every byte; only the declared length is short, which a writer
+    // carrying the buffer over would cut to.
+    let (_dir, path) = edited_copy("textured_cube.gltf", |j| {
+        j["buffers"][0]["byteLength"] = serde_json::json!(100);
+    });
+    let e = load_error(&path);
+    assert!(e.contains("bufferView") && e.contains("runs past the byteLength 100 of buffer 0"), "{e}");
+}
+
+#[test]
 fn unsupported_required_extensions_are_refused_by_name() {
     for ext in ["KHR_draco_mesh_compression", "EXT_meshopt_compression"] {
         let (_dir, path) = edited_copy("two_nodes.gltf", |j| {

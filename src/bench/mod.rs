@@ -55,10 +55,13 @@ pub struct HardCase {
     pub max_scene_hdr: f32,
     /// The lighting target against the f64 reference of the same scene and BRDF model, stored
     /// as the GPU stores it (pre-exposed and clamped to the format's largest value): relative
-    /// RMSE over the pixels no silhouette crosses, injected texels left out. None under a
-    /// debug view, whose lighting target holds no radiance to compare.
+    /// RMSE over the pixels no silhouette crosses, injected texels left out. None where
+    /// `no_reference` says why.
     pub rel_rmse: Option<f64>,
     pub max_abs_error: Option<f64>,
+    /// Why the case has no error against the f64 reference: a debug view, or a glTF model
+    /// (the reference traces the built-in meshes only).
+    pub no_reference: Option<String>,
 }
 
 /// `kiln bench --hard-cases`: the numerically hard inputs of the stability suite, each rendered
@@ -180,6 +183,23 @@ pub fn run_hard_cases(args: &BenchConfig, shaders: ShaderLibrary) -> anyhow::Res
     crate::atomic_file::write(std::path::Path::new(&torn), &whole)?;
     r.invalidate_file(std::path::Path::new(&torn));
     cases.push(("environment: a map rewritten mid-write (failed clearly, then rendered whole)", torn_scene, vec![]));
+    // A real model's materials overridden to their extremes: a mirror metal with 1e6 emission and
+    // a normal map at 10× on a mesh that has neither UVs nor tangents, its UVs scaled 1e4 and
+    // turned 1000 rad; beside it a fully transparent blended, double-sided copy.
+    let extremes = format!(
+        "{}\n[[objects]]\nmesh = \"builtin:assets/models/bunny.glb\"\ntranslation = [-1.1, -1.0, 0.8]\nscale = 0.7\n\
+         [objects.materials.glazed_ceramic]\nroughness = 0.0\nmetallic = 1.0\nemissive = [1e6, 1e6, 1e6]\n\
+         normal_map = \"builtin:assets/textures/tiles_normal.png\"\nnormal_scale = 10.0\n\
+         uv_scale = [1e4, 1e4]\nuv_rotation = 1000.0\n\
+         [[objects]]\nmesh = \"builtin:assets/models/bunny.glb\"\ntranslation = [1.1, -1.0, 0.8]\nscale = 0.7\n\
+         [objects.materials.glazed_ceramic]\nalpha_mode = \"blend\"\nalpha = 0.0\ndouble_sided = true\n",
+        toml::to_string(&hard.desc)?
+    );
+    cases.push((
+        "glTF overrides at their extremes: mirror metal, 1e6 emission, normal map ×10 without UVs, UV scale 1e4; alpha 0 blended",
+        Scene::from_text(hard.source.clone(), &extremes, &[])?,
+        vec![],
+    ));
     let mut out = Vec::new();
     for (name, scene, inject) in cases {
         eprintln!("bench: hard case: {name}");
@@ -198,7 +218,14 @@ pub fn run_hard_cases(args: &BenchConfig, shaders: ShaderLibrary) -> anyhow::Res
             targets.push((t.name.clone(), bad));
         }
         let nonfinite_texels = targets.iter().map(|(_, n)| n).sum();
-        let (rel_rmse, max_abs_error) = if scene.desc.render.debug_view.is_on() {
+        let no_reference = if scene.desc.render.debug_view.is_on() {
+            Some("debug view")
+        } else if scene.objects.iter().any(|o| matches!(o.mesh, crate::scene::MeshRef::Gltf(_))) {
+            Some("glTF model")
+        } else {
+            None
+        };
+        let (rel_rmse, max_abs_error) = if no_reference.is_some() {
             (None, None)
         } else {
             let (rmse, max_abs) = hard_case_error(&r, &f, &scene, &inject)?;
@@ -211,6 +238,7 @@ pub fn run_hard_cases(args: &BenchConfig, shaders: ShaderLibrary) -> anyhow::Res
             max_scene_hdr,
             rel_rmse,
             max_abs_error,
+            no_reference: no_reference.map(str::to_string),
         });
     }
     let mut md = format!(
@@ -224,7 +252,7 @@ pub fn run_hard_cases(args: &BenchConfig, shaders: ShaderLibrary) -> anyhow::Res
     for c in &out {
         let (rmse, max_abs) = match (c.rel_rmse, c.max_abs_error) {
             (Some(a), Some(b)) => (format!("{a:.2e}"), format!("{b:.3e}")),
-            _ => ("n/a (debug view)".to_string(), "n/a".to_string()),
+            _ => (format!("n/a ({})", c.no_reference.as_deref().unwrap_or("no reference")), "n/a".to_string()),
         };
         md.push_str(&format!(
             "| {} | {} | {} | {} | {rmse} | {max_abs} |\n",
