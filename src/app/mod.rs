@@ -383,12 +383,12 @@ impl Workbench {
         self.viewport.frame.as_ref()
     }
 
-    /// Where the viewport image was last drawn, in points.
     /// Why the last render failed (the viewport keeps the last good frame), if it did.
     pub fn render_error(&self) -> Option<&str> {
         self.viewport.error.as_deref()
     }
 
+    /// Where the viewport image was last drawn, in points.
     pub fn viewport_rect(&self) -> Option<egui::Rect> {
         self.viewport.rect
     }
@@ -896,7 +896,6 @@ impl Workbench {
         self.changed();
     }
 
-    /// Back to the camera as loaded or last saved.
     /// Selects glTF material `material` of object `object` for the Material panel (`None`: no
     /// part), and tints its parts in the viewport for a moment.
     pub fn select_model_material(&mut self, object: usize, material: Option<usize>, now: f64) {
@@ -943,6 +942,7 @@ impl Workbench {
         self.highlight.filter(|h| now < h.2).map(|(o, m, _)| (o, m))
     }
 
+    /// Back to the camera as loaded or last saved.
     pub fn reset_camera(&mut self) {
         self.orbit = Orbit::from_camera(&self.home);
         self.changed();

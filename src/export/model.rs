@@ -22,6 +22,7 @@
 //! Refused: an object drawn with one material file for every part (`material = …`). A material
 //! file has separate roughness and metallic images, channel choices and its own sampler, which
 //! have no exact glTF form; the message says how to export the model's own materials instead.
+//! Also refused: a number of the model past f32's range, which would be written as `null`.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -669,7 +670,7 @@ fn apply_override(
             for t in ModelTexture::ALL {
                 set_transform(m, t, drawn.0, drawn.1, drawn.2);
             }
-            use_extension(root, "KHR_texture_transform");
+            use_extension(root, TRANSFORM);
         }
     }
     if strength_used {
@@ -789,29 +790,28 @@ fn has_transform(m: &json::Material, t: ModelTexture) -> bool {
 /// Sets `KHR_texture_transform` on slot `t`'s texture reference, if the material has one,
 /// keeping the `texCoord` an existing transform gave.
 fn set_transform(m: &mut json::Material, t: ModelTexture, offset: [f32; 2], rotation: f32, scale: [f32; 2]) {
-    const KEY: &str = TRANSFORM;
-    // Written as plain JSON for every slot: gltf-json's typed transform writes `"texCoord": null`
-    // when it has none, which glTF forbids, and normal and occlusion references have no typed
-    // field for it.
+    // Written as plain JSON for every slot (see `plain_transform`); normal and occlusion
+    // references have no typed field for it anyway.
     let value = |tex_coord: Option<u32>| {
-        let mut v = serde_json::json!({
-            "offset": offset.map(json_number),
-            "rotation": json_number(rotation),
-            "scale": scale.map(json_number),
-        });
-        if let Some(c) = tex_coord {
-            v["texCoord"] = c.into();
-        }
-        v
+        use json::extensions::texture::{
+            TextureTransform, TextureTransformOffset, TextureTransformRotation, TextureTransformScale,
+        };
+        plain_transform(&TextureTransform {
+            offset: TextureTransformOffset(offset),
+            rotation: TextureTransformRotation(rotation),
+            scale: TextureTransformScale(scale),
+            tex_coord,
+            extras: Default::default(),
+        })
     };
     let untyped_tex_coord = |others: &serde_json::Map<String, serde_json::Value>| {
-        others.get(KEY).and_then(|v| v["texCoord"].as_u64()).map(|c| c as u32)
+        others.get(TRANSFORM).and_then(|v| v["texCoord"].as_u64()).map(|c| c as u32)
     };
     let info = |i: &mut Option<json::texture::Info>| {
         if let Some(i) = i {
             let ext = i.extensions.get_or_insert_with(Default::default);
             let tex_coord = ext.texture_transform.take().and_then(|t| t.tex_coord).or(untyped_tex_coord(&ext.others));
-            ext.others.insert(KEY.into(), value(tex_coord));
+            ext.others.insert(TRANSFORM.into(), value(tex_coord));
         }
     };
     match t {
@@ -822,14 +822,14 @@ fn set_transform(m: &mut json::Material, t: ModelTexture, offset: [f32; 2], rota
             if let Some(n) = &mut m.normal_texture {
                 let ext = n.extensions.get_or_insert_with(Default::default);
                 let tex_coord = untyped_tex_coord(&ext.others);
-                ext.others.insert(KEY.into(), value(tex_coord));
+                ext.others.insert(TRANSFORM.into(), value(tex_coord));
             }
         }
         ModelTexture::Occlusion => {
             if let Some(o) = &mut m.occlusion_texture {
                 let ext = o.extensions.get_or_insert_with(Default::default);
                 let tex_coord = untyped_tex_coord(&ext.others);
-                ext.others.insert(KEY.into(), value(tex_coord));
+                ext.others.insert(TRANSFORM.into(), value(tex_coord));
             }
         }
     }

@@ -460,7 +460,7 @@ impl Target {
                 // same geometry. (Its refusals are not this target's messages.)
                 let out = dir.join("exported.glb");
                 if let Ok(files) = crate::export::model::export_model_files(&scene, 0, &out) {
-                    std::fs::write(&out, &files.model).map_err(|e| format!("{}: {e}", out.display()))?;
+                    crate::atomic_file::write(&out, &files.model).map_err(|e| e.to_string())?;
                     let again = crate::gltf_import::load_model(&AssetPath::File(out))
                         .unwrap_or_else(|e| panic!("an exported model does not load: {e}"));
                     let shape = |m: &crate::gltf_import::Model| {

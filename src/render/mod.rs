@@ -214,12 +214,12 @@ impl Renderer {
         }
     }
 
-    /// Forgets every texture and mesh read from `path` (it changed on disk).
     /// The glTF model at `path`, as the last frame that drew it loaded it.
     pub fn loaded_model(&self, path: &crate::assets::AssetPath) -> Option<&crate::gltf_import::Model> {
         self.scene_gpu.loaded_model(path)
     }
 
+    /// Forgets every texture and mesh read from `path` (it changed on disk).
     pub fn invalidate_file(&mut self, path: &std::path::Path) {
         self.scene_gpu.invalidate_file(path);
         self.environment.invalidate_file(path);
