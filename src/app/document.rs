@@ -22,16 +22,37 @@ impl Params {
         // So is the debug view: looking at the roughness is no edit of the scene.
         desc.render.debug_view = crate::settings::DebugView::Off;
         // A material's shader is the file's, not an edit: a refresh after a save is no undo step.
-        let materials = scene
-            .objects
-            .iter()
-            .map(|o| {
-                let mut m = o.material.clone();
-                (m.shader, m.shader_error) = (None, None);
-                m
-            })
-            .collect();
+        let materials = scene.objects.iter().map(|o| Self::material_form(&o.material)).collect();
         Params { desc, materials }
+    }
+
+    /// `m` as an undo step holds it: without its loaded shader (the file's, not an edit), and
+    /// normalised, so that a value typed back to what the file says is no edit.
+    pub fn material_form(m: &Material) -> Material {
+        let mut m = m.clone();
+        (m.shader, m.shader_error) = (None, None);
+        m.desc = m.normalised_desc();
+        m
+    }
+
+    /// Whether `self` and `other` hold the same objects, passes and material files, so that one
+    /// can be applied over a scene built from the other ([`Params::apply`] keeps the objects).
+    pub fn same_structure(&self, other: &SceneDesc) -> bool {
+        let objects = |d: &SceneDesc| -> Vec<(String, Option<String>)> {
+            d.objects
+                .iter()
+                .map(|o| {
+                    let file = match &o.material {
+                        Some(crate::scene::MaterialRef::Path(p)) => Some(p.clone()),
+                        Some(crate::scene::MaterialRef::Inline(_)) => Some(String::new()),
+                        None => None,
+                    };
+                    (o.mesh.clone(), file)
+                })
+                .collect()
+        };
+        let passes = |d: &SceneDesc| -> Vec<String> { d.post.passes.iter().map(|p| p.shader.clone()).collect() };
+        objects(&self.desc) == objects(other) && passes(&self.desc) == passes(other)
     }
 
     /// Puts these parameters back into `scene`, keeping its camera, time and debug view.
@@ -54,11 +75,7 @@ impl Params {
 /// Writes a material's edited constants back into its description, which is what saving and
 /// exporting write (`Scene::resolved_desc` inlines descriptions).
 pub fn sync_material_desc(m: &mut Material) {
-    m.desc.albedo = Some(m.albedo);
-    m.desc.roughness = Some(m.roughness);
-    m.desc.metallic = Some(m.metallic);
-    m.desc.emissive = Some(m.emissive);
-    m.desc.normal_scale = Some(m.normal_scale);
+    m.desc = m.normalised_desc();
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -70,8 +87,18 @@ pub enum SaveError {
 /// The scene TOML of `scene` as it would be saved to `path`: the format `kiln render` reads,
 /// materials inlined and every path rewritten to resolve from the file's folder.
 pub fn scene_toml(scene: &Scene, path: &Path) -> Result<String, SaveError> {
+    scene_text(scene, path, Scene::resolved_desc)
+}
+
+/// The scene TOML the workbench saves to `path`: as [`scene_toml`], but an object whose material
+/// comes from a file keeps naming it (its edits go into that file).
+pub fn saved_scene_toml(scene: &Scene, path: &Path) -> Result<String, SaveError> {
+    scene_text(scene, path, Scene::saved_desc)
+}
+
+fn scene_text(scene: &Scene, path: &Path, desc_in: fn(&Scene, &Path) -> SceneDesc) -> Result<String, SaveError> {
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let mut desc = scene.resolved_desc(dir);
+    let mut desc = desc_in(scene, dir);
     // The workbench's debug view is how the user looks, not what the scene is (an export's
     // settings.toml does record it, so that bundle reproduces).
     desc.render.debug_view = crate::settings::DebugView::Off;
@@ -83,7 +110,7 @@ pub fn scene_toml(scene: &Scene, path: &Path) -> Result<String, SaveError> {
     ))
 }
 
-/// Saves `scene` to `path`.
+/// Saves `scene` to `path`, materials inlined.
 pub fn save_scene(scene: &Scene, path: &Path) -> Result<(), SaveError> {
     let text = scene_toml(scene, path)?;
     // Atomic: a failed save (disk full, no permission) leaves the file on disk as it was.

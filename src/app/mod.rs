@@ -14,6 +14,7 @@ pub mod compare;
 pub mod crash;
 pub mod document;
 pub mod export;
+pub mod files;
 pub mod inspector;
 pub mod model_material;
 pub mod picking;
@@ -214,6 +215,19 @@ pub struct Workbench {
     recovery: Option<recovery::Recovery>,
     /// Copies a crashed session left, offered at start.
     pending_recovery: Vec<recovery::FoundCopy>,
+    /// The scene and material files as Kiln last read or wrote them.
+    disk: files::DiskState,
+    /// A question waiting on the user (a file changed on disk, a save to confirm).
+    prompt: Option<files::Prompt>,
+    /// Material files merged from disk with edits of the workbench kept.
+    material_notices: Vec<files::MaterialNotice>,
+    /// What the last save wrote.
+    save_status: Option<String>,
+    /// The files Save would write, as the File panel lists them (refreshed after each edit).
+    save_list: Vec<PathBuf>,
+    save_list_stale: bool,
+    /// The path field of "Save material as…".
+    material_as_field: String,
 }
 
 impl Workbench {
@@ -223,8 +237,16 @@ impl Workbench {
         let saved = (Params::of(&scene), orbit);
         let (width, height) = (scene.desc.render.width, scene.desc.render.height);
         let lint = scene.material_warnings();
+        let disk = files::DiskState::of(&scene);
         Workbench {
             lint,
+            disk,
+            prompt: None,
+            material_notices: Vec::new(),
+            save_status: None,
+            save_list: Vec::new(),
+            save_list_stale: true,
+            material_as_field: String::new(),
             undo: UndoStack::new(saved.0.clone(), 200),
             home: scene.desc.camera.clone(),
             path_field: path.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "scene.toml".into()),
@@ -443,6 +465,7 @@ impl Workbench {
     /// Re-renders on the next pass.
     fn changed(&mut self) {
         self.dirty = true;
+        self.save_list_stale = true;
     }
 
     fn show_overlay(&mut self, ui: &egui::Ui, text: String) {
@@ -514,27 +537,11 @@ impl Workbench {
         self.selected_material = None;
         self.highlight = None;
         self.lint = scene.material_warnings();
+        self.disk = files::DiskState::of(&scene);
+        self.prompt = None;
+        self.material_notices.clear();
         self.scene = scene;
         self.changed();
-    }
-
-    /// Saves the scene (camera included) to `path`, the format `kiln render` reads.
-    pub fn save(&mut self, path: &Path) {
-        self.orbit.write_to(&mut self.scene.desc.camera);
-        match document::save_scene(&self.scene, path) {
-            Ok(()) => {
-                self.path = Some(path.to_path_buf());
-                self.saved = (Params::of(&self.scene), self.orbit);
-                self.home = self.scene.desc.camera.clone();
-                self.file_error = None;
-                // Saved: nothing left to recover.
-                if let Some(r) = &mut self.recovery {
-                    r.clear();
-                }
-                self.sync_recovery();
-            }
-            Err(e) => self.file_error = Some(e.to_string()),
-        }
     }
 
     pub fn undo(&mut self) -> bool {
@@ -560,6 +567,9 @@ impl Workbench {
     /// Puts an undo step's parameters back, and lints again each glTF material whose override
     /// the step changed (of any object, not only the selected one).
     fn restore(&mut self, p: &Params) {
+        if !self.rebuild_for(p) {
+            return;
+        }
         let before: Vec<_> = self.scene.objects.iter().map(|o| o.material_patches.clone()).collect();
         p.apply(&mut self.scene);
         let mut changed = Vec::new();
@@ -636,75 +646,6 @@ impl Workbench {
                 });
             }
         }
-    }
-
-    /// Applies file changes: shaders rebuild (keeping the last good pipelines on failure),
-    /// materials and maps reload with the scene (keeping the last good scene on failure).
-    fn poll_files(&mut self, ui: &egui::Ui) {
-        let Some(w) = &mut self.watcher else { return };
-        let changed = w.poll();
-        if w.is_settling() {
-            ui.ctx().request_repaint_after(std::time::Duration::from_millis(10));
-        }
-        if changed.is_empty() {
-            return;
-        }
-        let started = std::time::Instant::now();
-        let applied = self.renderer.apply_file_changes(&changed);
-        let mut summary = Vec::new();
-        if let Some(r) = &applied.shaders {
-            let detect = self
-                .watcher
-                .as_ref()
-                .and_then(|w| w.last_batch_started())
-                .map(|t| t.elapsed().as_secs_f64() * 1e3 - r.ms);
-            summary.push(format!(
-                "shaders: {} rebuilt, {} kept their last good version; detect {:.0} ms, validate {:.1} ms, pipelines {:.1} ms",
-                r.rebuilt.len(),
-                r.failed.len(),
-                detect.unwrap_or(0.0),
-                r.validate_ms,
-                r.pipelines_ms
-            ));
-            self.reload.first_frame_pending = true;
-            self.export.renderer = None;
-        }
-        if applied.scene_needs_reload() {
-            self.export.renderer = None;
-            // A model opened on its own has no scene file: its description is rebuilt instead.
-            let path = self.scene.source.disk_path();
-            let reloaded = match &path {
-                Some(p) if !p.exists() => Scene::from_desc(self.scene.source.clone(), self.scene.desc.clone()),
-                _ => Scene::reload(path.as_deref(), &[]),
-            };
-            match reloaded {
-                Ok(s) => {
-                    // Overrides of materials a changed model no longer has: said, not fatal.
-                    self.reload.error = (!s.warnings.is_empty()).then(|| s.warnings.join("\n"));
-                    let mut s = s.with_last_good_user_shaders(&self.scene);
-                    // The camera stays; the files win for everything else.
-                    s.desc.camera = self.scene.desc.camera.clone();
-                    self.lint = s.material_warnings();
-                    self.scene = s;
-                    // The files on disk are now the document: nothing unsaved, nothing to undo.
-                    self.saved.0 = Params::of(&self.scene);
-                    self.undo.reset(self.saved.0.clone());
-                    summary.push(format!("scene and materials reloaded ({} files)", applied.assets.len()));
-                }
-                Err(e) => {
-                    self.reload.error = Some(e.to_string());
-                    summary.push("the scene kept its last good state".into());
-                }
-            }
-        }
-        if !applied.scene_needs_reload() && applied.user_shaders_need_refresh() && self.scene.has_user_shaders() {
-            // The user's edits stay: only the shaders are read again.
-            self.scene.refresh_user_shaders();
-            let stale = self.scene.user_shader_errors().len();
-            summary.push(format!("user shaders read again, {stale} kept their last good version"));
-        }
-        self.reload.last = Some(format!("{} — {:.0} ms", summary.join("; "), started.elapsed().as_secs_f64() * 1e3));
-        self.dirty = true;
     }
 
     /// Rebuilds every shader now (the Shaders panel's button).
@@ -960,6 +901,8 @@ impl Workbench {
         });
         // After the panels: a texture slot may have taken a dropped image.
         self.dropped_files(ui);
+        self.share_material_file_edits();
+        self.prompt_window(ui);
         egui::CentralPanel::default().show(ui, |ui| self.viewport(ui, wgpu));
         // One undo step per settled edit: a slider drag records when the button is released, a
         // typed value when its field loses focus.
@@ -970,6 +913,12 @@ impl Workbench {
         let stepped = self.undo.observe(&params, editing);
         if stepped {
             self.relint_selected_model_material();
+            // A dropped texture or a newly named file is watched from now on.
+            self.watch_dependencies();
+        }
+        if (stepped || self.save_list_stale) && !editing {
+            self.save_list = self.files_to_save();
+            self.save_list_stale = false;
         }
         let unsaved = params != self.saved.0 || self.orbit != self.saved.1;
         self.recovery_step(stepped, unsaved);

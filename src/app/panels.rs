@@ -75,6 +75,15 @@ impl Workbench {
         if let Some(e) = &self.file_error {
             ui.colored_label(egui::Color32::LIGHT_RED, e);
         }
+        self.material_notices_ui(ui);
+        // What Save writes, before it writes: the scene and each edited material file.
+        let unsaved = self.unsaved();
+        if unsaved && !self.save_list.is_empty() {
+            let names: Vec<String> = self.save_list.iter().map(|p| p.display().to_string()).collect();
+            ui.small(format!("Save writes {}", names.join(", ")));
+        } else if let (false, Some(status)) = (unsaved, &self.save_status) {
+            ui.small(status.as_str());
+        }
     }
 
     pub(super) fn side_panel(&mut self, ui: &mut egui::Ui) {
@@ -234,6 +243,7 @@ impl Workbench {
                 return true;
             }
         }
+        self.material_file_ui(ui);
         let Some(o) = self.scene.objects.get_mut(self.selected) else { return changed };
         ui.label(format!("{} — material {}", o.name, o.material.name));
         let m = &mut o.material;
@@ -330,6 +340,38 @@ impl Workbench {
             ui.colored_label(egui::Color32::YELLOW, format!("{key}: {message}"));
         }
         changed
+    }
+
+    /// Where the selected material is saved (its file, or inline in the scene), and "Save
+    /// material as…" for a variant in a file of its own.
+    fn material_file_ui(&mut self, ui: &mut egui::Ui) {
+        let file = self.scene.material_file(self.selected);
+        let (text, hover) = match &file {
+            Some(crate::assets::AssetPath::Builtin(name)) => (
+                format!("from builtin:{name}"),
+                "a built-in material: Save asks for a file in the scene's folder to copy an edit to",
+            ),
+            Some(f) => (
+                format!("from {}", f.display_path().display()),
+                "Save writes edits into this file; every object using it shares them",
+            ),
+            None => ("inline in the scene".to_string(), "Save writes it into the scene file"),
+        };
+        ui.small(text).on_hover_text(hover);
+        ui.horizontal(|ui| {
+            ui.add(egui::TextEdit::singleline(&mut self.material_as_field).desired_width(180.0).hint_text("materials/variant.toml"));
+            let go = ui.button("Save material as…").on_hover_text(
+                "Write this material to a new file (relative to the scene's folder) and point the selected object at it",
+            );
+            if go.clicked() && !self.material_as_field.trim().is_empty() {
+                let dir = match self.scene.source.parent() {
+                    crate::assets::AssetPath::File(d) => d,
+                    crate::assets::AssetPath::Builtin(_) => std::path::PathBuf::new(),
+                };
+                let target = dir.join(self.material_as_field.trim());
+                self.save_material_as(&target);
+            }
+        });
     }
 
     fn compare_panel(&mut self, ui: &mut egui::Ui) {

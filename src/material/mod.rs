@@ -6,6 +6,7 @@
 //! No `wgpu` here: the renderer turns a [`Material`] into GPU resources.
 
 pub mod lint;
+pub mod merge;
 pub mod overrides;
 
 use std::collections::BTreeMap;

@@ -422,6 +422,31 @@ pub struct Scene {
     pub warnings: Vec<String>,
 }
 
+/// Whether a written description inlines materials that come from files.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum MaterialFiles {
+    /// Inlined: a bundle's settings.toml stands alone.
+    Inline,
+    /// Named by path: a saved scene keeps its material files.
+    Named,
+}
+
+/// The folders holding `files` that exist, each once, absolute: what a watcher watches.
+pub fn folders_of(files: &[std::path::PathBuf]) -> Vec<std::path::PathBuf> {
+    let mut dirs: Vec<std::path::PathBuf> = Vec::new();
+    for f in files {
+        let Some(dir) = f.parent() else { continue };
+        let dir = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
+        if dir.is_dir() {
+            let dir = std::path::absolute(dir).unwrap_or_else(|_| dir.to_path_buf());
+            if !dirs.contains(&dir) {
+                dirs.push(dir);
+            }
+        }
+    }
+    dirs
+}
+
 /// How a load treats an override of a material its model does not have.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Strictness {
@@ -1057,6 +1082,32 @@ impl Scene {
     /// The fully resolved description for a settings file written into `dir`: materials inlined,
     /// every path rewritten so it resolves from `dir`.
     pub fn resolved_desc(&self, dir: &Path) -> SceneDesc {
+        self.desc_written_into(dir, MaterialFiles::Inline)
+    }
+
+    /// The description the workbench saves into `dir`: as [`Scene::resolved_desc`], but an
+    /// object whose material comes from a file keeps naming that file (its edits are written
+    /// into the material file itself).
+    pub fn saved_desc(&self, dir: &Path) -> SceneDesc {
+        self.desc_written_into(dir, MaterialFiles::Named)
+    }
+
+    /// The material file object `object` names (`material = "materials/gold.toml"`), resolved.
+    pub fn material_file(&self, object: usize) -> Option<AssetPath> {
+        match self.desc.objects.get(object)?.material.as_ref()? {
+            MaterialRef::Path(p) => self.source.parent().join(p).ok(),
+            MaterialRef::Inline(_) => None,
+        }
+    }
+
+    /// This scene rebuilt from `desc` (an undo step that adds or removes objects, passes or
+    /// material files), as a reload builds it: an override of a material its model no longer
+    /// has is a warning.
+    pub fn rebuilt(&self, desc: SceneDesc) -> Result<Scene, SceneError> {
+        Self::from_desc_as(self.source.clone(), desc, Strictness::Warn)
+    }
+
+    fn desc_written_into(&self, dir: &Path, material_files: MaterialFiles) -> SceneDesc {
         let mut desc = self.desc.clone();
         desc.provenance = None;
         if let Some(map) = &self.environment_map {
@@ -1073,7 +1124,7 @@ impl Scene {
                 }
             }
         }
-        for (o, obj) in desc.objects.iter_mut().zip(&self.objects) {
+        for (i, (o, obj)) in desc.objects.iter_mut().zip(&self.objects).enumerate() {
             // Imported cameras and lights are already in the description.
             o.import_lights = false;
             o.import_camera = false;
@@ -1092,6 +1143,17 @@ impl Scene {
             }
             if obj.model_materials {
                 continue;
+            }
+            if material_files == MaterialFiles::Named {
+                match self.material_file(i) {
+                    // A built-in material keeps its `builtin:` name, whatever disk copy answers it.
+                    Some(AssetPath::Builtin(_)) => continue,
+                    Some(file) => {
+                        o.material = Some(MaterialRef::Path(file.relative_to(dir)));
+                        continue;
+                    }
+                    None => {}
+                }
             }
             let m = &obj.material;
             let mut inline = m.desc.clone();
@@ -1119,16 +1181,14 @@ impl Scene {
     /// Folders on disk holding the scene file, its material files, maps and models: what a hot
     /// reload has to watch. Built-in assets without a disk copy have none.
     pub fn watch_dirs(&self) -> Vec<std::path::PathBuf> {
-        let mut dirs: Vec<std::path::PathBuf> = Vec::new();
-        let mut add_dir = |dir: &Path| {
-            let dir = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
-            if dir.is_dir() {
-                let dir = std::path::absolute(dir).unwrap_or_else(|_| dir.to_path_buf());
-                if !dirs.contains(&dir) {
-                    dirs.push(dir);
-                }
-            }
-        };
+        folders_of(&self.dependency_files())
+    }
+
+    /// Every file on disk the scene reads: the scene file, its material files and their maps and
+    /// shaders (with what those import), the overrides' textures, its models, the environment
+    /// map and the post passes' shaders; absolute. (A model's buffers and images are known once
+    /// it has been read: the renderer's [`crate::gltf_import::Model::files`].)
+    pub fn dependency_files(&self) -> Vec<std::path::PathBuf> {
         let mut files = vec![self.source.disk_path()];
         files.push(self.environment_map.as_ref().and_then(AssetPath::disk_path));
         for p in &self.user_passes {
@@ -1148,12 +1208,14 @@ impl Scene {
                 files.push(p.disk_path());
             }
         }
+        let mut out: Vec<std::path::PathBuf> = Vec::new();
         for f in files.into_iter().flatten() {
-            if let Some(dir) = f.parent() {
-                add_dir(dir);
+            let f = std::path::absolute(&f).unwrap_or(f);
+            if !out.contains(&f) {
+                out.push(f);
             }
         }
-        dirs
+        out
     }
 
     /// Lint of every material the scene draws (each once): its own materials, and the glTF

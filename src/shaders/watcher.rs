@@ -20,7 +20,8 @@ use super::content_hash;
 pub const DEFAULT_DEBOUNCE: Duration = Duration::from_millis(30);
 
 /// File extensions a change to which matters to Kiln.
-const WATCHED: [&str; 8] = ["wgsl", "toml", "png", "jpg", "jpeg", "exr", "hdr", "glb"];
+/// (A model's `.gltf` and `.bin` files too; the workbench keeps only the files its scene reads.)
+const WATCHED: [&str; 10] = ["wgsl", "toml", "png", "jpg", "jpeg", "exr", "hdr", "glb", "gltf", "bin"];
 
 fn is_editor_temp(name: &str) -> bool {
     name.ends_with('~')
@@ -48,6 +49,7 @@ pub struct FileWatcher {
     last_event: Option<Instant>,
     reported_first_event: Option<Instant>,
     hashes: HashMap<PathBuf, u64>,
+    dirs: Vec<PathBuf>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -62,7 +64,7 @@ impl FileWatcher {
     /// event, so an idle UI can sleep until something changes.
     pub fn new(dirs: &[PathBuf], debounce: Duration, wake: impl Fn() + Send + 'static) -> Result<Self, WatchError> {
         let (tx, rx) = mpsc::channel();
-        let mut watcher = notify::recommended_watcher(move |res: notify::Result<notify::Event>| {
+        let watcher = notify::recommended_watcher(move |res: notify::Result<notify::Event>| {
             let Ok(event) = res else { return };
             if matches!(event.kind, notify::EventKind::Access(_)) {
                 return;
@@ -75,24 +77,7 @@ impl FileWatcher {
             wake();
         })
         .map_err(|e| WatchError { path: PathBuf::new(), message: e.to_string() })?;
-        let mut hashes = HashMap::new();
-        for dir in dirs {
-            watcher
-                .watch(dir, notify::RecursiveMode::NonRecursive)
-                .map_err(|e| WatchError { path: dir.clone(), message: e.to_string() })?;
-            // Remember what is there now, so that a save without a change is recognised.
-            if let Ok(entries) = std::fs::read_dir(dir) {
-                for e in entries.flatten() {
-                    let p = e.path();
-                    if interesting(&p) {
-                        if let Ok(bytes) = std::fs::read(&p) {
-                            hashes.insert(p, content_hash(&bytes));
-                        }
-                    }
-                }
-            }
-        }
-        Ok(FileWatcher {
+        let mut w = FileWatcher {
             _watcher: watcher,
             events: rx,
             debounce,
@@ -100,8 +85,42 @@ impl FileWatcher {
             first_event: None,
             last_event: None,
             reported_first_event: None,
-            hashes,
-        })
+            hashes: HashMap::new(),
+            dirs: Vec::new(),
+        };
+        for dir in dirs {
+            w.watch_dir(dir)?;
+        }
+        Ok(w)
+    }
+
+    /// Starts watching one more folder (a texture dropped from elsewhere); a folder already
+    /// watched is left as it is.
+    pub fn watch_dir(&mut self, dir: &Path) -> Result<(), WatchError> {
+        if self.dirs.iter().any(|d| d == dir) {
+            return Ok(());
+        }
+        self._watcher
+            .watch(dir, notify::RecursiveMode::NonRecursive)
+            .map_err(|e| WatchError { path: dir.to_path_buf(), message: e.to_string() })?;
+        self.dirs.push(dir.to_path_buf());
+        // Remember what is there now, so that a save without a change is recognised.
+        if let Ok(entries) = std::fs::read_dir(dir) {
+            for e in entries.flatten() {
+                let p = e.path();
+                if interesting(&p) {
+                    if let Ok(bytes) = std::fs::read(&p) {
+                        self.hashes.insert(p, content_hash(&bytes));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The folders being watched.
+    pub fn dirs(&self) -> &[PathBuf] {
+        &self.dirs
     }
 
     /// Files whose content changed, once no event has arrived for the debounce time; empty until
