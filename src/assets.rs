@@ -69,7 +69,7 @@ pub enum AssetPath {
 }
 
 /// Joins and removes `.` and `..` without touching the file system.
-fn normalize(path: &Path) -> PathBuf {
+pub fn normalize(path: &Path) -> PathBuf {
     let mut out = PathBuf::new();
     for c in path.components() {
         match c {

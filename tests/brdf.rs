@@ -4,8 +4,9 @@
 //! through `kiln::render::brdf_probe::BrdfProbe`; integrals are sums over quadrature nodes taken
 //! on the CPU in f64 (`kiln::reference::brdf`), and every pointwise check compares with the f64
 //! mirror evaluated at the very f32 inputs the GPU received. The figures are those of
-//! accuracy.md §9 (A1–A4, A6–A9; A5 energy compensation is not implemented in the shader, so it is
-//! not tested) and the hard cases of §8 that concern a BRDF evaluation (1–13, 24, 25).
+//! accuracy.md §9 (A1–A4, A6–A9; A5, energy compensation, is not a property of the BRDF alone and
+//! is tested through the renderer in `tests/environment_light.rs` and `tests/reference_sphere.rs`)
+//! and the hard cases of §8 that concern a BRDF evaluation (1–13, 24, 25).
 //!
 //! Inputs are batched: each test makes one or a few dispatches (at most 2^20 inputs each, the
 //! 128 MiB storage-binding limit of the device Kiln asks for), and the two largest input sets are

@@ -320,8 +320,8 @@ fn kiln_export_model_names_the_object_by_index_or_name() {
 }
 
 #[test]
-fn every_shared_sample_exports_as_glb_and_gltf_with_the_same_geometry_and_materials() {
-    let samples = support::repo().join("../shared/gltf-samples");
+fn every_sample_model_exports_as_glb_and_gltf_with_the_same_geometry_and_materials() {
+    let samples = support::repo().join("tests/data/gltf");
     let dir = tempfile::tempdir().unwrap();
     for file in [
         "cube/cube.gltf",
@@ -333,7 +333,7 @@ fn every_shared_sample_exports_as_glb_and_gltf_with_the_same_geometry_and_materi
         "terrain/Mountains.gltf",
     ] {
         let source = samples.join(file);
-        assert!(source.is_file(), "{}: the shared samples are beside the checkout", source.display());
+        assert!(source.is_file(), "{}: the glTF samples are in tests/data/gltf", source.display());
         let scene = scene_in(dir.path(), &source.display().to_string().replace('\\', "/"), "");
         let original = model_of(&scene);
         for ext in ["glb", "gltf"] {

@@ -58,14 +58,7 @@ fn write_atomically(path: &Path, bytes: impl AsRef<[u8]>) {
 }
 
 fn workbench(folder: &Folder) -> Harness<'static, Workbench> {
-    let path = folder.path("scene.toml");
-    let scene = Scene::load(Some(&path), &[]).unwrap_or_else(|e| panic!("{e}"));
-    let mut h = Harness::builder().wgpu().with_size(egui::vec2(900.0, 700.0)).build_eframe(move |cc| {
-        Workbench::from_creation_context(cc, scene, Some(path), support::shaders())
-            .unwrap_or_else(|e| panic!("the workbench needs a wgpu adapter: {e}"))
-    });
-    h.run_steps(3);
-    assert!(h.state().frames_rendered() > 0, "the viewport never rendered");
+    let mut h = support::workbench_on(folder.path("scene.toml"), egui::vec2(900.0, 700.0));
     let ctx = h.ctx.clone();
     h.state_mut().start_watching(&ctx, Duration::from_millis(30));
     h

@@ -5,8 +5,8 @@ mod support;
 use std::path::PathBuf;
 
 fn sample(rel: &str) -> PathBuf {
-    let p = support::repo().join("../shared/gltf-samples").join(rel);
-    assert!(p.is_file(), "{} is missing: the glTF samples live in ../shared/gltf-samples", p.display());
+    let p = support::repo().join("tests/data/gltf").join(rel);
+    assert!(p.is_file(), "{} is missing: the glTF samples live in tests/data/gltf", p.display());
     p
 }
 

@@ -21,15 +21,7 @@ fn parts_scene_path() -> std::path::PathBuf {
 }
 
 fn workbench() -> Harness<'static, Workbench> {
-    let path = parts_scene_path();
-    let scene = Scene::load(Some(&path), &[]).unwrap_or_else(|e| panic!("{e}"));
-    let mut h = Harness::builder().wgpu().with_size(egui::vec2(900.0, 640.0)).build_eframe(move |cc| {
-        Workbench::from_creation_context(cc, scene, Some(path), support::shaders())
-            .unwrap_or_else(|e| panic!("the workbench needs a wgpu adapter: {e}"))
-    });
-    h.run_steps(3);
-    assert!(h.state().frames_rendered() > 0, "the viewport never rendered");
-    h
+    support::workbench_on(parts_scene_path(), egui::vec2(900.0, 640.0))
 }
 
 fn target(h: &Harness<'_, Workbench>, name: &str) -> ImageF32 {

@@ -91,8 +91,8 @@ fn key_2_toggles_bloom_in_the_settings_and_in_the_frame() {
 #[test]
 fn keys_do_nothing_while_a_text_field_has_focus() {
     let mut h = harness();
-    // The path field of the menu bar.
-    h.get_by_role(egui::accesskit::Role::TextInput).focus();
+    // The path field of the menu bar, the first text field of the window.
+    h.query_all_by_role(egui::accesskit::Role::TextInput).next().expect("the menu bar's path field").focus();
     h.run_steps(1);
     h.key_press(egui::Key::Num2);
     h.run_steps(2);
@@ -195,8 +195,9 @@ fn the_shader_panel_lists_an_injected_diagnostic_with_a_stale_badge() {
 #[test]
 fn the_inspector_shows_a_chosen_target_and_probes_its_float_values() {
     let mut h = harness();
+    // Below the fold at this size: scrolled into view (the scroll animates over a few frames).
     h.get_by_label("Inspector").scroll_to_me();
-    h.run_steps(1);
+    h.run_steps(20);
     h.get_by_label("Inspector").click();
     h.run_steps(2);
     h.state_mut().inspector.target = Some("scene_hdr".into());
@@ -255,7 +256,7 @@ fn a_bad_gltf_dropped_on_the_window_is_reported_and_a_good_one_opens() {
     assert!(e.contains("broken.glb"), "{e}");
     assert_eq!(object_names(&h), before, "a bad model replaced the scene");
 
-    let good = support::repo().join("../shared/gltf-samples/cube/cube.gltf");
+    let good = support::repo().join("tests/data/gltf/cube/cube.gltf");
     assert!(good.is_file(), "{} is missing", good.display());
     h.input_mut().dropped_files.push(std::sync::Arc::new(support::Dropped(good)));
     h.run_steps(3);

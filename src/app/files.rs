@@ -137,6 +137,15 @@ pub enum Prompt {
     BuiltinMaterial { scene: PathBuf, material: AssetPath, field: String },
 }
 
+/// What the user answered a [`Prompt`] with.
+enum Answer {
+    KeepMine,
+    LoadFile,
+    WriteOver,
+    CopyBuiltinTo(String),
+    Cancel,
+}
+
 /// A material file changed on disk while the workbench had edits of it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MaterialNotice {
@@ -269,30 +278,28 @@ impl Workbench {
         }
         self.export.renderer = None;
         let abs: Vec<PathBuf> = relevant.iter().map(|p| absolute(p)).collect();
-        if deps.scene.as_ref().is_some_and(|s| abs.contains(s)) {
-            let path = deps.scene.clone().unwrap_or_default();
+        let mut materials: Vec<&AssetPath> =
+            deps.materials.iter().filter(|(f, _)| abs.contains(f)).map(|(_, m)| m).collect();
+        materials.dedup();
+        for m in materials {
+            summary.push(self.material_file_changed(m));
+        }
+        let mut models: Vec<&AssetPath> = deps.models.iter().filter(|(f, _)| abs.contains(f)).map(|(_, m)| m).collect();
+        models.dedup();
+        for m in models {
+            summary.push(self.model_changed(m));
+        }
+        let others = deps.other.iter().filter(|f| abs.contains(f)).count();
+        if others > 0 {
+            summary.push(format!("{others} map, environment or shader files read again"));
+        }
+        // Last: loading the scene file reads every material and model again anyway.
+        if let Some(path) = deps.scene.clone().filter(|s| abs.contains(s)) {
             if self.unsaved() {
                 summary.push(format!("{} changed on disk: keep your edits or load it?", path.display()));
                 self.prompt = Some(Prompt::SceneChanged { path });
             } else {
                 summary.push(self.load_scene_from_disk());
-            }
-        } else {
-            let mut materials: Vec<&AssetPath> =
-                deps.materials.iter().filter(|(f, _)| abs.contains(f)).map(|(_, m)| m).collect();
-            materials.dedup();
-            for m in materials {
-                summary.push(self.material_file_changed(m));
-            }
-            let mut models: Vec<&AssetPath> =
-                deps.models.iter().filter(|(f, _)| abs.contains(f)).map(|(_, m)| m).collect();
-            models.dedup();
-            for m in models {
-                summary.push(self.model_changed(m));
-            }
-            let others = deps.other.iter().filter(|f| abs.contains(f)).count();
-            if others > 0 {
-                summary.push(format!("{others} map, environment or shader files read again"));
             }
         }
         if applied.user_shaders_need_refresh() && self.scene.has_user_shaders() {
@@ -689,7 +696,7 @@ impl Workbench {
     /// The prompt's window, when the workbench waits on an answer.
     pub(super) fn prompt_window(&mut self, ui: &egui::Ui) {
         let Some(prompt) = self.prompt.clone() else { return };
-        let mut answer: Option<Box<dyn FnOnce(&mut Workbench)>> = None;
+        let mut answer = None;
         match prompt {
             Prompt::SceneChanged { path } => {
                 egui::Window::new("The scene file changed on disk").collapsible(false).resizable(false).show(
@@ -705,16 +712,14 @@ impl Workbench {
                                 .on_hover_text("The file stays as it is until you save")
                                 .clicked()
                             {
-                                answer = Some(Box::new(|w| w.keep_my_edits()));
+                                answer = Some(Answer::KeepMine);
                             }
                             if ui
                                 .button("Load the file")
                                 .on_hover_text("Your edits can be had back with Undo")
                                 .clicked()
                             {
-                                answer = Some(Box::new(|w| {
-                                    w.load_scene_from_disk();
-                                }));
+                                answer = Some(Answer::LoadFile);
                             }
                         });
                     },
@@ -728,10 +733,10 @@ impl Workbench {
                     }
                     ui.horizontal(|ui| {
                         if ui.button("Write over them").clicked() {
-                            answer = Some(Box::new(|w| w.save_over_conflicts()));
+                            answer = Some(Answer::WriteOver);
                         }
                         if ui.button("Cancel").clicked() {
-                            answer = Some(Box::new(|w| w.dismiss_prompt()));
+                            answer = Some(Answer::Cancel);
                         }
                     });
                 });
@@ -751,17 +756,24 @@ impl Workbench {
                     ui.horizontal(|ui| {
                         if ui.button("Save the copy").clicked() {
                             let file = field.clone();
-                            answer = Some(Box::new(move |w| w.save_builtin_material_to(&file)));
+                            answer = Some(Answer::CopyBuiltinTo(file));
                         }
                         if ui.button("Cancel").clicked() {
-                            answer = Some(Box::new(|w| w.dismiss_prompt()));
+                            answer = Some(Answer::Cancel);
                         }
                     });
                 });
             }
         }
-        if let Some(a) = answer {
-            a(self);
+        match answer {
+            Some(Answer::KeepMine) => self.keep_my_edits(),
+            Some(Answer::LoadFile) => {
+                self.reload.last = Some(self.load_scene_from_disk());
+            }
+            Some(Answer::WriteOver) => self.save_over_conflicts(),
+            Some(Answer::CopyBuiltinTo(file)) => self.save_builtin_material_to(&file),
+            Some(Answer::Cancel) => self.dismiss_prompt(),
+            None => {}
         }
     }
 

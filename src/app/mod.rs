@@ -681,9 +681,10 @@ impl Workbench {
         if save {
             let path = PathBuf::from(self.path_field.trim());
             self.save(&path);
-            let text = match &self.file_error {
-                None => format!("saved {}", path.display()),
-                Some(_) => "not saved: see the menu bar".to_string(),
+            let text = match (&self.file_error, &self.prompt) {
+                (Some(_), _) => "not saved: see the menu bar".to_string(),
+                (None, Some(_)) => "Save has a question first".to_string(),
+                (None, None) => format!("saved {}", path.display()),
             };
             self.show_overlay(ui, text);
         }

@@ -71,19 +71,25 @@ impl Workbench {
             ui.checkbox(&mut self.hud, "HUD").on_hover_text("frame time, per-pass times, resolution and adapter over the viewport");
             ui.checkbox(&mut self.continuous, "continuous")
                 .on_hover_text("Render every frame, for timing. Off: render only when something changed.");
+                ui.separator();
+            // What Save writes, before it writes; truncated on the menu's row, so that an edit
+            // never moves the viewport.
+            let unsaved = self.unsaved();
+            let line = match (unsaved, &self.save_status) {
+                (true, _) if !self.save_list.is_empty() => {
+                    let names: Vec<String> = self.save_list.iter().map(|p| p.display().to_string()).collect();
+                    format!("Save writes {}", names.join(", "))
+                }
+                (true, _) => "unsaved edits".to_string(),
+                (false, Some(status)) => status.clone(),
+                (false, None) => "no unsaved edits".to_string(),
+            };
+            ui.add(egui::Label::new(egui::RichText::new(line).small()).truncate());
         });
         if let Some(e) = &self.file_error {
             ui.colored_label(egui::Color32::LIGHT_RED, e);
         }
         self.material_notices_ui(ui);
-        // What Save writes, before it writes: the scene and each edited material file.
-        let unsaved = self.unsaved();
-        if unsaved && !self.save_list.is_empty() {
-            let names: Vec<String> = self.save_list.iter().map(|p| p.display().to_string()).collect();
-            ui.small(format!("Save writes {}", names.join(", ")));
-        } else if let (false, Some(status)) = (unsaved, &self.save_status) {
-            ui.small(status.as_str());
-        }
     }
 
     pub(super) fn side_panel(&mut self, ui: &mut egui::Ui) {
@@ -345,21 +351,28 @@ impl Workbench {
     /// Where the selected material is saved (its file, or inline in the scene), and "Save
     /// material as…" for a variant in a file of its own.
     fn material_file_ui(&mut self, ui: &mut egui::Ui) {
-        let file = self.scene.material_file(self.selected);
-        let (text, hover) = match &file {
-            Some(crate::assets::AssetPath::Builtin(name)) => (
+        let named = match self.scene.desc.objects.get(self.selected).and_then(|o| o.material.as_ref()) {
+            Some(crate::scene::MaterialRef::Path(p)) => Some(p.clone()),
+            _ => None,
+        };
+        let (text, hover) = match (&named, self.scene.material_file(self.selected)) {
+            (Some(_), Some(crate::assets::AssetPath::Builtin(name))) => (
                 format!("from builtin:{name}"),
                 "a built-in material: Save asks for a file in the scene's folder to copy an edit to",
             ),
-            Some(f) => (
-                format!("from {}", f.display_path().display()),
-                "Save writes edits into this file; every object using it shares them",
-            ),
-            None => ("inline in the scene".to_string(), "Save writes it into the scene file"),
+            (Some(p), Some(_)) => {
+                (format!("from {p}"), "Save writes edits into this file; every object using it shares them")
+            }
+            _ => ("inline in the scene".to_string(), "Save writes it into the scene file"),
         };
-        ui.small(text).on_hover_text(hover);
+        // Truncated, so that a long path never widens the panel.
+        ui.add(egui::Label::new(egui::RichText::new(text).small()).truncate()).on_hover_text(hover);
         ui.horizontal(|ui| {
-            ui.add(egui::TextEdit::singleline(&mut self.material_as_field).desired_width(180.0).hint_text("materials/variant.toml"));
+            ui.add(
+                egui::TextEdit::singleline(&mut self.material_as_field)
+                    .desired_width(140.0)
+                    .hint_text("materials/variant.toml"),
+            );
             let go = ui.button("Save material as…").on_hover_text(
                 "Write this material to a new file (relative to the scene's folder) and point the selected object at it",
             );

@@ -43,7 +43,7 @@ struct Args {
     /// The repository, for the seeds (default: the working folder).
     #[arg(long, default_value = ".")]
     repo: PathBuf,
-    /// Real glTF files to seed from (default: ../shared/gltf-samples when it exists).
+    /// Real glTF files to seed from (default: the repository's tests/data/gltf).
     #[arg(long)]
     gltf_samples: Option<PathBuf>,
     /// Where crashing inputs go.
@@ -172,7 +172,7 @@ fn main() -> ExitCode {
         (None, None) => Duration::from_secs(60),
     };
     let samples = args.gltf_samples.clone().or_else(|| {
-        let p = args.repo.join("../shared/gltf-samples");
+        let p = args.repo.join("tests/data/gltf");
         p.is_dir().then_some(p)
     });
     let mut found = false;

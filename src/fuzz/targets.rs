@@ -299,7 +299,7 @@ impl Target {
 
     /// The seeds: Kiln's own files of this kind (from the repository at `repo`), the
     /// hand-written seeds in `tests/fuzz/corpus/<target>/`, and for glTF the real files in
-    /// `shared/gltf-samples/` when that folder is given.
+    /// `tests/data/gltf/` (or another folder) when one is given.
     pub fn seeds(self, repo: &Path, gltf_samples: Option<&Path>) -> Vec<FuzzInput> {
         let mut out = Vec::new();
         let files_in = |dir: &Path, exts: &[&str]| -> Vec<PathBuf> {

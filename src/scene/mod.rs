@@ -1204,6 +1204,10 @@ impl Scene {
             if let Some(shader) = &o.material.shader {
                 files.extend(shader.files().iter().cloned().map(Some));
             }
+            // The shader file itself, also while it has never validated.
+            if let Some(s) = &o.material.desc.shader {
+                files.push(o.material.base.join(s).ok().and_then(|a| a.disk_path()));
+            }
             if let MeshRef::Gltf(p) = &o.mesh {
                 files.push(p.disk_path());
             }

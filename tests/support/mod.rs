@@ -162,3 +162,16 @@ impl egui::DroppedFile for Dropped {
         std::fs::read(&self.0).map_err(|e| e.to_string())
     }
 }
+
+/// The workbench on scene file `path`, in an egui_kittest harness of `size` points on a wgpu
+/// device, drawn until its viewport has rendered.
+pub fn workbench_on(path: PathBuf, size: egui::Vec2) -> egui_kittest::Harness<'static, kiln::app::Workbench> {
+    let scene = Scene::load(Some(&path), &[]).unwrap_or_else(|e| panic!("{e}"));
+    let mut h = egui_kittest::Harness::builder().wgpu().with_size(size).build_eframe(move |cc| {
+        kiln::app::Workbench::from_creation_context(cc, scene, Some(path), shaders())
+            .unwrap_or_else(|e| panic!("the workbench needs a wgpu adapter: {e}"))
+    });
+    h.run_steps(3);
+    assert!(h.state().frames_rendered() > 0, "the viewport never rendered");
+    h
+}
