@@ -632,6 +632,52 @@ pub fn split_glb(bytes: Vec<u8>) -> Result<(Vec<u8>, Option<Vec<u8>>), String> {
     Ok((glb.json.into_owned(), glb.bin.map(|b| b.into_owned())))
 }
 
+/// Refuses a number beyond what glTF's 32-bit floats hold (it rounds to ±∞ as an f32), which the parser
+/// would read as infinity, naming its JSON path (`materials[0].pbrMetallicRoughness.roughnessFactor`).
+/// `extras` are the author's own JSON and are not read as floats, so they may hold any number.
+pub fn check_float_range(json: &[u8]) -> Result<(), String> {
+    fn walk(v: &serde_json::Value, at: &mut Vec<String>) -> Option<String> {
+        match v {
+            serde_json::Value::Number(n) => {
+                // What the parser does with it: a float read as f32 (integers never come near).
+                let x = n.as_f64()?;
+                (x as f32).is_infinite().then(|| n.to_string())
+            }
+            serde_json::Value::Array(items) => items.iter().enumerate().find_map(|(i, x)| {
+                at.push(format!("[{i}]"));
+                let found = walk(x, at);
+                if found.is_none() {
+                    at.pop();
+                }
+                found
+            }),
+            serde_json::Value::Object(fields) => fields.iter().filter(|(k, _)| *k != "extras").find_map(|(k, x)| {
+                at.push(k.clone());
+                let found = walk(x, at);
+                if found.is_none() {
+                    at.pop();
+                }
+                found
+            }),
+            _ => None,
+        }
+    }
+    // JSON that does not parse is the parser's to report.
+    let Ok(value) = serde_json::from_slice::<serde_json::Value>(json) else { return Ok(()) };
+    let mut at = Vec::new();
+    match walk(&value, &mut at) {
+        None => Ok(()),
+        Some(number) => {
+            let path = at.iter().fold(String::new(), |s, k| {
+                if k.starts_with('[') || s.is_empty() { format!("{s}{k}") } else { format!("{s}.{k}") }
+            });
+            Err(format!(
+                "{path} is {number}, beyond what glTF's 32-bit floats hold (it would be read as infinity); give it a finite value"
+            ))
+        }
+    }
+}
+
 /// The names of a glTF file's materials, by index (`None` where a material has none), read
 /// from its JSON alone: what a scene's per-material overrides are checked against.
 pub fn material_names(path: &AssetPath) -> Result<Vec<Option<String>>, GltfError> {
@@ -659,6 +705,7 @@ pub fn load_model(path: &AssetPath) -> Result<Model, GltfError> {
     let (json, mut blob) = split_glb(bytes).map_err(err)?;
     let root: gltf::json::Root =
         gltf::json::deserialize::from_slice(&json).map_err(|e| err(format!("invalid glTF JSON: {e}")))?;
+    check_float_range(&json).map_err(err)?;
     check_references(&root).map_err(err)?;
     let doc = gltf::Document::from_json(root.clone()).map_err(|e| err(e.to_string()))?;
 

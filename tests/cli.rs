@@ -481,6 +481,32 @@ fn check_validates_user_post_passes() {
 }
 
 #[test]
+fn check_of_a_folder_checks_each_file_by_what_it_is_with_one_line_each_and_a_total() {
+    let o = kiln(&["check", "shaders"], &support::repo());
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}{}", String::from_utf8_lossy(&o.stdout));
+    let shaders = std::fs::read_dir(support::repo().join("shaders")).unwrap().count();
+    let ok_lines = err.lines().filter(|l| l.starts_with("shaders/") || l.starts_with("shaders\\")).count();
+    assert!(ok_lines >= shaders - 1, "one line per file of shaders/ and shaders/user/:\n{err}");
+    assert!(err.contains("shaders/user/vignette.wgsl: a post pass"), "user/ is checked as user shaders:\n{err}");
+    assert!(err.lines().last().is_some_and(|l| l.ends_with("file(s) ok")), "{err}");
+
+    let o = kiln(&["check", "materials"], &support::repo());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("materials/gold.toml: a material (gold)"), "{}", stderr(&o));
+
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("scene.toml"), "[[objects]]\nmesh = \"sphere\"\n").unwrap();
+    std::fs::write(dir.path().join("bad.toml"), "name = \"bad\"\nroughness = 3.0\n").unwrap();
+    let o = kiln(&["check", "."], dir.path());
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(out.contains("bad.toml:2") && out.contains("roughness"), "the material's error names its line:\n{out}");
+    assert!(stderr(&o).contains("scene.toml: a scene with 1 object(s)"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("1 problem(s) in 2 file(s)"), "{}", stderr(&o));
+}
+
+#[test]
 fn new_pass_writes_a_template_that_renders_and_never_overwrites() {
     let dir = tempfile::tempdir().unwrap();
     let o = kiln(&["new", "pass", "glow", "--dir", "."], dir.path());
@@ -499,6 +525,23 @@ fn new_pass_writes_a_template_that_renders_and_never_overwrites() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("already exists"), "{}", stderr(&o));
     assert_eq!(std::fs::read_to_string(dir.path().join("glow.wgsl")).unwrap(), text, "the file is untouched");
+}
+
+#[test]
+fn new_takes_a_path_as_cargo_new_does_and_keeps_the_names_rule() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = kiln(&["new", "pass", "effects/glow.wgsl"], dir.path());
+    assert!(o.status.success(), "{}", support::output_text(&o));
+    let written = std::fs::read_to_string(dir.path().join("effects/glow.wgsl")).unwrap();
+    assert!(written.contains("glow"), "the template names the pass by the file's stem");
+    let o = kiln(&["new", "material", "shaders/stripes"], dir.path());
+    assert!(o.status.success(), "{}", support::output_text(&o));
+    assert!(dir.path().join("shaders/stripes.wgsl").is_file(), "the .wgsl extension is added");
+    let o = kiln(&["new", "pass", "effects/2-bad.wgsl"], dir.path());
+    assert!(!o.status.success());
+    let text = support::output_text(&o);
+    assert!(text.contains("`2-bad`") && text.contains("letters, digits and `_`"), "{text}");
+    assert!(!dir.path().join("effects/2-bad.wgsl").exists(), "nothing is written for a bad name");
 }
 
 #[test]

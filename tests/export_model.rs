@@ -494,3 +494,26 @@ fn a_texture_transform_set_back_to_identity_replaces_the_models_own() {
     let own = render(&scene_seen_from(dir.path(), front, &model, ""));
     assert!(max_difference(&a, &own) > 0.01, "the transform changes the frame");
 }
+
+#[test]
+fn export_onto_the_models_own_file_is_refused_without_force() {
+    let dir = tempfile::tempdir().unwrap();
+    for f in ["cube.gltf", "cube.bin"] {
+        std::fs::copy(support::repo().join("tests/data/gltf/cube").join(f), dir.path().join(f)).unwrap();
+    }
+    let scene = "[[objects]]\nname = \"box\"\nmesh = \"cube.gltf\"\n[objects.materials.\"#0\"]\nroughness = 0.2\n";
+    std::fs::write(dir.path().join("scene.toml"), scene).unwrap();
+    let original = std::fs::read(dir.path().join("cube.gltf")).unwrap();
+    // Spelled another way, it is still the same file.
+    let o = support::kiln(&["export-model", "scene.toml", "box", "--out", "./sub/../cube.gltf"], dir.path());
+    let text = support::output_text(&o);
+    assert!(!o.status.success(), "{text}");
+    assert!(text.contains("the model the object is read from") && text.contains("--force"), "{text}");
+    assert_eq!(std::fs::read(dir.path().join("cube.gltf")).unwrap(), original, "the original is untouched");
+
+    let o = support::kiln(&["export-model", "scene.toml", "box", "--out", "cube.gltf", "--force"], dir.path());
+    assert!(o.status.success(), "{}", support::output_text(&o));
+    let m = kiln::gltf_import::load_model(&kiln::assets::AssetPath::File(dir.path().join("cube.gltf")))
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert!((m.materials[0].roughness - 0.2).abs() < 1e-6, "--force wrote the export over it");
+}

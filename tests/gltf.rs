@@ -440,6 +440,26 @@ fn a_buffer_view_past_its_buffers_byte_length_is_an_error_though_the_file_holds_
 }
 
 #[test]
+fn a_number_beyond_f32s_range_is_refused_with_its_json_path_and_extras_may_hold_any() {
+    let (_dir, path) = edited_copy("textured_cube.gltf", |j| {
+        j["materials"][0]["pbrMetallicRoughness"]["roughnessFactor"] = serde_json::json!(1e39);
+    });
+    let e = load_error(&path);
+    assert!(e.contains("materials[0].pbrMetallicRoughness.roughnessFactor is 1e+39"), "{e}");
+    assert!(e.contains("32-bit floats"), "{e}");
+    let (_dir, path) = edited_copy("textured_cube.gltf", |j| {
+        j["nodes"][0]["translation"] = serde_json::json!([0.0, -4e38, 0.0]);
+    });
+    assert!(load_error(&path).contains("nodes[0].translation[1] is -4e+38"), "{}", load_error(&path));
+    // The largest f32 itself, and any number in extras, load.
+    let (_dir, path) = edited_copy("textured_cube.gltf", |j| {
+        j["materials"][0]["extras"] = serde_json::json!({ "budget": 1e300 });
+        j["materials"][0]["emissiveFactor"] = serde_json::json!([f32::MAX as f64, 0.0, 0.0]);
+    });
+    kiln::gltf_import::load_model(&kiln::assets::AssetPath::File(path)).unwrap_or_else(|e| panic!("{e}"));
+}
+
+#[test]
 fn unsupported_required_extensions_are_refused_by_name() {
     for ext in ["KHR_draco_mesh_compression", "EXT_meshopt_compression"] {
         let (_dir, path) = edited_copy("two_nodes.gltf", |j| {

@@ -429,6 +429,47 @@ fn export_model_writes_the_edited_material_into_a_glb() {
 }
 
 #[test]
+fn export_model_onto_the_models_own_file_asks_first_and_writes_only_when_told() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("two_nodes.gltf");
+    std::fs::copy(support::repo().join("assets/models/two_nodes.gltf"), &model).unwrap();
+    let scene = std::fs::read_to_string(parts_scene_path())
+        .unwrap()
+        .replace("\"../../assets/models/two_nodes.gltf\"", "\"two_nodes.gltf\"");
+    std::fs::write(dir.path().join("scene.toml"), scene).unwrap();
+    let mut h = support::workbench_on(dir.path().join("scene.toml"), egui::vec2(900.0, 640.0));
+    h.get_by_label("\"green\" (#1) — 1 primitive").click();
+    h.run_steps(2);
+    h.get_by_role_and_label(Role::Slider, "roughness").set_value_accesskit(0.25);
+    h.run_steps(2);
+    let original = std::fs::read(&model).unwrap();
+    h.get_by_role_and_label(Role::TextInput, "model file").scroll_to_me();
+    h.run_steps(2);
+    h.get_by_role_and_label(Role::TextInput, "model file").focus();
+    h.run_steps(1);
+    h.get_by_role_and_label(Role::TextInput, "model file").set_text_value_accesskit("two_nodes.gltf");
+    h.run_steps(1);
+    h.get_by_label("Export model").click();
+    h.run_steps(3);
+    assert!(
+        matches!(h.state().prompt(), Some(kiln::app::files::Prompt::ExportOverSource { .. })),
+        "the workbench asks before writing over the model: {:?}",
+        h.state().prompt()
+    );
+    assert_eq!(std::fs::read(&model).unwrap(), original, "nothing is written before the answer");
+    h.get_by_label("Cancel").click();
+    h.run_steps(2);
+    assert_eq!(std::fs::read(&model).unwrap(), original, "Cancel leaves the original");
+
+    h.get_by_label("Export model").click();
+    h.run_steps(3);
+    h.get_by_label("Write over the model").click();
+    h.run_steps(2);
+    let m = kiln::gltf_import::load_model(&kiln::assets::AssetPath::File(model)).unwrap_or_else(|e| panic!("{e}"));
+    assert!((m.materials[1].roughness - 0.25).abs() < 1e-6, "the answer wrote the edit over the model");
+}
+
+#[test]
 fn an_image_dropped_on_a_texture_slot_replaces_that_texture_and_nothing_else() {
     let mut h = workbench();
     h.get_by_label("\"green\" (#1) — 1 primitive").click();

@@ -135,10 +135,13 @@ pub enum Prompt {
     /// An edited `builtin:` material cannot be written in place: which file to copy it to,
     /// before the scene is saved to `scene`.
     BuiltinMaterial { scene: PathBuf, material: AssetPath, field: String },
+    /// "Export model" names the model the object is read from: write over the original?
+    ExportOverSource { out: PathBuf },
 }
 
 /// What the user answered a [`Prompt`] with.
 enum Answer {
+    ExportOver(PathBuf),
     KeepMine,
     LoadFile,
     WriteOver,
@@ -180,8 +183,10 @@ impl SavePlan {
 impl Workbench {
     /// The files the scene reads now, models' buffers and images included once loaded.
     pub fn dependencies(&self) -> Dependencies {
-        let mut deps =
-            Dependencies { scene: self.scene.source.disk_path().map(|p| absolute(&p)), ..Default::default() };
+        // The scene file is the document's own (a model opened alone has none: its file is a
+        // model, below).
+        let scene = self.path.as_deref().filter(|p| !crate::scene::is_model_path(p)).map(absolute);
+        let mut deps = Dependencies { scene, ..Default::default() };
         for i in 0..self.scene.objects.len() {
             if let Some(file) = self.scene.material_file(i)
                 && let Some(p) = file.disk_path()
@@ -278,14 +283,21 @@ impl Workbench {
         }
         self.export.renderer = None;
         let abs: Vec<PathBuf> = relevant.iter().map(|p| absolute(p)).collect();
-        let mut materials: Vec<&AssetPath> =
-            deps.materials.iter().filter(|(f, _)| abs.contains(f)).map(|(_, m)| m).collect();
-        materials.dedup();
+        let mut materials: Vec<&AssetPath> = Vec::new();
+        for (_, m) in deps.materials.iter().filter(|(f, _)| abs.contains(f)) {
+            if !materials.contains(&m) {
+                materials.push(m);
+            }
+        }
         for m in materials {
             summary.push(self.material_file_changed(m));
         }
-        let mut models: Vec<&AssetPath> = deps.models.iter().filter(|(f, _)| abs.contains(f)).map(|(_, m)| m).collect();
-        models.dedup();
+        let mut models: Vec<&AssetPath> = Vec::new();
+        for (_, m) in deps.models.iter().filter(|(f, _)| abs.contains(f)) {
+            if !models.contains(&m) {
+                models.push(m);
+            }
+        }
         for m in models {
             summary.push(self.model_changed(m));
         }
@@ -319,10 +331,17 @@ impl Workbench {
     pub fn load_scene_from_disk(&mut self) -> String {
         self.prompt = None;
         // A model opened on its own has no scene file: its description is rebuilt instead.
-        let path = self.scene.source.disk_path();
+        let path = self.path.clone().filter(|p| !crate::scene::is_model_path(p));
         let reloaded = match &path {
-            Some(p) if !p.exists() => self.scene.rebuilt(self.scene.desc.clone()),
-            _ => Scene::reload(path.as_deref(), &[]),
+            Some(p) if !p.exists() => {
+                // Gone: nothing to load, and the document stays as unsaved as it was.
+                let message =
+                    format!("{} is gone from disk; the document stays, and Save writes it again", p.display());
+                self.reload.error = Some(message.clone());
+                return message;
+            }
+            Some(p) => Scene::reload(Some(p), &[]),
+            None => self.scene.rebuilt(self.scene.desc.clone()),
         };
         match reloaded {
             Ok(s) => {
@@ -381,7 +400,13 @@ impl Workbench {
         }
         let theirs_desc = theirs.normalised_desc();
         let ours = self.scene.objects[first].material.normalised_desc();
-        let base = self.disk.material_base(file).cloned().unwrap_or_else(|| theirs_desc.clone());
+        // Without a record of the file (it came with an undo step), what was last saved stands in.
+        let base = self
+            .disk
+            .material_base(file)
+            .cloned()
+            .or_else(|| self.saved.0.materials.get(first).map(|m| m.desc.clone()))
+            .unwrap_or_else(|| theirs_desc.clone());
         let merged = match merge::merge(&base, &ours, &theirs_desc) {
             Ok(m) => m,
             Err(e) => return format!("{shown}: {e}"),
@@ -487,7 +512,11 @@ impl Workbench {
             if !seen.insert(file.clone()) {
                 continue;
             }
-            let ours = scene.objects[i].material.normalised_desc();
+            let m = &scene.objects[i].material;
+            let ours = match &file {
+                AssetPath::File(p) => desc_written_from(m, p.parent().unwrap_or(Path::new("."))),
+                AssetPath::Builtin(_) => m.normalised_desc(),
+            };
             let base = self.disk.material_base(&file);
             if base == Some(&ours) {
                 continue;
@@ -495,7 +524,7 @@ impl Workbench {
             match &file {
                 AssetPath::Builtin(_) => plan.builtins.push(file.clone()),
                 AssetPath::File(p) => {
-                    let text = material_file_text(p, &ours).map_err(|e| format!("{}: {e}", p.display()))?;
+                    let text = material_file_text(p, &ours)?;
                     plan.materials.push((p.clone(), file.clone(), text, ours));
                 }
             }
@@ -517,6 +546,14 @@ impl Workbench {
     }
 
     fn save_checked(&mut self, path: &Path, overwrite: bool) {
+        if crate::scene::is_model_path(path) {
+            // A scene is TOML: written over a model, it would destroy the model.
+            self.file_error = Some(format!(
+                "{}: a scene saves as a .toml file (Export model writes a .glb or .gltf)",
+                path.display()
+            ));
+            return;
+        }
         let plan = match self.save_plan(path) {
             Ok(p) => p,
             Err(e) => {
@@ -589,6 +626,9 @@ impl Workbench {
         let objects = self.objects_with_material(&material);
         if self.move_material_to_file(&objects, &target) {
             self.save(&scene);
+        } else {
+            // Asked again, with why in the menu bar.
+            self.prompt = Some(Prompt::BuiltinMaterial { scene, material, field: file.to_string() });
         }
     }
 
@@ -612,22 +652,20 @@ impl Workbench {
     }
 
     /// Writes the material of `objects[0]` to `target` (map and shader paths rewritten to
-    /// resolve from its folder) and points each of `objects` at it, as one undo step.
+    /// resolve from its folder) and points each of `objects` at it, as one undo step. A file
+    /// that is already there is never written over: another material may live in it.
     fn move_material_to_file(&mut self, objects: &[usize], target: &Path) -> bool {
         let Some(&first) = objects.first() else { return false };
+        if target.exists() {
+            self.file_error = Some(format!(
+                "{} already exists; Kiln does not write a material over another file: choose a new name",
+                target.display()
+            ));
+            return false;
+        }
         let m = &self.scene.objects[first].material;
         let dir = target.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        let mut desc = m.normalised_desc();
-        for field in desc.map_fields_mut().into_iter().flatten() {
-            if let Ok(a) = m.base.join(field.path()) {
-                *field = field.with_path(a.relative_to(dir));
-            }
-        }
-        if let Some(shader) = &desc.shader
-            && let Ok(a) = m.base.join(shader)
-        {
-            desc.shader = Some(a.relative_to(dir));
-        }
+        let desc = desc_written_from(m, dir);
         let result =
             std::fs::create_dir_all(dir).map_err(|e| format!("cannot make {}: {e}", dir.display())).and_then(|()| {
                 let text = merge::new_file_text(&desc, &format!("{} — written by the Kiln workbench.", m.name))
@@ -642,8 +680,7 @@ impl Workbench {
                 return false;
             }
         };
-        let file = AssetPath::File(absolute(target));
-        let loaded = match crate::material::load_material(&file) {
+        let loaded = match crate::material::load_material(&AssetPath::File(absolute(target))) {
             Ok(m) => m,
             Err(e) => {
                 self.file_error = Some(e.to_string());
@@ -651,10 +688,12 @@ impl Workbench {
             }
         };
         self.disk.record(target, text.as_bytes());
-        self.disk.materials.insert(file.clone(), loaded.normalised_desc());
-        let scene_dir = self.scene.source.parent();
-        let name = match &scene_dir {
-            AssetPath::File(d) => file.relative_to(if d.as_os_str().is_empty() { Path::new(".") } else { d }),
+        let name = match self.scene.source.parent() {
+            AssetPath::File(d) => AssetPath::File(absolute(target)).relative_to(if d.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                &d
+            }),
             AssetPath::Builtin(_) => absolute(target).display().to_string(),
         };
         for &i in objects {
@@ -662,6 +701,10 @@ impl Workbench {
                 d.material = Some(MaterialRef::Path(name.clone()));
             }
             self.scene.objects[i].material = loaded.clone();
+        }
+        // Keyed as the scene names it from now on.
+        if let Some(file) = self.scene.material_file(first) {
+            self.disk.materials.insert(file, loaded.normalised_desc());
         }
         self.file_error = None;
         self.watch_dependencies();
@@ -671,24 +714,40 @@ impl Workbench {
 
     /// Puts an undo step back when it holds other objects, passes or material files than the
     /// scene has now (a load of the scene file, a material saved as a new file): the scene is
-    /// rebuilt from the step's description first. Returns false, saying why, when it cannot be.
-    pub(super) fn rebuild_for(&mut self, p: &Params) -> bool {
+    /// rebuilt from the step's description first, its materials taken from the step itself, so a
+    /// material file renamed or broken since does not stand in the way. Returns false, saying
+    /// why, when it cannot be; `Some(true)` when it rebuilt (user shaders are then read again
+    /// once the step's materials are in).
+    pub(super) fn rebuild_for(&mut self, p: &Params) -> Option<bool> {
         if p.same_structure(&self.scene.desc) {
-            return true;
+            return Some(false);
         }
         let mut desc = p.desc.clone();
         desc.camera = self.scene.desc.camera.clone();
         desc.camera.frame = false;
-        match self.scene.rebuilt(desc) {
-            Ok(s) => {
+        // Built with the step's materials inline (their shaders are read again after), then
+        // naming their files again.
+        let mut build = desc.clone();
+        for (o, m) in build.objects.iter_mut().zip(&p.materials) {
+            if let Some(MaterialRef::Path(_)) = o.material {
+                let mut inline = m.desc.clone();
+                inline.shader = None;
+                o.material = Some(MaterialRef::Inline(inline));
+            }
+        }
+        match self.scene.rebuilt(build) {
+            Ok(mut s) => {
+                for (built, wanted) in s.desc.objects.iter_mut().zip(&desc.objects) {
+                    built.material = wanted.material.clone();
+                }
                 let s = s.with_last_good_user_shaders(&self.scene);
                 self.scene = s;
                 self.selected = self.selected.min(self.scene.objects.len().saturating_sub(1));
-                true
+                Some(true)
             }
             Err(e) => {
                 self.file_error = Some(format!("cannot undo: {e}"));
-                false
+                None
             }
         }
     }
@@ -741,6 +800,25 @@ impl Workbench {
                     });
                 });
             }
+            Prompt::ExportOverSource { out } => {
+                egui::Window::new("Write over the original model?").collapsible(false).resizable(false).show(
+                    ui.ctx(),
+                    |ui| {
+                        ui.label(format!(
+                            "{} is the model this object is read from. Exporting there replaces the original file with the edited one.",
+                            out.display()
+                        ));
+                        ui.horizontal(|ui| {
+                            if ui.button("Write over the model").clicked() {
+                                answer = Some(Answer::ExportOver(out.clone()));
+                            }
+                            if ui.button("Cancel").clicked() {
+                                answer = Some(Answer::Cancel);
+                            }
+                        });
+                    },
+                );
+            }
             Prompt::BuiltinMaterial { material, mut field, .. } => {
                 egui::Window::new("Save the built-in material to a file").collapsible(false).resizable(false).show(ui.ctx(), |ui| {
                     ui.label(format!(
@@ -766,6 +844,10 @@ impl Workbench {
             }
         }
         match answer {
+            Some(Answer::ExportOver(out)) => {
+                self.prompt = None;
+                self.export_model_to(&out, crate::export::model::SourceFile::WriteOver);
+            }
             Some(Answer::KeepMine) => self.keep_my_edits(),
             Some(Answer::LoadFile) => {
                 self.reload.last = Some(self.load_scene_from_disk());
@@ -813,15 +895,50 @@ impl Workbench {
     }
 }
 
+/// `m`'s description as a material file in `dir` writes it: normalised, with its map and shader
+/// paths rewritten to resolve from `dir` (they were written against `m.base`).
+fn desc_written_from(m: &crate::material::Material, dir: &Path) -> MaterialDesc {
+    let mut desc = m.normalised_desc();
+    for field in desc.map_fields_mut().into_iter().flatten() {
+        if let Ok(a) = m.base.join(field.path()) {
+            *field = field.with_path(a.relative_to(dir));
+        }
+    }
+    if let Some(shader) = &desc.shader
+        && let Ok(a) = m.base.join(shader)
+    {
+        desc.shader = Some(a.relative_to(dir));
+    }
+    desc
+}
+
+/// What material file text reads as, normalised, without loading its shader or maps (a shader
+/// being edited may not compile; the file's keys are still what they are).
+fn normalised_file_desc(path: &Path, text: &str) -> Result<MaterialDesc, String> {
+    let desc: MaterialDesc = toml::from_str(text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut plain = desc.clone();
+    plain.shader = None;
+    let base = AssetPath::File(path.parent().map(Path::to_path_buf).unwrap_or_default());
+    let m = plain.resolve("material", &base).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut normalised = m.normalised_desc();
+    (normalised.shader, normalised.name) = (desc.shader, desc.name);
+    Ok(normalised)
+}
+
 /// The new text of material file `path` holding `desc`: the file's own text with only the
-/// changed keys rewritten, or a new file when there is none (or it does not read).
-fn material_file_text(path: &Path, desc: &MaterialDesc) -> Result<String, merge::MergeError> {
-    let on_disk = std::fs::read_to_string(path).ok().and_then(|text| {
-        let m = crate::material::load_material(&AssetPath::File(path.to_path_buf())).ok()?;
-        Some((text, m.normalised_desc()))
-    });
-    match on_disk {
-        Some((text, disk)) => merge::updated_file_text(&text, &disk, desc),
-        None => merge::new_file_text(desc, "Written by the Kiln workbench."),
+/// changed keys rewritten, or a new file when there is none. A file that is there but does not
+/// read as a material is refused rather than written over from scratch.
+fn material_file_text(path: &Path, desc: &MaterialDesc) -> Result<String, String> {
+    match std::fs::read_to_string(path) {
+        Ok(text) => {
+            let disk = normalised_file_desc(path, &text).map_err(|e| {
+                format!("{e} (Kiln writes an edit into the file's own keys; fix the file, or save the material as a new file)")
+            })?;
+            merge::updated_file_text(&text, &disk, desc).map_err(|e| format!("{}: {e}", path.display()))
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            merge::new_file_text(desc, "Written by the Kiln workbench.").map_err(|e| e.to_string())
+        }
+        Err(e) => Err(format!("{}: {e}", path.display())),
     }
 }

@@ -233,6 +233,14 @@ pub struct Workbench {
 impl Workbench {
     /// A workbench on `renderer`'s device.
     pub fn new(scene: Scene, path: Option<PathBuf>, renderer: Renderer) -> Self {
+        let path_field = match &path {
+            // A model's scene saves beside it as TOML, never over the model.
+            Some(p) if crate::scene::is_model_path(p) => p.with_extension("toml").display().to_string(),
+            Some(p) => p.display().to_string(),
+            None => "scene.toml".into(),
+        };
+        // A model opened on its own is no scene file: the document has none until it is saved.
+        let path = path.filter(|p| !crate::scene::is_model_path(p));
         let orbit = Orbit::from_camera(&scene.desc.camera);
         let saved = (Params::of(&scene), orbit);
         let (width, height) = (scene.desc.render.width, scene.desc.render.height);
@@ -249,7 +257,7 @@ impl Workbench {
             material_as_field: String::new(),
             undo: UndoStack::new(saved.0.clone(), 200),
             home: scene.desc.camera.clone(),
-            path_field: path.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "scene.toml".into()),
+            path_field,
             scene,
             renderer,
             orbit,
@@ -331,6 +339,9 @@ impl Workbench {
         if let Some(disk) = on_disk {
             self.saved = (Params::of(&disk), Orbit::from_camera(&disk.desc.camera));
             self.undo.reset(self.saved.0.clone());
+            // The original's files as they are now: a later change to them is named before
+            // Save writes over it.
+            self.disk = files::DiskState::of(&disk);
         } else {
             // Never saved, or gone: unsaved against the scene a new session starts with.
             if let Ok(default) = Scene::load(None, &[]) {
@@ -499,7 +510,9 @@ impl Workbench {
                 let is_scene = !(lower.ends_with(".gltf") || lower.ends_with(".glb"));
                 self.path = is_scene.then(|| path.to_path_buf());
                 self.replace_scene(scene);
-                self.path_field = path.display().to_string();
+                // A model's scene saves beside it as TOML, never over the model.
+                let field = if is_scene { path.to_path_buf() } else { path.with_extension("toml") };
+                self.path_field = field.display().to_string();
                 self.file_error = None;
                 self.start_watching(ctx, self.debounce);
             }
@@ -567,9 +580,7 @@ impl Workbench {
     /// Puts an undo step's parameters back, and lints again each glTF material whose override
     /// the step changed (of any object, not only the selected one).
     fn restore(&mut self, p: &Params) {
-        if !self.rebuild_for(p) {
-            return;
-        }
+        let Some(rebuilt) = self.rebuild_for(p) else { return };
         let before: Vec<_> = self.scene.objects.iter().map(|o| o.material_patches.clone()).collect();
         p.apply(&mut self.scene);
         let mut changed = Vec::new();
@@ -581,6 +592,9 @@ impl Workbench {
         }
         for (object, index) in changed {
             self.relint_model_material(object, index);
+        }
+        if rebuilt {
+            self.scene.refresh_user_shaders();
         }
         self.changed();
     }

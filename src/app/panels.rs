@@ -655,14 +655,12 @@ impl Workbench {
                 }
             }
             if let Some(out) = out {
-                self.model_export_status = Some(
-                    crate::export::model::export_model(&self.scene, self.selected, &out)
-                        .map(|w| {
-                            let n = w.materials.len();
-                            format!("wrote {} ({n} material{} changed)", out.display(), if n == 1 { "" } else { "s" })
-                        })
-                        .map_err(|e| e.to_string()),
-                );
+                if crate::export::model::is_source_of(&self.scene, self.selected, &out) {
+                    // The original is never written over without the user saying so.
+                    self.prompt = Some(super::files::Prompt::ExportOverSource { out });
+                } else {
+                    self.export_model_to(&out, crate::export::model::SourceFile::Refuse);
+                }
             }
         });
         match &self.model_export_status {
@@ -674,6 +672,18 @@ impl Workbench {
             }
             None => {}
         }
+    }
+
+    /// Exports the selected object's model to `out`, saying what it wrote in the panel.
+    pub(super) fn export_model_to(&mut self, out: &std::path::Path, source: crate::export::model::SourceFile) {
+        self.model_export_status = Some(
+            crate::export::model::export_model_with(&self.scene, self.selected, out, source)
+                .map(|w| {
+                    let n = w.materials.len();
+                    format!("wrote {} ({n} material{} changed)", out.display(), if n == 1 { "" } else { "s" })
+                })
+                .map_err(|e| e.to_string()),
+        );
     }
 
     /// Replacing every material of the model with one material file: an explicit action.

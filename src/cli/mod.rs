@@ -79,14 +79,19 @@ pub struct ExportModelArgs {
     /// Override any scene key first, e.g. --set 'objects[0].materials."red".roughness=0.3'.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<Override>,
+    /// Write over the model the object is read from, when `--out` names it (refused otherwise).
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// `kiln export-model`.
 pub fn export_model(args: &ExportModelArgs) -> anyhow::Result<()> {
-    let ExportModelArgs { scene, object, out, set } = args;
+    use crate::export::model::SourceFile;
+    let ExportModelArgs { scene, object, out, set, force } = args;
     let scene = Scene::load(Some(scene), set)?;
     let index = crate::export::model::find_object(&scene, object)?;
-    let written = crate::export::model::export_model(&scene, index, out)?;
+    let source = if *force { SourceFile::WriteOver } else { SourceFile::Refuse };
+    let written = crate::export::model::export_model_with(&scene, index, out, source)?;
     let changed = written.materials.len();
     eprintln!(
         "wrote {} ({changed} material{} changed){}",
@@ -259,7 +264,8 @@ pub enum NewKind {
 #[derive(Debug, Clone, clap::Args)]
 pub struct NewArgs {
     pub kind: NewKind,
-    /// The name: letters, digits and `_`. The file is NAME.wgsl.
+    /// The name (letters, digits and `_`; the file is NAME.wgsl), or a path such as
+    /// `shaders/user/glow.wgsl`, whose stem is the name, as `cargo new` takes one.
     pub name: String,
     /// The folder to write into (default: `shaders/user` when it exists, else the working
     /// directory).
@@ -274,14 +280,11 @@ pub const MATERIAL_TEMPLATE: &str = include_str!("../../assets/templates/materia
 
 /// `kiln new`: writes the template, never over an existing file.
 pub fn new_file(args: &NewArgs) -> anyhow::Result<()> {
-    if !crate::settings::user_pass::is_identifier(&args.name) {
-        anyhow::bail!("`{}`: a name is letters, digits and `_`, not starting with a digit", args.name);
+    let (path, name) = new_file_path(&args.name, args.dir.as_deref())?;
+    // As `cargo new`: the folders of a path are made.
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).map_err(|e| anyhow::anyhow!("{}: {e}", parent.display()))?;
     }
-    let dir = args.dir.clone().unwrap_or_else(|| {
-        let user = PathBuf::from("shaders/user");
-        if user.is_dir() { user } else { PathBuf::from(".") }
-    });
-    let path = dir.join(format!("{}.wgsl", args.name));
     if path.exists() {
         anyhow::bail!("{}: already exists; Kiln does not overwrite it", path.display());
     }
@@ -301,10 +304,41 @@ pub fn new_file(args: &NewArgs) -> anyhow::Result<()> {
             ),
         ),
     };
-    let text = template.replace("{name}", &args.name).replace("{path}", &path.display().to_string());
+    let text = template.replace("{name}", &name).replace("{path}", &path.display().to_string());
     crate::atomic_file::write(&path, text)?;
     println!("wrote {}; {usage}", path.display());
     Ok(())
+}
+
+/// Where `kiln new NAME_OR_PATH [--dir DIR]` writes, and the name: a bare name goes into `DIR`
+/// (default: `shaders/user` when it exists, else the working folder) as `NAME.wgsl`; a path
+/// (with a folder, or ending in `.wgsl`) is the file itself, under `DIR` when one is given, and
+/// its stem is the name. Either way the name is letters, digits and `_`.
+pub fn new_file_path(arg: &str, dir: Option<&std::path::Path>) -> anyhow::Result<(PathBuf, String)> {
+    let given = std::path::Path::new(arg);
+    let is_path = given.components().count() > 1 || given.extension().is_some_and(|e| e == "wgsl");
+    let name = if is_path {
+        given.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
+    } else {
+        arg.to_string()
+    };
+    if !crate::settings::user_pass::is_identifier(&name) {
+        anyhow::bail!("`{name}` (from `{arg}`): a name is letters, digits and `_`, not starting with a digit");
+    }
+    let path = if is_path {
+        let file = given.with_extension("wgsl");
+        match dir {
+            Some(d) => d.join(file),
+            None => file,
+        }
+    } else {
+        let dir = dir.map(PathBuf::from).unwrap_or_else(|| {
+            let user = PathBuf::from("shaders/user");
+            if user.is_dir() { user } else { PathBuf::from(".") }
+        });
+        dir.join(format!("{name}.wgsl"))
+    };
+    Ok((path, name))
 }
 
 #[derive(Debug, Clone, clap::Args)]
@@ -380,19 +414,84 @@ pub struct WatchArgs {
 
 #[derive(Debug, clap::Args)]
 pub struct CheckArgs {
-    /// Shader files to check (default: every .wgsl file of the shader folder).
+    /// Files or folders to check (default: every .wgsl file of the shader folder and its
+    /// `user/`). A folder is checked file by file as that: its `.wgsl` files and its `user/`,
+    /// and its `.toml` files as materials or scenes by their content.
     pub paths: Vec<PathBuf>,
+}
+
+/// What `kiln check` makes of a `.toml` file: a scene when it has a scene's tables, else a
+/// material.
+fn is_scene_toml(text: &str) -> bool {
+    const SCENE_KEYS: [&str; 6] = ["camera", "environment", "lights", "objects", "post", "render"];
+    text.parse::<toml::Table>().is_ok_and(|t| t.keys().any(|k| SCENE_KEYS.contains(&k.as_str())))
+}
+
+/// The files `kiln check` checks for `paths`: a folder becomes its `.wgsl` and `.toml` files
+/// and the `.wgsl` files of its `user/`, sorted; a file stays itself.
+fn check_files(paths: &[PathBuf]) -> Vec<PathBuf> {
+    let listed = |dir: &std::path::Path, exts: &[&str]| -> Vec<PathBuf> {
+        let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+            .map(|d| {
+                d.filter_map(|e| e.ok())
+                    .map(|e| e.path())
+                    .filter(|p| p.is_file() && p.extension().is_some_and(|x| exts.iter().any(|e| x == *e)))
+                    .collect()
+            })
+            .unwrap_or_default();
+        v.sort();
+        v
+    };
+    let mut out = Vec::new();
+    for p in paths {
+        if p.is_dir() {
+            out.extend(listed(p, &["wgsl", "toml"]));
+            out.extend(listed(&p.join("user"), &["wgsl"]));
+        } else {
+            out.push(p.clone());
+        }
+    }
+    out
+}
+
+/// Checks one `.toml` file as a scene or a material: `Ok` says which, `Err` is the problem with
+/// its file, line and key.
+fn check_toml(path: &std::path::Path) -> Result<String, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    if is_scene_toml(&text) {
+        let scene = crate::scene::Scene::load(Some(path), &[]).map_err(|e| e.to_string())?;
+        Ok(format!("a scene with {} object(s)", scene.objects.len()))
+    } else {
+        let m = crate::material::load_material(&crate::assets::AssetPath::File(path.to_path_buf()))
+            .map_err(|e| e.to_string())?;
+        Ok(format!("a material ({})", m.name))
+    }
 }
 
 /// `kiln check`: every problem once, in the form editors and pre-commit hooks parse.
 pub fn check(args: &CheckArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> {
     let mut groups: Vec<(ShaderLibrary, Vec<String>)> = Vec::new();
+    let mut failures = 0;
+    let mut checked = 0;
+    let files = check_files(&args.paths);
+    let (tomls, shader_files): (Vec<PathBuf>, Vec<PathBuf>) =
+        files.into_iter().partition(|p| p.extension().is_some_and(|e| e == "toml"));
+    for path in &tomls {
+        checked += 1;
+        match check_toml(path) {
+            Ok(what) => eprintln!("{}: {what}", path.display()),
+            Err(e) => {
+                failures += 1;
+                println!("{e}");
+            }
+        }
+    }
     if args.paths.is_empty() {
         let lib = ShaderLibrary::from_dir_or_cwd(shaders.map(PathBuf::as_path));
         let names = lib.file_names();
         groups.push((lib, names));
     } else {
-        for p in &args.paths {
+        for p in &shader_files {
             let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
             let dir = p
                 .parent()
@@ -406,8 +505,6 @@ pub fn check(args: &CheckArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> 
             groups.push((lib, vec![name]));
         }
     }
-    let mut failures = 0;
-    let mut checked = 0;
     // User shaders: the files given that are user passes, and with no paths every `.wgsl` of
     // the library folder's `user/`.
     let mut user_files: Vec<PathBuf> = Vec::new();
@@ -462,7 +559,12 @@ pub fn check(args: &CheckArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> 
     for (lib, names) in &groups {
         for name in names {
             checked += 1;
-            for e in lib.check(name) {
+            let problems = lib.check(name);
+            if problems.is_empty() {
+                let shown = lib.root().map_or_else(|| PathBuf::from(name), |r| r.join(name));
+                eprintln!("{}: ok", shown.display());
+            }
+            for e in problems {
                 failures += 1;
                 match (e.diagnostic(), lib.root()) {
                     (Some(d), Some(root)) => {
@@ -478,9 +580,9 @@ pub fn check(args: &CheckArgs, shaders: Option<&PathBuf>) -> anyhow::Result<()> 
         }
     }
     if failures > 0 {
-        anyhow::bail!("{failures} problem(s) in {checked} shader file(s)");
+        anyhow::bail!("{failures} problem(s) in {checked} file(s)");
     }
-    eprintln!("{checked} shader file(s) ok");
+    eprintln!("{checked} file(s) ok");
     Ok(())
 }
 

@@ -63,6 +63,12 @@ pub enum ModelExportError {
     #[error("{path}: {message}")]
     Write { path: PathBuf, message: String },
     #[error(
+        "{}: this is the model the object is read from; writing the export over it would replace the original. \
+         Export to another file, or say --force (the workbench asks) to write over it",
+        path.display()
+    )]
+    OntoSource { path: PathBuf },
+    #[error(
         "{model}: {at} is {value}, beyond what glTF's 32-bit floats hold; it would be written as null, which no glTF \
          reader takes. Give it a finite value in the model"
     )]
@@ -197,9 +203,32 @@ pub fn export_model_files(scene: &Scene, object: usize, out: &Path) -> Result<Ex
     Ok(ExportedFiles { model, beside, materials: changed })
 }
 
+/// Whether an export may write over the model it reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SourceFile {
+    /// Refused ([`ModelExportError::OntoSource`]): the original is never lost silently.
+    Refuse,
+    /// The user said so (`--force`, or the workbench's question).
+    WriteOver,
+}
+
 /// Writes object `object` of `scene` to `out` (`.glb` or `.gltf`), its materials overridden as
 /// the scene overrides them; the files beside a `.gltf` first, the model last, each atomically.
+/// `out` naming the model itself is refused.
 pub fn export_model(scene: &Scene, object: usize, out: &Path) -> Result<ModelExport, ModelExportError> {
+    export_model_with(scene, object, out, SourceFile::Refuse)
+}
+
+/// [`export_model`], writing over the model itself only when `source` says so.
+pub fn export_model_with(
+    scene: &Scene,
+    object: usize,
+    out: &Path,
+    source: SourceFile,
+) -> Result<ModelExport, ModelExportError> {
+    if source == SourceFile::Refuse && is_source_of(scene, object, out) {
+        return Err(ModelExportError::OntoSource { path: out.to_path_buf() });
+    }
     let ExportedFiles { model, beside, materials } = export_model_files(scene, object, out)?;
     let write_err = |path: &Path, e: &dyn std::fmt::Display| ModelExportError::Write {
         path: path.to_path_buf(),
@@ -215,6 +244,18 @@ pub fn export_model(scene: &Scene, object: usize, out: &Path) -> Result<ModelExp
     }
     crate::atomic_file::write(out, model).map_err(|e| write_err(out, &e.source))?;
     Ok(ModelExport { files, materials })
+}
+
+/// Whether `out` is the file object `object`'s model is read from (the same file, however the
+/// path is spelled).
+pub fn is_source_of(scene: &Scene, object: usize, out: &Path) -> bool {
+    let Some(MeshRef::Gltf(model)) = scene.objects.get(object).map(|o| &o.mesh) else { return false };
+    let Some(source) = model.disk_path() else { return false };
+    // Lexically (`./sub/../x.glb` names `x.glb` even without a `sub`), and through links.
+    let lexical = |p: &Path| std::path::absolute(p).map(|a| crate::assets::normalize(&a)).ok();
+    let canonical = |p: &Path| std::fs::canonicalize(p).ok();
+    (lexical(&source).is_some() && lexical(&source) == lexical(out))
+        || (canonical(&source).is_some() && canonical(&source) == canonical(out))
 }
 
 /// An export's bytes, before anything is written.

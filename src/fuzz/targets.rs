@@ -92,7 +92,7 @@ impl Target {
                 "[post]\n",
                 "[post.bloom]\n",
                 "[render]\n",
-                "[[post.user]]\n",
+                "[[post.passes]]\n",
                 "mesh = \"sphere\"\n",
                 "mesh = \"model.glb\"\n",
                 "material = \"material.toml\"\n",

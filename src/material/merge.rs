@@ -40,9 +40,25 @@ impl Material {
     }
 }
 
+/// `v` with each float that is an f32 (every number of a material is) as the f64 of its
+/// shortest decimal form, so that 0.7 is written `0.7`, not `0.699999988079071`.
+fn as_written(v: toml::Value) -> toml::Value {
+    match v {
+        toml::Value::Float(x) if (x as f32) as f64 == x => {
+            toml::Value::Float((x as f32).to_string().parse().unwrap_or(x))
+        }
+        toml::Value::Array(items) => toml::Value::Array(items.into_iter().map(as_written).collect()),
+        toml::Value::Table(t) => toml::Value::Table(t.into_iter().map(|(k, v)| (k, as_written(v))).collect()),
+        other => other,
+    }
+}
+
 /// `desc`'s fields, `params` flattened to `params.<name>`.
 pub fn fields(desc: &MaterialDesc) -> Result<Fields, MergeError> {
-    let table = toml::Table::try_from(desc)?;
+    let table = match as_written(toml::Value::Table(toml::Table::try_from(desc)?)) {
+        toml::Value::Table(t) => t,
+        _ => toml::Table::new(),
+    };
     let mut out = Fields::new();
     for (k, v) in table {
         match (k.as_str(), v) {
@@ -248,6 +264,18 @@ mod tests {
         let out = updated_file_text(text, &on_disk, &new).unwrap();
         assert!(!out.contains("metallic"), "{out}");
         assert_eq!(desc(&out), new, "{out}");
+    }
+
+    #[test]
+    fn a_value_set_by_a_slider_is_written_as_typed() {
+        let text = "roughness = 0.5\n";
+        let on_disk = desc(text);
+        let mut new = on_disk.clone();
+        new.roughness = Some(0.7);
+        new.albedo = Some([0.1, 0.2, 0.3]);
+        let out = updated_file_text(text, &on_disk, &new).unwrap();
+        assert!(out.contains("roughness = 0.7\n") && out.contains("albedo = [0.1, 0.2, 0.3]"), "{out}");
+        assert_eq!(desc(&out), new);
     }
 
     #[test]

@@ -1093,9 +1093,16 @@ impl Scene {
     }
 
     /// The material file object `object` names (`material = "materials/gold.toml"`), resolved.
+    /// A file on disk is named by its absolute path, so that one file is one key however the
+    /// scene was opened.
     pub fn material_file(&self, object: usize) -> Option<AssetPath> {
         match self.desc.objects.get(object)?.material.as_ref()? {
-            MaterialRef::Path(p) => self.source.parent().join(p).ok(),
+            MaterialRef::Path(p) => match self.source.parent().join(p).ok()? {
+                AssetPath::File(f) => {
+                    Some(AssetPath::File(std::path::absolute(&f).map(|a| crate::assets::normalize(&a)).unwrap_or(f)))
+                }
+                builtin => Some(builtin),
+            },
             MaterialRef::Inline(_) => None,
         }
     }
@@ -1146,8 +1153,12 @@ impl Scene {
             }
             if material_files == MaterialFiles::Named {
                 match self.material_file(i) {
-                    // A built-in material keeps its `builtin:` name, whatever disk copy answers it.
-                    Some(AssetPath::Builtin(_)) => continue,
+                    // A built-in material keeps its `builtin:` name, whatever disk copy answers it
+                    // (the scene may have named it relative to a built-in scene's folder).
+                    Some(AssetPath::Builtin(name)) => {
+                        o.material = Some(MaterialRef::Path(format!("builtin:{name}")));
+                        continue;
+                    }
                     Some(file) => {
                         o.material = Some(MaterialRef::Path(file.relative_to(dir)));
                         continue;
