@@ -150,8 +150,9 @@ fn an_edit_changes_only_its_materials_override_and_undo_restores_the_gltf_value(
 #[test]
 fn undo_lints_again_each_material_it_changes_selected_or_not() {
     let mut h = workbench();
-    let metallic_warnings =
-        |h: &Harness<'_, Workbench>| h.state().lint.iter().filter(|w| w.message.contains("metallic = 0.5")).count();
+    let metallic_warnings = |h: &Harness<'_, Workbench>| {
+        h.state().lint.iter().filter(|(_, w)| w.message.contains("metallic = 0.5")).count()
+    };
     h.get_by_label("\"red\" (#0) — 2 primitives").click();
     h.run_steps(2);
     h.get_by_role_and_label(Role::Slider, "metallic").set_value_accesskit(0.5);

@@ -401,6 +401,30 @@ fn the_material_panel_lists_the_selected_materials_lint_warnings() {
     assert!(h.query_by_label_contains("neither near 0 nor near 1").is_none());
 }
 
+#[test]
+fn two_materials_of_one_name_keep_their_own_lint_warnings() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("lint.toml");
+    std::fs::write(
+        &path,
+        "[camera]\nposition = [0.0, 0.0, 4.0]\n[[lights]]\nposition = [2.0, 2.0, 3.0]\nintensity = 10.0\n\
+         [[objects]]\nname = \"left\"\nmesh = \"sphere\"\n\
+         material = { name = \"paint\", albedo = [0.8, 0.8, 0.8], metallic = 0.5 }\n\
+         [[objects]]\nname = \"right\"\nmesh = \"sphere\"\ntranslation = [2.5, 0.0, 0.0]\n\
+         material = { name = \"paint\", albedo = [0.8, 0.8, 0.8], metallic = 0.0 }\n",
+    )
+    .unwrap();
+    let mut h = harness_on(path, support::shaders());
+    assert!(h.query_by_label_contains("neither near 0 nor near 1").is_some(), "the left paint's warning");
+    h.get_by_label("right").click();
+    h.run_steps(2);
+    assert_eq!(h.state().selected, 1);
+    assert!(
+        h.query_by_label_contains("neither near 0 nor near 1").is_none(),
+        "the right paint has the same name but not the warning"
+    );
+}
+
 /// A scene with one user post pass, `gain.wgsl`, both written into a fresh folder.
 fn user_pass_harness(shader: &str) -> (tempfile::TempDir, Harness<'static, Workbench>) {
     let dir = tempfile::tempdir().unwrap();

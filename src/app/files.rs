@@ -320,7 +320,7 @@ impl Workbench {
             let stale = self.scene.user_shader_errors().len();
             summary.push(format!("user shaders read again, {stale} kept their last good version"));
         }
-        self.lint = self.scene.material_warnings();
+        self.lint = self.scene.material_warnings_by_part();
         self.reload.last = Some(format!("{} — {:.0} ms", summary.join("; "), started.elapsed().as_secs_f64() * 1e3));
         self.watch_dependencies();
         self.changed();
@@ -358,7 +358,7 @@ impl Workbench {
                 self.saved.0 = Params::of(&self.scene);
                 self.disk = DiskState::of(&self.scene);
                 self.material_notices.clear();
-                self.lint = self.scene.material_warnings();
+                self.lint = self.scene.material_warnings_by_part();
                 self.changed();
                 "scene loaded from its file".into()
             }
@@ -450,7 +450,7 @@ impl Workbench {
                 for i in self.objects_with_material(file) {
                     self.scene.objects[i].material = m.clone();
                 }
-                self.lint = self.scene.material_warnings();
+                self.lint = self.scene.material_warnings_by_part();
                 self.changed();
             }
             Err(e) => self.file_error = Some(e.to_string()),

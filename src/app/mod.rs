@@ -210,7 +210,8 @@ pub struct Workbench {
     pub frames_drawn: u64,
     /// The material lint of the scene as loaded (maps are read to compute it, so it is refreshed
     /// when the scene or its files change, never per frame).
-    pub lint: Vec<crate::material::lint::MaterialWarning>,
+    /// Keyed by the part each warning concerns, so that two materials of one name keep their own.
+    pub lint: Vec<(crate::scene::MaterialPart, crate::material::lint::MaterialWarning)>,
     /// The recovery copy of unsaved edits (off until [`Workbench::enable_recovery`]).
     recovery: Option<recovery::Recovery>,
     /// Copies a crashed session left, offered at start.
@@ -244,7 +245,7 @@ impl Workbench {
         let orbit = Orbit::from_camera(&scene.desc.camera);
         let saved = (Params::of(&scene), orbit);
         let (width, height) = (scene.desc.render.width, scene.desc.render.height);
-        let lint = scene.material_warnings();
+        let lint = scene.material_warnings_by_part();
         let disk = files::DiskState::of(&scene);
         Workbench {
             lint,
@@ -549,7 +550,7 @@ impl Workbench {
         self.selected = 0;
         self.selected_material = None;
         self.highlight = None;
-        self.lint = scene.material_warnings();
+        self.lint = scene.material_warnings_by_part();
         self.disk = files::DiskState::of(&scene);
         self.prompt = None;
         self.material_notices.clear();
@@ -889,8 +890,9 @@ impl Workbench {
             }
         };
         let fresh = crate::material::lint::lint(&m, &load);
-        self.lint.retain(|w| w.material != m.name);
-        self.lint.extend(fresh);
+        let part = crate::scene::MaterialPart { object, gltf_material: Some(index) };
+        self.lint.retain(|(p, _)| *p != part);
+        self.lint.extend(fresh.into_iter().map(|w| (part, w)));
     }
 
     /// The glTF material whose parts the viewport tints now, as (object, material index).

@@ -334,7 +334,8 @@ impl Workbench {
             }
         }
         // The lint of the material as loaded (albedo looking sRGB, metallic not near 0 or 1, …).
-        for w in self.lint.iter().filter(|w| w.material == m.name) {
+        let part = crate::scene::MaterialPart { object: self.selected, gltf_material: None };
+        for w in self.lint.iter().filter(|(p, _)| *p == part).map(|(_, w)| w) {
             let text = match &w.map {
                 Some(map) => format!("warning: {map}: {}", w.message),
                 None => format!("warning: {}", w.message),
@@ -606,7 +607,8 @@ impl Workbench {
         for (k, message) in ov.problems() {
             ui.colored_label(egui::Color32::YELLOW, format!("{k}: {message}"));
         }
-        for w in self.lint.iter().filter(|w| w.material == own.name) {
+        let part = crate::scene::MaterialPart { object, gltf_material: Some(index) };
+        for w in self.lint.iter().filter(|(p, _)| *p == part).map(|(_, w)| w) {
             let text = match &w.map {
                 Some(map) => format!("warning: {map}: {}", w.message),
                 None => format!("warning: {}", w.message),

@@ -422,6 +422,14 @@ pub struct Scene {
     pub warnings: Vec<String>,
 }
 
+/// Which material of a scene something is about: object `object`'s own material, or its
+/// model's glTF material `gltf_material` when it draws with its model's materials.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct MaterialPart {
+    pub object: usize,
+    pub gltf_material: Option<usize>,
+}
+
 /// Whether a written description inlines materials that come from files.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum MaterialFiles {
@@ -1233,20 +1241,48 @@ impl Scene {
         out
     }
 
-    /// Lint of every material the scene draws (each once): its own materials, and the glTF
-    /// materials of models drawn with them. A model or map that fails to load is skipped here;
-    /// rendering reports it.
+    /// Lint of every material the scene draws, each distinct material once: its own materials,
+    /// and the glTF materials of models drawn with them. A model or map that fails to load is
+    /// skipped here; rendering reports it.
     pub fn material_warnings(&self) -> Vec<crate::material::lint::MaterialWarning> {
-        use crate::material::MapSource;
+        let mut seen: Vec<Material> = Vec::new();
         let mut out = Vec::new();
-        let mut done: Vec<(String, AssetPath)> = Vec::new();
-        let mut once = |m: &Material, load: &dyn Fn(&MapSource) -> Option<(Vec<u8>, image::DynamicImage)>| {
-            let id = (m.name.clone(), m.base.clone());
-            if !done.contains(&id) {
-                done.push(id);
-                out.extend(crate::material::lint::lint(m, load));
+        for (_, material, warnings) in self.lint_parts() {
+            if !seen.contains(&material) {
+                seen.push(material);
+                out.extend(warnings);
             }
-        };
+        }
+        out
+    }
+
+    /// The same lint, for each part it concerns: an object's material, or one glTF material of
+    /// an object drawn with its model's. Two materials of one name are two parts.
+    pub fn material_warnings_by_part(&self) -> Vec<(MaterialPart, crate::material::lint::MaterialWarning)> {
+        self.lint_parts()
+            .into_iter()
+            .flat_map(|(part, _, warnings)| warnings.into_iter().map(move |w| (part, w)))
+            .collect()
+    }
+
+    /// Each part with the material it draws and that material's lint; a material drawn by
+    /// several parts is linted once (its maps read once).
+    fn lint_parts(&self) -> Vec<(MaterialPart, Material, Vec<crate::material::lint::MaterialWarning>)> {
+        use crate::material::MapSource;
+        let mut linted: Vec<(Material, Vec<crate::material::lint::MaterialWarning>)> = Vec::new();
+        let mut out = Vec::new();
+        let mut once =
+            |part: MaterialPart, m: &Material, load: &dyn Fn(&MapSource) -> Option<(Vec<u8>, image::DynamicImage)>| {
+                let warnings = match linted.iter().find(|(done, _)| done == m) {
+                    Some((_, w)) => w.clone(),
+                    None => {
+                        let w = crate::material::lint::lint(m, load);
+                        linted.push((m.clone(), w.clone()));
+                        w
+                    }
+                };
+                out.push((part, m.clone(), warnings));
+            };
         let from_file = |s: &MapSource| match s {
             MapSource::File(p) => {
                 let bytes = p.read_bytes().ok()?;
@@ -1255,7 +1291,7 @@ impl Scene {
             }
             MapSource::Gltf { .. } => None,
         };
-        for o in &self.objects {
+        for (object, o) in self.objects.iter().enumerate() {
             match (&o.mesh, o.model_materials) {
                 (MeshRef::Gltf(p), true) => {
                     let Ok(model) = crate::gltf_import::load_model(p) else { continue };
@@ -1264,19 +1300,20 @@ impl Scene {
                         MapSource::File(_) => None,
                     };
                     for (i, m) in model.materials.iter().enumerate() {
+                        let part = MaterialPart { object, gltf_material: Some(i) };
                         match o.material_patches.get(&i) {
                             Some(patch) => {
                                 let mut patched = m.clone();
                                 patch.apply(&mut patched);
                                 // Replaced textures are files; the model's own stay its images.
                                 let both = |s: &MapSource| from_model(s).or_else(|| from_file(s));
-                                once(&patched, &both);
+                                once(part, &patched, &both);
                             }
-                            None => once(m, &from_model),
+                            None => once(part, m, &from_model),
                         }
                     }
                 }
-                _ => once(&o.material, &from_file),
+                _ => once(MaterialPart { object, gltf_material: None }, &o.material, &from_file),
             }
         }
         out
