@@ -1,7 +1,9 @@
 //! Dependencies point one way. Every module of `src/` sits in a tier; a module may use modules
-//! of lower tiers, and modules of its own tier only where no cycle forms. The checker reads the
-//! `crate::…` paths of every file (in `use` lines and inline), so an edge cannot hide in a long
-//! path. The planted-edge tests show that it fails when it should.
+//! of lower tiers, and modules of its own tier only where no cycle forms. The checker parses
+//! every file with `syn` and resolves each path into the crate (`use` trees, inline paths,
+//! `super::` from the file's own module, `use crate as k`, and paths inside macros), so an edge
+//! cannot hide in a long path or a nested group. The planted tests show that it fails when it
+//! should.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -29,35 +31,134 @@ fn tier_of(module: &str) -> Option<usize> {
     TIERS.iter().position(|t| t.contains(&module))
 }
 
-/// `crate::<name>` occurrences in `text`: the modules it reaches.
-fn crate_paths(text: &str) -> BTreeSet<String> {
-    let mut out = BTreeSet::new();
-    for line in text.lines() {
-        let code = line.split("//").next().unwrap_or("");
-        let mut rest = code;
-        while let Some(i) = rest.find("crate::") {
-            let before = rest[..i].chars().last();
-            rest = &rest[i + "crate::".len()..];
-            // `kiln_crate::x` or `some_crate::x` are other crates.
-            if before.is_some_and(|c| c.is_alphanumeric() || c == '_') {
-                continue;
+/// The top-level modules that `text`, the source of module `module` (`render::passes::tonemap`,
+/// or a top-level name), reaches: read with a real parser, so that `use crate::{a, b::{c}}`
+/// groups over many lines, `super::` paths, `use crate as k` aliases, paths inside macros and
+/// code after a `//` within a string are all seen. A file that does not parse is an error.
+fn crate_paths(module: &str, text: &str) -> Result<BTreeSet<String>, String> {
+    let file = syn::parse_file(text).map_err(|e| format!("`{module}` does not parse: {e}"))?;
+    let mut c = Collector {
+        own: module.split("::").map(String::from).collect(),
+        aliases: BTreeSet::from(["crate".to_string()]),
+        found: BTreeSet::new(),
+    };
+    // Aliases first, wherever they are declared in the file.
+    struct Aliases<'a>(&'a mut BTreeSet<String>);
+    impl<'ast> syn::visit::Visit<'ast> for Aliases<'_> {
+        fn visit_use_rename(&mut self, r: &'ast syn::UseRename) {
+            if r.ident == "crate" {
+                self.0.insert(r.rename.to_string());
             }
-            let name: String = rest.chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
-            if !name.is_empty() {
-                out.insert(name);
-            } else if rest.starts_with('{') {
-                // `use crate::{a, b::c}`: the first segment of each item.
-                let inner = rest[1..].split('}').next().unwrap_or("");
-                for item in inner.split(',') {
-                    let head: String = item.trim().chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
-                    if !head.is_empty() {
-                        out.insert(head);
-                    }
+        }
+    }
+    syn::visit::visit_file(&mut Aliases(&mut c.aliases), &file);
+    syn::visit::visit_file(&mut c, &file);
+    Ok(c.found)
+}
+
+/// Collects the crate paths of one file.
+struct Collector {
+    /// The module the code being visited is in (inline `mod`s pushed on it).
+    own: Vec<String>,
+    /// Names of the crate root: `crate` and any `use crate as k`.
+    aliases: BTreeSet<String>,
+    found: BTreeSet<String>,
+}
+
+impl Collector {
+    /// Records the top-level module `segments` names, if it is a path into this crate.
+    fn record(&mut self, segments: &[String]) {
+        let Some(first) = segments.first() else { return };
+        let absolute: Vec<String> = if self.aliases.contains(first) {
+            segments[1..].to_vec()
+        } else if first == "super" || first == "self" {
+            let ups = segments.iter().take_while(|s| *s == "super").count();
+            if ups > self.own.len() {
+                return;
+            }
+            let mut base = self.own[..self.own.len() - ups].to_vec();
+            base.extend(segments[ups..].iter().filter(|s| *s != "self").cloned());
+            base
+        } else {
+            return;
+        };
+        if let Some(top) = absolute.first() {
+            self.found.insert(top.clone());
+        }
+    }
+
+    fn use_tree(&mut self, tree: &syn::UseTree, prefix: &mut Vec<String>) {
+        match tree {
+            syn::UseTree::Path(p) => {
+                prefix.push(p.ident.to_string());
+                self.use_tree(&p.tree, prefix);
+                prefix.pop();
+            }
+            syn::UseTree::Name(n) => self.record(&[prefix.clone(), vec![n.ident.to_string()]].concat()),
+            syn::UseTree::Rename(r) => self.record(&[prefix.clone(), vec![r.ident.to_string()]].concat()),
+            syn::UseTree::Glob(_) => self.record(prefix),
+            syn::UseTree::Group(g) => {
+                for item in &g.items {
+                    self.use_tree(item, prefix);
                 }
             }
         }
     }
-    out
+
+    /// Paths inside a macro's tokens (`format!("{}", crate::x::y())`), which the parser leaves
+    /// as tokens: every `root :: name` run.
+    fn tokens(&mut self, tokens: proc_macro2::TokenStream) {
+        let trees: Vec<proc_macro2::TokenTree> = tokens.into_iter().collect();
+        let mut i = 0;
+        while i < trees.len() {
+            if let proc_macro2::TokenTree::Group(g) = &trees[i] {
+                self.tokens(g.stream());
+            }
+            let mut run = Vec::new();
+            let mut j = i;
+            while let Some(proc_macro2::TokenTree::Ident(id)) = trees.get(j) {
+                run.push(id.to_string());
+                let colons = matches!(
+                    (trees.get(j + 1), trees.get(j + 2)),
+                    (Some(proc_macro2::TokenTree::Punct(a)), Some(proc_macro2::TokenTree::Punct(b)))
+                        if a.as_char() == ':' && b.as_char() == ':'
+                );
+                if !colons {
+                    break;
+                }
+                j += 3;
+            }
+            // `$crate` in a macro definition is whichever crate uses the macro.
+            let dollar = i > 0 && matches!(&trees[i - 1], proc_macro2::TokenTree::Punct(p) if p.as_char() == '$');
+            if run.len() > 1 && !dollar {
+                self.record(&run);
+            }
+            i = j.max(i) + 1;
+        }
+    }
+}
+
+impl<'ast> syn::visit::Visit<'ast> for Collector {
+    fn visit_item_use(&mut self, u: &'ast syn::ItemUse) {
+        self.use_tree(&u.tree, &mut Vec::new());
+    }
+
+    fn visit_path(&mut self, p: &'ast syn::Path) {
+        let segments: Vec<String> = p.segments.iter().map(|s| s.ident.to_string()).collect();
+        self.record(&segments);
+        syn::visit::visit_path(self, p);
+    }
+
+    fn visit_item_mod(&mut self, m: &'ast syn::ItemMod) {
+        self.own.push(m.ident.to_string());
+        syn::visit::visit_item_mod(self, m);
+        self.own.pop();
+    }
+
+    fn visit_macro(&mut self, m: &'ast syn::Macro) {
+        self.tokens(m.tokens.clone());
+        syn::visit::visit_macro(self, m);
+    }
 }
 
 /// Whether `text` names the external crate `krate` (`use krate::`, `krate::` in a path).
@@ -74,12 +175,22 @@ fn uses_crate(text: &str, krate: &str) -> bool {
 fn violations(files: &[(String, String)]) -> Vec<String> {
     let mut out = Vec::new();
     let mut edges: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
-    for (module, text) in files {
+    for (path, text) in files {
+        // Each file is named by its module path; tiers are of the top-level module.
+        let module = path.split("::").next().unwrap_or(path).to_string();
+        let module = &module;
         let Some(own) = tier_of(module) else {
             out.push(format!("module `{module}` has no tier"));
             continue;
         };
-        for target in crate_paths(text) {
+        let targets = match crate_paths(path, text) {
+            Ok(t) => t,
+            Err(e) => {
+                out.push(e);
+                continue;
+            }
+        };
+        for target in targets {
             if target == *module {
                 continue;
             }
@@ -145,7 +256,13 @@ fn source_files() -> Vec<(String, String)> {
             if module == "lib" || module == "main" || module == "bin" {
                 return None;
             }
-            Some((module, std::fs::read_to_string(&p).unwrap()))
+            // `render/passes/tonemap.rs` is `render::passes::tonemap`; a `mod.rs` is its folder.
+            let mut path: Vec<String> =
+                rel.with_extension("").components().map(|c| c.as_os_str().to_string_lossy().into_owned()).collect();
+            if path.last().is_some_and(|l| l == "mod") {
+                path.pop();
+            }
+            Some((path.join("::"), std::fs::read_to_string(&p).unwrap()))
         })
         .collect()
 }
@@ -154,7 +271,7 @@ fn source_files() -> Vec<(String, String)> {
 fn dependencies_point_one_way() {
     let files = source_files();
     assert!(files.len() > 40, "the checker must see the whole tree, saw {} files", files.len());
-    let modules: BTreeSet<&str> = files.iter().map(|(m, _)| m.as_str()).collect();
+    let modules: BTreeSet<&str> = files.iter().map(|(m, _)| m.split("::").next().unwrap_or(m)).collect();
     for tier in TIERS {
         for m in *tier {
             assert!(modules.contains(m), "tier module `{m}` not found in src/");
@@ -184,10 +301,18 @@ fn a_planted_cycle_within_a_tier_fails() {
     assert!(v.iter().all(|m| m.starts_with("cycle within a tier")), "{v:?}");
 }
 
+fn reached(module: &str, text: &str) -> BTreeSet<String> {
+    crate_paths(module, text).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn set(names: &[&str]) -> BTreeSet<String> {
+    names.iter().map(|s| s.to_string()).collect()
+}
+
 #[test]
 fn grouped_and_inline_paths_are_read() {
     let text = "use crate::{mesh::Mesh, scene::Scene};\nfn f() { let _ = crate::render::passes::PassId::ALL; } // crate::app::x\n";
-    assert_eq!(crate_paths(text), BTreeSet::from(["mesh".to_string(), "scene".into(), "render".into()]));
+    assert_eq!(reached("bench", text), set(&["mesh", "scene", "render"]), "a comment is no edge");
     assert!(uses_crate("use wgpu::Device;", "wgpu"));
     assert!(!uses_crate("use wgpu_naga_bridge::x;", "wgpu"));
     assert!(!uses_crate("// wgpu::Device", "wgpu"));
@@ -200,4 +325,45 @@ fn a_planted_gpu_type_in_the_scene_fails() {
         violations(&files),
         ["`scene` uses the `wgpu` crate, which only [\"render\", \"bench\", \"export\", \"app\", \"cli\"] may"]
     );
+}
+
+#[test]
+fn multi_line_and_nested_groups_are_read() {
+    let text = "use crate::{\n    mesh::Mesh,\n    scene::{\n        Scene,\n        framing::{bounds},\n    },\n    render::{self},\n};\n";
+    assert_eq!(reached("app", text), set(&["mesh", "scene", "render"]));
+    // A planted upward edge in a nested group fails.
+    let v = violations(&[("scene".into(), "use crate::{\n    material::Material,\n    assets::{\n        AssetPath,\n    },\n    render::{Renderer},\n};\n".into())]);
+    assert_eq!(v, ["`scene` (tier 2) uses `render` (tier 3)"]);
+}
+
+#[test]
+fn super_paths_resolve_from_the_files_module() {
+    // From `scene/framing.rs`, `super::super::render` is `crate::render`.
+    assert_eq!(reached("scene::framing", "use super::super::render::Renderer;\n"), set(&["render"]));
+    // From a top-level `mod.rs`, `super::` is the crate root.
+    assert_eq!(reached("scene", "fn f() { super::app::run(); }\n"), set(&["app"]));
+    // Within the module, and inside an inline `mod tests`, `super::` stays home.
+    assert_eq!(reached("scene::framing", "use super::Scene;\nmod tests { use super::*; }\n"), set(&["scene"]));
+    let v = violations(&[("scene::framing".into(), "use super::super::render::Renderer;\n".into())]);
+    assert_eq!(v, ["`scene` (tier 2) uses `render` (tier 3)"]);
+}
+
+#[test]
+fn a_crate_alias_is_followed() {
+    let text = "use crate as k;\nfn f() { let _ = k::render::Renderer::new; }\n";
+    assert_eq!(reached("scene", text), set(&["render"]));
+    assert_eq!(violations(&[("scene".into(), text.into())]), ["`scene` (tier 2) uses `render` (tier 3)"]);
+}
+
+#[test]
+fn code_after_a_double_slash_inside_a_string_is_read() {
+    let text = "fn f() -> String { let url = \"http://example.org\"; crate::app::run(); url.into() }\n";
+    assert_eq!(reached("scene", text), set(&["app"]));
+    assert_eq!(violations(&[("scene".into(), text.into())]), ["`scene` (tier 2) uses `app` (tier 5)"]);
+}
+
+#[test]
+fn paths_inside_macros_are_read() {
+    let text = "fn f() { println!(\"{}\", crate::render::NAME); }\n";
+    assert_eq!(reached("scene", text), set(&["render"]));
 }
