@@ -41,6 +41,7 @@ fn crate_paths(module: &str, text: &str) -> Result<BTreeSet<String>, String> {
         own: module.split("::").map(String::from).collect(),
         aliases: BTreeSet::from(["crate".to_string()]),
         found: BTreeSet::new(),
+        full: BTreeSet::new(),
     };
     // Aliases first, wherever they are declared in the file.
     struct Aliases<'a>(&'a mut BTreeSet<String>);
@@ -56,6 +57,20 @@ fn crate_paths(module: &str, text: &str) -> Result<BTreeSet<String>, String> {
     Ok(c.found)
 }
 
+/// Every path into the crate that `text` (module `module`) names, from the crate root
+/// (`["render", "passes", "tonemap", "OUTPUT_FORMAT"]`).
+fn crate_paths_full(module: &str, text: &str) -> Result<BTreeSet<Vec<String>>, String> {
+    let file = syn::parse_file(text).map_err(|e| format!("`{module}` does not parse: {e}"))?;
+    let mut c = Collector {
+        own: module.split("::").map(String::from).collect(),
+        aliases: BTreeSet::from(["crate".to_string()]),
+        found: BTreeSet::new(),
+        full: BTreeSet::new(),
+    };
+    syn::visit::visit_file(&mut c, &file);
+    Ok(c.full)
+}
+
 /// Collects the crate paths of one file.
 struct Collector {
     /// The module the code being visited is in (inline `mod`s pushed on it).
@@ -63,6 +78,7 @@ struct Collector {
     /// Names of the crate root: `crate` and any `use crate as k`.
     aliases: BTreeSet<String>,
     found: BTreeSet<String>,
+    full: BTreeSet<Vec<String>>,
 }
 
 impl Collector {
@@ -84,6 +100,7 @@ impl Collector {
         };
         if let Some(top) = absolute.first() {
             self.found.insert(top.clone());
+            self.full.insert(absolute.clone());
         }
     }
 
@@ -209,6 +226,7 @@ fn violations(files: &[(String, String)]) -> Vec<String> {
             }
         }
     }
+    out.extend(pass_rules(files));
     // A cycle within a tier: depth-first search over the same-tier edges.
     fn reaches(from: &str, to: &str, edges: &BTreeMap<String, BTreeSet<String>>, seen: &mut BTreeSet<String>) -> bool {
         if from == to {
@@ -226,6 +244,36 @@ fn violations(files: &[(String, String)]) -> Vec<String> {
             }
         }
     }
+    out
+}
+
+/// Inside the renderer: a pass (a module of `render::passes`) never uses another pass, and
+/// nothing outside `render` reaches into `render::passes` (the renderer re-exports what others
+/// need).
+fn pass_rules(files: &[(String, String)]) -> Vec<String> {
+    let passes: BTreeSet<&str> =
+        files.iter().filter_map(|(m, _)| m.strip_prefix("render::passes::")).filter(|p| !p.contains("::")).collect();
+    let mut out = Vec::new();
+    for (module, text) in files {
+        let Ok(paths) = crate_paths_full(module, text) else { continue };
+        let own_pass = module.strip_prefix("render::passes::").map(|p| p.split("::").next().unwrap_or(p));
+        for path in paths {
+            let [render, passes_seg, rest @ ..] = path.as_slice() else { continue };
+            if render != "render" || passes_seg != "passes" {
+                continue;
+            }
+            if !module.starts_with("render") {
+                out.push(format!("`{module}` reaches into `render::passes` ({})", path.join("::")));
+            } else if let (Some(own), Some(other)) = (own_pass, rest.first())
+                && passes.contains(other.as_str())
+                && other != own
+            {
+                out.push(format!("pass `{own}` uses pass `{other}` ({})", path.join("::")));
+            }
+        }
+    }
+    out.sort();
+    out.dedup();
     out
 }
 
@@ -366,4 +414,27 @@ fn code_after_a_double_slash_inside_a_string_is_read() {
 fn paths_inside_macros_are_read() {
     let text = "fn f() { println!(\"{}\", crate::render::NAME); }\n";
     assert_eq!(reached("scene", text), set(&["render"]));
+}
+
+#[test]
+fn a_pass_using_another_pass_fails_and_so_does_reaching_into_the_passes_from_outside() {
+    let files = vec![
+        ("render::passes::tonemap".to_string(), "pub const F: u32 = 1;\n".to_string()),
+        ("render::passes::user_post".to_string(), "fn f() -> u32 { super::tonemap::F }\n".to_string()),
+        ("app::panels".to_string(), "use crate::render::passes::tonemap::F;\n".to_string()),
+    ];
+    let v = pass_rules(&files);
+    assert_eq!(
+        v,
+        [
+            "`app::panels` reaches into `render::passes` (render::passes::tonemap::F)",
+            "pass `user_post` uses pass `tonemap` (render::passes::tonemap::F)",
+        ]
+    );
+    // The pass list and the framework are no passes.
+    let fine = vec![
+        ("render::passes::tonemap".to_string(), "use super::PassId;\nuse crate::render::plan::FINAL;\n".to_string()),
+        ("render::plan".to_string(), "use crate::render::passes::PassId;\n".to_string()),
+    ];
+    assert!(pass_rules(&fine).is_empty(), "{:?}", pass_rules(&fine));
 }

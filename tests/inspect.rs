@@ -3,10 +3,10 @@
 
 mod support;
 
-use kiln::render::passes::inspect::{
+use kiln::render::readback::read_texture;
+use kiln::render::tools::inspect::{
     Channel, InspectPass, InspectSettings, Mapping, NAN_COLOR, NEG_INF_COLOR, POS_INF_COLOR,
 };
-use kiln::render::readback::read_texture;
 
 /// A 1-row Rgba32Float texture holding `texels`.
 fn source(texels: &[[f32; 4]]) -> wgpu::Texture {

@@ -191,12 +191,12 @@ fn assert_ids<T: serde::Serialize + Copy>(shader: &str, prefix: &str, all: &[T],
 
 #[test]
 fn shader_id_constants_match_rust() {
-    use kiln::render::passes::inspect::Channel;
+    use kiln::render::tools::inspect::Channel;
     use kiln::settings::{BrdfModel, Tonemapper};
     assert_ids("tonemap.wgsl", "TONEMAP_", &Tonemapper::ALL, Tonemapper::shader_id);
     assert_ids("pbr_forward.wgsl", "BRDF_", &BrdfModel::ALL, BrdfModel::shader_id);
     assert_ids("inspect.wgsl", "CHANNEL_", &Channel::ALL, Channel::shader_id);
-    use kiln::render::passes::inspect::Mapping;
+    use kiln::render::tools::inspect::Mapping;
     for (m, name) in
         [(Mapping::Range, "MAPPING_RANGE"), (Mapping::Exposure, "MAPPING_EXPOSURE"), (Mapping::Log2, "MAPPING_LOG2")]
     {
@@ -216,7 +216,7 @@ fn shader_id_constants_match_rust() {
         let display = key.constants().iter().find(|(n, _)| *n == "DISPLAY").unwrap().1;
         assert_eq!(display, wgsl_u32("tonemap.wgsl", name) as f64, "{encoding:?}");
     }
-    use kiln::render::passes::inspect::gpu_data::{FLAG_HIGHLIGHT_NONFINITE, FLAG_SRGB_ENCODE};
+    use kiln::render::tools::inspect::gpu_data::{FLAG_HIGHLIGHT_NONFINITE, FLAG_SRGB_ENCODE};
     assert_eq!(wgsl_u32("inspect.wgsl", "FLAG_SRGB_ENCODE"), FLAG_SRGB_ENCODE);
     assert_eq!(wgsl_u32("inspect.wgsl", "FLAG_HIGHLIGHT_NONFINITE"), FLAG_HIGHLIGHT_NONFINITE);
 }
@@ -250,7 +250,7 @@ fn vertex_layout_matches_the_pipeline() {
 
 #[test]
 fn inspect_uniforms_match_wgsl() {
-    use kiln::render::passes::inspect::gpu_data::InspectUniforms;
+    use kiln::render::tools::inspect::gpu_data::InspectUniforms;
     let t = wgsl_layout("inspect.wgsl", "InspectUniforms");
     assert_eq!(t.0 as usize, size_of::<InspectUniforms>());
     for (wgsl, rust) in [

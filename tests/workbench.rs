@@ -652,7 +652,7 @@ fn a_bundle_loads_as_a_and_the_live_frame_renders_at_its_size() {
 
 #[test]
 fn an_inspected_hdr_target_shows_through_exposure_zooms_to_texels_and_exports() {
-    use kiln::render::passes::inspect::Mapping;
+    use kiln::render::tools::inspect::Mapping;
     let mut h = harness();
     h.get_by_label("Inspector").scroll_to_me();
     h.run_steps(4);

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use eframe::egui;
 
 use crate::image_f32::ImageF32;
-use crate::render::passes::inspect::{self, Channel, InspectSettings, Mapping};
+use crate::render::tools::inspect::{self, Channel, InspectSettings, Mapping};
 
 /// The shortest time between two readbacks while the frame keeps changing (a camera drag).
 pub const READBACK_INTERVAL: Duration = Duration::from_millis(150);

@@ -426,7 +426,7 @@ impl Workbench {
                     .filter(|t| t.readable)
                     .map(|t| {
                         let tex = &t.texture;
-                        let linear = tex.format() != crate::render::passes::tonemap::OUTPUT_FORMAT;
+                        let linear = tex.format() != crate::render::plan::DISPLAY_FORMAT;
                         let (w, h) = ((tex.width() >> t.mip).max(1), (tex.height() >> t.mip).max(1));
                         (t.name.clone(), format!("{:?}, {w}×{h}", tex.format()), linear)
                     })

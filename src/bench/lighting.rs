@@ -20,7 +20,7 @@ use crate::bench::{BenchRow, Progress, stored_as_scene_hdr, time_interleaved};
 use crate::image_f32::ImageF32;
 use crate::reference::render as reference;
 use crate::reference::render::flip_mean;
-use crate::render::passes::pbr_forward::hdr_texture_format;
+use crate::render::hdr_texture_format;
 use crate::render::{Frame, Renderer};
 use crate::scene::Scene;
 use crate::settings::{BrdfModel, HdrFormat, RenderSettings};

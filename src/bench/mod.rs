@@ -586,7 +586,7 @@ fn bloom_result(
     w: u32,
     h: u32,
 ) -> anyhow::Result<Vec<[f64; 3]>> {
-    let plan = crate::render::passes::bloom::bloom_plan(b, "scene_hdr", w, h);
+    let plan = crate::render::bloom_plan(b, "scene_hdr", w, h);
     let img = upsample(&read(r, f, &plan.output)?, w, h);
     Ok(img.iter().map(|c| c.map(|v| v * plan.output_scale as f64)).collect())
 }
@@ -653,7 +653,7 @@ pub fn run(args: &BenchConfig, shaders: ShaderLibrary) -> anyhow::Result<BenchRe
     // The whole default frame, pass by pass.
     step("default scene, every pass");
     r.render(&base, w, h)?;
-    let mut per_pass: Vec<Vec<f64>> = vec![Vec::new(); crate::render::passes::PassId::ALL.len()];
+    let mut per_pass: Vec<Vec<f64>> = vec![Vec::new(); crate::render::PassId::ALL.len()];
     let mut floor = Vec::new();
     let mut bright = Vec::new();
     let mut bright_only = base.clone();
@@ -686,7 +686,7 @@ pub fn run(args: &BenchConfig, shaders: ShaderLibrary) -> anyhow::Result<BenchRe
         floor_ratio: Some(1.0),
         per_fetch_ratio: Some(1.0),
     }];
-    for (id, t) in crate::render::passes::PassId::ALL.iter().zip(per_pass.iter_mut()) {
+    for (id, t) in crate::render::PassId::ALL.iter().zip(per_pass.iter_mut()) {
         if t.is_empty() {
             continue;
         }

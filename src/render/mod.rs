@@ -1,12 +1,21 @@
 //! The renderer: plain scene data in, named GPU targets and a report out. `wgpu` only, no egui.
 //!
-//! A frame is a chain of passes, each in `passes/` with its WGSL file of the same stem:
+//! A frame is a chain of passes, each in `passes/` with its WGSL file of the same stem, in this
+//! order (every one but the tone mapper skips itself, with its reason, when it has nothing to do):
 //!
 //! ```text
-//!  scene ─► pbr_forward ─► scene_hdr ─┬─────────────────────────────► composite ─► post_hdr ─► tonemap ─► final
-//!                                     ├─► bloom  (bright, blur/pyramid) ──┘  ▲
-//!  emitters ─► shafts (occlusion, radial) ───────────────────────────────────┘
+//!  background ─► background ─┐
+//!  scene ───────────────► pbr_forward ─► scene_hdr, depth ─┬──────────────────────────► composite ─► post_hdr ─┐
+//!                           depth ─► depth_resolve ─► view_depth (for user passes)  ▲  ▲                      │
+//!                                       scene_hdr ─► bloom (bright, blur/pyramid) ──┘  │                      │
+//!  emitters ─► shafts (occlusion, radial) ─────────────────────────────────────────────┘                      │
+//!  ┌──────────────────────────────────────────────────────────────────────────────────────────────────────────┘
+//!  └─► user_before_tonemap (each [[post.passes]] before) ─► tonemap ─► user_after_tonemap (after) ─► final
 //! ```
+//!
+//! The plan names the chain's last display image `final` and makes a target sampleable when a
+//! later pass reads it, so no pass looks ahead at another. `tools/` holds what records outside
+//! the frame: the inspector's view and the bench's copy.
 //!
 //! What to run is apart from running it, and each concern has its own module:
 //!
@@ -35,6 +44,7 @@ pub mod scene_gpu;
 pub mod targets;
 pub mod textures;
 pub mod timestamps;
+pub mod tools;
 
 use std::time::Instant;
 
@@ -45,9 +55,9 @@ use crate::shaders::{ShaderError, ShaderLibrary};
 pub use context::{ContextError, GpuContext};
 use environment::EnvironmentGpu;
 use pass::{FrameInputs, FramePass, LightingOverride, PassGpu};
-use passes::PassId;
-use passes::copy::CopyPass;
-use passes::inspect::{InspectPass, InspectSettings};
+pub use passes::PassId;
+pub use passes::bloom::bloom_plan;
+pub use plan::hdr_texture_format;
 pub use plan::{FramePlan, FrameView};
 pub use readback::ReadbackError;
 pub use report::{FileChanges, Frame, FrameReport, FrameTarget, PassReport, ReloadReport, StaleShader, TargetReport};
@@ -55,6 +65,8 @@ use scene_gpu::SceneGpu;
 use targets::TargetPool;
 use textures::TextureError;
 use timestamps::Timestamps;
+use tools::copy::CopyPass;
+use tools::inspect::{InspectPass, InspectSettings};
 
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
@@ -173,7 +185,7 @@ impl Renderer {
     }
 
     /// Draws the inspector's view of `target` (Rgba8Unorm, the target's size); see
-    /// [`passes::inspect`]. The returned texture is reused by the next call of the same size.
+    /// [`tools::inspect`]. The returned texture is reused by the next call of the same size.
     pub fn inspect(&mut self, target: &FrameTarget, settings: &InspectSettings) -> Result<wgpu::Texture, RenderError> {
         if !target.readable {
             return Err(RenderError::NotInspectable(target.name.clone()));

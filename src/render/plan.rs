@@ -12,6 +12,16 @@ use glam::{Mat4, Vec3};
 use crate::render::passes::PassId;
 use crate::scene::Scene;
 
+/// The display-encoded image the frame ends with, whichever pass wrote it last.
+pub const FINAL: &str = "final";
+
+/// The format of the display-encoded images (the tone mapper's output and what follows it):
+/// sRGB-encoded values in Rgba8Unorm, as egui and 8-bit PNG expect.
+pub const DISPLAY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+
+/// The format of the frame's depth buffers.
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
 /// Where the frame is seen from and at what size.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrameView {
@@ -212,7 +222,52 @@ impl FramePlan {
             }
             passes.push(pass);
         }
-        FramePlan { view, passes, targets: b.targets, display_hdr: b.hdr, display_ldr: b.ldr, outputs: b.outputs }
+        let mut plan =
+            FramePlan { view, passes, targets: b.targets, display_hdr: b.hdr, display_ldr: b.ldr, outputs: b.outputs };
+        plan.sample_what_is_read();
+        plan.name_the_display_image();
+        plan
+    }
+
+    /// A target a pass reads is sampled, so it is made sampleable, whatever its writer asked
+    /// for (the lighting pass's depth buffer, when the depth resolve reads it): the writer need
+    /// not know who reads after it.
+    fn sample_what_is_read(&mut self) {
+        for t in &mut self.targets {
+            let read = self.passes.iter().any(|p| p.reads.contains(&t.name));
+            if read {
+                t.desc.usage |= wgpu::TextureUsages::TEXTURE_BINDING;
+            }
+        }
+    }
+
+    /// The display-encoded image the chain ends with is [`FINAL`]: whichever pass wrote it last
+    /// (the tone mapper, or the last `after_tonemap` user pass) need not know it was last.
+    fn name_the_display_image(&mut self) {
+        let last = std::mem::take(&mut self.display_ldr);
+        if !last.is_empty() && last != FINAL {
+            let rename = |n: &mut String| {
+                if *n == last {
+                    *n = FINAL.to_string();
+                }
+            };
+            for t in &mut self.targets {
+                rename(&mut t.name);
+            }
+            for p in &mut self.passes {
+                p.reads.iter_mut().chain(p.writes.iter_mut()).for_each(rename);
+                rename(&mut p.hdr_in);
+                for step in &mut p.steps {
+                    step.reads.iter_mut().for_each(rename);
+                    rename(&mut step.input);
+                    rename(&mut step.output);
+                }
+            }
+            for o in &mut self.outputs {
+                rename(&mut o.target);
+            }
+        }
+        self.display_ldr = if last.is_empty() { last } else { FINAL.to_string() };
     }
 
     pub fn pass(&self, id: PassId) -> &PlannedPass {
@@ -678,5 +733,18 @@ mod tests {
         let p = with_passes(&[off], &[]);
         assert_eq!(p.pass(PassId::Tonemap).writes, ["final"], "with none running the tone mapper writes final");
         assert!(p.target("tonemapped").is_none());
+    }
+
+    #[test]
+    fn a_target_read_later_is_made_sampleable_by_the_plan_not_by_its_writer() {
+        let sampled =
+            |p: &FramePlan| p.target("depth").unwrap().desc.usage.contains(wgpu::TextureUsages::TEXTURE_BINDING);
+        assert!(!sampled(&plan(&[])), "unread, the depth buffer is only an attachment");
+        let fog = "{ shader = \"builtin:shaders/user/depth_fog.wgsl\" }";
+        let p = with_passes(&[fog], &[]);
+        assert!(p.runs(PassId::DepthResolve), "{:?}", p.pass(PassId::DepthResolve).skipped);
+        assert!(p.pass(PassId::DepthResolve).reads.contains(&"depth".to_string()));
+        assert!(sampled(&p), "read by the depth resolve, it is sampleable");
+        assert!(!p.pass(PassId::PbrForward).reads.contains(&"depth".to_string()), "its writer only writes it");
     }
 }

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use crate::render::pass::PassGpu;
 use crate::render::passes::PassId;
-use crate::render::passes::inspect::InspectPass;
+use crate::render::tools::inspect::InspectPass;
 use crate::render::{FileChanges, ReloadReport, Renderer, StaleShader, ms_since};
 use crate::shaders::ShaderError;
 

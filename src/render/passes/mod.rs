@@ -9,15 +9,13 @@
 //! Adding a pass is its two files plus its line in the list below, at its place in the frame,
 //! and its `pub mod` line. A module may hold several passes of the frame that share one shader
 //! (`user_post::user_before_tonemap`): each is named after its last path segment and reads the
-//! module's shader. The inspector's pass and the copy pass (the bandwidth floor `kiln bench`
-//! measures against) are no passes of the frame.
+//! module's shader. The inspector's view and the copy (the bandwidth floor `kiln bench`
+//! measures against) are no passes of the frame: they live in `render/tools/`.
 
 pub mod background;
 pub mod bloom;
 pub mod composite;
-pub mod copy;
 pub mod depth_resolve;
-pub mod inspect;
 pub mod pbr_forward;
 pub mod shafts;
 pub mod tonemap;

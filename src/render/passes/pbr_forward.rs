@@ -36,10 +36,8 @@ pub fn plan(frame: &mut PlanBuilder) {
     frame.write_lighting_target();
     let render = &frame.scene.desc.render;
     let (msaa, size) = (render.msaa, frame.view.size());
-    let depth = TargetDesc::attachment(DEPTH_FORMAT, size, msaa);
-    // A user pass that reads view_depth needs the depth buffer kept and sampleable.
-    let read_later = super::depth_resolve::is_read(frame.scene);
-    frame.write("depth", if read_later { depth.with_usage(wgpu::TextureUsages::TEXTURE_BINDING) } else { depth });
+    // A pass that reads it later (the depth resolve) makes the plan keep it sampleable.
+    frame.write("depth", TargetDesc::attachment(DEPTH_FORMAT, size, msaa));
     frame.set_hdr("scene_hdr");
 }
 
@@ -49,7 +47,7 @@ pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
 
 pub use crate::render::plan::hdr_texture_format;
 
-pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+use crate::render::plan::DEPTH_FORMAT;
 
 /// Binding index of each map in group 1 (see pbr_forward.wgsl).
 fn map_binding(slot: MapSlot) -> u32 {

@@ -39,7 +39,7 @@ pub fn plan(frame: &mut PlanBuilder) {
     }
     let size = settings.resolution.size(frame.view.width, frame.view.height);
     frame.write("shafts_occlusion", TargetDesc::color(OCCLUSION_FORMAT, size));
-    frame.write("shafts_depth", TargetDesc::attachment(crate::render::passes::pbr_forward::DEPTH_FORMAT, size, 1));
+    frame.write("shafts_depth", TargetDesc::attachment(crate::render::plan::DEPTH_FORMAT, size, 1));
     frame.write("shafts", TargetDesc::color(FORMAT, size));
     frame.publish("shafts", "shafts");
     // The radial sum; the occlusion map is rasterised.
@@ -208,7 +208,7 @@ impl ShaftsPass {
             }),
             primitive: Default::default(),
             depth_stencil: Some(wgpu::DepthStencilState {
-                format: crate::render::passes::pbr_forward::DEPTH_FORMAT,
+                format: crate::render::plan::DEPTH_FORMAT,
                 depth_write_enabled: Some(true),
                 depth_compare: Some(wgpu::CompareFunction::Less),
                 stencil: Default::default(),

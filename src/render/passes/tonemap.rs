@@ -3,7 +3,8 @@
 //! Reads: the HDR image of the chain (`scene_hdr`, or `post_hdr` after a post effect, or the
 //! last `before_tonemap` user pass's output). Writes: `final` (Rgba8Unorm holding sRGB-encoded
 //! values, the format egui and 8-bit PNG both expect), or `tonemapped` when `after_tonemap`
-//! user passes follow, the last of which writes `final`.
+//! user passes follow, the last of which writes `final` (the plan names the chain's last
+//! display image `final`; no pass looks ahead for it).
 //! Exposure was already applied in the lighting pass (pre-exposure); this pass sanitises
 //! non-finite input, optionally emulates an LDR pipeline, maps, and encodes. Formulas and sources
 //! are in the header of `shaders/tonemap.wgsl`.
@@ -23,17 +24,16 @@ use crate::render::timestamps::PassTimestamps;
 use crate::settings::{DebugEncoding, DebugView, PostSettings, Tonemapper};
 use crate::shaders::{ShaderError, ShaderLibrary};
 
-pub const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+use crate::render::plan::DISPLAY_FORMAT as OUTPUT_FORMAT;
 
-/// Always runs: reads the HDR image of the chain, writes `final` (or `tonemapped`).
+/// Always runs: reads the HDR image of the chain, writes `tonemapped`, which the plan names
+/// `final` when no pass follows it.
 pub fn plan(frame: &mut PlanBuilder) {
     let hdr = frame.hdr().to_string();
     frame.read(hdr);
-    let available = |n: &str| frame.can_sample(n) || n == TONEMAPPED;
-    let out = if super::user_post::after_tonemap_runs(frame.scene, &available) { TONEMAPPED } else { "final" };
-    frame.write(out, TargetDesc::color(OUTPUT_FORMAT, frame.view.size()));
-    frame.fetches(frame.texels(out));
-    frame.set_ldr(out);
+    frame.write(TONEMAPPED, TargetDesc::color(OUTPUT_FORMAT, frame.view.size()));
+    frame.fetches(frame.texels(TONEMAPPED));
+    frame.set_ldr(TONEMAPPED);
 }
 
 /// The tone mapper's output when user passes follow it.

@@ -6,7 +6,8 @@
 //! mapper would read; `after_tonemap`: the tone mapper's display-encoded output), and the
 //! targets each file declares by name at @group(2). Writes: one target per user pass, named
 //! after it, in the HDR format before the tone mapper and Rgba8Unorm after it; the last
-//! `after_tonemap` pass writes `final`, and the tone mapper then writes `tonemapped`.
+//! `after_tonemap` pass writes `final` (the plan names the chain's last display image so), and
+//! the tone mapper then writes `tonemapped`.
 //!
 //! Pipelines are keyed by the shader's hash and the output format, built in `prepare`, and
 //! dropped as soon as a frame that runs the stage no longer uses them, so editing a shader a
@@ -23,7 +24,7 @@ use crate::render::gpu_util::{
     uniform_entry,
 };
 use crate::render::pass::{FrameInputs, FramePass, PassGpu};
-use crate::render::plan::{PlanBuilder, PlannedStep, TargetDesc, hdr_texture_format};
+use crate::render::plan::{DISPLAY_FORMAT, PlanBuilder, PlannedStep, TargetDesc, hdr_texture_format};
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
 use crate::scene::Scene;
@@ -98,11 +99,6 @@ pub fn schedule(scene: &Scene, stage: PassStage, available: &dyn Fn(&str) -> boo
     out
 }
 
-/// Whether an `after_tonemap` user pass runs: then the last one writes `final`.
-pub fn after_tonemap_runs(scene: &Scene, available: &dyn Fn(&str) -> bool) -> bool {
-    schedule(scene, PassStage::AfterTonemap, available).iter().any(|s| s.skipped.is_none())
-}
-
 fn plan(frame: &mut PlanBuilder, stage: PassStage) {
     let scene = frame.scene;
     if scene.desc.post.passes.iter().all(|p| p.at != stage) {
@@ -116,8 +112,7 @@ fn plan(frame: &mut PlanBuilder, stage: PassStage) {
         return;
     }
     let size = frame.view.size();
-    let last_running = steps.iter().rposition(|s| s.skipped.is_none());
-    for (i, s) in steps.iter().enumerate() {
+    for s in &steps {
         frame.step(s.name.clone(), s.index);
         if let Some(why) = &s.skipped {
             frame.skip_step(why.clone());
@@ -129,10 +124,8 @@ fn plan(frame: &mut PlanBuilder, stage: PassStage) {
             PassStage::BeforeTonemap => {
                 (frame.hdr().to_string(), s.name.clone(), hdr_texture_format(scene.desc.render.hdr_format))
             }
-            PassStage::AfterTonemap => {
-                let output = if Some(i) == last_running { "final".to_string() } else { s.name.clone() };
-                (frame.ldr().to_string(), output, super::tonemap::OUTPUT_FORMAT)
-            }
+            // The last display image of the chain is named `final` by the plan.
+            PassStage::AfterTonemap => (frame.ldr().to_string(), s.name.clone(), DISPLAY_FORMAT),
         };
         frame.step_io(&input, &reads, &output, TargetDesc::color(format, size));
         frame.fetches(frame.texels(&output));
@@ -211,7 +204,7 @@ impl UserPostPass {
     fn format(&self, frame: &FrameInputs) -> wgpu::TextureFormat {
         match self.stage {
             PassStage::BeforeTonemap => hdr_texture_format(frame.scene.desc.render.hdr_format),
-            PassStage::AfterTonemap => super::tonemap::OUTPUT_FORMAT,
+            PassStage::AfterTonemap => DISPLAY_FORMAT,
         }
     }
 
