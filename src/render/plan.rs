@@ -122,6 +122,34 @@ pub struct PlannedPass {
     /// A pass that runs several user passes (`[[post.passes]]`) plans each as a step, reported
     /// and timed on its own; empty for the built-in passes.
     pub steps: Vec<PlannedStep>,
+    /// What the pass derived while planning and needs again to prepare and record (the bloom
+    /// steps), kept so that it is derived once a frame: see [`PlanBuilder::keep`].
+    pub detail: Option<PassDetail>,
+}
+
+/// A pass's own planned data, of its own type (the framework names no pass's types).
+#[derive(Clone)]
+pub struct PassDetail(std::sync::Arc<dyn std::any::Any + Send + Sync>);
+
+impl PassDetail {
+    /// The detail as the type the pass kept it as.
+    pub fn get<T: 'static>(&self) -> Option<&T> {
+        self.0.downcast_ref()
+    }
+}
+
+impl std::fmt::Debug for PassDetail {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("PassDetail(..)")
+    }
+}
+
+/// Two plans are equal when they hold the same detail (it is derived from what the plan
+/// compares anyway).
+impl PartialEq for PassDetail {
+    fn eq(&self, other: &Self) -> bool {
+        std::sync::Arc::ptr_eq(&self.0, &other.0)
+    }
 }
 
 /// One user pass inside a planned pass.
@@ -147,6 +175,11 @@ impl PlannedStep {
 }
 
 impl PlannedPass {
+    /// What the pass kept while planning ([`PlanBuilder::keep`]), as its type.
+    pub fn detail_of<T: 'static>(&self) -> Option<&T> {
+        self.detail.as_ref().and_then(PassDetail::get)
+    }
+
     pub fn runs(&self) -> bool {
         self.skipped.is_none()
     }
@@ -197,6 +230,7 @@ impl FramePlan {
                 writes: vec![],
                 fetches: None,
                 steps: vec![],
+                detail: None,
             });
             let targets_before = b.targets.len();
             let outputs_before = b.outputs.len();
@@ -213,6 +247,7 @@ impl FramePlan {
                 pass.writes.clear();
                 pass.fetches = None;
                 pass.steps.clear();
+                pass.detail = None;
             } else {
                 for name in pass.reads.iter().chain(&pass.writes) {
                     if let Some(t) = b.targets.iter_mut().find(|t| t.name == *name) {
@@ -446,6 +481,12 @@ impl PlanBuilder<'_> {
         if !pass.reads.contains(&name) {
             pass.reads.push(name);
         }
+    }
+
+    /// Keeps what the pass derived while planning, for its `prepare` and `record` to read back
+    /// through [`PlannedPass::detail_of`] instead of deriving it again.
+    pub fn keep<T: std::any::Any + Send + Sync>(&mut self, detail: T) {
+        self.pass().detail = Some(PassDetail(std::sync::Arc::new(detail)));
     }
 
     /// The pass makes `n` more texture fetches (for the bench's time per fetch).

@@ -49,7 +49,9 @@ pub fn plan(frame: &mut PlanBuilder) {
             StepKind::Upsample => 9 * dest,
         });
     }
-    frame.publish_scaled("bloom", bloom.output, bloom.output_scale);
+    frame.publish_scaled("bloom", bloom.output.clone(), bloom.output_scale);
+    // Derived once a frame: prepare and record read it back.
+    frame.keep(bloom);
 }
 
 pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
@@ -283,7 +285,7 @@ impl BloomPass {
 
 impl FramePass for BloomPass {
     fn prepare(&mut self, frame: &FrameInputs) -> Result<(), RenderError> {
-        let steps = self.steps(frame).steps.len();
+        let steps = self.steps(frame)?.steps.len();
         let size = std::mem::size_of::<gpu_data::BloomStepUniforms>();
         while self.step_uniforms.len() < steps {
             self.step_uniforms.push(uniform_buffer(&frame.ctx.device, "bloom::step", size));
@@ -298,8 +300,8 @@ impl FramePass for BloomPass {
         encoder: &mut wgpu::CommandEncoder,
         timestamps: PassTimestamps,
     ) -> Result<(), RenderError> {
-        let plan = self.steps(frame);
-        let last = plan.steps.len() - 1;
+        let plan = self.steps(frame)?;
+        let last = plan.steps.len().saturating_sub(1);
         for (i, (step, buffer)) in plan.steps.iter().zip(&self.step_uniforms).enumerate() {
             frame.ctx.queue.write_buffer(buffer, 0, bytemuck::bytes_of(&step.uniforms));
             let bind = frame.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -327,15 +329,33 @@ impl FramePass for BloomPass {
 }
 
 impl BloomPass {
-    fn steps(&self, frame: &FrameInputs) -> BloomPlan {
-        let (w, h) = frame.plan.view.size();
-        bloom_plan(&frame.scene.desc.post.bloom, &frame.plan.pass(super::PassId::Bloom).hdr_in, w, h)
+    /// The steps the plan derived for this frame.
+    fn steps<'a>(&self, frame: &FrameInputs<'a>) -> Result<&'a BloomPlan, RenderError> {
+        frame
+            .plan
+            .pass(super::PassId::Bloom)
+            .detail_of::<BloomPlan>()
+            .ok_or_else(|| RenderError::UnplannedTarget("bloom: the plan kept no bloom steps".into()))
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_plan_keeps_the_bloom_steps_it_derived_for_prepare_and_record() {
+        let scene = crate::scene::Scene::load(None, &[]).unwrap();
+        let view = crate::render::FrameView::of_scene(&scene, 128, 64);
+        let plan = crate::render::FramePlan::new(&scene, view);
+        let pass = plan.pass(super::super::PassId::Bloom);
+        assert!(pass.runs());
+        let kept = pass.detail_of::<BloomPlan>().expect("the plan keeps the steps");
+        assert_eq!(*kept, bloom_plan(&scene.desc.post.bloom, &pass.hdr_in, 128, 64));
+        let off = crate::scene::Scene::load(None, &["post.bloom.enabled=false".parse().unwrap()]).unwrap();
+        let plan = crate::render::FramePlan::new(&off, view);
+        assert!(plan.pass(super::super::PassId::Bloom).detail.is_none(), "a skipped pass keeps nothing");
+    }
 
     #[test]
     fn gaussian_plan_ping_pongs_two_targets() {
