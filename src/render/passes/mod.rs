@@ -6,19 +6,14 @@
 //! * `pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError>`: its long-lived
 //!   pipelines, built from the shader library.
 //!
-//! Adding a pass is its two files plus its line in the list below, at its place in the frame,
-//! and its `pub mod` line. A module may hold several passes of the frame that share one shader
+//! Adding a pass is its two files plus its line in the list below, at its place in the frame
+//! (the line declares its module too). A module may hold several passes of the frame that share one shader
 //! (`user_post::user_before_tonemap`): each is named after its last path segment and reads the
 //! module's shader. The inspector's view and the copy (the bandwidth floor `kiln bench`
 //! measures against) are no passes of the frame: they live in `render/tools/`.
 
-pub mod background;
-pub mod bloom;
-pub mod composite;
-pub mod depth_resolve;
-pub mod pbr_forward;
-pub mod shafts;
-pub mod tonemap;
+// A module holding several passes of the frame is declared here; a pass of its own module is
+// declared by its line in the list below.
 pub mod user_post;
 
 /// The last segment of a pass's path: its name.
@@ -31,9 +26,19 @@ macro_rules! last_segment {
     };
 }
 
-/// Declares the [`PassId`] of every pass, in frame order.
+/// `pub mod` for a pass that is its own module; nothing for one of several in a module.
+macro_rules! pass_module {
+    ($module:ident) => {
+        pub mod $module;
+    };
+    ($module:ident, $sub:ident) => {};
+}
+
+/// Declares the module and the [`PassId`] of every pass, in frame order.
 macro_rules! frame_passes {
     ($($module:ident $(:: $sub:ident)? => $id:ident),+ $(,)?) => {
+        $(pass_module!($module $(, $sub)?);)+
+
         /// A pass of the frame; `ALL` is the frame order.
         #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
         pub enum PassId {
