@@ -5,8 +5,8 @@
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
-use crate::render::RenderError;
 use crate::render::context::GpuContext;
+use crate::render::error::RenderError;
 use crate::settings::BrdfModel;
 use crate::shaders::ShaderLibrary;
 

@@ -21,8 +21,8 @@ use std::time::Instant;
 
 use crate::assets::AssetPath;
 use crate::environment::{EnvironmentError, EnvironmentMap, ShIrradiance};
-use crate::render::RenderError;
 use crate::render::context::GpuContext;
+use crate::render::error::RenderError;
 use crate::render::gpu_util::shader_module;
 use crate::scene::Scene;
 use crate::settings::{BrdfModel, IrradianceMethod, RenderSettings};

@@ -33,6 +33,7 @@
 pub mod brdf_probe;
 pub mod context;
 pub mod environment;
+pub mod error;
 pub mod gpu_util;
 pub mod pass;
 pub mod passes;
@@ -50,10 +51,10 @@ use std::time::Instant;
 
 use crate::image_f32::ImageF32;
 use crate::scene::Scene;
-use crate::settings::HdrFormat;
-use crate::shaders::{ShaderError, ShaderLibrary};
+use crate::shaders::ShaderLibrary;
 pub use context::{ContextError, GpuContext};
 use environment::EnvironmentGpu;
+pub use error::RenderError;
 use pass::{FrameInputs, FramePass, LightingOverride, PassGpu};
 pub use passes::PassId;
 pub use passes::bloom::bloom_plan;
@@ -63,42 +64,9 @@ pub use readback::ReadbackError;
 pub use report::{FileChanges, Frame, FrameReport, FrameTarget, PassReport, ReloadReport, StaleShader, TargetReport};
 use scene_gpu::SceneGpu;
 use targets::TargetPool;
-use textures::TextureError;
 use timestamps::Timestamps;
 use tools::copy::CopyPass;
-use tools::inspect::{InspectPass, InspectSettings};
-
-#[derive(Debug, thiserror::Error)]
-pub enum RenderError {
-    #[error(transparent)]
-    Shader(#[from] ShaderError),
-    #[error(transparent)]
-    Texture(#[from] TextureError),
-    #[error(transparent)]
-    Mesh(#[from] crate::gltf_import::GltfError),
-    #[error(transparent)]
-    Readback(#[from] ReadbackError),
-    #[error(transparent)]
-    Environment(crate::environment::EnvironmentError),
-    #[error("the scene has {0} lights; the lighting pass takes at most {max}", max = scene_gpu::MAX_LIGHTS)]
-    TooManyLights(usize),
-    #[error("target `{0}` cannot be inspected: it is multisampled or a depth buffer")]
-    NotInspectable(String),
-    #[error("a pass uses target `{0}`, which its plan did not name")]
-    UnplannedTarget(String),
-    #[error("GPU error during {stage}: {message}")]
-    Gpu { stage: &'static str, message: String },
-    #[error("render.msaa = {msaa} with render.hdr_format = {format:?}: this adapter cannot multisample that format")]
-    UnsupportedMultisample { msaa: u32, format: HdrFormat },
-    #[error(
-        "render.hdr_format = {format:?}: this adapter cannot blend into that format, and the scene has BLEND materials"
-    )]
-    UnsupportedBlend { format: HdrFormat },
-    #[error(transparent)]
-    Limits(#[from] plan::LimitError),
-    #[error("the GPU device was lost ({reason}); nothing more renders on it")]
-    DeviceLost { reason: String },
-}
+use tools::inspect::InspectPass;
 
 pub struct Renderer {
     ctx: GpuContext,
@@ -179,53 +147,6 @@ impl Renderer {
         self.passes[PassId::PbrForward.index()].variant_count()
     }
 
-    /// Reads back a target of the last frame as f32 RGBA.
-    pub fn read_target(&self, target: &FrameTarget) -> Result<ImageF32, ReadbackError> {
-        readback::read_texture_level(&self.ctx, &target.texture, target.layer, target.mip)
-    }
-
-    /// Draws the inspector's view of `target` (Rgba8Unorm, the target's size); see
-    /// [`tools::inspect`]. The returned texture is reused by the next call of the same size.
-    pub fn inspect(&mut self, target: &FrameTarget, settings: &InspectSettings) -> Result<wgpu::Texture, RenderError> {
-        if !target.readable {
-            return Err(RenderError::NotInspectable(target.name.clone()));
-        }
-        let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let texture = self.inspect.run(&self.ctx, &target.texture, target.layer, target.mip, settings);
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(RenderError::Gpu { stage: "inspecting", message: e.to_string() });
-        }
-        Ok(texture)
-    }
-
-    /// What [`Self::inspect`] shows, read back: display values in [0, 1] (for a PNG of the view).
-    pub fn inspected_image(
-        &mut self,
-        target: &FrameTarget,
-        settings: &InspectSettings,
-    ) -> Result<ImageF32, RenderError> {
-        let texture = self.inspect(target, settings)?;
-        Ok(readback::read_texture(&self.ctx, &texture)?)
-    }
-
-    /// Copies `target` once with the copy pass (one fetch and one store per texel) and returns
-    /// its time in ms: the bandwidth floor that `kiln bench` measures the post passes against.
-    pub fn time_copy_floor(&mut self, target: &FrameTarget) -> Result<f64, RenderError> {
-        if !target.readable {
-            return Err(RenderError::NotInspectable(target.name.clone()));
-        }
-        if self.copy.is_none() {
-            self.copy = Some(CopyPass::new(&self.ctx, &self.shaders)?);
-        }
-        let copy = self.copy.as_mut().expect("built above");
-        let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let ms = copy.time(&self.ctx, &target.texture);
-        match pollster::block_on(scope.pop()) {
-            Some(e) => Err(RenderError::Gpu { stage: "copying", message: e.to_string() }),
-            None => Ok(ms),
-        }
-    }
-
     /// The glTF model at `path`, as the last frame that drew it loaded it.
     pub fn loaded_model(&self, path: &crate::assets::AssetPath) -> Option<&crate::gltf_import::Model> {
         self.scene_gpu.loaded_model(path)
@@ -235,46 +156,6 @@ impl Renderer {
     pub fn invalidate_file(&mut self, path: &std::path::Path) {
         self.scene_gpu.invalidate_file(path);
         self.environment.invalidate_file(path);
-    }
-
-    /// The long-lived textures of the environment lighting (the DFG table and, with a map, its
-    /// baked cube maps), by name, for the inspector and `--buffers`.
-    pub fn environment_textures(&self) -> Vec<(&'static str, wgpu::Texture)> {
-        self.environment.baked_textures()
-    }
-
-    /// The baked environment read back, one image per cube face and level, named
-    /// `<texture>_l<level>_<face>` (faces +x, -x, +y, -y, +z, -z); `dfg` is the DFG table (A, B,
-    /// C in r, g, b). The source cube gives its level 0 only; its mips are box filters of it.
-    pub fn read_environment(&self) -> Result<Vec<(String, ImageF32)>, ReadbackError> {
-        self.environment_targets().iter().map(|t| Ok((t.name.clone(), self.read_target(t)?))).collect()
-    }
-
-    /// The baked environment as inspectable entries: each face and level of each cube, and the
-    /// DFG table (see [`Frame::environment`]).
-    fn environment_targets(&self) -> Vec<FrameTarget> {
-        const FACES: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
-        let mut out = Vec::new();
-        for (name, texture) in self.environment.baked_textures() {
-            if texture.depth_or_array_layers() == 1 {
-                out.push(FrameTarget { name: name.to_string(), texture, readable: true, layer: 0, mip: 0 });
-                continue;
-            }
-            // The source's levels above 0 are box filters of it.
-            let levels = if name == "environment_source" { 1 } else { texture.mip_level_count() };
-            for mip in 0..levels {
-                for (layer, face) in FACES.iter().enumerate() {
-                    out.push(FrameTarget {
-                        name: format!("{name}_l{mip}_{face}"),
-                        texture: texture.clone(),
-                        readable: true,
-                        layer: layer as u32,
-                        mip,
-                    });
-                }
-            }
-        }
-        out
     }
 
     /// Writes `texels` into `scene_hdr` right after the next frame's lighting pass, as if the

@@ -4,9 +4,9 @@
 //! pass only records.
 
 use crate::image_f32::ImageF32;
-use crate::render::RenderError;
 use crate::render::context::GpuContext;
 use crate::render::environment::LightingBindings;
+use crate::render::error::RenderError;
 use crate::render::plan::{FramePlan, PlannedStep};
 use crate::render::scene_gpu::Geometry;
 use crate::render::targets::TargetViews;

@@ -3,7 +3,7 @@
 
 use std::collections::HashMap;
 
-use crate::render::RenderError;
+use crate::render::error::RenderError;
 use crate::render::plan::{FramePlan, TargetDesc};
 
 #[derive(Default)]

@@ -9,7 +9,7 @@
 
 use std::collections::HashMap;
 
-use crate::render::RenderError;
+use crate::render::error::RenderError;
 use crate::render::environment::EnvironmentLighting;
 use crate::render::gpu_util::shader_module;
 use crate::render::pass::{FrameInputs, FramePass, PassGpu};

@@ -9,7 +9,7 @@
 //! pre-exposed image so the threshold applies after exposure, it is where NaN/Inf are scrubbed,
 //! and the lighting pass stays a single MSAA target. Shader and references: `shaders/bloom.wgsl`.
 
-use crate::render::RenderError;
+use crate::render::error::RenderError;
 use crate::render::gpu_util::{
     fullscreen, fullscreen_pipeline, linear_clamp_sampler, sampler_entry, shader_module, texture_entry, uniform_buffer,
     uniform_entry,

@@ -7,7 +7,7 @@
 
 use std::collections::HashMap;
 
-use crate::render::RenderError;
+use crate::render::error::RenderError;
 use crate::render::gpu_util::{
     fullscreen, fullscreen_pipeline, linear_clamp_sampler, sampler_entry, shader_module, texture_entry, uniform_buffer,
     uniform_entry,

@@ -6,7 +6,7 @@
 //! the depth buffer stays a discarded attachment and nothing is allocated. See
 //! `shaders/depth_resolve.wgsl`.
 
-use crate::render::RenderError;
+use crate::render::error::RenderError;
 use crate::render::gpu_util::{fullscreen, shader_module, uniform_entry};
 use crate::render::pass::{FrameInputs, FramePass, PassGpu};
 use crate::render::plan::{PlanBuilder, TargetDesc};

@@ -12,7 +12,7 @@ use std::collections::HashMap;
 use std::sync::Arc;
 
 use crate::material::{AlphaMode, MapSlot, SamplerDesc, Wrap};
-use crate::render::RenderError;
+use crate::render::error::RenderError;
 use crate::render::environment::EnvironmentLighting;
 use crate::render::pass::{FrameInputs, FramePass, LightingOverride, PassGpu};
 use crate::render::plan::{PlanBuilder, TargetDesc};

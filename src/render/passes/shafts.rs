@@ -9,7 +9,7 @@
 
 use glam::{Mat4, Vec3, Vec4};
 
-use crate::render::RenderError;
+use crate::render::error::RenderError;
 use crate::render::gpu_util::fullscreen;
 use crate::render::gpu_util::{
     fullscreen_pipeline, linear_clamp_sampler, sampler_entry, shader_module, texture_entry, uniform_buffer,

@@ -15,7 +15,7 @@
 
 use std::collections::HashMap;
 
-use crate::render::RenderError;
+use crate::render::error::RenderError;
 use crate::render::gpu_util::{fullscreen, shader_module, specialized_fullscreen_pipeline, texture_entry};
 use crate::render::pass::{FrameInputs, FramePass, PassGpu};
 use crate::render::plan::{PlanBuilder, TargetDesc};

@@ -18,7 +18,7 @@ use std::collections::HashMap;
 
 use wgpu::util::DeviceExt;
 
-use crate::render::RenderError;
+use crate::render::error::RenderError;
 use crate::render::gpu_util::{
     fullscreen_groups, linear_clamp_sampler, sampler_entry, shader_module, sparse_fullscreen_pipeline, texture_entry,
     uniform_entry,
