@@ -36,6 +36,11 @@ fn tier_of(module: &str) -> Option<usize> {
 /// groups over many lines, `super::` paths, `use crate as k` aliases, paths inside macros and
 /// code after a `//` within a string are all seen. A file that does not parse is an error.
 fn crate_paths(module: &str, text: &str) -> Result<BTreeSet<String>, String> {
+    Ok(collect(module, text)?.found)
+}
+
+/// The [`Collector`] of `text`, the source of module `module`, after a visit of the whole file.
+fn collect(module: &str, text: &str) -> Result<Collector, String> {
     let file = syn::parse_file(text).map_err(|e| format!("`{module}` does not parse: {e}"))?;
     let mut c = Collector {
         own: module.split("::").map(String::from).collect(),
@@ -54,21 +59,13 @@ fn crate_paths(module: &str, text: &str) -> Result<BTreeSet<String>, String> {
     }
     syn::visit::visit_file(&mut Aliases(&mut c.aliases), &file);
     syn::visit::visit_file(&mut c, &file);
-    Ok(c.found)
+    Ok(c)
 }
 
 /// Every path into the crate that `text` (module `module`) names, from the crate root
 /// (`["render", "passes", "tonemap", "OUTPUT_FORMAT"]`).
 fn crate_paths_full(module: &str, text: &str) -> Result<BTreeSet<Vec<String>>, String> {
-    let file = syn::parse_file(text).map_err(|e| format!("`{module}` does not parse: {e}"))?;
-    let mut c = Collector {
-        own: module.split("::").map(String::from).collect(),
-        aliases: BTreeSet::from(["crate".to_string()]),
-        found: BTreeSet::new(),
-        full: BTreeSet::new(),
-    };
-    syn::visit::visit_file(&mut c, &file);
-    Ok(c.full)
+    Ok(collect(module, text)?.full)
 }
 
 /// Collects the crate paths of one file.

@@ -283,22 +283,10 @@ impl Workbench {
         }
         self.export.renderer = None;
         let abs: Vec<PathBuf> = relevant.iter().map(|p| absolute(p)).collect();
-        let mut materials: Vec<&AssetPath> = Vec::new();
-        for (_, m) in deps.materials.iter().filter(|(f, _)| abs.contains(f)) {
-            if !materials.contains(&m) {
-                materials.push(m);
-            }
-        }
-        for m in materials {
+        for m in touched(&deps.materials, &abs) {
             summary.push(self.material_file_changed(m));
         }
-        let mut models: Vec<&AssetPath> = Vec::new();
-        for (_, m) in deps.models.iter().filter(|(f, _)| abs.contains(f)) {
-            if !models.contains(&m) {
-                models.push(m);
-            }
-        }
-        for m in models {
+        for m in touched(&deps.models, &abs) {
             summary.push(self.model_changed(m));
         }
         let others = deps.other.iter().filter(|f| abs.contains(f)).count();
@@ -893,6 +881,17 @@ impl Workbench {
             self.material_notices.remove(i);
         }
     }
+}
+
+/// The assets of `files` (file → asset) whose file is among `changed`, each once.
+fn touched<'a>(files: &'a [(PathBuf, AssetPath)], changed: &[PathBuf]) -> Vec<&'a AssetPath> {
+    let mut out: Vec<&AssetPath> = Vec::new();
+    for (_, asset) in files.iter().filter(|(f, _)| changed.contains(f)) {
+        if !out.contains(&asset) {
+            out.push(asset);
+        }
+    }
+    out
 }
 
 /// `m`'s description as a material file in `dir` writes it: normalised, with its map and shader
