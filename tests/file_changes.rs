@@ -329,3 +329,27 @@ fn a_file_changed_on_disk_since_kiln_read_it_is_named_before_a_save_writes_over_
     let written = std::fs::read_to_string(&material).unwrap();
     assert!(written.contains("roughness = 0.75"), "{written}");
 }
+
+#[test]
+fn a_file_newly_named_from_another_folder_is_watched_from_then_on() {
+    let folder = Folder::new(SCENE);
+    let mut h = workbench(&folder);
+    let elsewhere = tempfile::tempdir().unwrap();
+    let sky = elsewhere.path().join("sky.exr");
+    std::fs::copy(support::repo().join("assets/environments/studio.exr"), &sky).unwrap();
+    // As the Environment panel or a drop does: the scene now names a file of a folder no one watched.
+    h.state_mut().scene.desc.environment.map = Some(sky.display().to_string());
+    h.state_mut().scene.sync_environment_map();
+    h.state_mut().edited();
+    h.run_steps(4);
+    set_roughness(&mut h, 0.75);
+    let before = final_image(&h);
+    let rendered = h.state().frames_rendered();
+    let park = std::fs::read(support::repo().join("assets/environments/park.exr")).unwrap();
+    write_atomically(&sky, park);
+    run_until(&mut h, "the new map to render", |h| h.state().frames_rendered() > rendered);
+    h.run_steps(2);
+    let diff = mean_abs_difference(&before, &final_image(&h));
+    assert!(diff > 1e-3, "the viewport did not show the map saved in the other folder (mean |Δ| = {diff})");
+    assert_eq!(roughness(&h, 0), 0.75, "and the edit stays");
+}
