@@ -125,6 +125,10 @@ fn a_png_or_toml_the_scene_does_not_name_changes_nothing() {
     write_png(&folder.path("materials/other.png"), [9, 9, 9]);
     write_atomically(&folder.path("materials/other.toml"), "roughness = 0.1\n");
     run_for(&mut h, 400);
+    // Then a file the scene does read: once it shows, every event before it has been handled.
+    let rendered = h.state().frames_rendered();
+    write_png(&folder.path("materials/albedo.png"), [30, 200, 40]);
+    run_until(&mut h, "the referenced map to render", |h| h.state().frames_rendered() > rendered);
 
     assert_eq!(roughness(&h, 0), 0.75, "the unsaved edit stays");
     assert!(h.state().can_undo(), "the undo history stays");
@@ -236,6 +240,10 @@ fn a_save_and_its_own_file_events_keep_the_undo_history_and_ask_nothing() {
     h.run_steps(1);
     assert_eq!(h.state().file_error(), None);
     run_for(&mut h, 400);
+    // A file the scene reads, after the save's own events: once it shows, those were handled.
+    let rendered = h.state().frames_rendered();
+    write_png(&folder.path("materials/albedo.png"), [30, 200, 40]);
+    run_until(&mut h, "the referenced map to render", |h| h.state().frames_rendered() > rendered);
     assert_eq!(h.state().prompt(), None, "Kiln's own save asks nothing");
     assert!(h.state().material_notices().is_empty(), "nor merges anything");
     assert_eq!(h.state().title(), "scene.toml — Kiln");
