@@ -210,12 +210,6 @@ impl Workbench {
         deps
     }
 
-    /// Whether `path` is a shader of the renderer's own library folder (every pass may use it).
-    fn is_library_shader(&self, path: &Path) -> bool {
-        let Some(root) = self.renderer.shaders().root() else { return false };
-        path.extension().is_some_and(|e| e == "wgsl") && path.parent().is_some_and(|d| absolute(d) == absolute(root))
-    }
-
     /// Watches the folders of every file the scene reads now (a texture dropped from another
     /// folder, a newly named material file).
     pub(super) fn watch_dependencies(&mut self) {
@@ -226,9 +220,8 @@ impl Workbench {
         let Some(w) = &mut self.watcher else { return };
         for dir in dirs {
             if !w.dirs().contains(&dir) {
-                match w.watch_dir(&dir) {
-                    Ok(()) => self.reload.watched.push(dir),
-                    Err(e) => self.reload.error = Some(e.to_string()),
+                if let Err(e) = w.watch_dir(&dir) {
+                    self.reload.error = Some(e.to_string());
                 }
             }
         }
@@ -247,15 +240,14 @@ impl Workbench {
         self.apply_changed_files(&changed);
     }
 
-    /// The reaction to `changed` files (what the watcher reported): public so that a test can
-    /// hand it files directly.
-    pub fn apply_changed_files(&mut self, changed: &[PathBuf]) {
+    /// The reaction to `changed` files, as the watcher reported them.
+    fn apply_changed_files(&mut self, changed: &[PathBuf]) {
         let started = std::time::Instant::now();
         // Read before the renderer drops its models: which files each one reads.
         let deps = self.dependencies();
         let relevant: Vec<PathBuf> = changed
             .iter()
-            .filter(|p| self.is_library_shader(p) || deps.contains(p))
+            .filter(|p| self.renderer.is_library_shader(p) || deps.contains(p))
             // Kiln's own save, or a file back to what Kiln read: nothing to do.
             .filter(|p| !self.disk.is_own(p))
             .cloned()
@@ -897,12 +889,7 @@ fn touched<'a>(files: &'a [(PathBuf, AssetPath)], changed: &[PathBuf]) -> Vec<&'
 /// `m`'s description as a material file in `dir` writes it: normalised, with its map and shader
 /// paths rewritten to resolve from `dir` (they were written against `m.base`).
 fn desc_written_from(m: &crate::material::Material, dir: &Path) -> MaterialDesc {
-    let mut desc = m.normalised_desc();
-    for field in desc.map_fields_mut().into_iter().flatten() {
-        if let Ok(a) = m.base.join(field.path()) {
-            *field = field.with_path(a.relative_to(dir));
-        }
-    }
+    let mut desc = m.normalised_desc().with_maps_relative_to(&m.base, dir);
     if let Some(shader) = &desc.shader
         && let Ok(a) = m.base.join(shader)
     {

@@ -127,7 +127,6 @@ struct ExitAfter {
 /// The last hot reload, for the Shaders panel.
 #[derive(Default)]
 struct ReloadStatus {
-    watched: Vec<PathBuf>,
     last: Option<String>,
     error: Option<String>,
     /// The next frame is the first with rebuilt pipelines: its time is added to `last`.
@@ -468,7 +467,6 @@ impl Workbench {
         match crate::shaders::watcher::FileWatcher::new(&dirs, debounce, move || waker.request_repaint()) {
             Ok(w) => {
                 self.watcher = Some(w);
-                self.reload.watched = dirs;
             }
             Err(e) => self.reload.error = Some(e.to_string()),
         }
@@ -933,11 +931,12 @@ impl Workbench {
             // A dropped texture or a newly named file is watched from now on.
             self.watch_dependencies();
         }
-        if (stepped || self.save_list_stale) && !editing {
+        let unsaved = params != self.saved.0 || self.orbit != self.saved.1;
+        // Only shown while there are unsaved edits: it reads the files, so not every frame.
+        if unsaved && (stepped || self.save_list_stale) && !editing {
             self.save_list = self.files_to_save();
             self.save_list_stale = false;
         }
-        let unsaved = params != self.saved.0 || self.orbit != self.saved.1;
         self.recovery_step(stepped, unsaved);
         if self.continuous {
             // User shaders see the time pass (render.time, wrapped within its valid range).

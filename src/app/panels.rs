@@ -483,7 +483,7 @@ impl Workbench {
     }
 
     fn shaders_panel(&mut self, ui: &mut egui::Ui) {
-        for d in &self.reload.watched {
+        for d in self.watcher.as_ref().map_or(&[][..], |w| w.dirs()) {
             ui.small(format!("watching {}", d.display()));
         }
         if let Some(last) = &self.reload.last {

@@ -397,6 +397,17 @@ impl MaterialDesc {
         }
     }
 
+    /// This description with its map paths, written against folder `base`, rewritten to resolve
+    /// from `dir` (a file written elsewhere); a path that does not resolve stays as it is.
+    pub fn with_maps_relative_to(mut self, base: &AssetPath, dir: &Path) -> MaterialDesc {
+        for map in self.map_fields_mut().into_iter().flatten() {
+            if let Ok(a) = base.join(map.path()) {
+                *map = map.with_path(a.relative_to(dir));
+            }
+        }
+        self
+    }
+
     /// Every map field, for rewriting paths.
     pub fn map_fields_mut(&mut self) -> [&mut Option<MapDesc>; 6] {
         [

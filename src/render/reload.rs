@@ -39,16 +39,7 @@ impl Renderer {
     /// reloads its scene when [`FileChanges::scene_needs_reload`] says so.
     pub fn apply_file_changes(&mut self, changed: &[PathBuf]) -> FileChanges {
         let is_shader = |p: &PathBuf| p.extension().is_some_and(|e| e == "wgsl");
-        // A library shader is a file of the library's folder (or, with the embedded library, one
-        // of its names); any other `.wgsl` file is a user's.
-        let root = self.shaders.root().map(|r| std::path::absolute(r).unwrap_or_else(|_| r.to_path_buf()));
-        let in_library = |p: &PathBuf| {
-            let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-            match (&root, p.parent()) {
-                (Some(root), Some(dir)) => std::path::absolute(dir).is_ok_and(|d| d == *root),
-                _ => crate::shaders::EMBEDDED.iter().any(|(n, _)| *n == name),
-            }
-        };
+        let in_library = |p: &PathBuf| self.is_library_shader(p);
         let shader_names: Vec<String> = changed
             .iter()
             .filter(|p| is_shader(p) && in_library(p))
@@ -63,6 +54,21 @@ impl Renderer {
             self.environment.invalidate_file(p);
         }
         FileChanges { shaders, assets, user_shaders }
+    }
+
+    /// Whether `path` is a shader of the library the passes are built from: a `.wgsl` file of
+    /// the library's folder (or, with the embedded library, one of its names). Any other `.wgsl`
+    /// file is a user's.
+    pub fn is_library_shader(&self, path: &std::path::Path) -> bool {
+        if path.extension().is_none_or(|e| e != "wgsl") {
+            return false;
+        }
+        let root = self.shaders.root().map(|r| std::path::absolute(r).unwrap_or_else(|_| r.to_path_buf()));
+        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        match (&root, path.parent()) {
+            (Some(root), Some(dir)) => std::path::absolute(dir).is_ok_and(|d| d == *root),
+            _ => crate::shaders::EMBEDDED.iter().any(|(n, _)| *n == name),
+        }
     }
 
     /// Re-reads every shader and rebuilds every pass.

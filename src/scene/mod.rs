@@ -580,14 +580,8 @@ fn inline_referenced_material(doc: &mut TomlDoc, source: &AssetPath, key: &str) 
     };
     let material = load_material(&base.join(path)?).map_err(wrap)?;
     let scene_dir = base.display_path();
-    let mut inline = material.desc.clone();
+    let mut inline = material.desc.clone().with_maps_relative_to(&material.base, &scene_dir);
     inline.name = Some(material.name.clone());
-    for field in inline.map_fields_mut() {
-        if let Some(map) = field {
-            let p = map.path().to_string();
-            *map = map.with_path(material.base.join(&p).map(|a| a.relative_to(&scene_dir)).unwrap_or(p));
-        }
-    }
     if let Some(shader) = &material.shader {
         inline.shader = Some(shader.source.relative_to(&scene_dir));
     }
@@ -1186,12 +1180,7 @@ impl Scene {
                         .or_insert_with(|| crate::settings::ParamValue(f.default.clone()));
                 }
             }
-            for field in inline.map_fields_mut() {
-                if let Some(map) = field {
-                    let p = map.path().to_string();
-                    *map = map.with_path(m.base.join(&p).map(|a| a.relative_to(dir)).unwrap_or(p));
-                }
-            }
+            let inline = inline.with_maps_relative_to(&m.base, dir);
             o.material = Some(MaterialRef::Inline(inline));
         }
         desc

@@ -41,7 +41,7 @@ fn interesting(path: &Path) -> bool {
 }
 
 pub struct FileWatcher {
-    _watcher: notify::RecommendedWatcher,
+    watcher: notify::RecommendedWatcher,
     events: mpsc::Receiver<PathBuf>,
     debounce: Duration,
     pending: BTreeSet<PathBuf>,
@@ -78,7 +78,7 @@ impl FileWatcher {
         })
         .map_err(|e| WatchError { path: PathBuf::new(), message: e.to_string() })?;
         let mut w = FileWatcher {
-            _watcher: watcher,
+            watcher,
             events: rx,
             debounce,
             pending: BTreeSet::new(),
@@ -100,7 +100,7 @@ impl FileWatcher {
         if self.dirs.iter().any(|d| d == dir) {
             return Ok(());
         }
-        self._watcher
+        self.watcher
             .watch(dir, notify::RecursiveMode::NonRecursive)
             .map_err(|e| WatchError { path: dir.to_path_buf(), message: e.to_string() })?;
         self.dirs.push(dir.to_path_buf());
