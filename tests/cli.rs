@@ -384,7 +384,7 @@ fn render_draws_a_gltf_model_with_its_materials_and_reports_material_warnings() 
 
 /// Every pass of the frame, in frame order.
 fn pass_names() -> Vec<&'static str> {
-    kiln::render::passes::PassId::ALL.iter().map(|id| id.name()).collect()
+    kiln::render::PassId::ALL.iter().map(|id| id.name()).collect()
 }
 
 #[test]

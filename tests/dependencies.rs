@@ -244,33 +244,97 @@ fn violations(files: &[(String, String)]) -> Vec<String> {
     out
 }
 
-/// Inside the renderer: a pass (a module of `render::passes`) never uses another pass, and
-/// nothing outside `render` reaches into `render::passes` (the renderer re-exports what others
-/// need).
+/// Inside the renderer:
+/// * a pass (a module of `render::passes`) uses the framework, never another pass nor the pass
+///   list (`super::PassId`): what it needs of the others, the plan tells it;
+/// * the framework (every module of `render` but `render` itself, which joins the passes to the
+///   framework, and `render::passes`) names no pass and no pass id, not even through the
+///   renderer's re-exports;
+/// * nothing outside `render` reaches into `render::passes` (the renderer re-exports what
+///   others need).
 fn pass_rules(files: &[(String, String)]) -> Vec<String> {
-    let passes: BTreeSet<&str> =
-        files.iter().filter_map(|(m, _)| m.strip_prefix("render::passes::")).filter(|p| !p.contains("::")).collect();
     let mut out = Vec::new();
     for (module, text) in files {
         let Ok(paths) = crate_paths_full(module, text) else { continue };
         let own_pass = module.strip_prefix("render::passes::").map(|p| p.split("::").next().unwrap_or(p));
+        let framework = module.starts_with("render::") && !module.starts_with("render::passes");
         for path in paths {
-            let [render, passes_seg, rest @ ..] = path.as_slice() else { continue };
-            if render != "render" || passes_seg != "passes" {
-                continue;
-            }
-            if !module.starts_with("render") {
-                out.push(format!("`{module}` reaches into `render::passes` ({})", path.join("::")));
-            } else if let (Some(own), Some(other)) = (own_pass, rest.first())
-                && passes.contains(other.as_str())
-                && other != own
-            {
-                out.push(format!("pass `{own}` uses pass `{other}` ({})", path.join("::")));
+            let shown = path.join("::");
+            match path.as_slice() {
+                [render, passes, rest @ ..] if render == "render" && passes == "passes" => {
+                    if !module.starts_with("render") {
+                        out.push(format!("`{module}` reaches into `render::passes` ({shown})"));
+                    } else if framework {
+                        out.push(format!("framework module `{module}` names the passes ({shown})"));
+                    } else if let Some(own) = own_pass {
+                        match rest.first() {
+                            Some(first) if first == own => {}
+                            Some(other) => out.push(format!("pass `{own}` uses `{other}` of render::passes ({shown})")),
+                            None => out.push(format!("pass `{own}` uses render::passes ({shown})")),
+                        }
+                    }
+                }
+                [render, item, ..] if render == "render" && framework && (item == "PassId" || item == "plan_frame") => {
+                    out.push(format!("framework module `{module}` names the passes ({shown})"));
+                }
+                _ => {}
             }
         }
     }
     out.sort();
     out.dedup();
+    out
+}
+
+/// Import cycles among the modules of `render` (`render::plan`, `render::passes::bloom`, …, and
+/// `render` itself for what its `mod.rs` holds): a path is an edge to the longest module it
+/// names.
+fn render_cycles(files: &[(String, String)]) -> Vec<String> {
+    let modules: BTreeSet<&str> =
+        files.iter().map(|(m, _)| m.as_str()).filter(|m| *m == "render" || m.starts_with("render::")).collect();
+    let mut edges: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for (module, text) in files {
+        if !modules.contains(module.as_str()) {
+            continue;
+        }
+        let Ok(paths) = crate_paths_full(module, text) else { continue };
+        for path in paths {
+            let target = (1..=path.len()).rev().map(|n| path[..n].join("::")).find(|m| modules.contains(m.as_str()));
+            if let Some(target) = target
+                && target != *module
+            {
+                edges.entry(module.clone()).or_default().insert(target);
+            }
+        }
+    }
+    // Depth-first search for a back edge; each cycle is reported by its members in order.
+    fn visit(
+        node: &str,
+        edges: &BTreeMap<String, BTreeSet<String>>,
+        stack: &mut Vec<String>,
+        done: &mut BTreeSet<String>,
+        out: &mut Vec<String>,
+    ) {
+        if let Some(at) = stack.iter().position(|s| s == node) {
+            let mut cycle = stack[at..].to_vec();
+            cycle.push(node.to_string());
+            out.push(format!("import cycle in render: {}", cycle.join(" → ")));
+            return;
+        }
+        if !done.insert(node.to_string()) {
+            return;
+        }
+        stack.push(node.to_string());
+        for next in edges.get(node).into_iter().flatten() {
+            visit(next, edges, stack, done, out);
+        }
+        stack.pop();
+    }
+    let mut out = Vec::new();
+    let mut done = BTreeSet::new();
+    for m in &modules {
+        visit(m, &edges, &mut Vec::new(), &mut done, &mut out);
+    }
     out
 }
 
@@ -425,13 +489,60 @@ fn a_pass_using_another_pass_fails_and_so_does_reaching_into_the_passes_from_out
         v,
         [
             "`app::panels` reaches into `render::passes` (render::passes::tonemap::F)",
-            "pass `user_post` uses pass `tonemap` (render::passes::tonemap::F)",
+            "pass `user_post` uses `tonemap` of render::passes (render::passes::tonemap::F)",
         ]
     );
-    // The pass list and the framework are no passes.
+    // A pass's own module, and the framework, are what a pass may use.
     let fine = vec![
-        ("render::passes::tonemap".to_string(), "use super::PassId;\nuse crate::render::plan::FINAL;\n".to_string()),
-        ("render::plan".to_string(), "use crate::render::passes::PassId;\n".to_string()),
+        (
+            "render::passes::user_post".to_string(),
+            "use super::user_post::MAX;\nuse crate::render::plan::FINAL;\n".to_string(),
+        ),
+        ("render".to_string(), "use crate::render::passes::PassId;\n".to_string()),
     ];
     assert!(pass_rules(&fine).is_empty(), "{:?}", pass_rules(&fine));
+}
+
+#[test]
+fn a_pass_naming_the_pass_list_fails_and_so_does_the_framework_naming_a_pass() {
+    let files = vec![
+        ("render::passes::tonemap".to_string(), "use super::PassId;\n".to_string()),
+        ("render::plan".to_string(), "use crate::render::passes::PassId;\n".to_string()),
+        ("render::targets".to_string(), "fn f() { let _ = crate::render::PassId::Bloom; }\n".to_string()),
+    ];
+    let v = pass_rules(&files);
+    assert_eq!(
+        v,
+        [
+            "framework module `render::plan` names the passes (render::passes::PassId)",
+            "framework module `render::targets` names the passes (render::PassId::Bloom)",
+            "pass `tonemap` uses `PassId` of render::passes (render::passes::PassId)",
+        ]
+    );
+}
+
+#[test]
+fn there_is_no_import_cycle_in_render() {
+    let files = source_files();
+    let v = render_cycles(&files);
+    assert!(v.is_empty(), "{}", v.join("\n"));
+    let v = pass_rules(&files);
+    assert!(v.is_empty(), "{} pass rule violation(s):\n{}", v.len(), v.join("\n"));
+}
+
+#[test]
+fn a_planted_import_cycle_in_render_fails() {
+    let files = vec![
+        ("render".to_string(), "pub mod plan;\npub mod pass;\npub struct Renderer;\n".to_string()),
+        ("render::plan".to_string(), "use crate::render::pass::PassGpu;\n".to_string()),
+        ("render::pass".to_string(), "use super::plan::FramePlan;\n".to_string()),
+        ("render::targets".to_string(), "use crate::render::Renderer;\n".to_string()),
+    ];
+    assert_eq!(render_cycles(&files), ["import cycle in render: render::pass → render::plan → render::pass"]);
+    // Reaching the renderer's own items from below it is an edge to `render` too.
+    let files = vec![
+        ("render".to_string(), "use crate::render::targets::Pool;\n".to_string()),
+        ("render::targets".to_string(), "use crate::render::Renderer;\n".to_string()),
+    ];
+    assert_eq!(render_cycles(&files), ["import cycle in render: render → render::targets → render"]);
 }

@@ -278,8 +278,8 @@ fn rotation_intensity_and_background_reuse_the_bake_and_its_settings_do_not() {
 #[test]
 fn a_scene_without_a_map_plans_no_background_and_binds_no_cube() {
     let scene = support::scene("[[objects]]\nmesh = \"sphere\"\n");
-    let plan = kiln::render::FramePlan::new(&scene, FrameView::of_scene(&scene, 32, 32));
-    let background = plan.pass(kiln::render::passes::PassId::Background);
+    let plan = kiln::render::plan_frame(&scene, FrameView::of_scene(&scene, 32, 32)).expect("the frame plans");
+    let background = kiln::render::PassId::Background.planned(&plan);
     assert_eq!(background.skipped.as_deref(), Some("no environment map"));
     let mut r = support::renderer();
     let frame = r.render(&scene, 32, 32).unwrap();

@@ -677,7 +677,7 @@ pub fn run(args: &BenchConfig, shaders: ShaderLibrary) -> anyhow::Result<BenchRe
     floor.sort_by(f64::total_cmp);
     let floor_ms = percentile(&floor, 0.5);
     let full = w as u64 * h as u64;
-    let plan = crate::render::FramePlan::new(&base, crate::render::FrameView::of_scene(&base, w, h));
+    let plan = crate::render::plan_frame(&base, crate::render::FrameView::of_scene(&base, w, h))?;
     let mut frame: Vec<PassTiming> = vec![PassTiming {
         pass: FLOOR_PASS.into(),
         median_ms: floor_ms,
@@ -692,7 +692,7 @@ pub fn run(args: &BenchConfig, shaders: ShaderLibrary) -> anyhow::Result<BenchRe
         }
         t.sort_by(f64::total_cmp);
         let median_ms = percentile(t, 0.5);
-        let fetches = plan.pass(*id).fetches;
+        let fetches = id.planned(&plan).fetches;
         frame.push(PassTiming {
             pass: id.name().to_string(),
             median_ms,

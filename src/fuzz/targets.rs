@@ -427,7 +427,9 @@ impl Target {
                     .map_err(|e| e.to_string())?;
                 let _ = scene.material_warnings();
                 let view = crate::render::plan::FrameView::of_scene(&scene, 64, 48);
-                let plan = crate::render::plan::FramePlan::new(&scene, view);
+                // A loaded scene's passes always fit together; a plan error is Kiln's bug.
+                let plan = crate::render::plan_frame(&scene, view)
+                    .unwrap_or_else(|e| panic!("a loaded scene's frame does not plan: {e}"));
                 let _ = plan.total_bytes();
                 // What a save writes must load again.
                 let saved = toml::to_string(&scene.resolved_desc(dir)).map_err(|e| format!("save: {e}"))?;

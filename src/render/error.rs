@@ -1,7 +1,7 @@
 //! The renderer's error, in a module of its own so that a pass importing it imports nothing
 //! else of the renderer.
 
-use crate::render::plan::LimitError;
+use crate::render::plan::{LimitError, PlanError};
 use crate::render::readback::ReadbackError;
 use crate::render::textures::TextureError;
 use crate::settings::HdrFormat;
@@ -23,8 +23,8 @@ pub enum RenderError {
     TooManyLights(usize),
     #[error("target `{0}` cannot be inspected: it is multisampled or a depth buffer")]
     NotInspectable(String),
-    #[error("a pass uses target `{0}`, which its plan did not name")]
-    UnplannedTarget(String),
+    #[error(transparent)]
+    Plan(#[from] PlanError),
     #[error("GPU error during {stage}: {message}")]
     Gpu { stage: &'static str, message: String },
     #[error("render.msaa = {msaa} with render.hdr_format = {format:?}: this adapter cannot multisample that format")]

@@ -55,11 +55,11 @@ use crate::shaders::ShaderLibrary;
 pub use context::{ContextError, GpuContext};
 use environment::EnvironmentGpu;
 pub use error::RenderError;
-use pass::{FrameInputs, FramePass, LightingOverride, PassGpu};
-pub use passes::PassId;
+use pass::{FrameInputs, FramePass, LightingOverride, PassEntry, PassGpu};
 pub use passes::bloom::bloom_plan;
+pub use passes::{PassId, plan_frame};
 pub use plan::hdr_texture_format;
-pub use plan::{FramePlan, FrameView};
+pub use plan::{FramePlan, FrameView, PlanError};
 pub use readback::ReadbackError;
 pub use report::{FileChanges, Frame, FrameReport, FrameTarget, PassReport, ReloadReport, StaleShader, TargetReport};
 use scene_gpu::SceneGpu;
@@ -71,7 +71,8 @@ use tools::inspect::InspectPass;
 pub struct Renderer {
     ctx: GpuContext,
     shaders: ShaderLibrary,
-    /// Indexed by [`PassId::index`].
+    /// The frame's passes as `passes/mod.rs` lists them, and each built, in the same order.
+    frame_passes: &'static [PassEntry],
     passes: Vec<Box<dyn FramePass>>,
     scene_gpu: SceneGpu,
     /// The DFG table and the baked environment, long-lived.
@@ -99,14 +100,16 @@ impl Renderer {
         let device = &ctx.device;
         let scene_gpu = SceneGpu::new(device);
         let gpu = PassGpu { device, shaders: &shaders, frame_layout: &scene_gpu.frame_layout };
-        let passes = PassId::ALL.iter().map(|id| id.create(&gpu)).collect::<Result<Vec<_>, _>>()?;
+        let frame_passes = passes::FRAME;
+        let passes = frame_passes.iter().map(|p| (p.create)(&gpu)).collect::<Result<Vec<_>, _>>()?;
         let inspect = InspectPass::new(device, &shaders)?;
         let environment = EnvironmentGpu::new(device, &shaders)?;
         let timestamps =
-            ctx.timestamps.then(|| Timestamps::new(device, PassId::ALL.len() + passes::user_post::MAX_USER_PASSES));
+            ctx.timestamps.then(|| Timestamps::new(device, frame_passes.len() + passes::user_post::MAX_USER_PASSES));
         Ok(Renderer {
             ctx,
             shaders,
+            frame_passes,
             passes,
             scene_gpu,
             environment,
@@ -216,8 +219,8 @@ impl Renderer {
 
     fn render_inner(&mut self, scene: &Scene, width: u32, height: u32) -> Result<Frame, RenderError> {
         let render = &scene.desc.render;
-        let hdr_format = passes::pbr_forward::hdr_texture_format(render.hdr_format);
-        let plan = FramePlan::new(scene, FrameView::of_scene(scene, width, height));
+        let hdr_format = plan::hdr_texture_format(render.hdr_format);
+        let plan = plan_frame(scene, FrameView::of_scene(scene, width, height))?;
         // What the device cannot hold is refused before anything is created.
         plan.check_limits(&self.limits())?;
         if render.msaa > 1 && !self.ctx.can_multisample(hdr_format, render.msaa) {
@@ -244,15 +247,15 @@ impl Renderer {
         };
         for (pass, planned) in self.passes.iter_mut().zip(&plan.passes) {
             if planned.runs() {
-                pass.prepare(&frame)?;
+                pass.prepare(&frame, planned)?;
             }
         }
         let targets = self.targets.allocate(&self.ctx.device, &plan);
         let mut reports = Vec::with_capacity(plan.passes.len());
         // The timestamp slot of each report: a pass's index, then one per user pass after them.
         let mut slots = Vec::with_capacity(plan.passes.len());
-        let mut next_step_slot = PassId::ALL.len();
-        for (pass, planned) in self.passes.iter().zip(&plan.passes) {
+        let mut next_step_slot = plan.passes.len();
+        for (index, (pass, planned)) in self.passes.iter().zip(&plan.passes).enumerate() {
             let run = |record: &dyn Fn(
                 &mut wgpu::CommandEncoder,
                 timestamps::PassTimestamps<'_>,
@@ -282,7 +285,7 @@ impl Renderer {
                         let slot = next_step_slot;
                         next_step_slot += 1;
                         report.cpu_ms =
-                            run(&|e, ts| pass.record_step(&frame, &targets, step, e, ts), &step.name, slot)?;
+                            run(&|e, ts| pass.record_step(&frame, planned, &targets, step, e, ts), &step.name, slot)?;
                         slots.push(Some(slot));
                     } else {
                         slots.push(None);
@@ -292,16 +295,16 @@ impl Renderer {
                 continue;
             }
             let mut report = PassReport {
-                name: planned.id.name().to_string(),
+                name: planned.name.to_string(),
                 enabled: planned.runs(),
                 reason: planned.skipped.clone(),
                 gpu_ms: None,
                 cpu_ms: 0.0,
             };
             if planned.runs() {
-                let slot = planned.id.index();
-                report.cpu_ms = run(&|e, ts| pass.record(&frame, &targets, e, ts), planned.id.name(), slot)?;
-                slots.push(Some(slot));
+                // A pass's timestamp slot is its place in the frame.
+                report.cpu_ms = run(&|e, ts| pass.record(&frame, planned, &targets, e, ts), planned.name, index)?;
+                slots.push(Some(index));
             } else {
                 slots.push(None);
             }
@@ -339,8 +342,8 @@ impl Renderer {
                 height: t.desc.height,
                 samples: t.desc.samples,
                 bytes: t.desc.bytes(),
-                written_by: t.first_pass.name().to_string(),
-                last_used_by: t.last_pass.name().to_string(),
+                written_by: t.first_pass.to_string(),
+                last_used_by: t.last_pass.to_string(),
                 nonfinite_texels: None,
             })
             .collect();

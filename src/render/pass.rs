@@ -7,12 +7,28 @@ use crate::image_f32::ImageF32;
 use crate::render::context::GpuContext;
 use crate::render::environment::LightingBindings;
 use crate::render::error::RenderError;
-use crate::render::plan::{FramePlan, PlannedStep};
+use crate::render::plan::{FramePlan, PlanEntry, PlannedPass, PlannedStep};
 use crate::render::scene_gpu::Geometry;
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
 use crate::scene::Scene;
 use crate::shaders::{ShaderError, ShaderLibrary};
+
+/// One pass of the frame, as `passes/mod.rs` lists it: how it plans itself, its own shader,
+/// and how it is built.
+#[derive(Clone, Copy)]
+pub struct PassEntry {
+    pub plan: PlanEntry,
+    /// Its module's shader file, `<stem>.wgsl`.
+    pub shader: &'static str,
+    pub create: fn(&PassGpu) -> Result<Box<dyn FramePass>, ShaderError>,
+}
+
+impl PassEntry {
+    pub fn name(&self) -> &'static str {
+        self.plan.name
+    }
+}
 
 /// What a pass is built from.
 pub struct PassGpu<'a> {
@@ -48,14 +64,16 @@ pub struct FrameInputs<'a> {
 pub trait FramePass: Send {
     /// Builds what this frame needs of the pass that may fail (pipeline variants), before any
     /// target is allocated; called only when the plan runs the pass.
-    fn prepare(&mut self, _frame: &FrameInputs) -> Result<(), RenderError> {
+    fn prepare(&mut self, _frame: &FrameInputs, _pass: &PlannedPass) -> Result<(), RenderError> {
         Ok(())
     }
 
-    /// Records the pass into `encoder`; the renderer submits it, waits and times it.
+    /// Records the pass into `encoder`, from what it planned (`pass`); the renderer submits it,
+    /// waits and times it.
     fn record(
         &self,
         frame: &FrameInputs,
+        pass: &PlannedPass,
         targets: &TargetViews,
         encoder: &mut wgpu::CommandEncoder,
         timestamps: PassTimestamps,
@@ -66,6 +84,7 @@ pub trait FramePass: Send {
     fn record_step(
         &self,
         _frame: &FrameInputs,
+        _pass: &PlannedPass,
         _targets: &TargetViews,
         _step: &PlannedStep,
         _encoder: &mut wgpu::CommandEncoder,

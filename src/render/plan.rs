@@ -2,15 +2,53 @@
 //! format, size, bytes and lifetime. Pure: built from the scene and the view alone, without a
 //! GPU, so it is unit-tested directly, and the renderer only carries it out.
 //!
-//! Each pass plans itself ([`PassId::plan`]) on a [`PlanBuilder`] in frame order. Passes are
-//! joined through names, not through each other: the HDR image flows along the chain
-//! ([`PlanBuilder::hdr`], [`PlanBuilder::set_hdr`]), and an effect publishes its result under a
-//! role (`"bloom"`, `"shafts"`) that a later pass may read.
+//! The plan names no pass: it is handed the frame's passes ([`PlanEntry`], listed in
+//! `passes/mod.rs`), and each plans itself on a [`PlanBuilder`] in frame order. Passes are
+//! joined through the plan, not through each other: the HDR image flows along the chain
+//! ([`PlanBuilder::hdr`], [`PlanBuilder::set_hdr`]), an effect publishes its result under a
+//! role (`"bloom"`, `"shafts"`) that a later pass may read, and a pass asks the plan whether a
+//! target it writes lives on ([`FramePlan::lives_past`]).
+//!
+//! A pass reads and writes targets through the [`Target`] handles the builder hands back, so
+//! it cannot record a target it did not plan; a read of a target no earlier pass writes fails
+//! the plan, naming the pass ([`PlanError`]).
 
 use glam::{Mat4, Vec3};
 
-use crate::render::passes::PassId;
 use crate::scene::Scene;
+
+/// One pass of the frame as the plan sees it: its name and how it plans itself.
+#[derive(Clone, Copy)]
+pub struct PlanEntry {
+    pub name: &'static str,
+    pub plan: fn(&mut PlanBuilder),
+}
+
+/// A target of the frame, as the plan builder handed it to the pass that writes or reads it:
+/// an index into [`FramePlan::targets`], valid for the plan that made it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Target(usize);
+
+impl Target {
+    pub fn index(self) -> usize {
+        self.0
+    }
+}
+
+/// A frame whose passes do not fit together, found when it is planned.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlanError {
+    #[error("pass `{pass}` reads target `{target}`, which no earlier pass of this frame writes")]
+    UnwrittenTarget { pass: &'static str, target: String },
+    /// A running pass records from what it kept ([`PlanBuilder::keep`]): at least its targets.
+    #[error("pass `{pass}` runs but kept nothing to record from (its targets)")]
+    NothingKept { pass: &'static str },
+    #[error("step `{step}` of pass `{pass}` runs but planned no targets")]
+    StepWithoutTargets { pass: &'static str, step: String },
+    /// What a pass reads back from its plan is of another type than it kept: a bug in the pass.
+    #[error("pass `{pass}` kept its plan as another type than it records from")]
+    KeptAnotherType { pass: &'static str },
+}
 
 /// The display-encoded image the frame ends with, whichever pass wrote it last.
 pub const FINAL: &str = "final";
@@ -100,15 +138,15 @@ pub struct PlannedTarget {
     pub name: String,
     pub desc: TargetDesc,
     /// The pass that first writes it.
-    pub first_pass: PassId,
+    pub first_pass: &'static str,
     /// The last pass that reads or writes it; after it the target is dead for this frame.
-    pub last_pass: PassId,
+    pub last_pass: &'static str,
 }
 
 /// One pass as planned.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlannedPass {
-    pub id: PassId,
+    pub name: &'static str,
     /// Why the pass does not run; `None` when it runs.
     pub skipped: Option<String>,
     /// The HDR image of the chain when the pass starts.
@@ -166,6 +204,16 @@ pub struct PlannedStep {
     pub reads: Vec<String>,
     /// What it writes (one target).
     pub output: String,
+    /// The same three as handles, for recording: set when the step runs.
+    pub targets: Option<StepTargets>,
+}
+
+/// The targets of a step that runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepTargets {
+    pub input: Target,
+    pub reads: Vec<Target>,
+    pub output: Target,
 }
 
 impl PlannedStep {
@@ -175,9 +223,16 @@ impl PlannedStep {
 }
 
 impl PlannedPass {
-    /// What the pass kept while planning ([`PlanBuilder::keep`]), as its type.
+    /// What the pass kept while planning ([`PlanBuilder::keep`]), as its type. The plan makes
+    /// every running pass keep something, so `None` means the pass asks for another type than
+    /// it kept.
     pub fn detail_of<T: 'static>(&self) -> Option<&T> {
         self.detail.as_ref().and_then(PassDetail::get)
+    }
+
+    /// [`PlannedPass::detail_of`], for recording.
+    pub fn kept<T: 'static>(&self) -> Result<&T, PlanError> {
+        self.detail_of().ok_or(PlanError::KeptAnotherType { pass: self.name })
     }
 
     pub fn runs(&self) -> bool {
@@ -209,8 +264,9 @@ pub struct FramePlan {
 }
 
 impl FramePlan {
-    /// Plans every pass of [`PassId::ALL`] for `scene` seen through `view`.
-    pub fn new(scene: &Scene, view: FrameView) -> FramePlan {
+    /// Plans `passes`, in their order, for `scene` seen through `view` (the frame's passes are
+    /// listed in `passes/mod.rs`: `render::plan_frame`).
+    pub fn new(scene: &Scene, view: FrameView, passes: &[PlanEntry]) -> Result<FramePlan, PlanError> {
         let mut b = PlanBuilder {
             scene,
             view,
@@ -219,11 +275,13 @@ impl FramePlan {
             outputs: Vec::new(),
             current: None,
             targets: Vec::new(),
+            error: None,
         };
-        let mut passes = Vec::with_capacity(PassId::ALL.len());
-        for &id in PassId::ALL {
+        let entries = passes;
+        let mut passes = Vec::with_capacity(entries.len());
+        for entry in entries {
             b.current = Some(PlannedPass {
-                id,
+                name: entry.name,
                 skipped: None,
                 hdr_in: b.hdr.clone(),
                 reads: vec![],
@@ -235,7 +293,10 @@ impl FramePlan {
             let targets_before = b.targets.len();
             let outputs_before = b.outputs.len();
             let (hdr_before, ldr_before) = (b.hdr.clone(), b.ldr.clone());
-            id.plan(&mut b);
+            (entry.plan)(&mut b);
+            if let Some(e) = b.error.take() {
+                return Err(e);
+            }
             let mut pass = b.current.take().expect("set above");
             if pass.skipped.is_some() {
                 // A skipped pass leaves no trace: nothing allocated, read, published or chained.
@@ -249,9 +310,15 @@ impl FramePlan {
                 pass.steps.clear();
                 pass.detail = None;
             } else {
+                if pass.detail.is_none() && pass.steps.is_empty() {
+                    return Err(PlanError::NothingKept { pass: pass.name });
+                }
+                if let Some(step) = pass.steps.iter().find(|s| s.runs() && s.targets.is_none()) {
+                    return Err(PlanError::StepWithoutTargets { pass: pass.name, step: step.name.clone() });
+                }
                 for name in pass.reads.iter().chain(&pass.writes) {
                     if let Some(t) = b.targets.iter_mut().find(|t| t.name == *name) {
-                        t.last_pass = id;
+                        t.last_pass = entry.name;
                     }
                 }
             }
@@ -261,7 +328,7 @@ impl FramePlan {
             FramePlan { view, passes, targets: b.targets, display_hdr: b.hdr, display_ldr: b.ldr, outputs: b.outputs };
         plan.sample_what_is_read();
         plan.name_the_display_image();
-        plan
+        Ok(plan)
     }
 
     /// A target a pass reads is sampled, so it is made sampleable, whatever its writer asked
@@ -305,12 +372,20 @@ impl FramePlan {
         self.display_ldr = if last.is_empty() { last } else { FINAL.to_string() };
     }
 
-    pub fn pass(&self, id: PassId) -> &PlannedPass {
-        &self.passes[id.index()]
+    /// The pass named `name`.
+    pub fn pass(&self, name: &str) -> Option<&PlannedPass> {
+        self.passes.iter().find(|p| p.name == name)
     }
 
-    pub fn runs(&self, id: PassId) -> bool {
-        self.pass(id).runs()
+    /// Whether `target`, written by `pass`, is read or written by a later pass of the frame
+    /// (so the writer must store it).
+    pub fn lives_past(&self, target: Target, pass: &PlannedPass) -> bool {
+        self.targets[target.0].last_pass != pass.name
+    }
+
+    /// The name of `target` in reports and the inspector.
+    pub fn name_of(&self, target: Target) -> &str {
+        &self.targets[target.0].name
     }
 
     pub fn target(&self, name: &str) -> Option<&PlannedTarget> {
@@ -439,6 +514,22 @@ pub fn hdr_texture_format(format: crate::settings::HdrFormat) -> wgpu::TextureFo
     }
 }
 
+/// The lighting target as [`PlanBuilder::write_lighting_target`] planned it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LightingTarget {
+    /// `scene_hdr`, what later passes read.
+    pub resolved: Target,
+    /// `scene_hdr_msaa` with MSAA: what the passes draw into, resolving into `resolved`.
+    pub multisampled: Option<Target>,
+}
+
+impl LightingTarget {
+    /// What a pass drawing the lit scene renders into.
+    pub fn drawn(&self) -> Target {
+        self.multisampled.unwrap_or(self.resolved)
+    }
+}
+
 /// What a pass's `plan` function sees and says.
 pub struct PlanBuilder<'a> {
     pub scene: &'a Scene,
@@ -448,6 +539,8 @@ pub struct PlanBuilder<'a> {
     outputs: Vec<Published>,
     current: Option<PlannedPass>,
     targets: Vec<PlannedTarget>,
+    /// The first misfit of the pass being planned; it fails the plan.
+    error: Option<PlanError>,
 }
 
 impl PlanBuilder<'_> {
@@ -461,25 +554,42 @@ impl PlanBuilder<'_> {
     }
 
     /// The pass writes `name`, which is allocated as `desc` (a target written again later keeps
-    /// its first description).
-    pub fn write(&mut self, name: impl Into<String>, desc: TargetDesc) {
+    /// its first description); the handle is how the pass records it.
+    pub fn write(&mut self, name: impl Into<String>, desc: TargetDesc) -> Target {
         let name = name.into();
-        let id = self.pass().id;
-        if !self.targets.iter().any(|t| t.name == name) {
-            self.targets.push(PlannedTarget { name: name.clone(), desc, first_pass: id, last_pass: id });
-        }
+        let pass_name = self.pass().name;
+        let index = match self.targets.iter().position(|t| t.name == name) {
+            Some(i) => i,
+            None => {
+                let (first_pass, last_pass) = (pass_name, pass_name);
+                self.targets.push(PlannedTarget { name: name.clone(), desc, first_pass, last_pass });
+                self.targets.len() - 1
+            }
+        };
         let pass = self.pass();
         if !pass.writes.contains(&name) {
             pass.writes.push(name);
         }
+        Target(index)
     }
 
-    /// The pass reads `name`, written by an earlier pass.
-    pub fn read(&mut self, name: impl Into<String>) {
+    /// The pass reads `name`, written by an earlier pass (or by this one); the handle is how it
+    /// records it. A name nothing has written fails the plan with the pass's name, so the
+    /// handle returned then is never recorded.
+    pub fn read(&mut self, name: impl Into<String>) -> Target {
         let name = name.into();
+        let index = self.targets.iter().position(|t| t.name == name);
         let pass = self.pass();
         if !pass.reads.contains(&name) {
-            pass.reads.push(name);
+            pass.reads.push(name.clone());
+        }
+        match index {
+            Some(i) => Target(i),
+            None => {
+                let pass = pass.name;
+                self.error.get_or_insert(PlanError::UnwrittenTarget { pass, target: name });
+                Target(usize::MAX)
+            }
         }
     }
 
@@ -497,14 +607,14 @@ impl PlanBuilder<'_> {
 
     /// The pass writes the lighting target `scene_hdr` (and with MSAA the multisampled
     /// `scene_hdr_msaa` that resolves into it): the passes that draw the lit scene share it.
-    pub fn write_lighting_target(&mut self) {
+    pub fn write_lighting_target(&mut self) -> LightingTarget {
         let render = &self.scene.desc.render;
         let (format, msaa, size) = (hdr_texture_format(render.hdr_format), render.msaa, self.view.size());
         // COPY_DST: the lighting override writes texels into it.
-        self.write("scene_hdr", TargetDesc::color(format, size).with_usage(wgpu::TextureUsages::COPY_DST));
-        if msaa > 1 {
-            self.write("scene_hdr_msaa", TargetDesc::attachment(format, size, msaa));
-        }
+        let resolved =
+            self.write("scene_hdr", TargetDesc::color(format, size).with_usage(wgpu::TextureUsages::COPY_DST));
+        let multisampled = (msaa > 1).then(|| self.write("scene_hdr_msaa", TargetDesc::attachment(format, size, msaa)));
+        LightingTarget { resolved, multisampled }
     }
 
     /// Starts a step of this pass (a user pass): what follows until the next step is its.
@@ -517,6 +627,7 @@ impl PlanBuilder<'_> {
             input,
             reads: vec![],
             output: String::new(),
+            targets: None,
         });
     }
 
@@ -530,15 +641,14 @@ impl PlanBuilder<'_> {
     /// The current step reads `input` as its chain input, reads `reads` by name, and writes
     /// `output` (allocated as `desc`).
     pub fn step_io(&mut self, input: &str, reads: &[String], output: &str, desc: TargetDesc) {
-        self.read(input);
-        for r in reads {
-            self.read(r.as_str());
-        }
-        self.write(output, desc);
+        let input_target = self.read(input);
+        let read_targets = reads.iter().map(|r| self.read(r.as_str())).collect();
+        let output_target = self.write(output, desc);
         let step = self.pass().steps.last_mut().expect("a step was started");
         step.input = input.to_string();
         step.reads = reads.to_vec();
         step.output = output.to_string();
+        step.targets = Some(StepTargets { input: input_target, reads: read_targets, output: output_target });
     }
 
     /// Whether an earlier pass (or this one) has planned target `name` as a texture a shader can
@@ -557,6 +667,11 @@ impl PlanBuilder<'_> {
     /// From this pass on, `name` is the display-encoded image of the chain.
     pub fn set_ldr(&mut self, name: impl Into<String>) {
         self.ldr = name.into();
+    }
+
+    /// The name of a target planned so far.
+    pub fn name_of(&self, target: Target) -> &str {
+        &self.targets[target.0].name
     }
 
     /// Texels of a target planned so far (0 when there is none).
@@ -591,9 +706,85 @@ impl PlanBuilder<'_> {
     }
 }
 
+/// The plan's own rules, shown with stand-in passes (the frame's passes together are tested in
+/// `passes/mod.rs`).
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn scene() -> Scene {
+        Scene::load(None, &[]).expect("the default scene loads")
+    }
+
+    fn plan_of(passes: &[PlanEntry]) -> Result<FramePlan, PlanError> {
+        let scene = scene();
+        FramePlan::new(&scene, FrameView::of_scene(&scene, 16, 8), passes)
+    }
+
+    fn lighting(frame: &mut PlanBuilder) {
+        let lit = frame.write_lighting_target();
+        frame.set_hdr("scene_hdr");
+        frame.keep(lit);
+    }
+
+    fn reads_bloom(frame: &mut PlanBuilder) {
+        let t = frame.read("bloom_blur_b");
+        frame.keep(t);
+    }
+
+    fn keeps_nothing(frame: &mut PlanBuilder) {
+        frame.read("scene_hdr");
+    }
+
+    fn skipped(frame: &mut PlanBuilder) {
+        let t = frame.write("scratch", TargetDesc::color(wgpu::TextureFormat::R8Unorm, (4, 4)));
+        frame.publish("scratch", "scratch");
+        frame.keep(t);
+        frame.skip("off");
+    }
+
+    fn reads_scene(frame: &mut PlanBuilder) {
+        let t = frame.read("scene_hdr");
+        frame.keep(t);
+    }
+
+    const LIGHTING: PlanEntry = PlanEntry { name: "lighting", plan: lighting };
+
+    #[test]
+    fn a_read_of_a_target_no_earlier_pass_writes_fails_the_plan_naming_the_pass() {
+        let e = plan_of(&[LIGHTING, PlanEntry { name: "glow", plan: reads_bloom }]).unwrap_err();
+        assert_eq!(e, PlanError::UnwrittenTarget { pass: "glow", target: "bloom_blur_b".into() });
+        assert!(e.to_string().contains("`glow`") && e.to_string().contains("`bloom_blur_b`"), "{e}");
+        // Read before it is written: also refused.
+        let e = plan_of(&[PlanEntry { name: "early", plan: reads_scene }, LIGHTING]).unwrap_err();
+        assert!(matches!(e, PlanError::UnwrittenTarget { pass: "early", .. }), "{e}");
+    }
+
+    #[test]
+    fn a_running_pass_that_keeps_nothing_to_record_from_fails_the_plan() {
+        let e = plan_of(&[LIGHTING, PlanEntry { name: "lazy", plan: keeps_nothing }]).unwrap_err();
+        assert_eq!(e, PlanError::NothingKept { pass: "lazy" });
+    }
+
+    #[test]
+    fn a_handle_names_the_target_the_builder_gave_it() {
+        let p = plan_of(&[LIGHTING, PlanEntry { name: "reader", plan: reads_scene }]).unwrap();
+        let read = *p.pass("reader").unwrap().detail_of::<Target>().unwrap();
+        assert_eq!(p.name_of(read), "scene_hdr");
+        let lit = p.pass("lighting").unwrap().detail_of::<LightingTarget>().unwrap();
+        assert_eq!(lit.resolved, read, "one target, one handle, whoever asks");
+        assert!(p.lives_past(lit.resolved, p.pass("lighting").unwrap()), "read by a later pass");
+        assert!(!p.lives_past(read, p.pass("reader").unwrap()), "its last reader");
+    }
+
+    #[test]
+    fn a_skipped_pass_leaves_no_target_no_output_and_no_detail() {
+        let p = plan_of(&[LIGHTING, PlanEntry { name: "off", plan: skipped }]).unwrap();
+        let off = p.pass("off").unwrap();
+        assert_eq!(off.skipped.as_deref(), Some("off"));
+        assert!(off.detail.is_none() && off.writes.is_empty());
+        assert!(p.target("scratch").is_none() && p.output("scratch").is_none());
+    }
 
     fn limits() -> FrameLimits {
         FrameLimits {
@@ -603,27 +794,23 @@ mod tests {
         }
     }
 
-    fn plan_at(w: u32, h: u32, overrides: &[&str]) -> FramePlan {
-        let ov: Vec<crate::toml_doc::Override> = overrides.iter().map(|s| s.parse().unwrap()).collect();
-        let scene = crate::scene::Scene::load(None, &ov).unwrap();
-        FramePlan::new(&scene, FrameView::of_scene(&scene, w, h))
-    }
-
     #[test]
     fn a_huge_multisampled_float_frame_is_over_the_budget_before_anything_is_made() {
-        let p = plan_at(16384, 16384, &["render.msaa=4", "render.hdr_format=\"rgba32_float\""]);
+        let ov: Vec<crate::toml_doc::Override> =
+            ["render.msaa=4", "render.hdr_format=\"rgba32_float\""].iter().map(|s| s.parse().unwrap()).collect();
+        let scene = Scene::load(None, &ov).unwrap();
+        let p = FramePlan::new(&scene, FrameView::of_scene(&scene, 16384, 16384), &[LIGHTING]).unwrap();
         let e = p.check_limits(&limits()).unwrap_err();
-        let text = e.to_string();
-        assert!(matches!(e, LimitError::OverBudget { ref largest, .. } if largest == "scene_hdr_msaa"), "{text}");
-        assert!(text.contains("16384×16384") && text.contains("4096.0 MiB"), "{text}");
-        // The default scene at 1280×720 fits.
-        assert_eq!(plan_at(1280, 720, &[]).check_limits(&limits()), Ok(()));
+        assert!(matches!(e, LimitError::OverBudget { ref largest, .. } if largest == "scene_hdr_msaa"), "{e}");
+        assert!(e.to_string().contains("16384×16384"), "{e}");
     }
 
     #[test]
     fn a_target_over_the_largest_texture_is_named() {
+        let scene = scene();
+        let p = FramePlan::new(&scene, FrameView::of_scene(&scene, 2048, 512), &[LIGHTING]).unwrap();
         let small = FrameLimits { max_texture_dimension_2d: 1024, ..limits() };
-        let e = plan_at(2048, 512, &[]).check_limits(&small).unwrap_err();
+        let e = p.check_limits(&small).unwrap_err();
         assert!(matches!(e, LimitError::TextureTooLarge { width: 2048, max: 1024, .. }), "{e}");
     }
 
@@ -635,157 +822,5 @@ mod tests {
         assert_eq!(check_readback("final", wgpu::TextureFormat::Rgba8Unorm, 1280, 720, &limits()), Ok(()));
         // Rows are padded to 256 bytes: a 1-texel-wide Rgba8 image takes 256 bytes a row.
         assert_eq!(readback_bytes(wgpu::TextureFormat::Rgba8Unorm, 1, 3), 768);
-    }
-    use crate::toml_doc::Override;
-
-    fn scene(overrides: &[&str]) -> Scene {
-        let ov: Vec<Override> = overrides.iter().map(|s| s.parse().expect("an override")).collect();
-        Scene::load(None, &ov).expect("the default scene loads")
-    }
-
-    fn plan(overrides: &[&str]) -> FramePlan {
-        let s = scene(overrides);
-        FramePlan::new(&s, FrameView::of_scene(&s, 128, 64))
-    }
-
-    fn names(p: &FramePlan) -> Vec<&str> {
-        p.targets.iter().map(|t| t.name.as_str()).collect()
-    }
-
-    #[test]
-    fn every_pass_is_planned_in_frame_order() {
-        let p = plan(&[]);
-        let ids: Vec<PassId> = p.passes.iter().map(|p| p.id).collect();
-        assert_eq!(ids, PassId::ALL);
-    }
-
-    #[test]
-    fn disabled_bloom_allocates_nothing_and_says_why() {
-        let p = plan(&["post.bloom.enabled=false", "post.shafts.enabled=false"]);
-        let bloom = p.pass(PassId::Bloom);
-        assert_eq!(bloom.skipped.as_deref(), Some("disabled ([post.bloom] enabled = false)"));
-        assert!(bloom.writes.is_empty() && bloom.reads.is_empty());
-        assert!(names(&p).iter().all(|n| !n.starts_with("bloom")), "{:?}", names(&p));
-        assert_eq!(names(&p), ["scene_hdr", "depth", "final"]);
-        assert!(p.output("bloom").is_none());
-    }
-
-    #[test]
-    fn no_post_effect_skips_composite_and_tonemaps_scene_hdr() {
-        let p = plan(&["post.bloom.enabled=false", "post.shafts.enabled=false"]);
-        assert!(!p.runs(PassId::Composite));
-        assert_eq!(p.display_hdr, "scene_hdr");
-        assert_eq!(p.pass(PassId::Tonemap).hdr_in, "scene_hdr");
-        assert_eq!(p.pass(PassId::Tonemap).reads, ["scene_hdr"]);
-        assert_eq!(p.pass(PassId::Tonemap).fetches, Some(128 * 64), "one fetch per pixel");
-        assert_eq!(p.pass(PassId::Composite).fetches, None, "a skipped pass fetches nothing");
-    }
-
-    #[test]
-    fn shafts_with_no_emitter_in_view_are_skipped_with_their_reason() {
-        // The default scene's emitter is in front of the camera; turn the camera around.
-        let p = plan(&["post.shafts.enabled=true", "camera.target=[0.0, 0.0, 40.0]"]);
-        assert_eq!(p.pass(PassId::Shafts).skipped.as_deref(), Some("no emitter in view"));
-        assert!(p.target("shafts").is_none() && p.target("shafts_occlusion").is_none());
-        let p = plan(&["post.shafts.enabled=true"]);
-        assert!(p.runs(PassId::Shafts), "{:?}", p.pass(PassId::Shafts).skipped);
-        assert_eq!(p.output("shafts"), Some("shafts"));
-    }
-
-    #[test]
-    fn target_lifetimes_end_at_their_last_reader() {
-        let p = plan(&["post.bloom.enabled=true", "post.shafts.enabled=false"]);
-        let t = |n: &str| p.target(n).unwrap_or_else(|| panic!("{n} in {:?}", names(&p)));
-        // The default scene is lit by a map and shows it: the background pass writes scene_hdr first.
-        assert_eq!((t("scene_hdr").first_pass, t("scene_hdr").last_pass), (PassId::Background, PassId::Composite));
-        assert_eq!((t("bloom_bright").first_pass, t("bloom_bright").last_pass), (PassId::Bloom, PassId::Bloom));
-        let out = p.output("bloom").expect("bloom ran");
-        assert_eq!(t(out).last_pass, PassId::Composite);
-        assert_eq!((t("post_hdr").first_pass, t("post_hdr").last_pass), (PassId::Composite, PassId::Tonemap));
-        assert_eq!(t("depth").last_pass, PassId::PbrForward);
-        assert_eq!(p.display_hdr, "post_hdr");
-    }
-
-    #[test]
-    fn bytes_are_width_height_samples_and_texel_size() {
-        let p = plan(&["render.msaa=4", "post.bloom.enabled=false", "post.shafts.enabled=false"]);
-        let t = |n: &str| p.target(n).unwrap().desc.bytes();
-        assert_eq!(t("scene_hdr"), 128 * 64 * 8);
-        assert_eq!(t("scene_hdr_msaa"), 128 * 64 * 4 * 8);
-        assert_eq!(t("depth"), 128 * 64 * 4 * 4);
-        assert_eq!(t("final"), 128 * 64 * 4);
-        assert_eq!(p.total_bytes(), t("scene_hdr") + t("scene_hdr_msaa") + t("depth") + t("final"));
-        assert!(!p.target("depth").unwrap().desc.readable());
-        assert!(p.target("final").unwrap().desc.readable());
-    }
-
-    const VIGNETTE: &str = "{ shader = \"builtin:shaders/user/vignette.wgsl\" }";
-    const ABERRATION: &str = "{ shader = \"builtin:shaders/user/chromatic_aberration.wgsl\" }";
-    const SHARPEN: &str = "{ shader = \"builtin:shaders/user/sharpen.wgsl\", at = \"after_tonemap\" }";
-
-    fn with_passes(passes: &[&str], extra: &[&str]) -> FramePlan {
-        let list = format!("post.passes=[{}]", passes.join(", "));
-        let mut ov = vec![list.as_str(), "post.bloom.enabled=false", "post.shafts.enabled=false"];
-        ov.extend_from_slice(extra);
-        plan(&ov)
-    }
-
-    #[test]
-    fn user_passes_chain_into_the_tone_mapper_each_writing_its_own_target() {
-        let p = with_passes(&[VIGNETTE, ABERRATION], &[]);
-        let stage = p.pass(PassId::UserBeforeTonemap);
-        let steps: Vec<(&str, &str, &str)> =
-            stage.steps.iter().map(|s| (s.name.as_str(), s.input.as_str(), s.output.as_str())).collect();
-        assert_eq!(
-            steps,
-            [("vignette", "scene_hdr", "vignette"), ("chromatic_aberration", "vignette", "chromatic_aberration")]
-        );
-        assert_eq!(p.display_hdr, "chromatic_aberration");
-        assert_eq!(p.pass(PassId::Tonemap).hdr_in, "chromatic_aberration");
-        assert_eq!(p.target("vignette").unwrap().last_pass, PassId::UserBeforeTonemap);
-        assert_eq!(p.target("vignette").unwrap().desc.format, wgpu::TextureFormat::Rgba16Float);
-        assert!(!p.runs(PassId::UserAfterTonemap));
-        assert_eq!(p.display_ldr, "final");
-    }
-
-    #[test]
-    fn a_disabled_user_pass_leaves_no_trace_and_says_why() {
-        let off = "{ shader = \"builtin:shaders/user/vignette.wgsl\", enabled = false }";
-        let p = with_passes(&[off, ABERRATION], &[]);
-        let stage = p.pass(PassId::UserBeforeTonemap);
-        assert_eq!(stage.steps[0].skipped.as_deref(), Some("disabled (post.passes[0].enabled = false)"));
-        assert!(p.target("vignette").is_none());
-        assert_eq!(stage.steps[1].input, "scene_hdr", "the next pass reads what the disabled one would have");
-        let p = with_passes(&[off], &[]);
-        assert!(!p.runs(PassId::UserBeforeTonemap));
-        assert!(p.pass(PassId::UserBeforeTonemap).steps.is_empty(), "a skipped stage plans no steps");
-        assert_eq!(names(&p), ["scene_hdr", "depth", "final"], "nothing is allocated for it");
-    }
-
-    #[test]
-    fn after_tonemap_passes_move_the_tone_mapper_to_tonemapped_and_the_last_writes_final() {
-        let p = with_passes(&[SHARPEN], &[]);
-        assert_eq!(p.pass(PassId::Tonemap).writes, ["tonemapped"]);
-        let step = &p.pass(PassId::UserAfterTonemap).steps[0];
-        assert_eq!((step.input.as_str(), step.output.as_str()), ("tonemapped", "final"));
-        assert_eq!(p.target("final").unwrap().first_pass, PassId::UserAfterTonemap);
-        assert_eq!(p.target("final").unwrap().desc.format, wgpu::TextureFormat::Rgba8Unorm);
-        let off = "{ shader = \"builtin:shaders/user/sharpen.wgsl\", at = \"after_tonemap\", enabled = false }";
-        let p = with_passes(&[off], &[]);
-        assert_eq!(p.pass(PassId::Tonemap).writes, ["final"], "with none running the tone mapper writes final");
-        assert!(p.target("tonemapped").is_none());
-    }
-
-    #[test]
-    fn a_target_read_later_is_made_sampleable_by_the_plan_not_by_its_writer() {
-        let sampled =
-            |p: &FramePlan| p.target("depth").unwrap().desc.usage.contains(wgpu::TextureUsages::TEXTURE_BINDING);
-        assert!(!sampled(&plan(&[])), "unread, the depth buffer is only an attachment");
-        let fog = "{ shader = \"builtin:shaders/user/depth_fog.wgsl\" }";
-        let p = with_passes(&[fog], &[]);
-        assert!(p.runs(PassId::DepthResolve), "{:?}", p.pass(PassId::DepthResolve).skipped);
-        assert!(p.pass(PassId::DepthResolve).reads.contains(&"depth".to_string()));
-        assert!(sampled(&p), "read by the depth resolve, it is sampleable");
-        assert!(!p.pass(PassId::PbrForward).reads.contains(&"depth".to_string()), "its writer only writes it");
     }
 }

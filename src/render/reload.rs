@@ -7,7 +7,6 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use crate::render::pass::PassGpu;
-use crate::render::passes::PassId;
 use crate::render::tools::inspect::InspectPass;
 use crate::render::{FileChanges, ReloadReport, Renderer, StaleShader, ms_since};
 use crate::shaders::ShaderError;
@@ -90,15 +89,16 @@ impl Renderer {
                     files.iter().any(|f| own.contains(f))
                 })
         };
-        let passes: Vec<PassId> =
-            PassId::ALL.iter().copied().filter(|id| affected(id.name(), id.shader(), &self.stale)).collect();
+        let frame = self.frame_passes;
+        let passes: Vec<usize> =
+            (0..frame.len()).filter(|&i| affected(frame[i].name(), frame[i].shader, &self.stale)).collect();
         let inspect = affected(INSPECT, InspectPass::SHADER, &self.stale);
         let environment = affected(ENVIRONMENT, ENVIRONMENT_SHADER, &self.stale);
         let dfg = affected(DFG, DFG_SHADER, &self.stale);
         let mut report = ReloadReport::default();
         let validate_start = Instant::now();
-        for id in &passes {
-            let _ = shaders.check(id.shader());
+        for &i in &passes {
+            let _ = shaders.check(frame[i].shader);
         }
         if inspect {
             let _ = shaders.check(InspectPass::SHADER);
@@ -115,9 +115,9 @@ impl Renderer {
         let device = self.ctx.device.clone();
         let gpu = PassGpu { device: &device, shaders: &shaders, frame_layout: &self.scene_gpu.frame_layout };
         let mut outcomes: Vec<(&'static str, Result<(), String>)> = Vec::new();
-        for id in passes {
-            let rebuilt = attempt(&device, || self.passes[id.index()].rebuilt(&gpu));
-            outcomes.push((id.name(), rebuilt.map(|p| self.passes[id.index()] = p)));
+        for i in passes {
+            let rebuilt = attempt(&device, || self.passes[i].rebuilt(&gpu));
+            outcomes.push((frame[i].name(), rebuilt.map(|p| self.passes[i] = p)));
         }
         if inspect {
             let rebuilt = attempt(&device, || InspectPass::new(&device, &shaders));

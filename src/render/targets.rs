@@ -3,8 +3,7 @@
 
 use std::collections::HashMap;
 
-use crate::render::error::RenderError;
-use crate::render::plan::{FramePlan, TargetDesc};
+use crate::render::plan::{FramePlan, Target, TargetDesc};
 
 #[derive(Default)]
 pub struct TargetPool {
@@ -17,19 +16,15 @@ pub struct TargetViews {
     entries: Vec<(String, wgpu::Texture, wgpu::TextureView)>,
 }
 
+/// Every target of the plan is allocated, in the plan's order, so a handle the plan builder
+/// gave a pass always names one: recording cannot miss a target.
 impl TargetViews {
-    pub fn view(&self, name: &str) -> Result<&wgpu::TextureView, RenderError> {
-        Ok(&self.entry(name)?.2)
+    pub fn view(&self, target: Target) -> &wgpu::TextureView {
+        &self.entries[target.index()].2
     }
 
-    pub fn texture(&self, name: &str) -> Result<&wgpu::Texture, RenderError> {
-        Ok(&self.entry(name)?.1)
-    }
-
-    /// The plan lists every target a pass reads or writes, so a miss means a pass's `plan`
-    /// forgot one.
-    fn entry(&self, name: &str) -> Result<&(String, wgpu::Texture, wgpu::TextureView), RenderError> {
-        self.entries.iter().find(|(n, ..)| n == name).ok_or_else(|| RenderError::UnplannedTarget(name.to_string()))
+    pub fn texture(&self, target: Target) -> &wgpu::Texture {
+        &self.entries[target.index()].1
     }
 
     pub fn iter(&self) -> impl Iterator<Item = (&str, &wgpu::Texture)> {

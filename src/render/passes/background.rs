@@ -9,11 +9,11 @@
 
 use std::collections::HashMap;
 
-use crate::render::error::RenderError;
 use crate::render::environment::EnvironmentLighting;
+use crate::render::error::RenderError;
 use crate::render::gpu_util::shader_module;
 use crate::render::pass::{FrameInputs, FramePass, PassGpu};
-use crate::render::plan::{PlanBuilder, hdr_texture_format};
+use crate::render::plan::{LightingTarget, PlanBuilder, PlannedPass, hdr_texture_format};
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
 use crate::scene::Background;
@@ -34,10 +34,11 @@ pub fn plan(frame: &mut PlanBuilder) {
         frame.skip("environment.background is a constant colour (the lighting pass clears to it)");
         return;
     }
-    frame.write_lighting_target();
-    let target = if frame.scene.desc.render.msaa > 1 { "scene_hdr_msaa" } else { "scene_hdr" };
+    let lit = frame.write_lighting_target();
+    let target = frame.name_of(lit.drawn()).to_string();
     frame.publish("background", target);
     frame.fetches(frame.texels("scene_hdr"));
+    frame.keep(lit);
 }
 
 pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
@@ -127,7 +128,7 @@ impl BackgroundPass {
 }
 
 impl FramePass for BackgroundPass {
-    fn prepare(&mut self, frame: &FrameInputs) -> Result<(), RenderError> {
+    fn prepare(&mut self, frame: &FrameInputs, _pass: &PlannedPass) -> Result<(), RenderError> {
         let key = Self::key(frame);
         let layout = self.lighting_layouts.entry(key.lighting).or_insert_with(|| frame.lighting.layout.clone()).clone();
         if !self.pipelines.contains_key(&key) {
@@ -140,13 +141,13 @@ impl FramePass for BackgroundPass {
     fn record(
         &self,
         frame: &FrameInputs,
+        planned: &PlannedPass,
         targets: &TargetViews,
         encoder: &mut wgpu::CommandEncoder,
         timestamps: PassTimestamps,
     ) -> Result<(), RenderError> {
         let Some(pipeline) = self.pipelines.get(&Self::key(frame)) else { return Ok(()) };
-        let Some(target) = frame.plan.output("background") else { return Ok(()) };
-        let view = targets.view(target)?;
+        let view = targets.view(planned.kept::<LightingTarget>()?.drawn());
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("background"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {

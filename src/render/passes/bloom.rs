@@ -9,13 +9,15 @@
 //! pre-exposed image so the threshold applies after exposure, it is where NaN/Inf are scrubbed,
 //! and the lighting pass stays a single MSAA target. Shader and references: `shaders/bloom.wgsl`.
 
+use std::collections::HashMap;
+
 use crate::render::error::RenderError;
 use crate::render::gpu_util::{
     fullscreen, fullscreen_pipeline, linear_clamp_sampler, sampler_entry, shader_module, texture_entry, uniform_buffer,
     uniform_entry,
 };
 use crate::render::pass::{FrameInputs, FramePass, PassGpu};
-use crate::render::plan::{PlanBuilder, TargetDesc};
+use crate::render::plan::{PlanBuilder, PlannedPass, Target, TargetDesc};
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
 use crate::settings::{BloomMethod, BloomSettings};
@@ -34,11 +36,17 @@ pub fn plan(frame: &mut PlanBuilder) {
     let hdr = frame.hdr().to_string();
     let bloom = bloom_plan(settings, &hdr, frame.view.width, frame.view.height);
     frame.read(hdr);
-    for t in &bloom.targets {
-        frame.write(&t.name, TargetDesc::color(FORMAT, (t.width, t.height)));
-    }
+    let written: HashMap<&str, Target> = bloom
+        .targets
+        .iter()
+        .map(|t| (t.name.as_str(), frame.write(&t.name, TargetDesc::color(FORMAT, (t.width, t.height)))))
+        .collect();
+    let mut io = Vec::with_capacity(bloom.steps.len());
     for step in &bloom.steps {
-        frame.read(&step.source);
+        let source = frame.read(&step.source);
+        // Every destination is one of the plan's targets; one that is not fails the plan.
+        let dest = written.get(step.dest.as_str()).copied().unwrap_or_else(|| frame.read(&step.dest));
+        io.push((source, dest));
         // Taps per texel written: the bright pass box-filters 1, 4 or 16 texels of the frame, a
         // blur step takes 5 bilinear taps, a pyramid downsample 13 and an upsample 9.
         let dest = frame.texels(&step.dest);
@@ -51,7 +59,13 @@ pub fn plan(frame: &mut PlanBuilder) {
     }
     frame.publish_scaled("bloom", bloom.output.clone(), bloom.output_scale);
     // Derived once a frame: prepare and record read it back.
-    frame.keep(bloom);
+    frame.keep(Kept { plan: bloom, io });
+}
+
+/// What the pass records from: its steps, and each step's source and destination.
+pub struct Kept {
+    pub plan: BloomPlan,
+    io: Vec<(Target, Target)>,
 }
 
 pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
@@ -284,8 +298,8 @@ impl BloomPass {
 }
 
 impl FramePass for BloomPass {
-    fn prepare(&mut self, frame: &FrameInputs) -> Result<(), RenderError> {
-        let steps = self.steps(frame)?.steps.len();
+    fn prepare(&mut self, frame: &FrameInputs, planned: &PlannedPass) -> Result<(), RenderError> {
+        let steps = planned.kept::<Kept>()?.plan.steps.len();
         let size = std::mem::size_of::<gpu_data::BloomStepUniforms>();
         while self.step_uniforms.len() < steps {
             self.step_uniforms.push(uniform_buffer(&frame.ctx.device, "bloom::step", size));
@@ -296,13 +310,14 @@ impl FramePass for BloomPass {
     fn record(
         &self,
         frame: &FrameInputs,
+        planned: &PlannedPass,
         targets: &TargetViews,
         encoder: &mut wgpu::CommandEncoder,
         timestamps: PassTimestamps,
     ) -> Result<(), RenderError> {
-        let plan = self.steps(frame)?;
+        let Kept { plan, io } = planned.kept()?;
         let last = plan.steps.len().saturating_sub(1);
-        for (i, (step, buffer)) in plan.steps.iter().zip(&self.step_uniforms).enumerate() {
+        for (i, ((step, (source, dest)), buffer)) in plan.steps.iter().zip(io).zip(&self.step_uniforms).enumerate() {
             frame.ctx.queue.write_buffer(buffer, 0, bytemuck::bytes_of(&step.uniforms));
             let bind = frame.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("bloom::step"),
@@ -311,14 +326,14 @@ impl FramePass for BloomPass {
                     wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
                     wgpu::BindGroupEntry {
                         binding: 1,
-                        resource: wgpu::BindingResource::TextureView(targets.view(&step.source)?),
+                        resource: wgpu::BindingResource::TextureView(targets.view(*source)),
                     },
                     wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&self.sampler) },
                 ],
             });
             let clear = step.kind != StepKind::Upsample;
             let ts = timestamps.writes(i == 0, i == last);
-            fullscreen(encoder, "bloom", self.pipeline(step.kind), &bind, targets.view(&step.dest)?, clear, ts);
+            fullscreen(encoder, "bloom", self.pipeline(step.kind), &bind, targets.view(*dest), clear, ts);
         }
         Ok(())
     }
@@ -328,33 +343,37 @@ impl FramePass for BloomPass {
     }
 }
 
-impl BloomPass {
-    /// The steps the plan derived for this frame.
-    fn steps<'a>(&self, frame: &FrameInputs<'a>) -> Result<&'a BloomPlan, RenderError> {
-        frame
-            .plan
-            .pass(super::PassId::Bloom)
-            .detail_of::<BloomPlan>()
-            .ok_or_else(|| RenderError::UnplannedTarget("bloom: the plan kept no bloom steps".into()))
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    use crate::render::plan::{FramePlan, FrameView, PlanEntry};
+
+    /// The bloom alone, after a stand-in for the lighting pass.
+    fn bloom_after_lighting(scene: &crate::scene::Scene) -> FramePlan {
+        fn lighting(frame: &mut PlanBuilder) {
+            let lit = frame.write_lighting_target();
+            frame.set_hdr("scene_hdr");
+            frame.keep(lit);
+        }
+        let passes = [PlanEntry { name: "lighting", plan: lighting }, PlanEntry { name: "bloom", plan }];
+        FramePlan::new(scene, FrameView::of_scene(scene, 128, 64), &passes).expect("the passes fit")
+    }
+
     #[test]
     fn the_plan_keeps_the_bloom_steps_it_derived_for_prepare_and_record() {
         let scene = crate::scene::Scene::load(None, &[]).unwrap();
-        let view = crate::render::FrameView::of_scene(&scene, 128, 64);
-        let plan = crate::render::FramePlan::new(&scene, view);
-        let pass = plan.pass(super::super::PassId::Bloom);
+        let plan = bloom_after_lighting(&scene);
+        let pass = plan.pass("bloom").expect("planned");
         assert!(pass.runs());
-        let kept = pass.detail_of::<BloomPlan>().expect("the plan keeps the steps");
-        assert_eq!(*kept, bloom_plan(&scene.desc.post.bloom, &pass.hdr_in, 128, 64));
+        let kept = pass.detail_of::<Kept>().expect("the plan keeps the steps");
+        assert_eq!(kept.plan, bloom_plan(&scene.desc.post.bloom, &pass.hdr_in, 128, 64));
+        assert_eq!(kept.io.len(), kept.plan.steps.len(), "each step with its source and destination");
+        for ((source, dest), step) in kept.io.iter().zip(&kept.plan.steps) {
+            assert_eq!((plan.name_of(*source), plan.name_of(*dest)), (step.source.as_str(), step.dest.as_str()));
+        }
         let off = crate::scene::Scene::load(None, &["post.bloom.enabled=false".parse().unwrap()]).unwrap();
-        let plan = crate::render::FramePlan::new(&off, view);
-        assert!(plan.pass(super::super::PassId::Bloom).detail.is_none(), "a skipped pass keeps nothing");
+        assert!(bloom_after_lighting(&off).pass("bloom").unwrap().detail.is_none(), "a skipped pass keeps nothing");
     }
 
     #[test]

@@ -13,7 +13,7 @@ use crate::render::gpu_util::{
     uniform_entry,
 };
 use crate::render::pass::{FrameInputs, FramePass, PassGpu};
-use crate::render::plan::{PlanBuilder, TargetDesc};
+use crate::render::plan::{PlanBuilder, PlannedPass, Target, TargetDesc};
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
 use crate::shaders::{ShaderError, ShaderLibrary};
@@ -26,14 +26,22 @@ pub fn plan(frame: &mut PlanBuilder) {
         return frame.skip("no post effect ran; tonemap reads scene_hdr");
     }
     let hdr = frame.hdr().to_string();
-    frame.read(hdr);
+    let hdr_in = frame.read(hdr);
     let fetches_per_texel = 1 + inputs.len() as u64;
-    for input in inputs {
-        frame.read(input);
-    }
-    frame.write("post_hdr", TargetDesc::color(FORMAT, frame.view.size()));
+    let bloom = frame.output("bloom").map(str::to_string).map(|t| frame.read(t));
+    let shafts = frame.output("shafts").map(str::to_string).map(|t| frame.read(t));
+    let out = frame.write("post_hdr", TargetDesc::color(FORMAT, frame.view.size()));
     frame.fetches(fetches_per_texel * frame.texels("post_hdr"));
     frame.set_hdr("post_hdr");
+    frame.keep(Targets { hdr_in, bloom, shafts, out });
+}
+
+/// What the pass records from: the chain's image, the effects that ran, and its output.
+struct Targets {
+    hdr_in: Target,
+    bloom: Option<Target>,
+    shafts: Option<Target>,
+    out: Target,
 }
 
 pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
@@ -132,7 +140,7 @@ impl CompositePass {
 }
 
 impl FramePass for CompositePass {
-    fn prepare(&mut self, frame: &FrameInputs) -> Result<(), RenderError> {
+    fn prepare(&mut self, frame: &FrameInputs, _pass: &PlannedPass) -> Result<(), RenderError> {
         self.variant(&frame.ctx.device, frame.shaders, key_of(frame))?;
         Ok(())
     }
@@ -140,11 +148,13 @@ impl FramePass for CompositePass {
     fn record(
         &self,
         frame: &FrameInputs,
+        planned: &PlannedPass,
         targets: &TargetViews,
         encoder: &mut wgpu::CommandEncoder,
         timestamps: PassTimestamps,
     ) -> Result<(), RenderError> {
         let (plan, post) = (frame.plan, &frame.scene.desc.post);
+        let Targets { hdr_in, bloom, shafts, out } = planned.kept()?;
         let Some(variant) = self.variants.get(&key_of(frame)) else { return Ok(()) };
         // The pyramid sums its levels: the bloom publishes the scale that averages them.
         let bloom_scale = plan.published("bloom").map_or(1.0, |p| p.scale);
@@ -154,15 +164,14 @@ impl FramePass for CompositePass {
             _pad: [0.0; 2],
         };
         frame.ctx.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
-        let hdr_in = &plan.pass(super::PassId::Composite).hdr_in;
         let mut entries = vec![
             wgpu::BindGroupEntry { binding: 0, resource: self.uniforms.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(targets.view(hdr_in)?) },
+            wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(targets.view(*hdr_in)) },
             wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&self.sampler) },
         ];
-        for (binding, role) in [(3, "bloom"), (4, "shafts")] {
-            if let Some(target) = plan.output(role) {
-                let resource = wgpu::BindingResource::TextureView(targets.view(target)?);
+        for (binding, target) in [(3, bloom), (4, shafts)] {
+            if let Some(target) = target {
+                let resource = wgpu::BindingResource::TextureView(targets.view(*target));
                 entries.push(wgpu::BindGroupEntry { binding, resource });
             }
         }
@@ -171,7 +180,7 @@ impl FramePass for CompositePass {
             layout: &variant.layout,
             entries: &entries,
         });
-        let out = targets.view("post_hdr")?;
+        let out = targets.view(*out);
         fullscreen(encoder, "composite", &variant.pipeline, &bind, out, true, timestamps.whole());
         Ok(())
     }

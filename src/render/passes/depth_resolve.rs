@@ -9,7 +9,7 @@
 use crate::render::error::RenderError;
 use crate::render::gpu_util::{fullscreen, shader_module, uniform_entry};
 use crate::render::pass::{FrameInputs, FramePass, PassGpu};
-use crate::render::plan::{PlanBuilder, TargetDesc};
+use crate::render::plan::{PlanBuilder, PlannedPass, Target, TargetDesc};
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
 use crate::scene::Scene;
@@ -33,9 +33,16 @@ pub fn plan(frame: &mut PlanBuilder) {
     if !is_read(frame.scene) {
         return frame.skip(format!("no user pass reads {VIEW_DEPTH}"));
     }
-    frame.read("depth");
-    frame.write(VIEW_DEPTH, TargetDesc::color(FORMAT, frame.view.size()));
+    let depth = frame.read("depth");
+    let view_depth = frame.write(VIEW_DEPTH, TargetDesc::color(FORMAT, frame.view.size()));
     frame.fetches(frame.texels(VIEW_DEPTH));
+    frame.keep(Targets { depth, view_depth });
+}
+
+/// What the pass records from.
+struct Targets {
+    depth: Target,
+    view_depth: Target,
 }
 
 pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
@@ -108,11 +115,13 @@ impl FramePass for DepthResolvePass {
     fn record(
         &self,
         frame: &FrameInputs,
+        planned: &PlannedPass,
         targets: &TargetViews,
         encoder: &mut wgpu::CommandEncoder,
         timestamps: PassTimestamps,
     ) -> Result<(), RenderError> {
         use wgpu::util::DeviceExt;
+        let Targets { depth, view_depth } = planned.kept()?;
         let camera = &frame.scene.desc.camera;
         let params = gpu_data::DepthParams { near: camera.near, far: camera.far, _pad: [0.0; 2] };
         let device = &frame.ctx.device;
@@ -123,7 +132,7 @@ impl FramePass for DepthResolvePass {
         });
         let variant = if frame.scene.desc.render.msaa > 1 { &self.multi } else { &self.single };
         let depth = targets
-            .texture("depth")?
+            .texture(*depth)
             .create_view(&wgpu::TextureViewDescriptor { aspect: wgpu::TextureAspect::DepthOnly, ..Default::default() });
         let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("depth_resolve"),
@@ -138,7 +147,7 @@ impl FramePass for DepthResolvePass {
             "depth_resolve",
             &variant.pipeline,
             &bind,
-            targets.view(VIEW_DEPTH)?,
+            targets.view(*view_depth),
             true,
             timestamps.whole(),
         );

@@ -12,10 +12,10 @@ use std::collections::HashMap;
 use std::sync::Arc;
 
 use crate::material::{AlphaMode, MapSlot, SamplerDesc, Wrap};
-use crate::render::error::RenderError;
 use crate::render::environment::EnvironmentLighting;
+use crate::render::error::RenderError;
 use crate::render::pass::{FrameInputs, FramePass, LightingOverride, PassGpu};
-use crate::render::plan::{PlanBuilder, TargetDesc};
+use crate::render::plan::{LightingTarget, PlanBuilder, PlannedPass, Target, TargetDesc};
 use crate::render::scene_gpu::{Culling, gpu_data};
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
@@ -30,15 +30,23 @@ use crate::shaders::{ShaderError, ShaderLibrary};
 /// Reads the background when the background pass drew one; writes `scene_hdr` (and with MSAA
 /// `scene_hdr_msaa`) and `depth`.
 pub fn plan(frame: &mut PlanBuilder) {
-    if let Some(background) = frame.output("background").map(str::to_string) {
-        frame.read(background);
-    }
-    frame.write_lighting_target();
+    let background = frame.output("background").map(str::to_string).map(|b| frame.read(b));
+    let lit = frame.write_lighting_target();
     let render = &frame.scene.desc.render;
     let (msaa, size) = (render.msaa, frame.view.size());
     // A pass that reads it later (the depth resolve) makes the plan keep it sampleable.
-    frame.write("depth", TargetDesc::attachment(DEPTH_FORMAT, size, msaa));
-    frame.set_hdr("scene_hdr");
+    let depth = frame.write("depth", TargetDesc::attachment(DEPTH_FORMAT, size, msaa));
+    let hdr = frame.name_of(lit.resolved).to_string();
+    frame.set_hdr(hdr);
+    frame.keep(Targets { lit, depth, drawn_over_background: background.is_some() });
+}
+
+/// What the pass records from.
+struct Targets {
+    lit: LightingTarget,
+    depth: Target,
+    /// The background pass drew the environment into the target first.
+    drawn_over_background: bool,
 }
 
 pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
@@ -385,7 +393,7 @@ impl PbrForwardPass {
 }
 
 impl FramePass for PbrForwardPass {
-    fn prepare(&mut self, frame: &FrameInputs) -> Result<(), RenderError> {
+    fn prepare(&mut self, frame: &FrameInputs, _pass: &PlannedPass) -> Result<(), RenderError> {
         let render = &frame.scene.desc.render;
         let anisotropy = if frame.ctx.anisotropic_filtering() { render.anisotropy } else { 1 };
         let device = &frame.ctx.device;
@@ -439,26 +447,28 @@ impl FramePass for PbrForwardPass {
     fn record(
         &self,
         frame: &FrameInputs,
+        planned: &PlannedPass,
         targets: &TargetViews,
         encoder: &mut wgpu::CommandEncoder,
         timestamps: PassTimestamps,
     ) -> Result<(), RenderError> {
         let scene = &frame.scene.desc;
-        let hdr = targets.view("scene_hdr")?;
-        let (view, resolve_target) = match scene.render.msaa > 1 {
-            true => (targets.view("scene_hdr_msaa")?, Some(hdr)),
-            false => (hdr, None),
+        let Targets { lit, depth, drawn_over_background } = planned.kept()?;
+        let hdr = targets.view(lit.resolved);
+        let (view, resolve_target) = match lit.multisampled {
+            Some(multisampled) => (targets.view(multisampled), Some(hdr)),
+            None => (hdr, None),
         };
         // The background pass drew the environment first; else the background is a colour.
         // A debug view shows its values over black.
-        let load = match (frame.plan.output("background"), scene.environment.background()) {
+        let load = match (drawn_over_background, scene.environment.background()) {
             _ if scene.render.debug_view.is_on() => wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-            (Some(_), _) => wgpu::LoadOp::Load,
-            (None, Background::Color(c)) => {
+            (true, _) => wgpu::LoadOp::Load,
+            (false, Background::Color(c)) => {
                 let bg = glam::Vec3::from(c) * scene.post.exposure_multiplier();
                 wgpu::LoadOp::Clear(wgpu::Color { r: bg.x as f64, g: bg.y as f64, b: bg.z as f64, a: 0.0 })
             }
-            (None, _) => wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+            (false, _) => wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
         };
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -470,11 +480,11 @@ impl FramePass for PbrForwardPass {
                     ops: wgpu::Operations { load, store: wgpu::StoreOp::Store },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: targets.view("depth")?,
+                    view: targets.view(*depth),
                     depth_ops: Some(wgpu::Operations {
                         load: wgpu::LoadOp::Clear(1.0),
-                        // Kept only for the depth resolve, when a user pass reads it.
-                        store: if frame.plan.runs(super::PassId::DepthResolve) {
+                        // Kept only when a later pass reads it (the depth resolve, for a user pass).
+                        store: if frame.plan.lives_past(*depth, planned) {
                             wgpu::StoreOp::Store
                         } else {
                             wgpu::StoreOp::Discard
@@ -495,7 +505,7 @@ impl FramePass for PbrForwardPass {
                 item.mesh.draw(&mut pass);
             }
         }
-        let texture = targets.texture("scene_hdr")?;
+        let texture = targets.texture(lit.resolved);
         write_override(&frame.ctx.device, encoder, texture, scene.render.hdr_format, frame.lighting_override);
         Ok(())
     }

@@ -16,7 +16,7 @@ use crate::render::gpu_util::{
     uniform_entry,
 };
 use crate::render::pass::{FrameInputs, FramePass, PassGpu};
-use crate::render::plan::{PlanBuilder, TargetDesc};
+use crate::render::plan::{PlanBuilder, PlannedPass, Target, TargetDesc};
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
 use crate::scene::Scene;
@@ -38,12 +38,20 @@ pub fn plan(frame: &mut PlanBuilder) {
         return frame.skip("no emitter in view");
     }
     let size = settings.resolution.size(frame.view.width, frame.view.height);
-    frame.write("shafts_occlusion", TargetDesc::color(OCCLUSION_FORMAT, size));
-    frame.write("shafts_depth", TargetDesc::attachment(crate::render::plan::DEPTH_FORMAT, size, 1));
-    frame.write("shafts", TargetDesc::color(FORMAT, size));
+    let occlusion = frame.write("shafts_occlusion", TargetDesc::color(OCCLUSION_FORMAT, size));
+    let depth = frame.write("shafts_depth", TargetDesc::attachment(crate::render::plan::DEPTH_FORMAT, size, 1));
+    let out = frame.write("shafts", TargetDesc::color(FORMAT, size));
     frame.publish("shafts", "shafts");
     // The radial sum; the occlusion map is rasterised.
     frame.fetches(settings.samples as u64 * lights * frame.texels("shafts"));
+    frame.keep(Targets { occlusion, depth, out });
+}
+
+/// What the pass records from.
+struct Targets {
+    occlusion: Target,
+    depth: Target,
+    out: Target,
 }
 
 pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
@@ -235,15 +243,17 @@ impl FramePass for ShaftsPass {
     fn record(
         &self,
         frame: &FrameInputs,
+        planned: &PlannedPass,
         targets: &TargetViews,
         encoder: &mut wgpu::CommandEncoder,
         timestamps: PassTimestamps,
     ) -> Result<(), RenderError> {
+        let Targets { occlusion, depth, out } = planned.kept()?;
         let device = &frame.ctx.device;
         let lights = project(&emitters(frame.scene), frame.plan.view.clip_from_world);
         let settings = &frame.scene.desc.post.shafts;
         frame.ctx.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms(settings, &lights)));
-        let (occ_view, out_view) = (targets.view("shafts_occlusion")?, targets.view("shafts")?);
+        let (occ_view, out_view) = (targets.view(*occlusion), targets.view(*out));
         let object_binds: Vec<wgpu::BindGroup> = frame
             .geometry
             .items
@@ -278,7 +288,7 @@ impl FramePass for ShaftsPass {
                     },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: targets.view("shafts_depth")?,
+                    view: targets.view(*depth),
                     depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
                     stencil_ops: None,
                 }),

@@ -18,7 +18,7 @@ use std::collections::HashMap;
 use crate::render::error::RenderError;
 use crate::render::gpu_util::{fullscreen, shader_module, specialized_fullscreen_pipeline, texture_entry};
 use crate::render::pass::{FrameInputs, FramePass, PassGpu};
-use crate::render::plan::{PlanBuilder, TargetDesc};
+use crate::render::plan::{PlanBuilder, PlannedPass, Target, TargetDesc};
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
 use crate::settings::{DebugEncoding, DebugView, PostSettings, Tonemapper};
@@ -30,10 +30,17 @@ use crate::render::plan::DISPLAY_FORMAT as OUTPUT_FORMAT;
 /// `final` when no pass follows it.
 pub fn plan(frame: &mut PlanBuilder) {
     let hdr = frame.hdr().to_string();
-    frame.read(hdr);
-    frame.write(TONEMAPPED, TargetDesc::color(OUTPUT_FORMAT, frame.view.size()));
+    let hdr_in = frame.read(hdr);
+    let out = frame.write(TONEMAPPED, TargetDesc::color(OUTPUT_FORMAT, frame.view.size()));
     frame.fetches(frame.texels(TONEMAPPED));
     frame.set_ldr(TONEMAPPED);
+    frame.keep(Targets { hdr_in, out });
+}
+
+/// What the pass records from.
+struct Targets {
+    hdr_in: Target,
+    out: Target,
 }
 
 /// The tone mapper's output when user passes follow it.
@@ -118,7 +125,7 @@ impl TonemapPass {
 }
 
 impl FramePass for TonemapPass {
-    fn prepare(&mut self, frame: &FrameInputs) -> Result<(), RenderError> {
+    fn prepare(&mut self, frame: &FrameInputs, _pass: &PlannedPass) -> Result<(), RenderError> {
         self.pipeline(&frame.ctx.device, TonemapKey::of_scene(frame.scene));
         Ok(())
     }
@@ -126,18 +133,20 @@ impl FramePass for TonemapPass {
     fn record(
         &self,
         frame: &FrameInputs,
+        planned: &PlannedPass,
         targets: &TargetViews,
         encoder: &mut wgpu::CommandEncoder,
         timestamps: PassTimestamps,
     ) -> Result<(), RenderError> {
         let Some(pipeline) = self.pipelines.get(&TonemapKey::of_scene(frame.scene)) else { return Ok(()) };
-        let hdr_in = targets.view(&frame.plan.pass(super::PassId::Tonemap).hdr_in)?;
+        let Targets { hdr_in, out } = planned.kept()?;
+        let hdr_in = targets.view(*hdr_in);
         let bind = frame.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("tonemap"),
             layout: &self.layout,
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(hdr_in) }],
         });
-        let out = targets.view(&frame.plan.pass(super::PassId::Tonemap).writes[0])?;
+        let out = targets.view(*out);
         fullscreen(encoder, "tonemap", pipeline, &bind, out, true, timestamps.whole());
         Ok(())
     }

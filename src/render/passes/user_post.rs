@@ -24,7 +24,9 @@ use crate::render::gpu_util::{
     uniform_entry,
 };
 use crate::render::pass::{FrameInputs, FramePass, PassGpu};
-use crate::render::plan::{DISPLAY_FORMAT, PlanBuilder, PlannedStep, TargetDesc, hdr_texture_format};
+use crate::render::plan::{
+    DISPLAY_FORMAT, PlanBuilder, PlanError, PlannedPass, PlannedStep, TargetDesc, hdr_texture_format,
+};
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
 use crate::scene::Scene;
@@ -207,19 +209,11 @@ impl UserPostPass {
             PassStage::AfterTonemap => DISPLAY_FORMAT,
         }
     }
-
-    fn pass_id(&self) -> super::PassId {
-        match self.stage {
-            PassStage::BeforeTonemap => super::PassId::UserBeforeTonemap,
-            PassStage::AfterTonemap => super::PassId::UserAfterTonemap,
-        }
-    }
 }
 
 impl FramePass for UserPostPass {
-    fn prepare(&mut self, frame: &FrameInputs) -> Result<(), RenderError> {
+    fn prepare(&mut self, frame: &FrameInputs, planned: &PlannedPass) -> Result<(), RenderError> {
         let format = self.format(frame);
-        let planned = frame.plan.pass(self.pass_id());
         let used: Vec<(u64, &UserPostShader)> = planned
             .steps
             .iter()
@@ -249,6 +243,7 @@ impl FramePass for UserPostPass {
     fn record(
         &self,
         _: &FrameInputs,
+        _: &PlannedPass,
         _: &TargetViews,
         _: &mut wgpu::CommandEncoder,
         _: PassTimestamps,
@@ -260,11 +255,16 @@ impl FramePass for UserPostPass {
     fn record_step(
         &self,
         frame: &FrameInputs,
+        planned: &PlannedPass,
         targets: &TargetViews,
         step: &PlannedStep,
         encoder: &mut wgpu::CommandEncoder,
         timestamps: PassTimestamps,
     ) -> Result<(), RenderError> {
+        // The plan already fails when a running step planned no targets.
+        let Some(io) = &step.targets else {
+            return Err(PlanError::StepWithoutTargets { pass: planned.name, step: step.name.clone() }.into());
+        };
         let pass = &frame.scene.user_passes[step.index];
         let Some(shader) = pass.shader.as_deref() else { return Ok(()) };
         let Some(p) = self.pipelines.get(&(shader.hash, self.format(frame))) else { return Ok(()) };
@@ -286,7 +286,7 @@ impl FramePass for UserPostPass {
             contents: bytemuck::bytes_of(&uniform),
             usage: wgpu::BufferUsages::UNIFORM,
         });
-        let input = targets.view(&step.input)?;
+        let input = targets.view(io.input);
         let frame_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("user_post::frame"),
             layout: &self.frame_layout,
@@ -316,10 +316,11 @@ impl FramePass for UserPostPass {
         let inputs_group = match &p.inputs_layout {
             Some(bgl) => {
                 let mut entries = Vec::new();
-                for (binding, name) in &shader.inputs {
+                // The step planned its reads in the order the file declares its inputs.
+                for ((binding, _), read) in shader.inputs.iter().zip(&io.reads) {
                     entries.push(wgpu::BindGroupEntry {
                         binding: *binding,
-                        resource: wgpu::BindingResource::TextureView(targets.view(name)?),
+                        resource: wgpu::BindingResource::TextureView(targets.view(*read)),
                     });
                 }
                 Some(device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -333,15 +334,7 @@ impl FramePass for UserPostPass {
         let mut groups: [Option<&wgpu::BindGroup>; 3] = [Some(&frame_group), None, None];
         groups[PARAMS_GROUP as usize] = params_group.as_ref();
         groups[INPUT_GROUP as usize] = inputs_group.as_ref();
-        fullscreen_groups(
-            encoder,
-            &step.name,
-            &p.pipeline,
-            &groups,
-            targets.view(&step.output)?,
-            true,
-            timestamps.whole(),
-        );
+        fullscreen_groups(encoder, &step.name, &p.pipeline, &groups, targets.view(io.output), true, timestamps.whole());
         Ok(())
     }
 
