@@ -355,3 +355,49 @@ fn a_map_caught_half_written_keeps_its_last_good_texture_until_it_loads() {
     assert!(now[2] > 2.0 * now[0], "the finished map is drawn: {now:?}");
     assert!(report.stale_maps.is_empty(), "{:?}", report.stale_maps);
 }
+
+/// The centre texel of `scene` lit: a plane filling the view, lit by the ambient term alone.
+fn centre_of(r: &mut Renderer, scene: &kiln::scene::Scene) -> [f32; 4] {
+    let (hdr, _, _) = support::render(r, scene, 16, 16);
+    hdr.get(8, 8)
+}
+
+fn plane_scene(albedo: &str) -> String {
+    format!(
+        "[camera]\nposition = [0.0, 0.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\n[environment]\nambient = [1.0, 1.0, 1.0]\n\
+         [[objects]]\nmesh = \"plane\"\nrotation_deg = [90.0, 0.0, 0.0]\nscale = 4.0\n\
+         material = {{ albedo = {albedo}, roughness = 1.0 }}\n"
+    )
+}
+
+#[test]
+fn the_one_reaction_loads_a_changed_scene_keeps_the_last_good_one_and_leaves_a_merge_to_its_front_end() {
+    use kiln::render::live::{OnSceneFiles, SceneReaction, react_to_changes};
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, plane_scene("[0.8, 0.1, 0.1]")).unwrap();
+    let mut scene = kiln::scene::Scene::load(Some(&path), &[]).unwrap();
+    let mut r = support::renderer();
+    let red = centre_of(&mut r, &scene);
+    assert!(red[0] > 4.0 * red[2], "{red:?}");
+    let reload = OnSceneFiles::Reload { path: Some(&path), overrides: &[] };
+
+    std::fs::write(&path, plane_scene("[0.1, 0.1, 0.8]")).unwrap();
+    let reaction = react_to_changes(&mut r, &mut scene, std::slice::from_ref(&path), reload);
+    assert!(matches!(reaction.scene, SceneReaction::Reloaded { ref warnings } if warnings.is_empty()), "{reaction:?}");
+    let blue = centre_of(&mut r, &scene);
+    assert!(blue[2] > 4.0 * blue[0], "the file wins: {blue:?}");
+
+    // Half an edit: the scene no longer parses, and the last good one keeps rendering.
+    std::fs::write(&path, plane_scene("[0.1, 0.1, 0.8").replace("roughness", "")).unwrap();
+    let reaction = react_to_changes(&mut r, &mut scene, std::slice::from_ref(&path), reload);
+    let SceneReaction::KeptLastGood(e) = &reaction.scene else { panic!("{reaction:?}") };
+    assert!(e.to_string().contains("scene.toml:"), "the error names the file and line: {e}");
+    assert_eq!(centre_of(&mut r, &scene), blue, "the last good scene");
+
+    // A front end that merges is told so, and its scene is left as it was.
+    std::fs::write(&path, plane_scene("[0.1, 0.8, 0.1]")).unwrap();
+    let reaction = react_to_changes(&mut r, &mut scene, std::slice::from_ref(&path), OnSceneFiles::Merge);
+    assert!(matches!(reaction.scene, SceneReaction::ToMerge), "{reaction:?}");
+    assert_eq!(centre_of(&mut r, &scene), blue, "nothing is loaded over the front end's document");
+}

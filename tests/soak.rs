@@ -1,6 +1,7 @@
 //! Hot reload does not leak: a session of material, shader and broken-shader edits, each applied
-//! through `Renderer::apply_file_changes` and followed by a frame and an export, as `kiln watch`
-//! does, keeps resident memory and wgpu's live-object counts flat.
+//! through the one reaction every front end takes (`render::live::react_to_changes`) and
+//! followed by a frame and an export, as `kiln watch` does, keeps resident memory and wgpu's
+//! live-object counts flat.
 //!
 //! Its own test binary, so that no other test shares the process whose memory it reads. Until
 //! the tone map specialised on its operator, every frame grew resident memory by 0.43 MB on
@@ -13,6 +14,7 @@ use std::path::{Path, PathBuf};
 
 use kiln::bench::soak::{MATERIAL, SCENE, live_objects};
 use kiln::render::Renderer;
+use kiln::render::live::{OnSceneFiles, SceneReaction, react_to_changes};
 use kiln::scene::Scene;
 use kiln::shaders::ShaderLibrary;
 
@@ -65,15 +67,15 @@ fn a_session_of_edits_keeps_memory_and_gpu_objects_flat() {
             before = (resident_mib(), live_objects(&r));
         }
         let changed = edit(i, dir.path(), shaders.path(), &brdf);
-        let applied = r.apply_file_changes(&[changed]);
+        let on_scene_files = OnSceneFiles::Reload { path: Some(&scene_path), overrides: &[] };
+        let reaction = react_to_changes(&mut r, &mut scene, &[changed], on_scene_files);
+        let applied = &reaction.files;
         reloads += applied.shaders.is_some() as usize;
         if i % 6 == 4 {
             let failed = applied.shaders.as_ref().map_or(0, |s| s.failed.len());
             assert!(failed > 0, "edit {i} broke brdf.wgsl, so the lighting pass keeps its last good pipeline");
         }
-        if applied.scene_needs_reload() {
-            scene = Scene::load(Some(&scene_path), &[]).unwrap();
-        }
+        assert!(!matches!(reaction.scene, SceneReaction::KeptLastGood(_)), "edit {i}: {:?}", reaction.scene);
         let frame = r.render(&scene, 64, 64).unwrap();
         // The scene has no [[post.passes]]: both user stages and the depth resolve skip, every
         // other pass runs.

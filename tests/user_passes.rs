@@ -4,6 +4,8 @@
 
 mod support;
 
+use kiln::render::live::{OnSceneFiles, SceneReaction, react_to_changes, reload_scene};
+
 use kiln::image_f32::ImageF32;
 use kiln::render::{Frame, Renderer};
 use kiln::scene::Scene;
@@ -169,14 +171,18 @@ fn a_broken_edit_keeps_the_last_good_version_running() {
     let good = render_target(&mut r, &scene, 16, 16, "pass");
 
     std::fs::write(&shader, "fn post(in: PostInput) -> vec4f {\n    return in.color * params.gain;\n}\n").unwrap();
-    scene.refresh_user_shaders();
+    // As every front end reacts to the edit.
+    let on_scene_files = OnSceneFiles::Reload { path: Some(&scene_path), overrides: &[] };
+    let reaction = react_to_changes(&mut r, &mut scene, std::slice::from_ref(&shader), on_scene_files);
+    assert!(reaction.user_shaders_read && matches!(reaction.scene, SceneReaction::Unchanged), "{reaction:?}");
+    assert_eq!(reaction.user_shader_errors.len(), 1, "{:?}", reaction.user_shader_errors);
     let error = scene.user_passes[0].error.clone().expect("the edit does not validate");
     assert!(error.contains("pass.wgsl:2:"), "file:line:col of the user's file: {error}");
     let stale = render_target(&mut r, &scene, 16, 16, "pass");
     assert_eq!(stale.texels, good.texels, "the last good version keeps rendering");
 
     // A reload of the whole scene keeps it too.
-    let reloaded = Scene::load(Some(&scene_path), &[]).unwrap().with_last_good_user_shaders(&scene);
+    let reloaded = reload_scene(Some(&scene_path), &[], &scene).unwrap();
     assert!(reloaded.user_passes[0].shader.is_some() && reloaded.user_passes[0].error.is_some());
 
     std::fs::write(
@@ -186,7 +192,8 @@ fn a_broken_edit_keeps_the_last_good_version_running() {
             .replace("in.color.rgb * params.gain", "in.color.rgb * params.gain * 2.0"),
     )
     .unwrap();
-    scene.refresh_user_shaders();
+    let reaction = react_to_changes(&mut r, &mut scene, std::slice::from_ref(&shader), on_scene_files);
+    assert!(reaction.user_shader_errors.is_empty(), "{:?}", reaction.user_shader_errors);
     assert!(scene.user_passes[0].error.is_none());
     let fixed = render_target(&mut r, &scene, 16, 16, "pass");
     let ratio = sum_rgb(&fixed) / sum_rgb(&good);

@@ -29,6 +29,7 @@ use super::document::{self, Params};
 use crate::assets::AssetPath;
 use crate::material::MaterialDesc;
 use crate::material::merge;
+use crate::render::live::{OnSceneFiles, react_to_changes, reload_scene};
 use crate::scene::{MaterialRef, MeshRef, Scene};
 use crate::shaders::content_hash;
 
@@ -255,9 +256,11 @@ impl Workbench {
         if relevant.is_empty() {
             return;
         }
-        let applied = self.renderer.apply_file_changes(&relevant);
+        // The workbench merges changed scene and material files into the document itself, so
+        // unsaved edits stay.
+        let reaction = react_to_changes(&mut self.renderer, &mut self.scene, &relevant, OnSceneFiles::Merge);
         let mut summary = Vec::new();
-        if let Some(r) = &applied.shaders {
+        if let Some(r) = &reaction.files.shaders {
             let detect = self
                 .watcher
                 .as_ref()
@@ -294,10 +297,9 @@ impl Workbench {
                 summary.push(self.load_scene_from_disk());
             }
         }
-        if applied.user_shaders_need_refresh() && self.scene.has_user_shaders() {
-            // The user's edits stay: only the shaders are read again.
-            self.scene.refresh_user_shaders();
-            let stale = self.scene.user_shader_errors().len();
+        if reaction.user_shaders_read {
+            // The user's edits stay: only the shaders were read again.
+            let stale = reaction.user_shader_errors.len();
             summary.push(format!("user shaders read again, {stale} kept their last good version"));
         }
         self.lint = self.scene.material_warnings_by_part();
@@ -320,14 +322,13 @@ impl Workbench {
                 self.reload.error = Some(message.clone());
                 return message;
             }
-            Some(p) => Scene::reload(Some(p), &[]),
-            None => self.scene.rebuilt(self.scene.desc.clone()),
+            Some(p) => reload_scene(Some(p), &[], &self.scene),
+            None => self.scene.rebuilt(self.scene.desc.clone()).map(|s| s.with_last_good_user_shaders(&self.scene)),
         };
         match reloaded {
-            Ok(s) => {
+            Ok(mut s) => {
                 // Overrides of materials a changed model no longer has: said, not fatal.
                 self.reload.error = (!s.warnings.is_empty()).then(|| s.warnings.join("\n"));
-                let mut s = s.with_last_good_user_shaders(&self.scene);
                 // The camera stays; the file wins for everything else.
                 s.desc.camera = self.scene.desc.camera.clone();
                 self.scene = s;

@@ -1,8 +1,9 @@
 //! `kiln bench --soak`: a long hot-reload session, as `kiln watch` runs one, and what it costs in
 //! memory. Edits of a material file and of `brdf.wgsl` (good ones and broken ones) are saved in
 //! the three ways editors save (in place, truncate then write, write a temporary and rename it
-//! over), a few per second; the real file watcher reports them, `Renderer::apply_file_changes`
-//! applies them, and each is followed by a frame and an export of the bundle. It reports resident
+//! over), a few per second; the real file watcher reports them, the one reaction every front end
+//! takes ([`crate::render::live::react_to_changes`]) applies them, and each is followed by a
+//! frame and an export of the bundle. It reports resident
 //! memory and wgpu's live-object counts after the warm-up and at the end, and whether the last
 //! good image is the image a fresh renderer makes of the same files.
 
@@ -12,6 +13,7 @@ use std::time::{Duration, Instant};
 use serde::Serialize;
 
 use super::BenchConfig;
+use crate::render::live::{OnSceneFiles, SceneReaction, react_to_changes};
 use crate::render::{GpuContext, Renderer};
 use crate::scene::Scene;
 use crate::shaders::ShaderLibrary;
@@ -206,12 +208,10 @@ pub fn run_soak(args: &BenchConfig, edits: usize) -> anyhow::Result<SoakReport> 
             }
             std::thread::sleep(Duration::from_millis(2));
         };
-        let applied = r.apply_file_changes(&changed);
-        if applied.scene_needs_reload() {
-            match Scene::load(Some(&scene_path), &[]) {
-                Ok(s) => scene = s,
-                Err(e) => log::warn!("soak: the scene kept its last good state: {e}"),
-            }
+        // As `kiln watch` reacts: the one path every front end takes.
+        let on_scene_files = OnSceneFiles::Reload { path: Some(&scene_path), overrides: &[] };
+        if let SceneReaction::KeptLastGood(e) = react_to_changes(&mut r, &mut scene, &changed, on_scene_files).scene {
+            log::warn!("soak: the scene kept its last good state: {e}");
         }
         let frame = r.render(&scene, 64, 64)?;
         crate::export::export_frame(&r, &scene, &frame, &out, false)?;

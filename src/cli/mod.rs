@@ -770,6 +770,7 @@ fn overrides(args: &RenderArgs) -> Vec<Override> {
 
 /// `kiln watch`: the reference files follow the sources. Each diagnostic is printed once.
 pub fn watch(args: &WatchArgs, shaders: Option<&PathBuf>, debounce: std::time::Duration) -> anyhow::Result<()> {
+    use crate::render::live::{OnSceneFiles, SceneReaction, react_to_changes};
     use crate::shaders::watcher::FileWatcher;
     let ov = overrides(&args.render);
     let mut scene = Scene::load(args.render.scene.as_deref(), &ov)?;
@@ -811,8 +812,10 @@ pub fn watch(args: &WatchArgs, shaders: Option<&PathBuf>, debounce: std::time::D
         for p in &changed {
             println!("changed: {}", p.display());
         }
-        let applied = renderer.apply_file_changes(&changed);
-        if let Some(report) = &applied.shaders {
+        let path = args.render.scene.as_deref();
+        let on_scene_files = OnSceneFiles::Reload { path, overrides: &ov };
+        let reaction = react_to_changes(&mut renderer, &mut scene, &changed, on_scene_files);
+        if let Some(report) = &reaction.files.shaders {
             for s in &report.failed {
                 let line = format!("{} (pass {} keeps its last good pipeline)", s.message.trim_end(), s.pass);
                 if !printed.contains(&line) {
@@ -824,20 +827,12 @@ pub fn watch(args: &WatchArgs, shaders: Option<&PathBuf>, debounce: std::time::D
                 printed.clear();
             }
         }
-        if applied.scene_needs_reload() {
-            match Scene::reload(args.render.scene.as_deref(), &ov) {
-                Ok(s) => {
-                    for w in &s.warnings {
-                        println!("warning: {w}");
-                    }
-                    scene = s.with_last_good_user_shaders(&scene);
-                }
-                Err(e) => println!("error: {e} (the last good scene keeps rendering)"),
-            }
-        } else if applied.user_shaders_need_refresh() && scene.has_user_shaders() {
-            scene.refresh_user_shaders();
+        match &reaction.scene {
+            SceneReaction::Reloaded { warnings } => warnings.iter().for_each(|w| println!("warning: {w}")),
+            SceneReaction::KeptLastGood(e) => println!("error: {e} (the last good scene keeps rendering)"),
+            SceneReaction::Unchanged | SceneReaction::ToMerge => {}
         }
-        for e in scene.user_shader_errors() {
+        for e in &reaction.user_shader_errors {
             println!("{e} (the pass keeps its last good version)");
         }
         match render_once(&mut renderer, &scene) {

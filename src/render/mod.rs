@@ -24,7 +24,8 @@
 //! * [`passes`]: one module per pass ([`pass::FramePass`]), listed once in frame order.
 //! * [`targets`]: the pool that allocates the plan's targets and frees what a frame no longer uses.
 //! * [`scene_gpu`]: meshes, models and maps, cached until their files change; the draw list.
-//! * [`timestamps`]: GPU timestamps per pass. [`reload`]: hot reload and file changes.
+//! * [`timestamps`]: GPU timestamps per pass. [`reload`]: hot reload of shaders and files;
+//!   [`live`]: the one reaction to changed files that every front end calls.
 //!
 //! A disabled pass (or one with nothing to do, such as shafts with no emitter in view) records
 //! nothing and allocates nothing. The same [`Renderer`] serves the CLI (headless device) and the
@@ -35,6 +36,7 @@ pub mod context;
 pub mod environment;
 pub mod error;
 pub mod gpu_util;
+pub mod live;
 pub mod pass;
 pub mod passes;
 pub mod plan;
