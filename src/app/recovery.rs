@@ -193,3 +193,147 @@ mod tests {
         assert!(r.error.as_deref().is_some_and(|e| e.contains("recovery copy not written")), "{:?}", r.error);
     }
 }
+
+/// The workbench's side of recovery: where the copy is kept, the copies offered at start, and
+/// keeping the copy in step with the document.
+mod workbench {
+    use super::super::*;
+
+    impl Workbench {
+        /// Keeps recovery copies of unsaved edits in `dir`, and offers the copies a crashed session
+        /// left there.
+        pub fn enable_recovery(&mut self, dir: PathBuf) {
+            self.enable_recovery_where(dir, recovery::process_alive);
+        }
+
+        /// [`Workbench::enable_recovery`], with `alive` telling which writers still run (a test
+        /// stands in for a crashed process with it).
+        pub fn enable_recovery_where(&mut self, dir: PathBuf, alive: impl Fn(u32) -> bool) {
+            self.pending_recovery = recovery::find(&dir, alive);
+            self.recovery = Some(recovery::Recovery::new(dir, self.path.as_deref()));
+        }
+
+        /// The recovery copy's file, while recovery is on.
+        pub fn recovery_file(&self) -> Option<&Path> {
+            self.recovery.as_ref().map(|r| r.file())
+        }
+
+        /// Copies a crashed session left, not yet restored or discarded.
+        pub fn pending_recovery(&self) -> &[recovery::FoundCopy] {
+            &self.pending_recovery
+        }
+
+        /// Opens the `i`th pending copy as unsaved edits of its original file.
+        pub fn restore_recovery(&mut self, i: usize) {
+            if i >= self.pending_recovery.len() {
+                return;
+            }
+            let copy = self.pending_recovery.remove(i);
+            let scene = match Scene::load(Some(&copy.file), &[]) {
+                Ok(s) => s,
+                Err(e) => {
+                    self.file_error = Some(format!("cannot restore the recovery copy: {e}"));
+                    return;
+                }
+            };
+            // What is on disk is the saved state; the restored edits are unsaved against it.
+            let on_disk = copy.info.original.as_deref().and_then(|p| Scene::load(Some(p), &[]).ok());
+            self.replace_scene(scene);
+            if let Some(disk) = on_disk {
+                self.saved = (Params::of(&disk), Orbit::from_camera(&disk.desc.camera));
+                self.undo.reset(self.saved.0.clone());
+                // The original's files as they are now: a later change to them is named before
+                // Save writes over it.
+                self.disk = files::DiskState::of(&disk);
+            } else {
+                // Never saved, or gone: unsaved against the scene a new session starts with.
+                if let Ok(default) = Scene::load(None, &[]) {
+                    self.saved.0 = Params::of(&default);
+                }
+            }
+            self.path = copy.info.original.clone();
+            if let Some(p) = &self.path {
+                self.path_field = p.display().to_string();
+            }
+            self.sync_recovery();
+            if let Some(r) = &mut self.recovery {
+                r.write(&self.scene);
+            }
+            let _ = std::fs::remove_file(&copy.file);
+        }
+
+        /// Deletes the `i`th pending copy.
+        pub fn discard_recovery(&mut self, i: usize) {
+            if i < self.pending_recovery.len() {
+                let copy = self.pending_recovery.remove(i);
+                let _ = std::fs::remove_file(&copy.file);
+            }
+        }
+
+        /// A new document path gets a copy of its own (the old one is removed).
+        pub(in crate::app) fn sync_recovery(&mut self) {
+            let Some(r) = &mut self.recovery else { return };
+            let want = self.path.as_deref().map(|p| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf()));
+            if r.original() != want.as_deref() {
+                r.clear();
+                let dir = r.dir().to_path_buf();
+                *r = recovery::Recovery::new(dir, self.path.as_deref());
+            }
+        }
+
+        /// Writes the recovery copy on an undo step, or when the periodic copy is due, while there
+        /// are unsaved edits; removes it once there are none.
+        pub(in crate::app) fn recovery_step(&mut self, stepped: bool, unsaved: bool) {
+            if self.recovery.is_none() {
+                return;
+            }
+            self.sync_recovery();
+            let Some(r) = &mut self.recovery else { return };
+            if !unsaved {
+                if r.holds_copy() {
+                    r.clear();
+                }
+                return;
+            }
+            if stepped || r.due() {
+                self.orbit.write_to(&mut self.scene.desc.camera);
+                r.write(&self.scene);
+            }
+        }
+
+        /// The offer to restore what a crashed session left.
+        pub(in crate::app) fn recovery_window(&mut self, ui: &egui::Ui) {
+            if self.pending_recovery.is_empty() {
+                return;
+            }
+            let mut action = None;
+            egui::Window::new("Restore unsaved edits?").collapsible(false).resizable(false).show(ui.ctx(), |ui| {
+                ui.label("Kiln did not close cleanly. It kept copies of these unsaved edits:");
+                let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
+                for (i, copy) in self.pending_recovery.iter().enumerate() {
+                    let what =
+                        copy.info.original.as_ref().map_or("an unsaved scene".into(), |p| p.display().to_string());
+                    let ago = now.saturating_sub(copy.info.saved_at);
+                    ui.horizontal(|ui| {
+                        ui.label(format!("{what}, {} ago", human_duration(ago)));
+                        if ui
+                            .button("Restore")
+                            .on_hover_text("Open the edits, unsaved, over the file as saved")
+                            .clicked()
+                        {
+                            action = Some((i, true));
+                        }
+                        if ui.button("Discard").on_hover_text("Delete the copy").clicked() {
+                            action = Some((i, false));
+                        }
+                    });
+                }
+            });
+            match action {
+                Some((i, true)) => self.restore_recovery(i),
+                Some((i, false)) => self.discard_recovery(i),
+                None => {}
+            }
+        }
+    }
+}
