@@ -69,7 +69,7 @@ pub fn run(opts: Options) -> anyhow::Result<()> {
     setup.device_descriptor = Arc::new(|adapter| wgpu::DeviceDescriptor {
         label: Some("kiln workbench"),
         required_features: adapter.features() & crate::render::context::optional_features(),
-        required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
+        required_limits: crate::render::bindings::required_limits(&adapter.limits()),
         ..Default::default()
     });
     // egui-wgpu does not honour WGPU_ADAPTER_NAME by itself.

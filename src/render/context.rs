@@ -76,8 +76,7 @@ impl GpuContext {
         let desc = wgpu::DeviceDescriptor {
             label: Some("kiln"),
             required_features: features,
-            required_limits: wgpu::Limits { max_texture_dimension_2d: 16384, ..wgpu::Limits::downlevel_defaults() }
-                .using_resolution(adapter.limits()),
+            required_limits: crate::render::bindings::required_limits(&adapter.limits()),
             ..Default::default()
         };
         let (device, queue) = pollster::block_on(adapter.request_device(&desc))

@@ -31,6 +31,7 @@
 //! nothing and allocates nothing. The same [`Renderer`] serves the CLI (headless device) and the
 //! workbench (eframe's device).
 
+pub mod bindings;
 pub mod brdf_probe;
 pub mod context;
 pub mod environment;
