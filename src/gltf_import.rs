@@ -140,8 +140,28 @@ fn mesh_name(root: &gltf::json::Root, index: usize) -> String {
 }
 
 /// Checks the cross-references the `gltf` crate's own validator indexes without bounds checks
-/// (it panics on an out-of-range index), and the required extensions.
+/// (it panics on an out-of-range index), and the required extensions. The first problem found
+/// is the one reported, so the order of the steps is the order of the messages.
 fn check_references(root: &gltf::json::Root) -> Result<(), String> {
+    check_required_extensions(root)?;
+    check_mesh_references(root)?;
+    check_accessor_references(root)?;
+    check_buffer_views(root)?;
+    check_image_references(root)?;
+    check_texture_references(root)?;
+    check_material_references(root)?;
+    check_node_references(root)?;
+    check_skin_references(root)?;
+    check_animation_references(root)?;
+    check_scene_references(root)
+}
+
+/// `index` is one of the `len` items of `kind` that `what` may refer to.
+fn in_range(what: String, index: usize, len: usize, kind: &str) -> Result<(), String> {
+    if index < len { Ok(()) } else { Err(format!("{what} refers to {kind} {index}, but the file has {len}")) }
+}
+
+fn check_required_extensions(root: &gltf::json::Root) -> Result<(), String> {
     for ext in &root.extensions_required {
         if !SUPPORTED_EXTENSIONS.contains(&ext.as_str()) {
             let what = match ext.as_str() {
@@ -159,10 +179,11 @@ fn check_references(root: &gltf::json::Root) -> Result<(), String> {
             ));
         }
     }
-    let check = |what: String, index: usize, len: usize, kind: &str| {
-        if index < len { Ok(()) } else { Err(format!("{what} refers to {kind} {index}, but the file has {len}")) }
-    };
-    let (n_acc, n_mat, n_tex) = (root.accessors.len(), root.materials.len(), root.textures.len());
+    Ok(())
+}
+
+fn check_mesh_references(root: &gltf::json::Root) -> Result<(), String> {
+    let (n_acc, n_mat) = (root.accessors.len(), root.materials.len());
     for (mi, mesh) in root.meshes.iter().enumerate() {
         let name = mesh_name(root, mi);
         for (pi, p) in mesh.primitives.iter().enumerate() {
@@ -171,42 +192,41 @@ fn check_references(root: &gltf::json::Root) -> Result<(), String> {
                     gltf::json::validation::Checked::Valid(s) => s.to_string(),
                     gltf::json::validation::Checked::Invalid => "?".into(),
                 };
-                check(format!("{name} primitive {pi} attribute {s}"), accessor.value(), n_acc, "accessor")?;
+                in_range(format!("{name} primitive {pi} attribute {s}"), accessor.value(), n_acc, "accessor")?;
             }
             if let Some(i) = &p.indices {
-                check(format!("{name} primitive {pi} indices"), i.value(), n_acc, "accessor")?;
+                in_range(format!("{name} primitive {pi} indices"), i.value(), n_acc, "accessor")?;
             }
             if let Some(m) = &p.material {
-                check(format!("{name} primitive {pi} material"), m.value(), n_mat, "material")?;
+                in_range(format!("{name} primitive {pi} material"), m.value(), n_mat, "material")?;
             }
             for target in p.targets.iter().flatten() {
                 for a in [&target.positions, &target.normals, &target.tangents].into_iter().flatten() {
-                    check(format!("{name} primitive {pi} morph target"), a.value(), n_acc, "accessor")?;
+                    in_range(format!("{name} primitive {pi} morph target"), a.value(), n_acc, "accessor")?;
                 }
             }
         }
     }
+    Ok(())
+}
+
+fn check_accessor_references(root: &gltf::json::Root) -> Result<(), String> {
+    let n_views = root.buffer_views.len();
     for (ai, a) in root.accessors.iter().enumerate() {
         if let Some(v) = &a.buffer_view {
-            check(format!("accessor {ai} bufferView"), v.value(), root.buffer_views.len(), "bufferView")?;
+            in_range(format!("accessor {ai} bufferView"), v.value(), n_views, "bufferView")?;
         }
         if let Some(s) = &a.sparse {
-            check(
-                format!("accessor {ai} sparse indices"),
-                s.indices.buffer_view.value(),
-                root.buffer_views.len(),
-                "bufferView",
-            )?;
-            check(
-                format!("accessor {ai} sparse values"),
-                s.values.buffer_view.value(),
-                root.buffer_views.len(),
-                "bufferView",
-            )?;
+            in_range(format!("accessor {ai} sparse indices"), s.indices.buffer_view.value(), n_views, "bufferView")?;
+            in_range(format!("accessor {ai} sparse values"), s.values.buffer_view.value(), n_views, "bufferView")?;
         }
     }
+    Ok(())
+}
+
+fn check_buffer_views(root: &gltf::json::Root) -> Result<(), String> {
     for (vi, v) in root.buffer_views.iter().enumerate() {
-        check(format!("bufferView {vi} buffer"), v.buffer.value(), root.buffers.len(), "buffer")?;
+        in_range(format!("bufferView {vi} buffer"), v.buffer.value(), root.buffers.len(), "buffer")?;
         // glTF §5.11: a view lies within its buffer's byteLength (what an exporter carries over,
         // whatever bytes the URI happens to hold past it).
         let declared = root.buffers[v.buffer.value()].byte_length.0;
@@ -220,9 +240,13 @@ fn check_references(root: &gltf::json::Root) -> Result<(), String> {
             ));
         }
     }
+    Ok(())
+}
+
+fn check_image_references(root: &gltf::json::Root) -> Result<(), String> {
     for (ii, i) in root.images.iter().enumerate() {
         if let Some(v) = &i.buffer_view {
-            check(format!("image {ii} bufferView"), v.value(), root.buffer_views.len(), "bufferView")?;
+            in_range(format!("image {ii} bufferView"), v.value(), root.buffer_views.len(), "bufferView")?;
             if i.mime_type.is_none() {
                 return Err(format!("image {ii} is stored in a bufferView but has no mimeType"));
             }
@@ -230,12 +254,20 @@ fn check_references(root: &gltf::json::Root) -> Result<(), String> {
             return Err(format!("image {ii} has neither a uri nor a bufferView"));
         }
     }
+    Ok(())
+}
+
+fn check_texture_references(root: &gltf::json::Root) -> Result<(), String> {
     for (ti, t) in root.textures.iter().enumerate() {
-        check(format!("texture {ti} source"), t.source.value(), root.images.len(), "image")?;
+        in_range(format!("texture {ti} source"), t.source.value(), root.images.len(), "image")?;
         if let Some(s) = &t.sampler {
-            check(format!("texture {ti} sampler"), s.value(), root.samplers.len(), "sampler")?;
+            in_range(format!("texture {ti} sampler"), s.value(), root.samplers.len(), "sampler")?;
         }
     }
+    Ok(())
+}
+
+fn check_material_references(root: &gltf::json::Root) -> Result<(), String> {
     for (mi, m) in root.materials.iter().enumerate() {
         let name = match &m.name {
             Some(n) => format!("material `{n}`"),
@@ -251,52 +283,69 @@ fn check_references(root: &gltf::json::Root) -> Result<(), String> {
         ];
         for (slot, index) in refs {
             if let Some(i) = index {
-                check(format!("{name} {slot}"), i, n_tex, "texture")?;
+                in_range(format!("{name} {slot}"), i, root.textures.len(), "texture")?;
             }
         }
     }
+    Ok(())
+}
+
+fn check_node_references(root: &gltf::json::Root) -> Result<(), String> {
     let lights = root.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref()).map_or(0, |l| l.lights.len());
     for (ni, n) in root.nodes.iter().enumerate() {
         if let Some(m) = &n.mesh {
-            check(format!("node {ni} mesh"), m.value(), root.meshes.len(), "mesh")?;
+            in_range(format!("node {ni} mesh"), m.value(), root.meshes.len(), "mesh")?;
         }
         if let Some(c) = &n.camera {
-            check(format!("node {ni} camera"), c.value(), root.cameras.len(), "camera")?;
+            in_range(format!("node {ni} camera"), c.value(), root.cameras.len(), "camera")?;
         }
         if let Some(s) = &n.skin {
-            check(format!("node {ni} skin"), s.value(), root.skins.len(), "skin")?;
+            in_range(format!("node {ni} skin"), s.value(), root.skins.len(), "skin")?;
         }
         if let Some(l) = n.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref()) {
-            check(format!("node {ni} KHR_lights_punctual light"), l.light.value(), lights, "light")?;
+            in_range(format!("node {ni} KHR_lights_punctual light"), l.light.value(), lights, "light")?;
         }
         for c in n.children.iter().flatten() {
-            check(format!("node {ni} child"), c.value(), root.nodes.len(), "node")?;
+            in_range(format!("node {ni} child"), c.value(), root.nodes.len(), "node")?;
         }
     }
+    Ok(())
+}
+
+fn check_skin_references(root: &gltf::json::Root) -> Result<(), String> {
     for (si, s) in root.skins.iter().enumerate() {
         for j in &s.joints {
-            check(format!("skin {si} joint"), j.value(), root.nodes.len(), "node")?;
+            in_range(format!("skin {si} joint"), j.value(), root.nodes.len(), "node")?;
         }
         if let Some(a) = &s.inverse_bind_matrices {
-            check(format!("skin {si} inverseBindMatrices"), a.value(), n_acc, "accessor")?;
+            in_range(format!("skin {si} inverseBindMatrices"), a.value(), root.accessors.len(), "accessor")?;
         }
     }
+    Ok(())
+}
+
+fn check_animation_references(root: &gltf::json::Root) -> Result<(), String> {
+    let n_acc = root.accessors.len();
     for (ai, a) in root.animations.iter().enumerate() {
         for s in &a.samplers {
-            check(format!("animation {ai} sampler input"), s.input.value(), n_acc, "accessor")?;
-            check(format!("animation {ai} sampler output"), s.output.value(), n_acc, "accessor")?;
+            in_range(format!("animation {ai} sampler input"), s.input.value(), n_acc, "accessor")?;
+            in_range(format!("animation {ai} sampler output"), s.output.value(), n_acc, "accessor")?;
         }
         for c in &a.channels {
-            check(format!("animation {ai} channel sampler"), c.sampler.value(), a.samplers.len(), "sampler")?;
-            check(format!("animation {ai} channel target"), c.target.node.value(), root.nodes.len(), "node")?;
+            in_range(format!("animation {ai} channel sampler"), c.sampler.value(), a.samplers.len(), "sampler")?;
+            in_range(format!("animation {ai} channel target"), c.target.node.value(), root.nodes.len(), "node")?;
         }
     }
+    Ok(())
+}
+
+fn check_scene_references(root: &gltf::json::Root) -> Result<(), String> {
     if let Some(s) = &root.scene {
-        check("the default scene".into(), s.value(), root.scenes.len(), "scene")?;
+        in_range("the default scene".into(), s.value(), root.scenes.len(), "scene")?;
     }
     for (si, s) in root.scenes.iter().enumerate() {
         for n in &s.nodes {
-            check(format!("scene {si} node"), n.value(), root.nodes.len(), "node")?;
+            in_range(format!("scene {si} node"), n.value(), root.nodes.len(), "node")?;
         }
     }
     Ok(())
@@ -702,7 +751,7 @@ pub fn load_model(path: &AssetPath) -> Result<Model, GltfError> {
         other => err(other.to_string()),
     })?;
     let base_dir: Option<PathBuf> = path.disk_path().map(|p| p.parent().map(Path::to_path_buf).unwrap_or_default());
-    let (json, mut blob) = split_glb(bytes).map_err(err)?;
+    let (json, blob) = split_glb(bytes).map_err(err)?;
     let root: gltf::json::Root =
         gltf::json::deserialize::from_slice(&json).map_err(|e| err(format!("invalid glTF JSON: {e}")))?;
     check_float_range(&json).map_err(err)?;
@@ -710,30 +759,64 @@ pub fn load_model(path: &AssetPath) -> Result<Model, GltfError> {
     let doc = gltf::Document::from_json(root.clone()).map_err(|e| err(e.to_string()))?;
 
     let mut files = Vec::new();
-    let mut buffers = Vec::new();
-    for b in doc.buffers() {
-        let what = format!("buffer {}", b.index());
-        let data = match b.source() {
-            gltf::buffer::Source::Bin => blob
-                .take()
-                .ok_or_else(|| err(format!("{what} refers to the .glb's binary chunk, but the file has none")))?,
-            gltf::buffer::Source::Uri(uri) => read_uri(uri, base_dir.as_deref(), &what, &mut files).map_err(err)?,
-        };
-        if data.len() < b.length() {
-            return Err(err(format!(
-                "{what} holds {} bytes but declares byteLength {} (truncated?)",
-                data.len(),
-                b.length()
-            )));
-        }
-        buffers.push(data);
-    }
+    let buffers = read_buffers(&doc, blob, base_dir.as_deref(), &mut files).map_err(err)?;
     check_ranges(&doc, &buffers).map_err(err)?;
 
     let mut warnings = Vec::new();
     let materials: Vec<Material> = doc.materials().map(|m| convert_material(&m, path, &mut warnings)).collect();
+    let images = decode_sampled_images(&doc, &buffers, base_dir.as_deref(), &mut files).map_err(err)?;
 
-    // Images: decoded once, only those a material samples.
+    let scene =
+        doc.default_scene().or_else(|| doc.scenes().next()).ok_or_else(|| err("the file has no scene".into()))?;
+    let material_names = doc.materials().map(|m| m.name().map(str::to_string)).collect();
+    let mut model = Model { materials, material_names, images, files, ..Default::default() };
+    add_scene_nodes(&doc, &root, &scene, &buffers, &mut model).map_err(err)?;
+    for w in warnings.iter().chain(&model.skipped_primitives) {
+        log::warn!("{display}: {w}");
+    }
+    if model.instances.is_empty() {
+        return Err(err("the scene holds no triangles".into()));
+    }
+    Ok(model)
+}
+
+/// Every buffer's bytes, in order: the .glb's binary chunk (`blob`), or what its URI names (a
+/// file read is added to `files`). A buffer shorter than its byteLength is refused.
+fn read_buffers(
+    doc: &gltf::Document,
+    mut blob: Option<Vec<u8>>,
+    base_dir: Option<&Path>,
+    files: &mut Vec<PathBuf>,
+) -> Result<Vec<Vec<u8>>, String> {
+    let mut buffers = Vec::new();
+    for b in doc.buffers() {
+        let what = format!("buffer {}", b.index());
+        let data = match b.source() {
+            gltf::buffer::Source::Bin => {
+                blob.take().ok_or_else(|| format!("{what} refers to the .glb's binary chunk, but the file has none"))?
+            }
+            gltf::buffer::Source::Uri(uri) => read_uri(uri, base_dir, &what, files)?,
+        };
+        if data.len() < b.length() {
+            return Err(format!(
+                "{what} holds {} bytes but declares byteLength {} (truncated?)",
+                data.len(),
+                b.length()
+            ));
+        }
+        buffers.push(data);
+    }
+    Ok(buffers)
+}
+
+/// The images, by index, decoded: only those a material samples (decoding is the cost of a
+/// large model), each once; the others are `None`.
+fn decode_sampled_images(
+    doc: &gltf::Document,
+    buffers: &[Vec<u8>],
+    base_dir: Option<&Path>,
+    files: &mut Vec<PathBuf>,
+) -> Result<Vec<Option<image::DynamicImage>>, String> {
     let mut images: Vec<Option<image::DynamicImage>> = vec![None; doc.images().len()];
     for m in doc.materials() {
         let pbr = m.pbr_metallic_roughness();
@@ -756,19 +839,25 @@ pub fn load_model(path: &AssetPath) -> Result<Model, GltfError> {
                 gltf::image::Source::View { view, .. } => {
                     buffers[view.buffer().index()][view.offset()..view.offset() + view.length()].to_vec()
                 }
-                gltf::image::Source::Uri { uri, .. } => {
-                    read_uri(uri, base_dir.as_deref(), &what, &mut files).map_err(err)?
-                }
+                gltf::image::Source::Uri { uri, .. } => read_uri(uri, base_dir, &what, files)?,
             };
-            let decoded = crate::map_image::decode(&encoded).map_err(|e| err(format!("{what}: {e}")))?;
+            let decoded = crate::map_image::decode(&encoded).map_err(|e| format!("{what}: {e}"))?;
             images[image.index()] = Some(decoded);
         }
     }
+    Ok(images)
+}
 
-    let scene =
-        doc.default_scene().or_else(|| doc.scenes().next()).ok_or_else(|| err("the file has no scene".into()))?;
-    let material_names = doc.materials().map(|m| m.name().map(str::to_string)).collect();
-    let mut model = Model { materials, material_names, images, files, ..Default::default() };
+/// Walks `scene`'s node hierarchy and adds what its nodes hold to `model`: perspective cameras,
+/// point lights, and an instance of each triangle primitive (each primitive built once,
+/// however many nodes use it).
+fn add_scene_nodes(
+    doc: &gltf::Document,
+    root: &gltf::json::Root,
+    scene: &gltf::Scene,
+    buffers: &[Vec<u8>],
+    model: &mut Model,
+) -> Result<(), String> {
     // (mesh index, primitive index) -> index into model.meshes
     let mut built: std::collections::HashMap<(usize, usize), usize> = Default::default();
     // Depth first in file order (the stack is filled in reverse), so "the first camera" and the
@@ -779,7 +868,7 @@ pub fn load_model(path: &AssetPath) -> Result<Model, GltfError> {
     while let Some((node, parent)) = stack.pop() {
         visited += 1;
         if visited > doc.nodes().len() * 4 + 16 {
-            return Err(err("the node hierarchy has a cycle".into()));
+            return Err("the node hierarchy has a cycle".into());
         }
         let node_name = match node.name() {
             Some(n) => format!("node `{n}`"),
@@ -787,66 +876,80 @@ pub fn load_model(path: &AssetPath) -> Result<Model, GltfError> {
         };
         let local = Mat4::from_cols_array_2d(&node.transform().matrix());
         if !local.is_finite() {
-            return Err(err(format!("{node_name} has a non-finite transform")));
+            return Err(format!("{node_name} has a non-finite transform"));
         }
         let world = parent * local;
         let children: Vec<gltf::Node> = node.children().collect();
         for child in children.into_iter().rev() {
             stack.push((child, world));
         }
-        if let Some(cam) = node.camera()
-            && let gltf::camera::Projection::Perspective(p) = cam.projection()
-        {
-            model.cameras.push(ModelCamera {
-                node: node_name.clone(),
-                model_from_camera: world,
-                yfov_deg: p.yfov().to_degrees(),
-                znear: p.znear(),
-                zfar: p.zfar(),
-            });
-        }
-        if let Some(light) = node.light()
-            && let gltf::khr_lights_punctual::Kind::Point = light.kind()
-        {
-            model.lights.push(ModelLight {
-                node: node_name.clone(),
-                position: world.transform_point3(Vec3::ZERO),
-                color: light.color(),
-                intensity: light.intensity(),
-                range: light.range().unwrap_or(0.0),
-            });
-        }
-        let Some(m) = node.mesh() else { continue };
-        for prim in m.primitives() {
-            let key = (m.index(), prim.index());
-            let index = match built.get(&key) {
-                Some(i) => *i,
-                None => {
-                    let what =
-                        format!("{} primitive {} (used by {node_name})", mesh_name(&root, m.index()), prim.index());
-                    let Some(mesh) = build_primitive(&prim, &buffers, &model.materials, &what).map_err(err)? else {
-                        model.skipped_primitives.push(format!("{what}: mode {:?}", prim.mode()));
-                        continue;
-                    };
-                    model.meshes.push(ModelMesh {
-                        name: format!("{} primitive {}", mesh_name(&root, m.index()), prim.index()),
-                        mesh,
-                        material: prim.material().index(),
-                    });
-                    built.insert(key, model.meshes.len() - 1);
-                    model.meshes.len() - 1
-                }
-            };
-            model.instances.push(ModelInstance { node: node_name.clone(), mesh: index, model_from_mesh: world });
+        add_camera_and_light(&node, &node_name, world, model);
+        if let Some(m) = node.mesh() {
+            add_mesh_instances(&m, &node_name, world, root, buffers, &mut built, model)?;
         }
     }
-    for w in warnings.iter().chain(&model.skipped_primitives) {
-        log::warn!("{display}: {w}");
+    Ok(())
+}
+
+/// `node`'s perspective camera and point light, if it has them, placed at `world`.
+fn add_camera_and_light(node: &gltf::Node, node_name: &str, world: Mat4, model: &mut Model) {
+    if let Some(cam) = node.camera()
+        && let gltf::camera::Projection::Perspective(p) = cam.projection()
+    {
+        model.cameras.push(ModelCamera {
+            node: node_name.to_string(),
+            model_from_camera: world,
+            yfov_deg: p.yfov().to_degrees(),
+            znear: p.znear(),
+            zfar: p.zfar(),
+        });
     }
-    if model.instances.is_empty() {
-        return Err(err("the scene holds no triangles".into()));
+    if let Some(light) = node.light()
+        && let gltf::khr_lights_punctual::Kind::Point = light.kind()
+    {
+        model.lights.push(ModelLight {
+            node: node_name.to_string(),
+            position: world.transform_point3(Vec3::ZERO),
+            color: light.color(),
+            intensity: light.intensity(),
+            range: light.range().unwrap_or(0.0),
+        });
     }
-    Ok(model)
+}
+
+/// An instance at `world` of each triangle primitive of mesh `m`, building the primitive the
+/// first time a node uses it (`built` remembers which); points and lines are listed as skipped.
+fn add_mesh_instances(
+    m: &gltf::Mesh,
+    node_name: &str,
+    world: Mat4,
+    root: &gltf::json::Root,
+    buffers: &[Vec<u8>],
+    built: &mut std::collections::HashMap<(usize, usize), usize>,
+    model: &mut Model,
+) -> Result<(), String> {
+    for prim in m.primitives() {
+        let key = (m.index(), prim.index());
+        let index = match built.get(&key) {
+            Some(i) => *i,
+            None => {
+                let what = format!("{} primitive {} (used by {node_name})", mesh_name(root, m.index()), prim.index());
+                let Some(mesh) = build_primitive(&prim, buffers, &model.materials, &what)? else {
+                    model.skipped_primitives.push(format!("{what}: mode {:?}", prim.mode()));
+                    continue;
+                };
+                model.meshes.push(ModelMesh {
+                    name: format!("{} primitive {}", mesh_name(root, m.index()), prim.index()),
+                    mesh,
+                    material: prim.material().index(),
+                });
+                built.insert(key, model.meshes.len() - 1);
+                model.meshes.len() - 1
+            }
+        };
+        model.instances.push(ModelInstance { node: node_name.to_string(), mesh: index, model_from_mesh: world });
+    }
+    Ok(())
 }
 
 /// One primitive as a triangle mesh, or `None` for points and lines.
