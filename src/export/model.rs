@@ -571,7 +571,7 @@ fn apply_override(
         uv_offset,
         uv_rotation,
         uv_scale,
-        // Written below, slot by slot.
+        // Written by `add_override_textures` and `write_texture_slots`, slot by slot.
         albedo_map: _,
         metallic_roughness_map: _,
         normal_map: _,
@@ -579,49 +579,43 @@ fn apply_override(
         emissive_map: _,
     } = ov;
     // New textures first: they need `root` whole.
-    let mut replaced: Vec<(ModelTexture, json::Index<json::Texture>)> = Vec::new();
+    let replaced = add_override_textures(root, index, ov, scene_dir, writer)?;
+
+    let m = &mut root.materials[index];
+    // Read before any slot changes: the transform the model's own textures are drawn with.
+    let own = own_transform(m);
+    write_base_factors(&mut m.pbr_metallic_roughness, *albedo, *alpha, *metallic, *roughness);
+    write_alpha(m, *alpha_mode, *alpha_cutoff, *double_sided);
+    write_texture_slots(m, ov, &replaced);
+    if let (Some(v), Some(n)) = (normal_scale, &mut m.normal_texture) {
+        n.scale = *v;
+    }
+    if let (Some(v), Some(o)) = (occlusion_strength, &mut m.occlusion_texture) {
+        o.strength.0 = *v;
+    }
+    let strength_used = emissive.is_some_and(|e| write_emissive(m, e));
+    let touches_textures = ModelTexture::ALL.into_iter().any(|t| ov.texture(t).is_some());
+    if write_uv_transform(m, own, (*uv_offset, *uv_rotation, *uv_scale), touches_textures) {
+        use_extension(root, TRANSFORM);
+    }
+    if strength_used {
+        use_extension(root, "KHR_materials_emissive_strength");
+    }
+    Ok(())
+}
+
+/// The textures `ov` gives by path, each added to `root` with its image, for material `index`.
+fn add_override_textures(
+    root: &mut json::Root,
+    index: usize,
+    ov: &MaterialOverride,
+    scene_dir: &AssetPath,
+    writer: &mut Writer,
+) -> Result<Vec<(ModelTexture, json::Index<json::Texture>)>, ModelExportError> {
+    let mut replaced = Vec::new();
     for t in ModelTexture::ALL {
         let Some(MapOverride::Path(p)) = ov.texture(t) else { continue };
-        let path = scene_dir.join(p).map_err(|e| ModelExportError::Read { path: p.clone(), message: e.to_string() })?;
-        let shown = path.display_path().display().to_string();
-        // The image is named by its file alone: an exported model carries no local paths.
-        let image_name = path.display_path().file_name().map(|n| n.to_string_lossy().into_owned());
-        let bytes =
-            path.read_bytes().map_err(|e| ModelExportError::Read { path: shown.clone(), message: e.to_string() })?;
-        let Some(mime) = mime_of(&bytes) else {
-            return Err(ModelExportError::UnsupportedImage { key: t.key().into(), path: shown });
-        };
-        let image = match writer {
-            Writer::Glb(data) => {
-                let view = data.push_view(root, &bytes);
-                json::Image {
-                    buffer_view: Some(view),
-                    mime_type: Some(json::image::MimeType(mime.into())),
-                    name: image_name.clone(),
-                    uri: None,
-                    extensions: None,
-                    extras: Default::default(),
-                }
-            }
-            Writer::Gltf(files) => {
-                let file_name = match &path {
-                    AssetPath::File(f) => f.file_name().map(|n| n.to_string_lossy().into_owned()),
-                    _ => None,
-                }
-                .unwrap_or_else(|| format!("{}.{}", t.key(), if mime == "image/png" { "png" } else { "jpg" }));
-                let name = files.free_name(&file_name, &bytes);
-                files.files.insert(files.out_dir.join(&name), bytes);
-                json::Image {
-                    buffer_view: None,
-                    mime_type: None,
-                    name: image_name.clone(),
-                    uri: Some(name),
-                    extensions: None,
-                    extras: Default::default(),
-                }
-            }
-        };
-        let image = root.push(image);
+        let image = push_override_image(root, t, p, scene_dir, writer)?;
         // The sampler the slot had, else the one the material's other textures use.
         let sampler = slot_texture(&root.materials[index], t)
             .or_else(|| ModelTexture::ALL.into_iter().find_map(|s| slot_texture(&root.materials[index], s)))
@@ -635,23 +629,88 @@ fn apply_override(
         });
         replaced.push((t, texture));
     }
+    Ok(replaced)
+}
 
-    let m = &mut root.materials[index];
-    let own = own_transform(m);
-    let pbr = &mut m.pbr_metallic_roughness;
+/// The image file `p` (resolved from `scene_dir`) that replaces slot `t`, added to `root`:
+/// carried in the `.glb`'s buffer, or written beside a `.gltf`. Only PNG and JPEG are taken.
+fn push_override_image(
+    root: &mut json::Root,
+    t: ModelTexture,
+    p: &str,
+    scene_dir: &AssetPath,
+    writer: &mut Writer,
+) -> Result<json::Index<json::Image>, ModelExportError> {
+    let path = scene_dir.join(p).map_err(|e| ModelExportError::Read { path: p.to_string(), message: e.to_string() })?;
+    let shown = path.display_path().display().to_string();
+    // The image is named by its file alone: an exported model carries no local paths.
+    let image_name = path.display_path().file_name().map(|n| n.to_string_lossy().into_owned());
+    let bytes =
+        path.read_bytes().map_err(|e| ModelExportError::Read { path: shown.clone(), message: e.to_string() })?;
+    let Some(mime) = mime_of(&bytes) else {
+        return Err(ModelExportError::UnsupportedImage { key: t.key().into(), path: shown });
+    };
+    let image = match writer {
+        Writer::Glb(data) => {
+            let view = data.push_view(root, &bytes);
+            json::Image {
+                buffer_view: Some(view),
+                mime_type: Some(json::image::MimeType(mime.into())),
+                name: image_name.clone(),
+                uri: None,
+                extensions: None,
+                extras: Default::default(),
+            }
+        }
+        Writer::Gltf(files) => {
+            let file_name = match &path {
+                AssetPath::File(f) => f.file_name().map(|n| n.to_string_lossy().into_owned()),
+                _ => None,
+            }
+            .unwrap_or_else(|| format!("{}.{}", t.key(), if mime == "image/png" { "png" } else { "jpg" }));
+            let name = files.free_name(&file_name, &bytes);
+            files.files.insert(files.out_dir.join(&name), bytes);
+            json::Image {
+                buffer_view: None,
+                mime_type: None,
+                name: image_name.clone(),
+                uri: Some(name),
+                extensions: None,
+                extras: Default::default(),
+            }
+        }
+    };
+    Ok(root.push(image))
+}
+
+fn write_base_factors(
+    pbr: &mut json::material::PbrMetallicRoughness,
+    albedo: Option<[f32; 3]>,
+    alpha: Option<f32>,
+    metallic: Option<f32>,
+    roughness: Option<f32>,
+) {
     let [r, g, b, a] = &mut pbr.base_color_factor.0;
     if let Some(c) = albedo {
-        [*r, *g, *b] = *c;
+        [*r, *g, *b] = c;
     }
     if let Some(v) = alpha {
-        *a = *v;
+        *a = v;
     }
     if let Some(v) = metallic {
-        pbr.metallic_factor.0 = *v;
+        pbr.metallic_factor.0 = v;
     }
     if let Some(v) = roughness {
-        pbr.roughness_factor.0 = *v;
+        pbr.roughness_factor.0 = v;
     }
+}
+
+fn write_alpha(
+    m: &mut json::Material,
+    alpha_mode: Option<AlphaMode>,
+    alpha_cutoff: Option<f32>,
+    double_sided: Option<bool>,
+) {
     if let Some(mode) = alpha_mode {
         m.alpha_mode = Checked::Valid(match mode {
             AlphaMode::Opaque => json::material::AlphaMode::Opaque,
@@ -660,15 +719,23 @@ fn apply_override(
         });
     }
     if let Some(v) = alpha_cutoff {
-        m.alpha_cutoff = Some(json::material::AlphaCutoff(*v));
+        m.alpha_cutoff = Some(json::material::AlphaCutoff(v));
     }
     // glTF gives a cutoff only to MASK.
     if m.alpha_mode != Checked::Valid(json::material::AlphaMode::Mask) {
         m.alpha_cutoff = None;
     }
     if let Some(d) = double_sided {
-        m.double_sided = *d;
+        m.double_sided = d;
     }
+}
+
+/// Each slot `ov` switches off is cleared; each it gives a file is pointed at its new texture.
+fn write_texture_slots(
+    m: &mut json::Material,
+    ov: &MaterialOverride,
+    replaced: &[(ModelTexture, json::Index<json::Texture>)],
+) {
     for t in ModelTexture::ALL {
         let new = replaced.iter().find(|(s, _)| *s == t).map(|(_, tex)| *tex);
         match (ov.texture(t), new) {
@@ -677,47 +744,50 @@ fn apply_override(
             _ => {}
         }
     }
-    if let (Some(v), Some(n)) = (normal_scale, &mut m.normal_texture) {
-        n.scale = *v;
+}
+
+/// Writes emission `e`; whether it needed `KHR_materials_emissive_strength`.
+fn write_emissive(m: &mut json::Material, e: [f32; 3]) -> bool {
+    // glTF's factor is at most 1; the rest is KHR_materials_emissive_strength.
+    let peak = e.iter().copied().fold(0.0f32, f32::max);
+    let ext = m.extensions.get_or_insert_with(Default::default);
+    if peak > 1.0 {
+        m.emissive_factor.0 = e.map(|c| c / peak);
+        ext.emissive_strength = Some(json::extensions::material::EmissiveStrength {
+            emissive_strength: json::extensions::material::EmissiveStrengthFactor(peak),
+        });
+        true
+    } else {
+        m.emissive_factor.0 = e;
+        ext.emissive_strength = None;
+        false
     }
-    if let (Some(v), Some(o)) = (occlusion_strength, &mut m.occlusion_texture) {
-        o.strength.0 = *v;
-    }
-    let mut strength_used = false;
-    if let Some(e) = emissive {
-        // glTF's factor is at most 1; the rest is KHR_materials_emissive_strength.
-        let peak = e.iter().copied().fold(0.0f32, f32::max);
-        let ext = m.extensions.get_or_insert_with(Default::default);
-        if peak > 1.0 {
-            m.emissive_factor.0 = e.map(|c| c / peak);
-            ext.emissive_strength = Some(json::extensions::material::EmissiveStrength {
-                emissive_strength: json::extensions::material::EmissiveStrengthFactor(peak),
-            });
-            strength_used = true;
-        } else {
-            m.emissive_factor.0 = *e;
-            ext.emissive_strength = None;
-        }
-    }
+}
+
+/// Writes the texture transform Kiln draws `m` with, given the model's own transform `own` and
+/// the override's (offset, rotation, scale); whether the transform extension is now used.
+fn write_uv_transform(
+    m: &mut json::Material,
+    own: ([f32; 2], f32, [f32; 2]),
+    (uv_offset, uv_rotation, uv_scale): (Option<[f32; 2]>, Option<f32>, Option<[f32; 2]>),
+    touches_textures: bool,
+) -> bool {
     // Kiln draws every texture of a material with one transform. Where the override changes it,
     // or changes which textures there are, every texture gets the transform Kiln draws with.
-    let touches_textures = ModelTexture::ALL.into_iter().any(|t| ov.texture(t).is_some());
-    if uv_offset.is_some() || uv_rotation.is_some() || uv_scale.is_some() || touches_textures {
-        let (o, r, sc) = own;
-        let drawn = (uv_offset.unwrap_or(o), uv_rotation.unwrap_or(r), uv_scale.unwrap_or(sc));
-        // An identity transform is written too where a texture has one of its own, which would
-        // otherwise stay (an override back to identity, a base colour texture switched off).
-        if drawn != ([0.0; 2], 0.0, [1.0; 2]) || ModelTexture::ALL.into_iter().any(|t| has_transform(m, t)) {
-            for t in ModelTexture::ALL {
-                set_transform(m, t, drawn.0, drawn.1, drawn.2);
-            }
-            use_extension(root, TRANSFORM);
+    if !(uv_offset.is_some() || uv_rotation.is_some() || uv_scale.is_some() || touches_textures) {
+        return false;
+    }
+    let (o, r, sc) = own;
+    let drawn = (uv_offset.unwrap_or(o), uv_rotation.unwrap_or(r), uv_scale.unwrap_or(sc));
+    // An identity transform is written too where a texture has one of its own, which would
+    // otherwise stay (an override back to identity, a base colour texture switched off).
+    if drawn != ([0.0; 2], 0.0, [1.0; 2]) || ModelTexture::ALL.into_iter().any(|t| has_transform(m, t)) {
+        for t in ModelTexture::ALL {
+            set_transform(m, t, drawn.0, drawn.1, drawn.2);
         }
+        return true;
     }
-    if strength_used {
-        use_extension(root, "KHR_materials_emissive_strength");
-    }
-    Ok(())
+    false
 }
 
 fn slot_texture(m: &json::Material, t: ModelTexture) -> Option<json::Index<json::Texture>> {
