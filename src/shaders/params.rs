@@ -164,40 +164,40 @@ pub fn reflect(module: &naga::Module, source: &str, file: &str) -> Result<Option
         let t = l.trim_start();
         t.strip_prefix("struct Params").is_some_and(|rest| matches!(rest.chars().next(), None | Some(' ' | '{')))
     });
-    let mut errors = Vec::new();
-    let mut fields = Vec::new();
-    for m in members {
+    let mut reader = FieldReader { module, lines: &lines, struct_line, file, errors: Vec::new() };
+    // Every field is read, so that one compile reports every mistake in the struct.
+    let fields: Vec<ParamField> = members.iter().filter_map(|m| reader.field(m)).collect();
+    let errors = reader.errors;
+    if errors.is_empty() { Ok(Some(ParamsLayout { size: *span, fields })) } else { Err(errors) }
+}
+
+/// Reads the members of `struct Params` (declared at line index `struct_line` of `lines`, the
+/// file `file`) one by one, collecting every diagnostic.
+struct FieldReader<'a> {
+    module: &'a naga::Module,
+    lines: &'a [&'a str],
+    struct_line: Option<usize>,
+    file: &'a str,
+    errors: Vec<ShaderDiagnostic>,
+}
+
+impl<'a> FieldReader<'a> {
+    /// Member `m` as a control, with the annotations of the `///` lines just above its
+    /// declaration; `None` for a type that makes no control.
+    fn field(&mut self, m: &naga::StructMember) -> Option<ParamField> {
         let name = m.name.clone().unwrap_or_default();
-        // The member's declaration line inside the struct, and the `///` lines just above it.
-        let decl = struct_line.and_then(|s| {
-            lines.iter().enumerate().skip(s + 1).find(|(_, l)| {
-                let t = l.trim_start();
-                t.strip_prefix(name.as_str()).is_some_and(|rest| rest.trim_start().starts_with(':'))
-            })
-        });
-        let (decl_line, decl_text) = decl.map_or((struct_line.unwrap_or(0) + 1, ""), |(i, l)| (i + 1, *l));
-        let Some(param_ty) = param_type(module, m.ty) else {
-            errors.push(diagnostic(
-                file,
+        let decl = self.declaration(&name);
+        let (decl_line, decl_text) = decl.map_or((self.struct_line.unwrap_or(0) + 1, ""), |(i, l)| (i + 1, l));
+        let Some(param_ty) = param_type(self.module, m.ty) else {
+            self.errors.push(diagnostic(
+                self.file,
                 decl_line,
                 decl_text,
                 format!("Params.{name}: only f32, i32, u32 and vec2f/vec3f/vec4f fields become controls"),
             ));
-            continue;
+            return None;
         };
-        let mut doc: Vec<(usize, &str)> = Vec::new();
-        if let Some((i, _)) = decl {
-            let mut k = i;
-            while k > 0 {
-                let t = lines[k - 1].trim_start();
-                match t.strip_prefix("///") {
-                    Some(rest) => doc.push((k, rest)),
-                    None => break,
-                }
-                k -= 1;
-            }
-            doc.reverse();
-        }
+        let doc = decl.map_or_else(Vec::new, |(i, _)| self.doc_lines(i));
         let mut field = ParamField {
             name: name.clone(),
             ty: param_ty,
@@ -209,79 +209,120 @@ pub fn reflect(module: &naga::Module, source: &str, file: &str) -> Result<Option
             tooltip: String::new(),
         };
         let mut words = Vec::new();
-        for (line_no, text) in &doc {
-            let full = lines[*line_no - 1];
-            let mut rest = *text;
-            while let Some(at) = rest.find('@') {
-                words.push(rest[..at].trim().to_string());
-                let after = &rest[at + 1..];
-                let name_end = after.find(|c: char| !(c.is_ascii_alphanumeric() || c == '_')).unwrap_or(after.len());
-                let annotation = &after[..name_end];
-                let mut tail = &after[name_end..];
-                let args = if let Some(inner) = tail.strip_prefix('(') {
-                    match inner.find(')') {
-                        Some(close) => {
-                            tail = &inner[close + 1..];
-                            Some(&inner[..close])
-                        }
-                        None => {
-                            errors.push(diagnostic(file, *line_no, full, format!("@{annotation}: missing `)`")));
-                            tail = "";
-                            None
-                        }
-                    }
-                } else {
-                    None
-                };
-                let bad = |message: String| diagnostic(file, *line_no, full, format!("Params.{name}: {message}"));
-                match (annotation, args.map(numbers)) {
-                    ("range", Some(Ok(v))) if v.len() == 2 && v[0] < v[1] => field.range = Some((v[0], v[1])),
-                    ("range", _) => errors.push(bad("@range takes two numbers, min < max: @range(0, 1)".into())),
-                    ("step", Some(Ok(v))) if v.len() == 1 && v[0] > 0.0 => field.step = Some(v[0]),
-                    ("step", _) => errors.push(bad("@step takes one number > 0: @step(0.1)".into())),
-                    ("default", Some(Ok(v))) if v.len() == param_ty.components() => field.default = v,
-                    ("default", Some(Ok(v))) => errors.push(bad(format!(
-                        "@default gives {} values for a field of {}",
-                        v.len(),
-                        param_ty.components()
-                    ))),
-                    ("default", Some(Err(e))) => errors.push(bad(format!("@default: {e}"))),
-                    ("default", None) => errors.push(bad("@default takes the value: @default(0.5)".into())),
-                    ("color", None) if matches!(param_ty, ParamType::Vec(3 | 4)) => field.control = ParamControl::Color,
-                    ("color", _) => errors.push(bad("@color needs a vec3f or vec4f field and no arguments".into())),
-                    ("toggle", None) if param_ty == ParamType::U32 => field.control = ParamControl::Toggle,
-                    ("toggle", _) => errors.push(bad("@toggle needs a u32 field (0 or 1) and no arguments".into())),
-                    (other, _) => errors.push(bad(format!(
-                        "unknown annotation @{other} (known: @range, @step, @default, @color, @toggle)"
-                    ))),
-                }
-                rest = tail;
-            }
-            words.push(rest.trim().to_string());
+        for &(line_no, text) in &doc {
+            self.annotations(&mut field, line_no, text, &mut words);
         }
         field.tooltip = words.into_iter().filter(|w| !w.is_empty()).collect::<Vec<_>>().join(" ");
         if let Some((lo, hi)) = field.range
             && field.default.iter().any(|d| *d < lo || *d > hi)
         {
             let line = doc.last().map_or(decl_line, |(l, _)| *l);
-            errors.push(diagnostic(
-                file,
+            self.errors.push(diagnostic(
+                self.file,
                 line,
-                lines.get(line - 1).copied().unwrap_or(""),
+                self.lines.get(line - 1).copied().unwrap_or(""),
                 format!("Params.{name}: @default {:?} lies outside @range({lo}, {hi})", field.default),
             ));
         }
         if field.control == ParamControl::Toggle && field.default.iter().any(|d| *d != 0.0 && *d != 1.0) {
-            errors.push(diagnostic(
-                file,
+            self.errors.push(diagnostic(
+                self.file,
                 decl_line,
                 decl_text,
                 format!("Params.{name}: a @toggle's default is 0 or 1"),
             ));
         }
-        fields.push(field);
+        Some(field)
     }
-    if errors.is_empty() { Ok(Some(ParamsLayout { size: *span, fields })) } else { Err(errors) }
+
+    /// The declaration of member `name` inside the struct, as (line index, text).
+    fn declaration(&self, name: &str) -> Option<(usize, &'a str)> {
+        let (s, lines) = (self.struct_line?, self.lines);
+        lines.iter().enumerate().skip(s + 1).map(|(i, l)| (i, *l)).find(|(_, l)| {
+            let t = l.trim_start();
+            t.strip_prefix(name).is_some_and(|rest| rest.trim_start().starts_with(':'))
+        })
+    }
+
+    /// The `///` lines just above line index `decl`, in order, as (line number, text after `///`).
+    fn doc_lines(&self, decl: usize) -> Vec<(usize, &'a str)> {
+        let mut doc = Vec::new();
+        let (mut k, lines) = (decl, self.lines);
+        while k > 0 {
+            let t = lines[k - 1].trim_start();
+            match t.strip_prefix("///") {
+                Some(rest) => doc.push((k, rest)),
+                None => break,
+            }
+            k -= 1;
+        }
+        doc.reverse();
+        doc
+    }
+
+    /// Applies the `@name(…)` annotations of doc line `line_no` (its text after `///` is `text`)
+    /// to `field`; the words around them go to `words`, the tooltip.
+    fn annotations(&mut self, field: &mut ParamField, line_no: usize, text: &str, words: &mut Vec<String>) {
+        let full = self.lines[line_no - 1];
+        let mut rest = text;
+        while let Some(at) = rest.find('@') {
+            words.push(rest[..at].trim().to_string());
+            let after = &rest[at + 1..];
+            let name_end = after.find(|c: char| !(c.is_ascii_alphanumeric() || c == '_')).unwrap_or(after.len());
+            let annotation = &after[..name_end];
+            let mut tail = &after[name_end..];
+            let args = if let Some(inner) = tail.strip_prefix('(') {
+                match inner.find(')') {
+                    Some(close) => {
+                        tail = &inner[close + 1..];
+                        Some(&inner[..close])
+                    }
+                    None => {
+                        self.errors.push(diagnostic(self.file, line_no, full, format!("@{annotation}: missing `)`")));
+                        tail = "";
+                        None
+                    }
+                }
+            } else {
+                None
+            };
+            if let Err(message) = apply_annotation(field, annotation, args.map(numbers)) {
+                self.errors.push(diagnostic(self.file, line_no, full, format!("Params.{}: {message}", field.name)));
+            }
+            rest = tail;
+        }
+        words.push(rest.trim().to_string());
+    }
+}
+
+/// Annotation `@annotation`, with the numbers `args` between its parentheses (`None`: none),
+/// applied to `field`; why it does not apply to it.
+fn apply_annotation(
+    field: &mut ParamField,
+    annotation: &str,
+    args: Option<Result<Vec<f64>, String>>,
+) -> Result<(), String> {
+    let param_ty = field.ty;
+    match (annotation, args) {
+        ("range", Some(Ok(v))) if v.len() == 2 && v[0] < v[1] => field.range = Some((v[0], v[1])),
+        ("range", _) => return Err("@range takes two numbers, min < max: @range(0, 1)".into()),
+        ("step", Some(Ok(v))) if v.len() == 1 && v[0] > 0.0 => field.step = Some(v[0]),
+        ("step", _) => return Err("@step takes one number > 0: @step(0.1)".into()),
+        ("default", Some(Ok(v))) if v.len() == param_ty.components() => field.default = v,
+        ("default", Some(Ok(v))) => {
+            return Err(format!("@default gives {} values for a field of {}", v.len(), param_ty.components()));
+        }
+        ("default", Some(Err(e))) => return Err(format!("@default: {e}")),
+        ("default", None) => return Err("@default takes the value: @default(0.5)".into()),
+        ("color", None) if matches!(param_ty, ParamType::Vec(3 | 4)) => field.control = ParamControl::Color,
+        ("color", _) => return Err("@color needs a vec3f or vec4f field and no arguments".into()),
+        ("toggle", None) if param_ty == ParamType::U32 => field.control = ParamControl::Toggle,
+        ("toggle", _) => return Err("@toggle needs a u32 field (0 or 1) and no arguments".into()),
+        (other, _) => {
+            return Err(format!("unknown annotation @{other} (known: @range, @step, @default, @color, @toggle)"));
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
