@@ -273,6 +273,27 @@ impl Inspector {
     /// description, and whether it holds linear values (then sRGB encoding is on by default).
     pub fn ui(&mut self, ui: &mut egui::Ui, targets: &[(String, String, bool)]) {
         let before = (self.target.clone(), self.settings, self.auto_range, self.histogram_mode);
+        self.target_picker(ui, targets);
+        if self.target.is_none() {
+            return;
+        }
+        self.channel_buttons(ui);
+        self.mapping_controls(ui);
+        self.zoom_and_export(ui);
+        self.display_options(ui);
+        if let Some(r) = &self.readback {
+            readback_readout(ui, r, self.hovered);
+        }
+        let after = (self.target.clone(), self.settings, self.auto_range, self.histogram_mode);
+        // What is read back is kept; only what is derived from it is computed again.
+        if after.1.channel != before.1.channel || after.3 != before.3 || (after.2 && !before.2) {
+            self.refresh();
+        }
+    }
+
+    /// Which target to show; picking one sets its encoding and mapping to suit it.
+    fn target_picker(&mut self, ui: &mut egui::Ui, targets: &[(String, String, bool)]) {
+        let before = self.target.clone();
         egui::ComboBox::from_label("view")
             .selected_text(self.target.as_deref().unwrap_or("final (normal view)"))
             .show_ui(ui, |ui| {
@@ -283,7 +304,7 @@ impl Inspector {
             })
             .response
             .on_hover_text("Show one target of the frame through the inspector instead of the final image");
-        if self.target != before.0 {
+        if self.target != before {
             self.shown = None;
             if let Some((_, _, linear)) = targets.iter().find(|t| Some(&t.0) == self.target.as_ref()) {
                 self.settings.srgb_encode = *linear;
@@ -292,9 +313,9 @@ impl Inspector {
                 self.settings.mapping = if *linear { Mapping::Exposure } else { Mapping::Range };
             }
         }
-        if self.target.is_none() {
-            return;
-        }
+    }
+
+    fn channel_buttons(&mut self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
             for c in Channel::ALL {
                 let label = match c {
@@ -312,6 +333,10 @@ impl Inspector {
                 });
             }
         });
+    }
+
+    /// The mapping, and the bounds of the one chosen.
+    fn mapping_controls(&mut self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
             ui.label("mapping");
             ui.selectable_value(&mut self.settings.mapping, Mapping::Range, "min…max")
@@ -359,6 +384,10 @@ impl Inspector {
                 });
             }
         }
+    }
+
+    /// The zoom and its reset, the export buttons and what the last export did.
+    fn zoom_and_export(&mut self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
             ui.small(format!("zoom {:.0}×", self.view.zoom));
             if ui.button("fit").on_hover_text("show the whole image (Z); Ctrl+wheel zooms, middle-drag pans").clicked()
@@ -385,6 +414,9 @@ impl Inspector {
             }
             None => {}
         }
+    }
+
+    fn display_options(&mut self, ui: &mut egui::Ui) {
         ui.checkbox(&mut self.settings.srgb_encode, "sRGB-encode")
             .on_hover_text("on for linear targets; off for targets already display-encoded (final)");
         ui.checkbox(&mut self.settings.highlight_nonfinite, "highlight NaN / Inf")
@@ -394,42 +426,40 @@ impl Inspector {
             ui.selectable_value(&mut self.histogram_mode, HistogramMode::LogLuminance, "log2 Y");
             ui.selectable_value(&mut self.histogram_mode, HistogramMode::PerChannel, "R G B");
         });
-        if let Some(r) = &self.readback {
-            draw_histogram(ui, &r.histogram);
-            let s = &r.stats;
-            let range =
-                s.range.map(|(lo, hi)| format!("{lo:.6} … {hi:.6}")).unwrap_or_else(|| "no finite texel".into());
-            ui.small(format!("{}×{} px, finite range {range}", r.image.width, r.image.height));
-            if s.nan + s.pos_inf + s.neg_inf > 0 {
-                ui.colored_label(
-                    egui::Color32::from_rgb(255, 80, 255),
-                    format!("{} NaN, {} +Inf, {} −Inf texels", s.nan, s.pos_inf, s.neg_inf),
-                );
-            }
-            match self.hovered {
-                Some([x, y]) if x < r.image.width && y < r.image.height => {
-                    let t = r.image.get(x, y);
-                    ui.label(egui::RichText::new(format!("texel ({x}, {y})")).strong());
-                    ui.label(
-                        egui::RichText::new(format!(
-                            "R {:>14e}\nG {:>14e}\nB {:>14e}\nA {:>14e}\nY {:>14e}",
-                            t[0],
-                            t[1],
-                            t[2],
-                            t[3],
-                            inspect::luminance(t)
-                        ))
-                        .monospace(),
-                    );
-                }
-                _ => {
-                    ui.small("hover the viewport to probe a texel");
-                }
-            }
+    }
+}
+
+/// What the last readback holds: its histogram, size and range, its non-finite texels, and the
+/// texel under the cursor (`hovered`).
+fn readback_readout(ui: &mut egui::Ui, r: &Readback, hovered: Option<[u32; 2]>) {
+    draw_histogram(ui, &r.histogram);
+    let s = &r.stats;
+    let range = s.range.map(|(lo, hi)| format!("{lo:.6} … {hi:.6}")).unwrap_or_else(|| "no finite texel".into());
+    ui.small(format!("{}×{} px, finite range {range}", r.image.width, r.image.height));
+    if s.nan + s.pos_inf + s.neg_inf > 0 {
+        ui.colored_label(
+            egui::Color32::from_rgb(255, 80, 255),
+            format!("{} NaN, {} +Inf, {} −Inf texels", s.nan, s.pos_inf, s.neg_inf),
+        );
+    }
+    match hovered {
+        Some([x, y]) if x < r.image.width && y < r.image.height => {
+            let t = r.image.get(x, y);
+            ui.label(egui::RichText::new(format!("texel ({x}, {y})")).strong());
+            ui.label(
+                egui::RichText::new(format!(
+                    "R {:>14e}\nG {:>14e}\nB {:>14e}\nA {:>14e}\nY {:>14e}",
+                    t[0],
+                    t[1],
+                    t[2],
+                    t[3],
+                    inspect::luminance(t)
+                ))
+                .monospace(),
+            );
         }
-        let after = (self.target.clone(), self.settings, self.auto_range, self.histogram_mode);
-        if after.1.channel != before.1.channel || after.3 != before.3 || (after.2 && !before.2) {
-            self.refresh();
+        _ => {
+            ui.small("hover the viewport to probe a texel");
         }
     }
 }

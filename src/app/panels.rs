@@ -13,7 +13,7 @@ use super::settings_ui::{
     bloom_ui, color_edit, debug_view_ui, environment_ui, lighting_ui, param, params_ui, post_ui, shafts_ui, stale_ui,
     user_passes_ui,
 };
-use crate::material::{DEFAULT_ALBEDO, DEFAULT_ROUGHNESS};
+use crate::material::{DEFAULT_ALBEDO, DEFAULT_ROUGHNESS, Material};
 use crate::scene::{LightDesc, MaterialRef, MeshRef, Scene};
 use crate::settings::BrdfModel;
 
@@ -220,14 +220,7 @@ impl Workbench {
     }
 
     fn material_panel(&mut self, ui: &mut egui::Ui) -> bool {
-        let mut changed = false;
-        // The BRDF model is the scene's ([render] brdf), chosen here next to the parameters it shapes.
-        let r = &mut self.scene.desc.render;
-        egui::ComboBox::from_label("BRDF model").selected_text(format!("{:?}", r.brdf)).show_ui(ui, |ui| {
-            for m in BrdfModel::ALL {
-                changed |= ui.selectable_value(&mut r.brdf, m, format!("{m:?}")).changed();
-            }
-        });
+        let mut changed = self.brdf_picker(ui);
         let Some(o) = self.scene.objects.get(self.selected) else {
             ui.label("the scene has no objects");
             return false;
@@ -253,99 +246,28 @@ impl Workbench {
         let Some(o) = self.scene.objects.get_mut(self.selected) else { return changed };
         ui.label(format!("{} — material {}", o.name, o.material.name));
         let m = &mut o.material;
-        ui.horizontal(|ui| {
-            ui.label("albedo (linear RGB)");
-            changed |= color_edit(ui, &mut m.albedo)
-                .on_hover_text(format!("base colour; default {DEFAULT_ALBEDO:?}"))
-                .changed();
-        });
-        changed |= param(
-            ui,
-            &mut m.roughness,
-            0.0..=1.0,
-            "roughness",
-            "",
-            "perceptual roughness; α = roughness²; multiplies the map when there is one",
-            DEFAULT_ROUGHNESS,
-        );
-        changed |= param(
-            ui,
-            &mut m.metallic,
-            0.0..=1.0,
-            "metallic",
-            "",
-            "metalness; multiplies the map when there is one",
-            0.0,
-        );
-        ui.horizontal(|ui| {
-            ui.label("emissive (W/(sr·m²))");
-            for (c, name) in m.emissive.iter_mut().zip(["R ", "G ", "B "]) {
-                changed |= ui.add(egui::DragValue::new(c).speed(0.05).range(0.0..=1e4).prefix(name)).changed();
-            }
-        });
-        changed |= param(
-            ui,
-            &mut m.normal_scale,
-            0.0..=10.0,
-            "normal scale",
-            "",
-            "scale of the normal map's XY perturbation",
-            1.0,
-        );
-        if let Some(shader) = m.shader.clone() {
-            ui.separator();
-            let kind = if shader.custom_shading { "material() and shade()" } else { "material()" };
-            ui.label(format!("shader: {}", shader.source.display_path().display()))
-                .on_hover_text(format!("a user material: {kind}; saving the file updates these controls"));
-            if let Some(e) = &m.shader_error {
-                stale_ui(ui, None, e, "it keeps rendering with its last good version");
-            }
-            if let Some(layout) = &shader.params {
-                changed |= params_ui(ui, layout, &mut m.desc.params);
-            }
-        }
-        let mut use_rough = m.desc.use_roughness_map.unwrap_or(true);
-        let mut use_metal = m.desc.use_metallic_map.unwrap_or(true);
-        let mut maps_changed = false;
-        if m.desc.roughness_map.is_some() {
-            maps_changed |= ui.checkbox(&mut use_rough, "roughness map").changed();
-        }
-        if m.desc.metallic_map.is_some() {
-            maps_changed |= ui.checkbox(&mut use_metal, "metallic map").changed();
-        }
-        if changed || maps_changed {
-            sync_material_desc(m);
-        }
-        if maps_changed {
-            m.desc.use_roughness_map = Some(use_rough);
-            m.desc.use_metallic_map = Some(use_metal);
-            if let Ok(resolved) = m.desc.resolve(&m.name, &m.base) {
-                *m = resolved;
-            }
-            changed = true;
-        }
-        for (slot, path) in &m.maps {
-            let missing = path.disk_path().is_some_and(|p| !p.exists());
-            let text = format!("{}: {}", slot.key(), path.display_path().display());
-            if missing {
-                ui.colored_label(egui::Color32::YELLOW, format!("{text} (missing on disk)"));
-            } else {
-                ui.small(text);
-            }
-        }
+        changed |= material_factors_ui(ui, m);
+        changed |= material_shader_ui(ui, m);
+        changed = map_toggles_ui(ui, m, changed);
+        maps_list_ui(ui, m);
         // The lint of the material as loaded (albedo looking sRGB, metallic not near 0 or 1, …).
-        let part = crate::scene::MaterialPart { object: self.selected, gltf_material: None };
-        for w in self.lint.iter().filter(|(p, _)| *p == part).map(|(_, w)| w) {
-            let text = match &w.map {
-                Some(map) => format!("warning: {map}: {}", w.message),
-                None => format!("warning: {}", w.message),
-            };
-            ui.colored_label(egui::Color32::YELLOW, text);
-        }
+        lint_ui(ui, &self.lint, crate::scene::MaterialPart { object: self.selected, gltf_material: None });
         // Warnings the material module reports.
         for (key, message) in m.desc.problems() {
             ui.colored_label(egui::Color32::YELLOW, format!("{key}: {message}"));
         }
+        changed
+    }
+
+    /// The BRDF model: the scene's ([render] brdf), chosen here next to the parameters it shapes.
+    fn brdf_picker(&mut self, ui: &mut egui::Ui) -> bool {
+        let mut changed = false;
+        let r = &mut self.scene.desc.render;
+        egui::ComboBox::from_label("BRDF model").selected_text(format!("{:?}", r.brdf)).show_ui(ui, |ui| {
+            for m in BrdfModel::ALL {
+                changed |= ui.selectable_value(&mut r.brdf, m, format!("{m:?}")).changed();
+            }
+        });
         changed
     }
 
@@ -607,14 +529,7 @@ impl Workbench {
         for (k, message) in ov.problems() {
             ui.colored_label(egui::Color32::YELLOW, format!("{k}: {message}"));
         }
-        let part = crate::scene::MaterialPart { object, gltf_material: Some(index) };
-        for w in self.lint.iter().filter(|(p, _)| *p == part).map(|(_, w)| w) {
-            let text = match &w.map {
-                Some(map) => format!("warning: {map}: {}", w.message),
-                None => format!("warning: {}", w.message),
-            };
-            ui.colored_label(egui::Color32::YELLOW, text);
-        }
+        lint_ui(ui, &self.lint, crate::scene::MaterialPart { object, gltf_material: Some(index) });
         ui.separator();
         let applied = self.apply_to_all_parts_ui(ui);
         self.export_model_ui(ui);
@@ -731,6 +646,113 @@ impl Workbench {
                 false
             }
         }
+    }
+}
+
+/// A material's albedo, roughness, metallic, emission and normal scale.
+fn material_factors_ui(ui: &mut egui::Ui, m: &mut Material) -> bool {
+    let mut changed = false;
+    ui.horizontal(|ui| {
+        ui.label("albedo (linear RGB)");
+        changed |=
+            color_edit(ui, &mut m.albedo).on_hover_text(format!("base colour; default {DEFAULT_ALBEDO:?}")).changed();
+    });
+    changed |= param(
+        ui,
+        &mut m.roughness,
+        0.0..=1.0,
+        "roughness",
+        "",
+        "perceptual roughness; α = roughness²; multiplies the map when there is one",
+        DEFAULT_ROUGHNESS,
+    );
+    changed |=
+        param(ui, &mut m.metallic, 0.0..=1.0, "metallic", "", "metalness; multiplies the map when there is one", 0.0);
+    ui.horizontal(|ui| {
+        ui.label("emissive (W/(sr·m²))");
+        for (c, name) in m.emissive.iter_mut().zip(["R ", "G ", "B "]) {
+            changed |= ui.add(egui::DragValue::new(c).speed(0.05).range(0.0..=1e4).prefix(name)).changed();
+        }
+    });
+    changed |= param(
+        ui,
+        &mut m.normal_scale,
+        0.0..=10.0,
+        "normal scale",
+        "",
+        "scale of the normal map's XY perturbation",
+        1.0,
+    );
+    changed
+}
+
+/// A user material's shader file, why it is stale if it is, and its params.
+fn material_shader_ui(ui: &mut egui::Ui, m: &mut Material) -> bool {
+    let Some(shader) = m.shader.clone() else { return false };
+    ui.separator();
+    let kind = if shader.custom_shading { "material() and shade()" } else { "material()" };
+    ui.label(format!("shader: {}", shader.source.display_path().display()))
+        .on_hover_text(format!("a user material: {kind}; saving the file updates these controls"));
+    if let Some(e) = &m.shader_error {
+        stale_ui(ui, None, e, "it keeps rendering with its last good version");
+    }
+    match &shader.params {
+        Some(layout) => params_ui(ui, layout, &mut m.desc.params),
+        None => false,
+    }
+}
+
+/// Whether the roughness and metallic maps are used. An edit above (`changed`) or a toggle is
+/// written back into the material's description, and a toggle resolves the material again, for
+/// the maps it reads. Returns whether the material changed, edits above included.
+fn map_toggles_ui(ui: &mut egui::Ui, m: &mut Material, changed: bool) -> bool {
+    let mut use_rough = m.desc.use_roughness_map.unwrap_or(true);
+    let mut use_metal = m.desc.use_metallic_map.unwrap_or(true);
+    let mut maps_changed = false;
+    if m.desc.roughness_map.is_some() {
+        maps_changed |= ui.checkbox(&mut use_rough, "roughness map").changed();
+    }
+    if m.desc.metallic_map.is_some() {
+        maps_changed |= ui.checkbox(&mut use_metal, "metallic map").changed();
+    }
+    if changed || maps_changed {
+        sync_material_desc(m);
+    }
+    if maps_changed {
+        m.desc.use_roughness_map = Some(use_rough);
+        m.desc.use_metallic_map = Some(use_metal);
+        if let Ok(resolved) = m.desc.resolve(&m.name, &m.base) {
+            *m = resolved;
+        }
+    }
+    changed || maps_changed
+}
+
+/// The maps a material reads, a file gone from disk marked.
+fn maps_list_ui(ui: &mut egui::Ui, m: &Material) {
+    for (slot, path) in &m.maps {
+        let missing = path.disk_path().is_some_and(|p| !p.exists());
+        let text = format!("{}: {}", slot.key(), path.display_path().display());
+        if missing {
+            ui.colored_label(egui::Color32::YELLOW, format!("{text} (missing on disk)"));
+        } else {
+            ui.small(text);
+        }
+    }
+}
+
+/// The lint warnings of material `part`.
+fn lint_ui(
+    ui: &mut egui::Ui,
+    lint: &[(crate::scene::MaterialPart, crate::material::lint::MaterialWarning)],
+    part: crate::scene::MaterialPart,
+) {
+    for w in lint.iter().filter(|(p, _)| *p == part).map(|(_, w)| w) {
+        let text = match &w.map {
+            Some(map) => format!("warning: {map}: {}", w.message),
+            None => format!("warning: {}", w.message),
+        };
+        ui.colored_label(egui::Color32::YELLOW, text);
     }
 }
 

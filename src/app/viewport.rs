@@ -186,15 +186,7 @@ impl Workbench {
 
     pub(super) fn viewport(&mut self, ui: &mut egui::Ui, wgpu: Option<&egui_wgpu::RenderState>) {
         let full = ui.available_rect_before_wrap();
-        let ppp = ui.ctx().pixels_per_point();
-        let mut avail = full.size();
-        let mut size = [(avail.x * ppp).round().max(1.0) as u32, (avail.y * ppp).round().max(1.0) as u32];
-        // With a reference, the live frame renders at its size, shown as large as fits.
-        if let Some(s) = self.compare.render_size() {
-            size = s;
-            let fit = (full.width() / s[0] as f32).min(full.height() / s[1] as f32);
-            avail = egui::vec2(s[0] as f32 * fit, s[1] as f32 * fit);
-        }
+        let (size, avail) = self.viewport_size(ui, full);
         let Some(wgpu) = wgpu else {
             ui.label("no wgpu device: the viewport needs eframe's wgpu renderer");
             return;
@@ -242,11 +234,31 @@ impl Workbench {
         } else if !self.image_view_active() {
             self.draw_highlight(ui, response.rect);
         }
-        let painter = ui.painter_at(response.rect);
-        let mut y = response.rect.top() + 8.0;
+        self.status_lines_ui(ui, response.rect, compared.is_some());
+    }
+
+    /// The frame's size in pixels, and the size it is shown at in points, in the viewport `full`.
+    fn viewport_size(&self, ui: &egui::Ui, full: egui::Rect) -> ([u32; 2], egui::Vec2) {
+        let ppp = ui.ctx().pixels_per_point();
+        let mut avail = full.size();
+        let mut size = [(avail.x * ppp).round().max(1.0) as u32, (avail.y * ppp).round().max(1.0) as u32];
+        // With a reference, the live frame renders at its size, shown as large as fits.
+        if let Some(s) = self.compare.render_size() {
+            size = s;
+            let fit = (full.width() / s[0] as f32).min(full.height() / s[1] as f32);
+            avail = egui::vec2(s[0] as f32 * fit, s[1] as f32 * fit);
+        }
+        (size, avail)
+    }
+
+    /// The lines written over the viewport's top left (what it shows, and every problem, where
+    /// the user is looking), then the HUD, then a passing notice.
+    fn status_lines_ui(&mut self, ui: &egui::Ui, rect: egui::Rect, compared: bool) {
+        let painter = ui.painter_at(rect);
+        let mut y = rect.top() + 8.0;
         let mut line = |text: &str, colour: egui::Color32| {
             painter.text(
-                egui::pos2(response.rect.left() + 10.0, y),
+                egui::pos2(rect.left() + 10.0, y),
                 egui::Align2::LEFT_TOP,
                 text,
                 egui::FontId::proportional(15.0),
@@ -254,47 +266,11 @@ impl Workbench {
             );
             y += 20.0;
         };
-        if compared.is_some() {
-            let p = &self.compare.params;
-            let what = match p.view {
-                super::compare::CompareView::Toggle => if p.show_a { "showing A" } else { "showing B" }.to_string(),
-                v => v.label().to_string(),
-            };
-            line(&format!("comparing {}: {what}", self.compare.target_name()), egui::Color32::from_rgb(120, 220, 255));
-        } else if let Some(name) = &self.inspector.target {
-            line(&format!("inspecting {name}"), egui::Color32::from_rgb(255, 220, 120));
-        }
-        if self.compare.active
-            && let Some(p) = &self.compare.problem
-        {
-            line(&format!("compare: {p}"), egui::Color32::LIGHT_RED);
-        }
-        // Shader diagnostics, where the user is looking: the pass keeps its last good pipeline.
-        let stale: Vec<String> = self
-            .renderer
-            .stale_shaders()
-            .iter()
-            .map(|s| format!("STALE {}: {}", s.pass, s.message.lines().next().unwrap_or("")))
-            .chain(self.scene.user_shader_errors().iter().map(|e| format!("STALE {}", e.lines().next().unwrap_or(""))))
-            .collect();
-        for s in &stale {
-            line(s, egui::Color32::from_rgb(255, 140, 60));
-        }
-        // A map caught part way through a save (or broken) draws its last good texture.
-        if let Some(f) = &self.viewport.frame {
-            for m in &f.report.stale_maps {
-                let text = format!("STALE map {}: {} (drawing the last good texture)", m.path, m.message);
-                line(&text, egui::Color32::from_rgb(255, 140, 60));
-            }
-        }
-        if let Some(e) = &self.viewport.error {
-            line(&format!("{e} (showing the last good frame)"), egui::Color32::LIGHT_RED);
-        }
-        if let Some(e) = &self.viewport.gpu_error {
-            line(&format!("GPU error: {}", e.lines().next().unwrap_or("")), egui::Color32::LIGHT_RED);
+        for (text, colour) in self.status_lines(compared) {
+            line(&text, colour);
         }
         if self.hud {
-            self.draw_hud(&painter, response.rect);
+            self.draw_hud(&painter, rect);
         }
         if let Some((text, until)) = &self.overlay {
             if ui.input(|i| i.time) < *until {
@@ -304,6 +280,53 @@ impl Workbench {
                 self.overlay = None;
             }
         }
+    }
+
+    /// What the viewport shows (a comparison, an inspected target) and every problem with it, in
+    /// the order they are written, each with its colour.
+    fn status_lines(&self, compared: bool) -> Vec<(String, egui::Color32)> {
+        let mut lines = Vec::new();
+        let mut line = |text: String, colour: egui::Color32| lines.push((text, colour));
+        if compared {
+            let p = &self.compare.params;
+            let what = match p.view {
+                super::compare::CompareView::Toggle => if p.show_a { "showing A" } else { "showing B" }.to_string(),
+                v => v.label().to_string(),
+            };
+            line(format!("comparing {}: {what}", self.compare.target_name()), egui::Color32::from_rgb(120, 220, 255));
+        } else if let Some(name) = &self.inspector.target {
+            line(format!("inspecting {name}"), egui::Color32::from_rgb(255, 220, 120));
+        }
+        if self.compare.active
+            && let Some(p) = &self.compare.problem
+        {
+            line(format!("compare: {p}"), egui::Color32::LIGHT_RED);
+        }
+        // Shader diagnostics, where the user is looking: the pass keeps its last good pipeline.
+        let stale: Vec<String> = self
+            .renderer
+            .stale_shaders()
+            .iter()
+            .map(|s| format!("STALE {}: {}", s.pass, s.message.lines().next().unwrap_or("")))
+            .chain(self.scene.user_shader_errors().iter().map(|e| format!("STALE {}", e.lines().next().unwrap_or(""))))
+            .collect();
+        for s in stale {
+            line(s, egui::Color32::from_rgb(255, 140, 60));
+        }
+        // A map caught part way through a save (or broken) draws its last good texture.
+        if let Some(f) = &self.viewport.frame {
+            for m in &f.report.stale_maps {
+                let text = format!("STALE map {}: {} (drawing the last good texture)", m.path, m.message);
+                line(text, egui::Color32::from_rgb(255, 140, 60));
+            }
+        }
+        if let Some(e) = &self.viewport.error {
+            line(format!("{e} (showing the last good frame)"), egui::Color32::LIGHT_RED);
+        }
+        if let Some(e) = &self.viewport.gpu_error {
+            line(format!("GPU error: {}", e.lines().next().unwrap_or("")), egui::Color32::LIGHT_RED);
+        }
+        lines
     }
 
     /// Tints the parts that use the highlighted glTF material: projected on the CPU and drawn
