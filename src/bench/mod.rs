@@ -20,16 +20,20 @@ use std::path::PathBuf;
 use serde::Serialize;
 
 mod environment;
+mod frame;
+mod hard_cases;
 mod lighting;
 mod plot;
+mod post;
 pub mod soak;
 mod textures;
 
+pub use hard_cases::{HardCase, run_hard_cases};
+
 use crate::image_f32::ImageF32;
-use crate::reference::post::{bright_pass, gaussian_blur, upsample};
+use crate::reference::post::upsample;
 use crate::render::{Frame, GpuContext, Renderer};
 use crate::scene::Scene;
-use crate::settings::{BloomMethod, Resolution};
 use crate::shaders::ShaderLibrary;
 
 /// What a bench run measures and where it writes (from `kiln bench`'s flags).
@@ -45,235 +49,6 @@ pub struct BenchConfig {
     pub quick: bool,
 }
 
-/// One hard case: every readable target of its frame, checked for NaN and Inf.
-#[derive(Debug, Clone, Serialize)]
-pub struct HardCase {
-    pub case: String,
-    pub targets: Vec<(String, u64)>,
-    pub nonfinite_texels: u64,
-    /// Largest value in the lighting target (pre-exposed; the f16 clamp is 65504).
-    pub max_scene_hdr: f32,
-    /// The lighting target against the f64 reference of the same scene and BRDF model, stored
-    /// as the GPU stores it (pre-exposed and clamped to the format's largest value): relative
-    /// RMSE over the pixels no silhouette crosses, injected texels left out. None where
-    /// `no_reference` says why.
-    pub rel_rmse: Option<f64>,
-    pub max_abs_error: Option<f64>,
-    /// Why the case has no error against the f64 reference: a debug view, or a glTF model
-    /// (the reference traces the built-in meshes only).
-    pub no_reference: Option<String>,
-}
-
-/// `kiln bench --hard-cases`: the numerically hard inputs of the stability suite, each rendered
-/// with every pass enabled; all non-finite counts must be 0.
-pub fn run_hard_cases(args: &BenchConfig, shaders: ShaderLibrary) -> anyhow::Result<Vec<HardCase>> {
-    let (w, h) = if args.quick { (96, 64) } else { (256, 192) };
-    let mut r = Renderer::new(GpuContext::new_headless()?, shaders)?;
-    let hard = Scene::from_text(
-        crate::assets::AssetPath::Builtin("assets/scenes/hard_cases.toml".into()),
-        std::str::from_utf8(crate::assets::builtin_bytes("assets/scenes/hard_cases.toml").expect("embedded"))?,
-        &[],
-    )?;
-    let set = |s: &Scene, keys: &[&str]| -> anyhow::Result<Scene> {
-        let ov: Vec<crate::toml_doc::Override> =
-            keys.iter().map(|k| k.parse().map_err(anyhow::Error::msg)).collect::<Result<_, _>>()?;
-        let text = toml::to_string(&s.desc)?;
-        Ok(Scene::from_text(s.source.clone(), &text, &ov)?)
-    };
-    type Injection = Vec<([u32; 2], [f32; 4])>;
-    let cases: Vec<(&str, Scene, Injection)> = vec![
-        (
-            "roughness 0 mirror, light on the floor, grazing light, 1e7 W/sr emitter; pyramid bloom",
-            hard.clone(),
-            vec![],
-        ),
-        ("the same with Gaussian bloom", set(&hard, &["post.bloom.method=gaussian"])?, vec![]),
-        ("the same with 4× MSAA", set(&hard, &["render.msaa=4"])?, vec![]),
-        ("exposure +20 EV", set(&hard, &["post.exposure_ev=20"])?, vec![]),
-        ("exposure −20 EV", set(&hard, &["post.exposure_ev=-20"])?, vec![]),
-        (
-            "exposure −20 EV, rgba32_float lighting target",
-            set(&hard, &["post.exposure_ev=-20", "render.hdr_format=rgba32_float"])?,
-            vec![],
-        ),
-        ("every BRDF model: seed", set(&hard, &["render.brdf=seed"])?, vec![]),
-        ("every BRDF model: ue4", set(&hard, &["render.brdf=ue4"])?, vec![]),
-        ("every BRDF model: fast", set(&hard, &["render.brdf=fast"])?, vec![]),
-        (
-            "NaN and Inf texels injected before the post chain",
-            hard.clone(),
-            vec![([w / 3, h / 3], [f32::NAN; 4]), ([w / 2, h / 2], [f32::INFINITY; 4])],
-        ),
-        ("a 1e4 firefly injected", hard.clone(), vec![([w / 4, h / 4], [1e4, 1e4, 1e4, 1.0])]),
-        // Degenerate directions (a light at the surface, roughness 0, the tangent of a sphere's
-        // pole) must stay finite in the views that store them, and the split lobes with a 1e7
-        // light in view.
-        ("debug view: normal_shading", set(&hard, &["render.debug_view=normal_shading"])?, vec![]),
-        ("debug view: tangent", set(&hard, &["render.debug_view=tangent"])?, vec![]),
-        ("debug view: specular_only", set(&hard, &["render.debug_view=specular_only"])?, vec![]),
-        (
-            "debug view: diffuse_only, +20 EV",
-            set(&hard, &["render.debug_view=diffuse_only", "post.exposure_ev=20"])?,
-            vec![],
-        ),
-    ];
-    // Environment maps that are hard to bake and light with, written for this run.
-    let maps = tempfile::tempdir()?;
-    let map_path = |name: &str| maps.path().join(name).display().to_string().replace('\\', "/");
-    let write_map = |name: &str, w: u32, h: u32, texel: &dyn Fn(u32, u32) -> [f32; 3]| -> anyhow::Result<String> {
-        let data: Vec<f32> = (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).flat_map(|(x, y)| texel(x, y)).collect();
-        let img = image::Rgb32FImage::from_raw(w, h, data).ok_or_else(|| anyhow::anyhow!("map size"))?;
-        let bytes = {
-            let mut c = std::io::Cursor::new(Vec::new());
-            img.write_to(&mut c, image::ImageFormat::OpenExr)?;
-            c.into_inner()
-        };
-        crate::atomic_file::write(std::path::Path::new(&map_path(name)), bytes)?;
-        Ok(map_path(name))
-    };
-    let sun = write_map("sun.exr", 64, 32, &|x, y| if (x, y) == (40, 12) { [1e5; 3] } else { [0.3, 0.35, 0.4] })?;
-    let broken = write_map("nonfinite.exr", 64, 32, &|x, y| match (x, y) {
-        (5, 5) => [f32::NAN, 1.0, 1.0],
-        (6, 5) => [f32::INFINITY, 1.0, 1.0],
-        (7, 5) => [f32::NEG_INFINITY, 1.0, 1.0],
-        _ => [0.3, 0.35, 0.4],
-    })?;
-    let one = write_map("one.exr", 1, 1, &|_, _| [0.6, 0.5, 0.4])?;
-    let ldr = map_path("ldr.png");
-    let ldr_image = image::RgbImage::from_fn(64, 32, |x, y| image::Rgb([(x * 4) as u8, (y * 8) as u8, 200]));
-    crate::atomic_file::write_with(std::path::Path::new(&ldr), |out| {
-        ldr_image.write_with_encoder(image::codecs::png::PngEncoder::new(out)).map_err(std::io::Error::other)
-    })?;
-    let with_map = |map: &str, extra: &[&str]| -> anyhow::Result<Scene> {
-        let mut keys = vec![format!("environment.map=\"{map}\"")];
-        keys.extend(extra.iter().map(|k| k.to_string()));
-        let keys: Vec<&str> = keys.iter().map(String::as_str).collect();
-        set(&hard, &keys)
-    };
-    let mut cases = cases;
-    cases.extend([
-        ("environment: a 1e5 sun texel in the map", with_map(&sun, &[])?, vec![]),
-        ("environment: NaN and ±Inf texels in the map", with_map(&broken, &[])?, vec![]),
-        ("environment: a 1×1 map", with_map(&one, &[])?, vec![]),
-        ("environment: an 8-bit sRGB map", with_map(&ldr, &[])?, vec![]),
-        (
-            "environment: the sun map seen at grazing view, convolved irradiance",
-            with_map(
-                &sun,
-                &[
-                    "camera.position=[0.0, -0.95, 4.0]",
-                    "camera.target=[0.0, -1.0, -4.0]",
-                    "render.irradiance=convolution",
-                ],
-            )?,
-            vec![],
-        ),
-    ]);
-    // A map caught mid-write (half its bytes): the frame fails with the file named, renders
-    // nothing, and the whole map renders once it is back.
-    let torn = write_map("torn.exr", 64, 32, &|_, y| [0.2 + y as f32 * 0.01; 3])?;
-    let whole = std::fs::read(&torn)?;
-    crate::atomic_file::write(std::path::Path::new(&torn), &whole[..whole.len() / 2])?;
-    let torn_scene = with_map(&torn, &[])?;
-    match r.render(&torn_scene, w, h) {
-        Err(e) if e.to_string().contains("torn.exr") => eprintln!("bench: hard case: a torn map fails clearly: {e}"),
-        Err(e) => anyhow::bail!("a torn map failed without naming its file: {e}"),
-        Ok(_) => anyhow::bail!("a torn map rendered"),
-    }
-    crate::atomic_file::write(std::path::Path::new(&torn), &whole)?;
-    r.invalidate_file(std::path::Path::new(&torn));
-    cases.push(("environment: a map rewritten mid-write (failed clearly, then rendered whole)", torn_scene, vec![]));
-    // A real model's materials overridden to their extremes: a mirror metal with 1e6 emission and
-    // a normal map at 10× on a mesh that has neither UVs nor tangents, its UVs scaled 1e4 and
-    // turned 1000 rad; beside it a fully transparent blended, double-sided copy.
-    let extremes = format!(
-        "{}\n[[objects]]\nmesh = \"builtin:assets/models/bunny.glb\"\ntranslation = [-1.1, -1.0, 0.8]\nscale = 0.7\n\
-         [objects.materials.glazed_ceramic]\nroughness = 0.0\nmetallic = 1.0\nemissive = [1e6, 1e6, 1e6]\n\
-         normal_map = \"builtin:assets/textures/tiles_normal.png\"\nnormal_scale = 10.0\n\
-         uv_scale = [1e4, 1e4]\nuv_rotation = 1000.0\n\
-         [[objects]]\nmesh = \"builtin:assets/models/bunny.glb\"\ntranslation = [1.1, -1.0, 0.8]\nscale = 0.7\n\
-         [objects.materials.glazed_ceramic]\nalpha_mode = \"blend\"\nalpha = 0.0\ndouble_sided = true\n",
-        toml::to_string(&hard.desc)?
-    );
-    cases.push((
-        "glTF overrides at their extremes: mirror metal, 1e6 emission, normal map ×10 without UVs, UV scale 1e4; alpha 0 blended",
-        Scene::from_text(hard.source.clone(), &extremes, &[])?,
-        vec![],
-    ));
-    let mut out = Vec::new();
-    for (name, scene, inject) in cases {
-        eprintln!("bench: hard case: {name}");
-        r.inject_after_lighting(inject.clone());
-        let f = r.render(&scene, w, h)?;
-        let mut targets = Vec::new();
-        let mut max_scene_hdr = 0.0f32;
-        for t in f.targets.iter().filter(|t| t.readable) {
-            let img = r.read_target(t)?;
-            // The lighting target holds what was injected on purpose; everything downstream must be clean.
-            let bad = if t.name == "scene_hdr" && !inject.is_empty() { 0 } else { img.nonfinite_texels() };
-            if t.name == "scene_hdr" {
-                max_scene_hdr =
-                    img.texels.iter().flat_map(|x| x[..3].to_vec()).filter(|v| v.is_finite()).fold(0.0, f32::max);
-            }
-            targets.push((t.name.clone(), bad));
-        }
-        let nonfinite_texels = targets.iter().map(|(_, n)| n).sum();
-        let no_reference = if scene.desc.render.debug_view.is_on() {
-            Some("debug view")
-        } else if scene.objects.iter().any(|o| matches!(o.mesh, crate::scene::MeshRef::Gltf(_))) {
-            Some("glTF model")
-        } else {
-            None
-        };
-        let (rel_rmse, max_abs_error) = if no_reference.is_some() {
-            (None, None)
-        } else {
-            let (rmse, max_abs) = hard_case_error(&r, &f, &scene, &inject)?;
-            (Some(rmse), Some(max_abs))
-        };
-        out.push(HardCase {
-            case: name.to_string(),
-            targets,
-            nonfinite_texels,
-            max_scene_hdr,
-            rel_rmse,
-            max_abs_error,
-            no_reference: no_reference.map(str::to_string),
-        });
-    }
-    let mut md = format!(
-        "Hard cases rendered by `kiln bench --hard-cases` on {} at {w}×{h}, every pass enabled. The error is \
-         the pre-exposed lighting target against the f64 reference of the same scene and BRDF model, clamped \
-         as the target stores it, over the pixels no silhouette crosses.\n\n\
-         | case | targets checked | non-finite texels | max scene_hdr | rel. RMSE | max abs error |\n\
-         | --- | ---: | ---: | ---: | ---: | ---: |\n",
-        r.context().adapter_description()
-    );
-    for c in &out {
-        let (rmse, max_abs) = match (c.rel_rmse, c.max_abs_error) {
-            (Some(a), Some(b)) => (format!("{a:.2e}"), format!("{b:.3e}")),
-            _ => (format!("n/a ({})", c.no_reference.as_deref().unwrap_or("no reference")), "n/a".to_string()),
-        };
-        md.push_str(&format!(
-            "| {} | {} | {} | {} | {rmse} | {max_abs} |\n",
-            c.case,
-            c.targets.len(),
-            c.nonfinite_texels,
-            c.max_scene_hdr,
-        ));
-    }
-    std::fs::create_dir_all(&args.out)?;
-    crate::atomic_file::write(&args.out.join("hard_cases.md"), &md)?;
-    crate::atomic_file::write(&args.out.join("hard_cases.json"), serde_json::to_string_pretty(&out)?)?;
-    eprintln!("bench: wrote {}", args.out.join("hard_cases.md").display());
-    anyhow::ensure!(
-        out.iter().all(|c| c.nonfinite_texels == 0),
-        "non-finite texels in a hard case; see {}",
-        args.out.join("hard_cases.md").display()
-    );
-    Ok(out)
-}
-
 /// Scene-unit radiance as the lighting pass stores it in `scene_hdr`: pre-exposed, and clamped
 /// to [0, the format's largest value].
 pub(crate) fn stored_as_scene_hdr(radiance: &ImageF32, scene: &Scene) -> ImageF32 {
@@ -286,28 +61,6 @@ pub(crate) fn stored_as_scene_hdr(radiance: &ImageF32, scene: &Scene) -> ImageF3
         }
     }
     out
-}
-
-/// A hard case's lighting target against the f64 reference (see [`HardCase::rel_rmse`]).
-fn hard_case_error(
-    r: &Renderer,
-    f: &Frame,
-    scene: &Scene,
-    injected: &[([u32; 2], [f32; 4])],
-) -> anyhow::Result<(f64, f64)> {
-    let gpu = read(r, f, "scene_hdr")?;
-    let (w, h) = (gpu.width, gpu.height);
-    // A map's integral is traced with fewer samples than the default: its noise is part of the
-    // figure, small beside the split sum's own error.
-    let samples = if scene.environment_map.is_some() { 128 } else { crate::reference::environment::DEFAULT_SAMPLES };
-    let traced = crate::reference::render::render_with_error(scene, w, h, 1, samples)?.0;
-    let reference = stored_as_scene_hdr(&traced, scene);
-    let mut mask = crate::reference::render::silhouette_mask(scene, w, h)?;
-    for (p, _) in injected {
-        mask[(p[1] * w + p[0]) as usize] = false;
-    }
-    let c = crate::reference::render::compare(&gpu, &reference, &mask);
-    Ok((c.rel_rmse, c.max_abs))
 }
 
 /// One edit's hot-reload latency, split by stage (milliseconds).
@@ -611,238 +364,19 @@ pub fn run(args: &BenchConfig, shaders: ShaderLibrary) -> anyhow::Result<BenchRe
     let started = std::time::Instant::now();
     let (w, h) = if args.quick { (256, 144) } else { args.size };
     let frames = if args.quick { 2 } else { args.frames };
+    let quick = args.quick;
     let ctx = GpuContext::new_headless()?;
     let mut r = Renderer::new(ctx, shaders)?;
     let base = Scene::load(None, &[])?;
-    let mut rows = Vec::new();
+    let progress = Progress::new(progress_steps(quick) as u64);
 
-    // Every setting of every knob, so that progress can say how far the run is.
-    let resolutions: &[Resolution] =
-        if args.quick { &[Resolution::Half] } else { &[Resolution::Full, Resolution::Half, Resolution::Quarter] };
-    let pass_counts: &[u32] = if args.quick { &[5] } else { &[5, 10] };
-    // (knob, samples, resolution, resolution of the 4096-sample reference): sample counts are
-    // compared at their own resolution, resolutions against full resolution.
-    let mut shaft_settings: Vec<(&str, u32, Resolution, Resolution)> = vec![
-        ("shaft_samples", 16, Resolution::Half, Resolution::Half),
-        ("shaft_samples", 64, Resolution::Half, Resolution::Half),
-        ("shaft_samples", 128, Resolution::Half, Resolution::Half),
-    ];
-    if !args.quick {
-        shaft_settings.extend([
-            ("shaft_resolution", 64, Resolution::Full, Resolution::Full),
-            ("shaft_resolution", 64, Resolution::Half, Resolution::Full),
-            ("shaft_resolution", 64, Resolution::Quarter, Resolution::Full),
-        ]);
-    }
-    let shaft_references = if args.quick { 1 } else { 2 };
-    let lighting_scenes = if args.quick { 1 } else { lighting::SCENES.len() };
-    let steps = 1
-        + 1
-        + resolutions.len() * (pass_counts.len() + 1)
-        + 1
-        + shaft_settings.len()
-        + shaft_references
-        + lighting_scenes * (1 + lighting::KNOBS.len() + lighting::settings(args.quick).len())
-        + 2
-        + textures::settings().len()
-        + 2
-        + environment::settings(args.quick).len();
-    let progress = Progress::new(steps as u64);
-    let step = |msg: &str| progress.step(msg);
-
-    // The whole default frame, pass by pass.
-    step("default scene, every pass");
-    r.render(&base, w, h)?;
-    let mut per_pass: Vec<Vec<f64>> = vec![Vec::new(); crate::render::PassId::ALL.len()];
-    let mut floor = Vec::new();
-    let mut bright = Vec::new();
-    let mut bright_only = base.clone();
-    bright_only.desc.post.bloom.blur_passes = 0;
-    bright_only.desc.post.bloom.method = BloomMethod::Gaussian;
-    r.render(&bright_only, w, h)?;
-    for _ in 0..frames.max(1) {
-        let f = r.render(&base, w, h)?;
-        for (times, p) in per_pass.iter_mut().zip(&f.report.passes) {
-            if p.enabled {
-                times.push(p.gpu_ms.unwrap_or(p.cpu_ms));
-            }
-        }
-        // The floor in the same round, so a drift of the machine falls on both.
-        floor.push(r.time_copy_floor(f.target("scene_hdr").expect("every frame has scene_hdr"))?);
-        // The bright pass alone: the bloom pass of the same frame without blur steps.
-        let f = r.render(&bright_only, w, h)?;
-        let bloom = f.report.passes.iter().find(|p| p.name == "bloom").filter(|p| p.enabled);
-        bright.push(bloom.map(|p| p.gpu_ms.unwrap_or(p.cpu_ms)).ok_or_else(|| anyhow::anyhow!("bloom did not run"))?);
-    }
-    floor.sort_by(f64::total_cmp);
-    let floor_ms = percentile(&floor, 0.5);
-    let full = w as u64 * h as u64;
-    let plan = crate::render::FramePlan::new(&base, crate::render::FrameView::of_scene(&base, w, h));
-    let mut frame: Vec<PassTiming> = vec![PassTiming {
-        pass: FLOOR_PASS.into(),
-        median_ms: floor_ms,
-        p90_ms: percentile(&floor, 0.9),
-        fetches: Some(full),
-        floor_ratio: Some(1.0),
-        per_fetch_ratio: Some(1.0),
-    }];
-    for (id, t) in crate::render::PassId::ALL.iter().zip(per_pass.iter_mut()) {
-        if t.is_empty() {
-            continue;
-        }
-        t.sort_by(f64::total_cmp);
-        let median_ms = percentile(t, 0.5);
-        let fetches = plan.pass(*id).fetches;
-        frame.push(PassTiming {
-            pass: id.name().to_string(),
-            median_ms,
-            p90_ms: percentile(t, 0.9),
-            fetches,
-            floor_ratio: fetches.map(|_| median_ms / floor_ms),
-            per_fetch_ratio: fetches.map(|n| (median_ms / n as f64) / (floor_ms / full as f64)),
-        });
-    }
-    bright.sort_by(f64::total_cmp);
-    let bright_ms = percentile(&bright, 0.5);
-    frame.push(PassTiming {
-        pass: BRIGHT_PASS.into(),
-        median_ms: bright_ms,
-        p90_ms: percentile(&bright, 0.9),
-        fetches: Some(full),
-        floor_ratio: Some(bright_ms / floor_ms),
-        per_fetch_ratio: Some(bright_ms / floor_ms),
-    });
-
-    // Bloom.
-    let bloom_scene = |method, resolution, passes, levels| {
-        let mut scene = base.clone();
-        scene.desc.post.shafts.enabled = false;
-        let b = &mut scene.desc.post.bloom;
-        b.enabled = true;
-        b.method = method;
-        b.resolution = resolution;
-        b.blur_passes = passes;
-        b.levels = levels;
-        scene
-    };
-    let levels = base.desc.post.bloom.levels;
-    let mut bloom_settings = Vec::new();
-    for method in [BloomMethod::Gaussian, BloomMethod::Pyramid] {
-        for &resolution in resolutions {
-            for &passes in if method == BloomMethod::Gaussian { pass_counts } else { &[0u32][..] } {
-                bloom_settings.push((method, resolution, passes, bloom_scene(method, resolution, passes, levels)));
-            }
-        }
-    }
-    step(&format!("bloom: timing {} settings, interleaved", bloom_settings.len()));
-    let scenes: Vec<&Scene> = bloom_settings.iter().map(|s| &s.3).collect();
-    let times = time_interleaved(&mut r, &scenes, w, h, frames, "bloom")?;
-    for ((method, resolution, passes, scene), (median, p90)) in bloom_settings.into_iter().zip(times) {
-        let b = scene.desc.post.bloom.clone();
-        let setting = match method {
-            BloomMethod::Gaussian => format!("gaussian, {resolution:?}, {passes} passes").to_lowercase(),
-            BloomMethod::Pyramid => format!("pyramid, {resolution:?}, {levels} levels").to_lowercase(),
-        };
-        step(&format!("bloom {setting}"));
-        let frame = r.render(&scene, w, h)?;
-        let gpu = bloom_result(&r, &frame, &b, w, h)?;
-        let (reference, name) = match method {
-            BloomMethod::Gaussian => {
-                let hdr = read(&r, &frame, "scene_hdr")?;
-                let bright = bright_pass(&hdr, b.threshold as f64, b.knee as f64);
-                let sigma = crate::settings::bloom::gaussian_sigma_texels(passes) * resolution.divisor() as f64;
-                (gaussian_blur(&bright, w, h, sigma), format!("f64 Gaussian, σ = {sigma:.2} px"))
-            }
-            BloomMethod::Pyramid => {
-                let extra = resolution.divisor().trailing_zeros();
-                let full = bloom_scene(method, Resolution::Full, 0, levels + extra);
-                let f = r.render(&full, w, h)?;
-                let reference = bloom_result(&r, &f, &full.desc.post.bloom, w, h)?;
-                let name = format!("full-resolution pyramid, {} levels", levels + extra);
-                (reference, if extra == 0 { format!("{name} (this setting itself)") } else { name })
-            }
-        };
-        let c = crate::reference::render::compare_rgb(&gpu, &reference);
-        let (rel_rmse, max_abs_error) = (c.rel_rmse, c.max_abs);
-        rows.push(BenchRow {
-            // The two methods are measured against different references, so each is a knob.
-            knob: if method == BloomMethod::Gaussian { "bloom_gaussian" } else { "bloom_pyramid" }.into(),
-            scene: "default".into(),
-            pass: "bloom".into(),
-            setting,
-            median_ms: median,
-            p90_ms: p90,
-            timing: frame.report.timing.clone(),
-            rel_rmse,
-            max_abs_error,
-            rel_rmse_all_pixels: None,
-            flip_mean: None,
-            energy_ratio: None,
-            reference: name,
-            target_bytes: post_bytes(&frame, "bloom_"),
-            prefilter_ms: None,
-            rel_rmse_discretisation: None,
-            pareto: false,
-        });
-    }
-
-    // Sun shafts.
-    let shaft_scene = |samples: u32, resolution: Resolution| {
-        let mut scene = base.clone();
-        scene.desc.post.bloom.enabled = false;
-        let s = &mut scene.desc.post.shafts;
-        let per_64 = 64.0 / samples as f32;
-        s.enabled = true;
-        s.weight *= per_64;
-        s.decay = s.decay.powf(per_64);
-        s.samples = samples;
-        s.resolution = resolution;
-        scene
-    };
-    step(&format!("shafts: timing {} settings, interleaved", shaft_settings.len()));
-    let scenes: Vec<Scene> = shaft_settings.iter().map(|s| shaft_scene(s.1, s.2)).collect();
-    let times = time_interleaved(&mut r, &scenes.iter().collect::<Vec<_>>(), w, h, frames, "shafts")?;
-    let mut references: Vec<(Resolution, Vec<[f64; 3]>)> = Vec::new();
-    for (((knob, samples, resolution, against), scene), (median, p90)) in
-        shaft_settings.into_iter().zip(&scenes).zip(times)
-    {
-        if !references.iter().any(|(r, _)| *r == against) {
-            step(&format!("shafts reference: 4096 samples, {against:?}").to_lowercase());
-            let frame = r.render(&shaft_scene(4096, against), w, h)?;
-            references.push((against, upsample(&read(&r, &frame, "shafts")?, w, h)));
-        }
-        let reference = &references.iter().find(|(r, _)| *r == against).expect("computed above").1;
-        let setting = format!("{samples} samples, {resolution:?}").to_lowercase();
-        step(&format!("shafts {setting}"));
-        let frame = r.render(scene, w, h)?;
-        let gpu = upsample(&read(&r, &frame, "shafts")?, w, h);
-        let c = crate::reference::render::compare_rgb(&gpu, reference);
-        let (rel_rmse, max_abs_error) = (c.rel_rmse, c.max_abs);
-        rows.push(BenchRow {
-            knob: knob.into(),
-            scene: "default".into(),
-            pass: "shafts".into(),
-            setting,
-            median_ms: median,
-            p90_ms: p90,
-            timing: frame.report.timing.clone(),
-            rel_rmse,
-            max_abs_error,
-            rel_rmse_all_pixels: None,
-            flip_mean: None,
-            energy_ratio: None,
-            reference: format!("4096 samples, {against:?} resolution").to_lowercase(),
-            target_bytes: post_bytes(&frame, "shafts"),
-            prefilter_ms: None,
-            rel_rmse_discretisation: None,
-            pareto: false,
-        });
-    }
-
+    let frame = frame::time_default_frame(&mut r, &base, w, h, frames, &progress)?;
+    let mut rows = post::bloom_rows(&mut r, &base, w, h, frames, quick, &progress)?;
+    rows.extend(post::shaft_rows(&mut r, &base, w, h, frames, quick, &progress)?);
     // The lighting knobs, against the f64 ray tracer.
-    rows.extend(lighting::run(&mut r, w, h, frames, args.quick, &progress)?);
+    rows.extend(lighting::run(&mut r, w, h, frames, quick, &progress)?);
     rows.extend(textures::run(&mut r, w, h, frames, &progress)?);
-    rows.extend(environment::run(&mut r, w, h, frames, args.quick, &progress)?);
+    rows.extend(environment::run(&mut r, w, h, frames, quick, &progress)?);
     progress.finish();
 
     mark_pareto_fronts(&mut rows);
@@ -857,12 +391,34 @@ pub fn run(args: &BenchConfig, shaders: ShaderLibrary) -> anyhow::Result<BenchRe
         rows,
         wall_s: started.elapsed().as_secs_f64(),
     };
-    std::fs::create_dir_all(&args.out)?;
-    crate::atomic_file::write(&args.out.join("report.json"), serde_json::to_string_pretty(&report)?)?;
-    crate::atomic_file::write(&args.out.join("report.md"), markdown(&report))?;
-    plot::speed_vs_error(&report, &args.out.join("speed_vs_error.png"))?;
-    eprintln!("bench: wrote report.md, report.json and speed_vs_error.png in {}", args.out.display());
+    write_report(args, &report)?;
     Ok(report)
+}
+
+/// Every step of a run, so that progress can say how far it is: one per measured setting and
+/// per reference, and one for each knob's interleaved timing.
+fn progress_steps(quick: bool) -> usize {
+    let resolutions = post::resolutions(quick).len();
+    let pass_counts = post::pass_counts(quick).len();
+    let lighting_scenes = if quick { 1 } else { lighting::SCENES.len() };
+    let default_frame = 1;
+    // The timing step, then Gaussian blurs of every pass count and a pyramid, per resolution.
+    let bloom = 1 + resolutions * (pass_counts + 1);
+    let shafts = 1 + post::shaft_settings(quick).len() + post::shaft_references(quick);
+    let lighting = lighting_scenes * (1 + lighting::KNOBS.len() + lighting::settings(quick).len());
+    let textures = 2 + textures::settings().len();
+    let environment = 2 + environment::settings(quick).len();
+    default_frame + bloom + shafts + lighting + textures + environment
+}
+
+/// report.json, report.md and the speed-against-error plot, in `args.out`.
+fn write_report(args: &BenchConfig, report: &BenchReport) -> anyhow::Result<()> {
+    std::fs::create_dir_all(&args.out)?;
+    crate::atomic_file::write(&args.out.join("report.json"), serde_json::to_string_pretty(report)?)?;
+    crate::atomic_file::write(&args.out.join("report.md"), markdown(report))?;
+    plot::speed_vs_error(report, &args.out.join("speed_vs_error.png"))?;
+    eprintln!("bench: wrote report.md, report.json and speed_vs_error.png in {}", args.out.display());
+    Ok(())
 }
 
 /// The error a row is ranked by on its knob's Pareto front and plotted with: the relative RMSE,
