@@ -10,7 +10,7 @@
 //! allocates past `--memory-limit` aborts the process (the input is in the work folder's
 //! `current.kfz`, which `scripts/fuzz.sh` and `tests/fuzz.rs` keep).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -109,62 +109,76 @@ fn main() -> ExitCode {
     kiln::fuzz::alloc::set_limit(limit);
     driver::install_quiet_panic_hook();
     let ctx = TargetContext::default();
-    let work_root = args.work_dir.clone();
 
     if !args.replay.is_empty() || args.minimise.is_some() {
         let [target] = targets[..] else {
             eprintln!("kiln-fuzz: --replay and --minimise take one target");
             return ExitCode::from(2);
         };
-        let dir = work_root.join(target.name());
+        let dir = args.work_dir.join(target.name());
         let _ = std::fs::create_dir_all(&dir);
-        if let Some(path) = &args.minimise {
-            let Ok(bytes) = std::fs::read(path) else {
-                eprintln!("kiln-fuzz: {}: cannot read", path.display());
-                return ExitCode::from(2);
-            };
-            let input = FuzzInput::decode(&bytes, &target.plain_name_for(path));
-            // The files this check writes go before the minimiser runs: a smaller input must
-            // panic on its own files, never on ones left from a larger one.
-            let mut written = Vec::new();
-            let outcome = driver::run_once(target, &input, &dir, &ctx, &mut written);
-            for name in written {
-                let _ = std::fs::remove_file(dir.join(name));
-            }
-            let Outcome::Panicked(location, message) = outcome else {
-                eprintln!("kiln-fuzz: {}: does not panic", path.display());
-                return ExitCode::from(2);
-            };
-            let small = driver::minimise(target, &input, &location, &dir, &ctx);
-            let out = args.out.clone().unwrap_or_else(|| path.with_extension("min.kfz"));
-            if let Err(e) = kiln::atomic_file::write(&out, small.encode()) {
-                eprintln!("kiln-fuzz: {e}");
-                return ExitCode::from(2);
-            }
-            println!("{location}: {message}\n{} → {} bytes: {}", input.len(), small.len(), out.display());
-            return ExitCode::SUCCESS;
-        }
-        let mut panicked = 0;
-        // One list of written files for the run: each input's files replace the last one's.
-        let mut written = Vec::new();
-        for path in stored_inputs(&args.replay) {
-            let Ok(bytes) = std::fs::read(&path) else {
-                eprintln!("kiln-fuzz: {}: cannot read", path.display());
-                return ExitCode::from(2);
-            };
-            let input = FuzzInput::decode(&bytes, &target.plain_name_for(&path));
-            match driver::run_once(target, &input, &dir, &ctx, &mut written) {
-                Outcome::Loaded => println!("{}: loads", path.display()),
-                Outcome::Rejected(m) => println!("{}: refused: {}", path.display(), m.lines().next().unwrap_or("")),
-                Outcome::Panicked(l, m) => {
-                    panicked += 1;
-                    println!("{}: PANICS at {l}: {m}", path.display());
-                }
-            }
-        }
-        return if panicked == 0 { ExitCode::SUCCESS } else { ExitCode::from(1) };
+        return match &args.minimise {
+            Some(path) => minimise(target, path, args.out.clone(), &dir, &ctx),
+            None => replay(target, &args.replay, &dir, &ctx),
+        };
     }
+    fuzz(&args, targets, &ctx)
+}
 
+/// `--minimise PATH`: shrinks the panicking input at `path` to one that panics at the same
+/// place, written to `out` (default: beside it, as `.min.kfz`).
+fn minimise(target: Target, path: &Path, out: Option<PathBuf>, dir: &Path, ctx: &TargetContext) -> ExitCode {
+    let Ok(bytes) = std::fs::read(path) else {
+        eprintln!("kiln-fuzz: {}: cannot read", path.display());
+        return ExitCode::from(2);
+    };
+    let input = FuzzInput::decode(&bytes, &target.plain_name_for(path));
+    // The files this check writes go before the minimiser runs: a smaller input must
+    // panic on its own files, never on ones left from a larger one.
+    let mut written = Vec::new();
+    let outcome = driver::run_once(target, &input, dir, ctx, &mut written);
+    for name in written {
+        let _ = std::fs::remove_file(dir.join(name));
+    }
+    let Outcome::Panicked(location, message) = outcome else {
+        eprintln!("kiln-fuzz: {}: does not panic", path.display());
+        return ExitCode::from(2);
+    };
+    let small = driver::minimise(target, &input, &location, dir, ctx);
+    let out = out.unwrap_or_else(|| path.with_extension("min.kfz"));
+    if let Err(e) = kiln::atomic_file::write(&out, small.encode()) {
+        eprintln!("kiln-fuzz: {e}");
+        return ExitCode::from(2);
+    }
+    println!("{location}: {message}\n{} → {} bytes: {}", input.len(), small.len(), out.display());
+    ExitCode::SUCCESS
+}
+
+/// `--replay PATHS`: runs each stored input once and says what it did.
+fn replay(target: Target, paths: &[PathBuf], dir: &Path, ctx: &TargetContext) -> ExitCode {
+    let mut panicked = 0;
+    // One list of written files for the run: each input's files replace the last one's.
+    let mut written = Vec::new();
+    for path in stored_inputs(paths) {
+        let Ok(bytes) = std::fs::read(&path) else {
+            eprintln!("kiln-fuzz: {}: cannot read", path.display());
+            return ExitCode::from(2);
+        };
+        let input = FuzzInput::decode(&bytes, &target.plain_name_for(&path));
+        match driver::run_once(target, &input, dir, ctx, &mut written) {
+            Outcome::Loaded => println!("{}: loads", path.display()),
+            Outcome::Rejected(m) => println!("{}: refused: {}", path.display(), m.lines().next().unwrap_or("")),
+            Outcome::Panicked(l, m) => {
+                panicked += 1;
+                println!("{}: PANICS at {l}: {m}", path.display());
+            }
+        }
+    }
+    if panicked == 0 { ExitCode::SUCCESS } else { ExitCode::from(1) }
+}
+
+/// Fuzzes each target in turn for the time or number of inputs asked, and reports what it found.
+fn fuzz(args: &Args, targets: Vec<Target>, ctx: &TargetContext) -> ExitCode {
     let duration = match (args.seconds, args.minutes) {
         (Some(s), _) => Duration::from_secs_f64(s.max(0.0)),
         (_, Some(m)) => Duration::from_secs_f64(m.max(0.0) * 60.0),
@@ -184,34 +198,13 @@ fn main() -> ExitCode {
             seed: args.seed,
             duration,
             max_execs: args.execs,
-            work_dir: work_root.join(target.name()),
+            work_dir: args.work_dir.join(target.name()),
             crash_dir: args.crash_dir.join(target.name()),
             corpus,
         };
-        let report = driver::fuzz(config, &ctx);
+        let report = driver::fuzz(config, ctx);
         if !args.json {
-            println!(
-                "{}: {} inputs in {:.1} s ({:.0}/s), {} loaded, {} refused, corpus {} → {}, {} message shapes, {} findings",
-                report.target,
-                report.execs,
-                report.seconds,
-                report.execs_per_second,
-                report.loaded,
-                report.rejected,
-                report.corpus_start,
-                report.corpus_end,
-                report.message_shapes,
-                report.findings.len()
-            );
-            for f in &report.findings {
-                println!(
-                    "  PANIC at {} ({} inputs): {}\n    kept as {}",
-                    f.location,
-                    f.hits,
-                    first_line(&f.message),
-                    f.input.display()
-                );
-            }
+            print_report(&report);
         }
         found |= !report.findings.is_empty();
         reports.push(report);
@@ -220,6 +213,32 @@ fn main() -> ExitCode {
         println!("{}", serde_json::to_string_pretty(&reports).expect("reports serialise"));
     }
     if found { ExitCode::from(1) } else { ExitCode::SUCCESS }
+}
+
+/// One target's run as text: its counts, then each finding with where its input was kept.
+fn print_report(report: &driver::FuzzReport) {
+    println!(
+        "{}: {} inputs in {:.1} s ({:.0}/s), {} loaded, {} refused, corpus {} → {}, {} message shapes, {} findings",
+        report.target,
+        report.execs,
+        report.seconds,
+        report.execs_per_second,
+        report.loaded,
+        report.rejected,
+        report.corpus_start,
+        report.corpus_end,
+        report.message_shapes,
+        report.findings.len()
+    );
+    for f in &report.findings {
+        println!(
+            "  PANIC at {} ({} inputs): {}\n    kept as {}",
+            f.location,
+            f.hits,
+            first_line(&f.message),
+            f.input.display()
+        );
+    }
 }
 
 fn first_line(s: &str) -> &str {
