@@ -1,9 +1,9 @@
 //! The binding plan's worst case on a real device: every map of the material extensions to come
 //! on one material, a shadowing light of each kind and the sampled environment, planned for this
 //! adapter's limits (as Kiln requests them), built into a pipeline, bound with real textures and
-//! drawn, all without a validation error. Where the adapter has no cube-map arrays (WebGL2),
-//! point lights' shadow cubes take six layers of the 2-D shadow array instead, as
-//! `docs/bindings.md` states, and the test plans that form.
+//! drawn, all without a validation error; and the same at the downlevel limits every adapter has,
+//! where the maps are packed into an array and the shadow cubes, without cube-map arrays, are a
+//! 2-D depth array, as `docs/bindings.md` states.
 
 mod support;
 
@@ -14,35 +14,32 @@ use kiln::render::bindings::{
 
 const SIZE: u32 = 8;
 
-/// The worst case for this adapter: without cube-map arrays, no shadow cube array (point
-/// lights' cubes are layers of the 2-D shadow array).
-fn worst_case_here(ctx: &GpuContext, map_size: impl Fn(usize) -> (u32, u32)) -> Vec<GroupNeeds> {
-    let cube_arrays =
-        ctx.adapter.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::CUBE_ARRAY_TEXTURES);
-    let mut needs = worst_case(map_size);
-    if !cube_arrays {
-        for g in &mut needs {
-            g.textures.retain(|t| t.kind != TextureKind::DepthCubeArray);
-        }
-    }
-    needs
+/// The limits of the test device, as Kiln requests them.
+fn limits_here(ctx: &GpuContext) -> BindingLimits {
+    BindingLimits::of(&ctx.device.limits(), ctx.adapter.get_downlevel_capabilities().flags)
 }
 
 #[test]
-fn the_worst_case_with_maps_of_one_size_binds_and_draws_on_every_adapter() {
+fn the_worst_case_with_maps_of_one_size_binds_and_draws_on_this_adapter_and_packed_at_the_downlevel_limits() {
     let ctx = support::gpu();
-    let limits = BindingLimits::of(&ctx.device.limits());
-    let needs = worst_case_here(&ctx, |_| (SIZE, SIZE));
+    let needs = worst_case(|_| (SIZE, SIZE));
+    let limits = limits_here(&ctx);
     let plan = plan_stage(&needs, limits).unwrap_or_else(|e| panic!("{e} (limits {limits:?})"));
     bind_and_draw(&ctx, &plan);
+    // At the limits every adapter has: the sixteen maps in one array, shadow cubes as layers.
+    let downlevel = limits.min(BindingLimits::DOWNLEVEL);
+    let packed = plan_stage(&needs, downlevel).unwrap_or_else(|e| panic!("{e} (limits {downlevel:?})"));
+    assert_eq!(packed.texture_count(), 11, "{:?}", packed.groups);
+    assert!(packed.places["thickness_map"].layer.is_some(), "packed");
+    bind_and_draw(&ctx, &packed);
 }
 
 #[test]
 fn the_worst_case_with_maps_of_every_size_binds_and_draws_where_the_adapter_has_the_textures_and_is_refused_by_name_where_not()
  {
     let ctx = support::gpu();
-    let limits = BindingLimits::of(&ctx.device.limits());
-    let needs = worst_case_here(&ctx, |i| (SIZE + i as u32, SIZE));
+    let limits = limits_here(&ctx);
+    let needs = worst_case(|i| (SIZE + i as u32, SIZE));
     let textures: u32 = needs.iter().map(|g| g.textures.len() as u32).sum();
     match plan_stage(&needs, limits) {
         Ok(plan) => {
@@ -52,10 +49,8 @@ fn the_worst_case_with_maps_of_every_size_binds_and_draws_where_the_adapter_has_
         }
         Err(e) => {
             assert!(textures > limits.sampled_textures, "refused within the limits: {e}");
-            assert!(
-                matches!(e, BindingError::TooManyTextures { .. }) && e.to_string().contains("thickness_map"),
-                "{e}"
-            );
+            let expected = format!("reads {textures} textures in one stage");
+            assert!(matches!(e, BindingError::TooManyTextures { .. }) && e.to_string().contains(&expected), "{e}");
         }
     }
 }

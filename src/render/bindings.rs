@@ -8,8 +8,8 @@
 //! * when the textures are more than the device binds per stage, packs same-sized maps of one
 //!   format and sampler into a `texture_2d_array`, largest class first, and refuses by name what
 //!   still does not fit;
-//! * when the distinct samplers are more than the device allows, reads the overflowing maps
-//!   with their group's most used sampler, and says which;
+//! * when the distinct samplers are more than the device allows, reads the maps of the rarest
+//!   with the most used sampler of maps, says which, and refuses what still does not fit;
 //! * numbers the bindings, and writes the WGSL declarations and one `sample_<name>` function
 //!   per 2-D or cube map, so a shader samples a map the same way wherever the plan put it.
 //!
@@ -32,28 +32,44 @@ pub struct BindingLimits {
     pub sampled_textures: u32,
     pub samplers: u32,
     pub bind_groups: u32,
+    /// Cube-map arrays can be bound (`DownlevelFlags::CUBE_ARRAY_TEXTURES`; WebGL2 has none).
+    pub cube_arrays: bool,
 }
 
 impl BindingLimits {
-    /// wgpu's `downlevel_defaults`: what every adapter Kiln runs on offers (WebGL2 included).
-    pub const DOWNLEVEL: BindingLimits = BindingLimits { sampled_textures: 16, samplers: 16, bind_groups: 4 };
+    /// wgpu's `downlevel_defaults`, without cube-map arrays: what every adapter Kiln runs on
+    /// offers (WebGL2 included).
+    pub const DOWNLEVEL: BindingLimits =
+        BindingLimits { sampled_textures: 16, samplers: 16, bind_groups: 4, cube_arrays: false };
 
-    pub fn of(limits: &wgpu::Limits) -> Self {
+    /// The limits of a device made with `limits` on an adapter with `flags`.
+    pub fn of(limits: &wgpu::Limits, flags: wgpu::DownlevelFlags) -> Self {
         BindingLimits {
             sampled_textures: limits.max_sampled_textures_per_shader_stage,
             samplers: limits.max_samplers_per_shader_stage,
             bind_groups: limits.max_bind_groups,
+            cube_arrays: flags.contains(wgpu::DownlevelFlags::CUBE_ARRAY_TEXTURES),
+        }
+    }
+
+    /// The tighter of two limits, each count and feature.
+    pub fn min(self, other: BindingLimits) -> BindingLimits {
+        BindingLimits {
+            sampled_textures: self.sampled_textures.min(other.sampled_textures),
+            samplers: self.samplers.min(other.samplers),
+            bind_groups: self.bind_groups.min(other.bind_groups),
+            cube_arrays: self.cube_arrays && other.cube_arrays,
         }
     }
 }
 
-/// The limits Kiln requests of `adapter_limits`: wgpu's downlevel defaults at the adapter's
-/// resolution, 2-D textures up to 16384 where the adapter has them, and the per-stage texture
-/// and sampler counts raised to what the adapter offers, up to [`WANTED_SAMPLED_TEXTURES`] and
-/// [`WANTED_SAMPLERS`]. The headless renderer and the workbench's device both ask for these.
+/// The limits Kiln requests of `adapter_limits`: wgpu's downlevel defaults at the adapter's own
+/// texture resolution, and the per-stage texture and sampler counts raised to what the adapter
+/// offers, up to [`WANTED_SAMPLED_TEXTURES`] and [`WANTED_SAMPLERS`] (never below the downlevel
+/// floor, which every adapter wgpu opens meets). The headless renderer and the workbench's
+/// device both ask for these.
 pub fn required_limits(adapter_limits: &wgpu::Limits) -> wgpu::Limits {
-    let base = wgpu::Limits { max_texture_dimension_2d: 16384, ..wgpu::Limits::downlevel_defaults() }
-        .using_resolution(adapter_limits.clone());
+    let base = wgpu::Limits::downlevel_defaults().using_resolution(adapter_limits.clone());
     let raise = |wanted: u32, floor: u32, offered: u32| wanted.min(offered).max(floor);
     wgpu::Limits {
         max_sampled_textures_per_shader_stage: raise(
@@ -232,9 +248,15 @@ pub enum BindingError {
     #[error("the variant needs {needed} bind groups; this adapter binds {limit}")]
     TooManyGroups { needed: u32, limit: u32 },
     #[error(
-        "the variant reads {needed} textures in one stage, {limit} even with same-sized maps packed into arrays, and this adapter binds {limit_per_stage} per stage; the largest that could not be packed: {unpacked}"
+        "the variant reads {needed} textures in one stage, {limit} even with same-sized maps packed into arrays, and this adapter binds {limit_per_stage} per stage; the maps no other map shares a size, format and sampler with: {unpacked}"
     )]
     TooManyTextures { needed: u32, limit: u32, limit_per_stage: u32, unpacked: String },
+    #[error(
+        "the variant reads with {needed} distinct samplers, and this adapter allows {limit} per stage; only material maps can share another's sampler, and too few of them are left"
+    )]
+    TooManySamplers { needed: u32, limit: u32 },
+    #[error("`{texture}` is a cube-map array, and this adapter has none (DownlevelFlags::CUBE_ARRAY_TEXTURES)")]
+    NoCubeArrays { texture: String },
 }
 
 /// Plans the bindings of one shader stage: see the module's header.
@@ -243,12 +265,30 @@ pub fn plan_stage(groups: &[GroupNeeds], limits: BindingLimits) -> Result<StageP
     if needed_groups > limits.bind_groups {
         return Err(BindingError::TooManyGroups { needed: needed_groups, limit: limits.bind_groups });
     }
+    let groups = &without_cube_arrays(groups, limits)?;
     // Textures, each possibly packed with others: (group, layers), each layer a need.
     let mut bound: Vec<(u32, Vec<&TextureNeed>)> =
         groups.iter().flat_map(|g| g.textures.iter().map(move |t| (g.group, vec![t]))).collect();
     pack_until_within(&mut bound, limits.sampled_textures)?;
-    let (samplers, merged) = dedupe_samplers(&bound, limits.samplers);
+    let (samplers, merged) = dedupe_samplers(&bound, limits.samplers)?;
     Ok(number(groups, &bound, &samplers, merged))
+}
+
+/// Where the device has no cube-map arrays, shadow cubes become 2-D depth arrays (six layers a
+/// light, one per face, which the shadow pass renders and the lighting pass picks by direction);
+/// a colour cube array has no such form and is refused by name.
+fn without_cube_arrays(groups: &[GroupNeeds], limits: BindingLimits) -> Result<Vec<GroupNeeds>, BindingError> {
+    let mut groups = groups.to_vec();
+    if !limits.cube_arrays {
+        for t in groups.iter_mut().flat_map(|g| &mut g.textures) {
+            match t.kind {
+                TextureKind::DepthCubeArray => t.kind = TextureKind::Depth2dArray,
+                TextureKind::CubeArray => return Err(BindingError::NoCubeArrays { texture: t.name.clone() }),
+                _ => {}
+            }
+        }
+    }
+    Ok(groups)
 }
 
 /// Packs same-sized maps of one format and sampler into arrays, the largest class first, until
@@ -292,7 +332,11 @@ fn pack_until_within(bound: &mut Vec<(u32, Vec<&TextureNeed>)>, limit: u32) -> R
         bound.insert(first.min(bound.len()), (class.0, layers));
     }
     if bound.len() as u32 > limit {
-        let unpacked = bound.iter().filter(|(_, l)| l.len() == 1).map(|(_, l)| l[0].name.as_str()).collect::<Vec<_>>();
+        let unpacked = bound
+            .iter()
+            .filter(|(_, l)| l.len() == 1 && l[0].packable.is_some())
+            .map(|(_, l)| l[0].name.as_str())
+            .collect::<Vec<_>>();
         return Err(BindingError::TooManyTextures {
             needed,
             limit: bound.len() as u32,
@@ -304,44 +348,62 @@ fn pack_until_within(bound: &mut Vec<(u32, Vec<&TextureNeed>)>, limit: u32) -> R
 }
 
 /// The distinct samplers of the stage, each in the group of its first texture; over `limit`,
-/// the packable maps of the rarest samplers take their group's most used one instead.
+/// the maps of the rarest sampler that only a material's maps use are read with the most used
+/// other sampler of maps (else the most used filtering one), until the samplers fit. Returns the samplers and, for each map
+/// read with another sampler than it asked for, (map, asked, given).
 #[allow(clippy::type_complexity)]
 fn dedupe_samplers(
     bound: &[(u32, Vec<&TextureNeed>)],
     limit: u32,
-) -> (Vec<(u32, SamplerKey)>, Vec<(String, SamplerKey, SamplerKey)>) {
-    let mut uses: Vec<(SamplerKey, u32, usize)> = Vec::new();
-    for (group, layers) in bound {
-        let key = layers[0].sampler;
-        match uses.iter_mut().find(|(k, ..)| *k == key) {
-            Some((_, _, n)) => *n += 1,
-            None => uses.push((key, *group, 1)),
-        }
-    }
-    let mut merged = Vec::new();
-    while uses.len() as u32 > limit {
-        // The rarest sampler that only packable maps (a material's) use goes.
-        let only_maps = |key: SamplerKey| {
-            bound.iter().filter(|(_, l)| l[0].sampler == key).all(|(_, l)| l.iter().all(|t| t.packable.is_some()))
-        };
-        let Some(rarest) = (0..uses.len()).filter(|&i| only_maps(uses[i].0)).min_by_key(|&i| uses[i].2) else { break };
-        let (gone, group, _) = uses.remove(rarest);
-        let Some(instead) =
-            uses.iter().filter(|(k, g, _)| *g == group && !k.compare).max_by_key(|(.., n)| *n).map(|u| u.0)
-        else {
-            uses.insert(rarest, (gone, group, 0));
-            break;
-        };
-        for (_, layers) in bound.iter().filter(|(_, l)| l[0].sampler == gone) {
-            for t in layers {
-                merged.push((t.name.clone(), gone, instead));
+) -> Result<(Vec<(u32, SamplerKey)>, Vec<(String, SamplerKey, SamplerKey)>), BindingError> {
+    // The sampler each binding is read with; folding rewrites it, so a fold of a fold holds.
+    let mut reads: Vec<SamplerKey> = bound.iter().map(|(_, layers)| layers[0].sampler).collect();
+    let distinct = |reads: &[SamplerKey]| -> Vec<(SamplerKey, u32, usize)> {
+        let mut uses: Vec<(SamplerKey, u32, usize)> = Vec::new();
+        for (key, (group, _)) in reads.iter().zip(bound) {
+            match uses.iter_mut().find(|(k, ..)| k == key) {
+                Some((.., n)) => *n += 1,
+                None => uses.push((*key, *group, 1)),
             }
         }
-        if let Some(u) = uses.iter_mut().find(|(k, ..)| *k == instead) {
-            u.2 += 1;
+        uses
+    };
+    loop {
+        let uses = distinct(&reads);
+        if uses.len() as u32 <= limit {
+            let merged = bound
+                .iter()
+                .zip(&reads)
+                .flat_map(|((_, layers), given)| layers.iter().map(move |t| (t, *given)))
+                .filter(|(t, given)| t.sampler != *given)
+                .map(|(t, given)| (t.name.clone(), t.sampler, given))
+                .collect();
+            return Ok((uses.into_iter().map(|(k, g, _)| (g, k)).collect(), merged));
         }
+        // Only a material's maps may be read with another sampler: a table or a shadow map
+        // keeps its own.
+        let only_maps = |key: SamplerKey| {
+            bound
+                .iter()
+                .zip(&reads)
+                .filter(|(_, k)| **k == key)
+                .all(|((_, l), _)| l.iter().all(|t| t.packable.is_some()))
+        };
+        let gone = uses.iter().filter(|(k, ..)| !k.compare && only_maps(*k)).min_by_key(|(.., n)| *n).map(|u| u.0);
+        // Another map's sampler first (a repeating map stays repeating where it can), else any
+        // filtering one.
+        let instead = gone.and_then(|gone| {
+            let other = |k: &SamplerKey| *k != gone && !k.compare;
+            let most_used = |maps: bool| {
+                uses.iter().filter(|(k, ..)| other(k) && (!maps || only_maps(*k))).max_by_key(|(.., n)| *n).map(|u| u.0)
+            };
+            most_used(true).or_else(|| most_used(false))
+        });
+        let (Some(gone), Some(instead)) = (gone, instead) else {
+            return Err(BindingError::TooManySamplers { needed: uses.len() as u32, limit });
+        };
+        reads.iter_mut().filter(|k| **k == gone).for_each(|k| *k = instead);
     }
-    (uses.into_iter().map(|(k, g, _)| (g, k)).collect(), merged)
 }
 
 /// Numbers each group: uniforms, then samplers, then textures.
@@ -572,7 +634,12 @@ mod tests {
     const RGBA8: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
     fn tier_a() -> BindingLimits {
-        BindingLimits { sampled_textures: WANTED_SAMPLED_TEXTURES, samplers: WANTED_SAMPLERS, bind_groups: 4 }
+        BindingLimits {
+            sampled_textures: WANTED_SAMPLED_TEXTURES,
+            samplers: WANTED_SAMPLERS,
+            bind_groups: 4,
+            cube_arrays: true,
+        }
     }
 
     #[test]
@@ -620,7 +687,7 @@ mod tests {
     }
 
     #[test]
-    fn too_many_distinct_samplers_fold_the_rarest_maps_onto_their_groups_most_used_one() {
+    fn too_many_distinct_samplers_fold_the_rarest_maps_onto_the_most_used_one() {
         let mut maps: Vec<TextureNeed> =
             (0..4).map(|i| TextureNeed::map(&format!("common{i}"), SamplerKey::REPEAT, (64, 64), RGBA8)).collect();
         let odd = SamplerKey { anisotropy: 8, ..SamplerKey::REPEAT };
@@ -629,6 +696,57 @@ mod tests {
         let plan = plan_stage(&[GroupNeeds { group: 1, uniforms: vec![], textures: maps }], limits).unwrap();
         assert_eq!(plan.sampler_count(), 1);
         assert_eq!(plan.merged_samplers, [("rare".to_string(), odd, SamplerKey::REPEAT)]);
+    }
+
+    #[test]
+    fn a_map_folded_twice_is_read_with_the_sampler_that_is_bound() {
+        // Three rare samplers folded in turn: each map ends on the one sampler still bound.
+        let keys: Vec<SamplerKey> = (1..=3).map(|a| SamplerKey { anisotropy: a * 2, ..SamplerKey::REPEAT }).collect();
+        let mut maps: Vec<TextureNeed> =
+            (0..3).map(|i| TextureNeed::map(&format!("common{i}"), SamplerKey::REPEAT, (64, 64), RGBA8)).collect();
+        for (i, k) in keys.iter().enumerate() {
+            maps.push(TextureNeed::map(&format!("rare{i}"), *k, (64, 64), RGBA8));
+        }
+        let cube = TextureNeed::new("sky", TextureKind::Cube, SamplerKey::CLAMP);
+        let needs = [
+            GroupNeeds { group: 1, uniforms: vec![], textures: maps },
+            GroupNeeds { group: 2, uniforms: vec![], textures: vec![cube] },
+        ];
+        let plan = plan_stage(&needs, BindingLimits { samplers: 2, ..tier_a() }).unwrap();
+        assert_eq!(plan.sampler_count(), 2, "the maps' one sampler and the cube's");
+        for i in 0..3 {
+            assert_eq!(plan.sampler_name(&format!("rare{i}")), plan.sampler_name("common0"), "rare{i}");
+        }
+        assert_eq!(plan.sampler_name("sky"), Some("sampler_2_1"), "the cube keeps its own");
+        assert!(plan.merged_samplers.iter().all(|(_, _, given)| *given == SamplerKey::REPEAT));
+    }
+
+    #[test]
+    fn samplers_that_only_tables_and_shadows_use_are_never_folded_and_too_many_are_refused() {
+        let needs = [GroupNeeds {
+            group: 2,
+            uniforms: vec![],
+            textures: vec![
+                TextureNeed::new("table", TextureKind::D2, SamplerKey::CLAMP),
+                TextureNeed::new("shadows", TextureKind::Depth2dArray, SamplerKey::SHADOW),
+            ],
+        }];
+        let e = plan_stage(&needs, BindingLimits { samplers: 1, ..tier_a() }).unwrap_err();
+        assert_eq!(e, BindingError::TooManySamplers { needed: 2, limit: 1 });
+    }
+
+    #[test]
+    fn without_cube_arrays_shadow_cubes_become_depth_arrays_and_colour_cube_arrays_are_refused() {
+        let shadows = TextureNeed::new("shadow_cubes", TextureKind::DepthCubeArray, SamplerKey::SHADOW);
+        let needs = [GroupNeeds { group: 2, uniforms: vec![], textures: vec![shadows] }];
+        let plan = plan_stage(&needs, BindingLimits::DOWNLEVEL).unwrap();
+        assert!(plan.wgsl().contains("var shadow_cubes: texture_depth_2d_array;"), "{}", plan.wgsl());
+        let with = plan_stage(&needs, tier_a()).unwrap();
+        assert!(with.wgsl().contains("var shadow_cubes: texture_depth_cube_array;"), "{}", with.wgsl());
+        let probes = TextureNeed::new("probes", TextureKind::CubeArray, SamplerKey::CLAMP);
+        let needs = [GroupNeeds { group: 2, uniforms: vec![], textures: vec![probes] }];
+        let e = plan_stage(&needs, BindingLimits::DOWNLEVEL).unwrap_err();
+        assert!(matches!(e, BindingError::NoCubeArrays { ref texture } if texture == "probes"), "{e}");
     }
 
     #[test]
@@ -655,6 +773,6 @@ mod tests {
         let webgl = wgpu::Limits::downlevel_webgl2_defaults();
         let r = required_limits(&webgl);
         assert_eq!(r.max_sampled_textures_per_shader_stage, 16, "never above what the adapter offers");
-        assert_eq!(BindingLimits::of(&r), BindingLimits::DOWNLEVEL);
+        assert_eq!(BindingLimits::of(&r, wgpu::DownlevelFlags::empty()), BindingLimits::DOWNLEVEL);
     }
 }
