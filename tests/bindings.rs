@@ -8,9 +8,7 @@
 mod support;
 
 use kiln::render::GpuContext;
-use kiln::render::bindings::{
-    BindingError, BindingLimits, Bound, GroupNeeds, StagePlan, TextureKind, plan_stage, worst_case,
-};
+use kiln::render::bindings::{BindingError, BindingLimits, Bound, StagePlan, TextureKind, plan_stage, worst_case};
 
 const SIZE: u32 = 8;
 

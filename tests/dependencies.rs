@@ -45,6 +45,16 @@ fn collect(module: &str, text: &str) -> Result<Collector, String> {
     let mut c = Collector {
         own: module.split("::").map(String::from).collect(),
         aliases: BTreeSet::from(["crate".to_string()]),
+        // `mod x;` of the file: a path starting with `x` is relative to the file's module.
+        children: file
+            .items
+            .iter()
+            .filter_map(|i| match i {
+                syn::Item::Mod(m) if m.content.is_none() => Some(m.ident.to_string()),
+                _ => None,
+            })
+            .collect(),
+        depth: 0,
         found: BTreeSet::new(),
         full: BTreeSet::new(),
     };
@@ -74,6 +84,10 @@ struct Collector {
     own: Vec<String>,
     /// Names of the crate root: `crate` and any `use crate as k`.
     aliases: BTreeSet<String>,
+    /// The modules the file declares with `mod x;` (its children, in files of their own).
+    children: BTreeSet<String>,
+    /// How deep in inline `mod`s the visit is (a child's name is relative at depth 0 only).
+    depth: usize,
     found: BTreeSet<String>,
     full: BTreeSet<Vec<String>>,
 }
@@ -92,6 +106,9 @@ impl Collector {
             let mut base = self.own[..self.own.len() - ups].to_vec();
             base.extend(segments[ups..].iter().filter(|s| *s != "self").cloned());
             base
+        } else if self.depth == 0 && self.children.contains(first) {
+            // `use pass::FramePass;` in `render/mod.rs`: the child module `render::pass`.
+            self.own.iter().chain(segments).cloned().collect()
         } else {
             return;
         };
@@ -165,7 +182,9 @@ impl<'ast> syn::visit::Visit<'ast> for Collector {
 
     fn visit_item_mod(&mut self, m: &'ast syn::ItemMod) {
         self.own.push(m.ident.to_string());
+        self.depth += 1;
         syn::visit::visit_item_mod(self, m);
+        self.depth -= 1;
         self.own.pop();
     }
 
@@ -252,6 +271,9 @@ fn violations(files: &[(String, String)]) -> Vec<String> {
 ///   renderer's re-exports;
 /// * nothing outside `render` reaches into `render::passes` (the renderer re-exports what
 ///   others need).
+/// What `render/mod.rs` re-exports of `render::passes`: naming one is naming the passes.
+const PASS_REEXPORTS: &[&str] = &["PassId", "plan_frame", "bloom_plan"];
+
 fn pass_rules(files: &[(String, String)]) -> Vec<String> {
     let mut out = Vec::new();
     for (module, text) in files {
@@ -274,8 +296,13 @@ fn pass_rules(files: &[(String, String)]) -> Vec<String> {
                         }
                     }
                 }
-                [render, item, ..] if render == "render" && framework && (item == "PassId" || item == "plan_frame") => {
-                    out.push(format!("framework module `{module}` names the passes ({shown})"));
+                // The renderer's re-exports of the pass list and of a pass's own items.
+                [render, item, ..] if render == "render" && PASS_REEXPORTS.contains(&item.as_str()) => {
+                    if framework {
+                        out.push(format!("framework module `{module}` names the passes ({shown})"));
+                    } else if let Some(own) = own_pass {
+                        out.push(format!("pass `{own}` uses `{item}` of render::passes ({shown})"));
+                    }
                 }
                 _ => {}
             }
@@ -507,6 +534,7 @@ fn a_pass_using_another_pass_fails_and_so_does_reaching_into_the_passes_from_out
 fn a_pass_naming_the_pass_list_fails_and_so_does_the_framework_naming_a_pass() {
     let files = vec![
         ("render::passes::tonemap".to_string(), "use super::PassId;\n".to_string()),
+        ("render::passes::composite".to_string(), "use crate::render::bloom_plan;\n".to_string()),
         ("render::plan".to_string(), "use crate::render::passes::PassId;\n".to_string()),
         ("render::targets".to_string(), "fn f() { let _ = crate::render::PassId::Bloom; }\n".to_string()),
     ];
@@ -516,6 +544,7 @@ fn a_pass_naming_the_pass_list_fails_and_so_does_the_framework_naming_a_pass() {
         [
             "framework module `render::plan` names the passes (render::passes::PassId)",
             "framework module `render::targets` names the passes (render::PassId::Bloom)",
+            "pass `composite` uses `bloom_plan` of render::passes (render::bloom_plan)",
             "pass `tonemap` uses `PassId` of render::passes (render::passes::PassId)",
         ]
     );
@@ -542,6 +571,12 @@ fn a_planted_import_cycle_in_render_fails() {
     // Reaching the renderer's own items from below it is an edge to `render` too.
     let files = vec![
         ("render".to_string(), "use crate::render::targets::Pool;\n".to_string()),
+        ("render::targets".to_string(), "use crate::render::Renderer;\n".to_string()),
+    ];
+    assert_eq!(render_cycles(&files), ["import cycle in render: render → render::targets → render"]);
+    // So is a path relative to a child module the file declares (`use targets::Pool;`).
+    let files = vec![
+        ("render".to_string(), "mod targets;\nuse targets::Pool;\n".to_string()),
         ("render::targets".to_string(), "use crate::render::Renderer;\n".to_string()),
     ];
     assert_eq!(render_cycles(&files), ["import cycle in render: render → render::targets → render"]);

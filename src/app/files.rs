@@ -298,8 +298,9 @@ impl Workbench {
             }
         }
         if reaction.user_shaders_read {
-            // The user's edits stay: only the shaders were read again.
-            let stale = reaction.user_shader_errors.len();
+            // The user's edits stay: only the shaders were read again. Counted on the document
+            // as it is now, after the merges and any load above.
+            let stale = self.scene.user_shader_errors().len();
             summary.push(format!("user shaders read again, {stale} kept their last good version"));
         }
         self.lint = self.scene.material_warnings_by_part();

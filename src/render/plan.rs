@@ -294,10 +294,12 @@ impl FramePlan {
             let outputs_before = b.outputs.len();
             let (hdr_before, ldr_before) = (b.hdr.clone(), b.ldr.clone());
             (entry.plan)(&mut b);
-            if let Some(e) = b.error.take() {
+            let mut pass = b.current.take().expect("set above");
+            // A pass that reads and then skips itself reads nothing: only a running pass's
+            // misfit fails the plan.
+            if let Some(e) = b.error.take().filter(|_| pass.skipped.is_none()) {
                 return Err(e);
             }
-            let mut pass = b.current.take().expect("set above");
             if pass.skipped.is_some() {
                 // A skipped pass leaves no trace: nothing allocated, read, published or chained.
                 b.targets.truncate(targets_before);

@@ -44,7 +44,8 @@ pub fn plan(frame: &mut PlanBuilder) {
     let mut io = Vec::with_capacity(bloom.steps.len());
     for step in &bloom.steps {
         let source = frame.read(&step.source);
-        // Every destination is one of the plan's targets; one that is not fails the plan.
+        // Every destination is one of bloom's own targets (`bloom_plan` makes them so); any other
+        // would be read as an earlier pass's, and fail the plan when no pass wrote it.
         let dest = written.get(step.dest.as_str()).copied().unwrap_or_else(|| frame.read(&step.dest));
         io.push((source, dest));
         // Taps per texel written: the bright pass box-filters 1, 4 or 16 texels of the frame, a

@@ -4,19 +4,20 @@
 //! * `pub fn plan(frame: &mut PlanBuilder)`: pure, no GPU. Says whether the pass runs (or why
 //!   not), which targets it writes and which it reads, and keeps the [`Target`] handles the
 //!   builder handed back ([`PlanBuilder::keep`]): `record` draws from those alone, so a pass
-//!   cannot touch a target it did not plan.
-//!
-//! [`Target`]: crate::render::plan::Target
-//! [`PlanBuilder::keep`]: crate::render::plan::PlanBuilder::keep
+//!   records only what it planned.
 //! * `pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError>`: its long-lived
 //!   pipelines, built from the shader library.
 //!
 //! This is the one place that names every pass: the plan and the renderer are handed
 //! [`FRAME`], and no pass names another. Adding a pass is its two files plus its line in the
 //! list below, at its place in the frame (the line declares its module too). A module may
-//! hold several passes of the frame that share one shader (`user_post::user_before_tonemap`): each is named after its last path segment and reads the
-//! module's shader. The inspector's view and the copy (the bandwidth floor `kiln bench`
-//! measures against) are no passes of the frame: they live in `render/tools/`.
+//! hold several passes of the frame that share one shader (`user_post::user_before_tonemap`):
+//! each is named after its last path segment and reads the module's shader, and the module is
+//! declared by its own `pub mod` line. The inspector's view and the copy (the bandwidth floor
+//! `kiln bench` measures against) are no passes of the frame: they live in `render/tools/`.
+//!
+//! [`Target`]: crate::render::plan::Target
+//! [`PlanBuilder::keep`]: crate::render::plan::PlanBuilder::keep
 
 // A module holding several passes of the frame is declared here; a pass of its own module is
 // declared by its line in the list below.
@@ -176,8 +177,19 @@ mod tests {
     fn every_pass_is_planned_in_frame_order() {
         let p = plan(&[]);
         let names: Vec<&str> = p.passes.iter().map(|p| p.name).collect();
-        let frame: Vec<&str> = PassId::ALL.iter().map(|id| id.name()).collect();
+        let frame = [
+            "background",
+            "pbr_forward",
+            "depth_resolve",
+            "shafts",
+            "bloom",
+            "composite",
+            "user_before_tonemap",
+            "tonemap",
+            "user_after_tonemap",
+        ];
         assert_eq!(names, frame);
+        assert!(PassId::ALL.iter().zip(frame).all(|(id, name)| id.name() == name && id.planned(&p).name == name));
     }
 
     #[test]
