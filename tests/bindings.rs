@@ -229,26 +229,16 @@ fn bind_and_draw(ctx: &GpuContext, plan: &StagePlan) {
     });
     let view = target.create_view(&Default::default());
     let mut encoder = device.create_command_encoder(&Default::default());
-    {
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("bindings worst case"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_pipeline(&pipeline);
-        for (i, g) in groups.iter().enumerate() {
-            pass.set_bind_group(i as u32, g, &[]);
-        }
-        pass.draw(0..3, 0..1);
-    }
+    let binds: Vec<Option<&wgpu::BindGroup>> = groups.iter().map(Some).collect();
+    kiln::render::gpu_util::fullscreen_groups(
+        &mut encoder,
+        "bindings worst case",
+        &pipeline,
+        &binds,
+        &view,
+        true,
+        None,
+    );
     ctx.queue.submit([encoder.finish()]);
     let error = pollster::block_on(scope.pop());
     assert!(error.is_none(), "{}\n--- shader ---\n{source}", error.unwrap());

@@ -6,7 +6,7 @@
 //! should.
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::path::Path;
+mod support;
 
 /// From the bottom up.
 const TIERS: &[&[&str]] = &[
@@ -368,37 +368,23 @@ fn render_cycles(files: &[(String, String)]) -> Vec<String> {
 /// Every `.rs` file under `src/`, as (top-level module, text); `lib.rs` and `main.rs` wire the
 /// modules together and belong to none.
 fn source_files() -> Vec<(String, String)> {
-    fn walk(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
-        for entry in std::fs::read_dir(dir).unwrap() {
-            let path = entry.unwrap().path();
-            if path.is_dir() {
-                walk(&path, out);
-            } else if path.extension().is_some_and(|e| e == "rs") {
-                out.push(path);
-            }
-        }
-    }
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let mut paths = Vec::new();
-    walk(&src, &mut paths);
-    paths.sort();
-    paths
+    support::rust_sources()
         .into_iter()
-        .filter_map(|p| {
-            let rel = p.strip_prefix(&src).unwrap();
-            let first = rel.components().next()?.as_os_str().to_string_lossy().into_owned();
-            let module = first.strip_suffix(".rs").unwrap_or(&first).to_string();
+        .filter_map(|(mut path, text)| {
+            let first = path.first()?;
+            let module = first.strip_suffix(".rs").unwrap_or(first);
             // The binaries (main.rs, bin/) use the library from outside, as `kiln::…`.
             if module == "lib" || module == "main" || module == "bin" {
                 return None;
             }
             // `render/passes/tonemap.rs` is `render::passes::tonemap`; a `mod.rs` is its folder.
-            let mut path: Vec<String> =
-                rel.with_extension("").components().map(|c| c.as_os_str().to_string_lossy().into_owned()).collect();
+            if let Some(last) = path.last_mut() {
+                *last = last.strip_suffix(".rs").unwrap_or(last).to_string();
+            }
             if path.last().is_some_and(|l| l == "mod") {
                 path.pop();
             }
-            Some((path.join("::"), std::fs::read_to_string(&p).unwrap()))
+            Some((path.join("::"), text))
         })
         .collect()
 }

@@ -6,7 +6,7 @@
 //! entry file has a budget of its own. The planted tests show that the check fails when it
 //! should.
 
-use std::path::{Path, PathBuf};
+mod support;
 
 /// The longest a function may be, in lines.
 const MAX_LINES: usize = 120;
@@ -87,32 +87,7 @@ fn long_functions(path: &str, text: &str, allowed: &[(&str, &str)]) -> Result<Ve
 
 /// Every `.rs` file under `src/`, as (path relative to `src/` with `/` separators, text).
 fn source_files() -> Vec<(String, String)> {
-    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
-        for entry in std::fs::read_dir(dir).unwrap() {
-            let path = entry.unwrap().path();
-            if path.is_dir() {
-                walk(&path, out);
-            } else if path.extension().is_some_and(|e| e == "rs") {
-                out.push(path);
-            }
-        }
-    }
-    let src = src();
-    let mut paths = Vec::new();
-    walk(&src, &mut paths);
-    paths.sort();
-    paths
-        .into_iter()
-        .map(|p| {
-            let rel = p.strip_prefix(&src).unwrap();
-            let rel: Vec<String> = rel.components().map(|c| c.as_os_str().to_string_lossy().into_owned()).collect();
-            (rel.join("/"), std::fs::read_to_string(&p).unwrap())
-        })
-        .collect()
-}
-
-fn src() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("src")
+    support::rust_sources().into_iter().map(|(rel, text)| (rel.join("/"), text)).collect()
 }
 
 fn allowed_pairs() -> Vec<(&'static str, &'static str)> {
@@ -158,7 +133,7 @@ fn every_allowed_function_still_exists_and_is_still_long() {
 
 #[test]
 fn the_renderer_entry_file_is_under_400_lines() {
-    let path = src().join("render").join("mod.rs");
+    let path = support::repo().join("src").join("render").join("mod.rs");
     let lines = std::fs::read_to_string(&path).unwrap().lines().count();
     assert!(
         lines < RENDER_MOD_MAX_LINES,

@@ -264,9 +264,13 @@ pub struct FramePlan {
 }
 
 impl FramePlan {
-    /// Plans `passes`, in their order, for `scene` seen through `view` (the frame's passes are
+    /// Plans `entries`, in their order, for `scene` seen through `view` (the frame's passes are
     /// listed in `passes/mod.rs`: `render::plan_frame`).
-    pub fn new(scene: &Scene, view: FrameView, passes: &[PlanEntry]) -> Result<FramePlan, PlanError> {
+    pub fn new<'e>(
+        scene: &Scene,
+        view: FrameView,
+        entries: impl IntoIterator<Item = &'e PlanEntry>,
+    ) -> Result<FramePlan, PlanError> {
         let mut b = PlanBuilder {
             scene,
             view,
@@ -277,8 +281,7 @@ impl FramePlan {
             targets: Vec::new(),
             error: None,
         };
-        let entries = passes;
-        let mut passes = Vec::with_capacity(entries.len());
+        let mut passes = Vec::new();
         for entry in entries {
             b.current = Some(PlannedPass {
                 name: entry.name,

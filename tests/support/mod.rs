@@ -175,3 +175,31 @@ pub fn workbench_on(path: PathBuf, size: egui::Vec2) -> egui_kittest::Harness<'s
     assert!(h.state().frames_rendered() > 0, "the viewport never rendered");
     h
 }
+
+/// Every `.rs` file under `src/`, sorted by path: (its path relative to `src/`, one component
+/// each, and its text). What the dependency and function-length checks read.
+pub fn rust_sources() -> Vec<(Vec<String>, String)> {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+        for entry in std::fs::read_dir(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())) {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                walk(&path, out);
+            } else if path.extension().is_some_and(|e| e == "rs") {
+                out.push(path);
+            }
+        }
+    }
+    let src = repo().join("src");
+    let mut paths = Vec::new();
+    walk(&src, &mut paths);
+    paths.sort();
+    paths
+        .into_iter()
+        .map(|p| {
+            let rel = p.strip_prefix(&src).unwrap();
+            let components = rel.components().map(|c| c.as_os_str().to_string_lossy().into_owned()).collect();
+            let text = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            (components, text)
+        })
+        .collect()
+}

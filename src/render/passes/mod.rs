@@ -96,12 +96,6 @@ macro_rules! frame_passes {
             shader: concat!(stringify!($module), ".wgsl"),
             create: $module $(:: $sub)? ::create,
         }),+];
-
-        /// How the plan is handed the frame's passes: [`FRAME`]'s planning functions.
-        const PLANS: &[PlanEntry] = &[$(PlanEntry {
-            name: last_segment!($module $(, $sub)?),
-            plan: $module $(:: $sub)? ::plan,
-        }),+];
     };
 }
 
@@ -111,7 +105,7 @@ use crate::scene::Scene;
 
 /// The frame's plan for `scene` seen through `view`: every pass of [`FRAME`], in order.
 pub fn plan_frame(scene: &Scene, view: FrameView) -> Result<FramePlan, PlanError> {
-    FramePlan::new(scene, view, PLANS)
+    FramePlan::new(scene, view, FRAME.iter().map(|p| &p.plan))
 }
 
 frame_passes! {
