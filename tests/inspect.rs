@@ -3,6 +3,7 @@
 
 mod support;
 
+use kiln::render::pipelines::PipelineCache;
 use kiln::render::readback::read_texture;
 use kiln::render::tools::inspect::{
     Channel, InspectPass, InspectSettings, Mapping, NAN_COLOR, NEG_INF_COLOR, POS_INF_COLOR,
@@ -33,8 +34,9 @@ fn source(texels: &[[f32; 4]]) -> wgpu::Texture {
 /// The inspector's output for `texels`, as bytes 0..=255 per channel.
 fn inspect(texels: &[[f32; 4]], settings: InspectSettings) -> Vec<[u8; 4]> {
     let ctx = support::gpu();
-    let mut pass = InspectPass::new(&ctx.device, &support::shaders()).expect("inspect pass");
-    let out = pass.run(&ctx, &source(texels), 0, 0, &settings);
+    let pipelines = PipelineCache::new();
+    let mut pass = InspectPass::new(&ctx.device, &support::shaders(), &pipelines).expect("inspect pass");
+    let out = pass.run(&ctx, &pipelines, &source(texels), 0, 0, &settings).expect("inspect pipeline");
     assert_eq!(out.format(), wgpu::TextureFormat::Rgba8Unorm);
     read_texture(&ctx, &out).unwrap().texels.iter().map(|t| t.map(|c| (c * 255.0).round() as u8)).collect()
 }

@@ -223,41 +223,77 @@ fn kiln_watch_rerenders_on_a_shader_edit_and_keeps_the_picture_on_a_broken_one()
     assert_eq!(std::fs::read(&png).unwrap(), second, "a broken shader leaves the picture as it was");
 }
 
+/// Appends a comment to `name` in `root`: its text changes, and so does every module composed
+/// from it.
+fn touch(root: &Path, name: &str) -> Vec<String> {
+    let path = root.join(name);
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::write(&path, format!("{text}\n// touched\n")).unwrap();
+    vec![name.to_string()]
+}
+
+fn sorted(mut v: Vec<String>) -> Vec<String> {
+    v.sort();
+    v
+}
+
 #[test]
 fn an_edit_rebuilds_only_the_passes_that_import_the_file() {
     let (_dir, root) = shader_copy();
     let mut r = renderer_on(&root);
     frame(&mut r);
-    let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
-    let report = r.reload_shaders_for(Some(&names(&["brdf.wgsl"])));
+    let pipelines = r.pipeline_count();
+    let report = r.reload_shaders_for(Some(&touch(&root, "brdf.wgsl")));
     assert_eq!(
         report.rebuilt,
         ["pbr_forward", "dfg"],
         "only the lighting pass and the DFG table import brdf.wgsl: no map is re-baked"
     );
-    let mut rebuilt = r.reload_shaders_for(Some(&names(&["numeric.wgsl"]))).rebuilt;
-    rebuilt.sort();
     // numeric.wgsl is imported by brdf.wgsl (so pbr_forward and the DFG table), the background,
-    // bloom, composite, tonemap, the user passes' prelude and the workbench's inspect pass.
-    assert_eq!(
-        rebuilt,
-        [
-            "background",
-            "bloom",
-            "composite",
-            "dfg",
-            "inspect",
-            "pbr_forward",
-            "tonemap",
-            "user_after_tonemap",
-            "user_before_tonemap"
-        ]
-    );
+    // bloom, composite, tonemap and the workbench's inspect pass. The user passes have no
+    // pipeline in this scene, so nothing of theirs is rebuilt.
+    let rebuilt = r.reload_shaders_for(Some(&touch(&root, "numeric.wgsl"))).rebuilt;
+    assert_eq!(sorted(rebuilt), ["background", "bloom", "composite", "dfg", "inspect", "pbr_forward", "tonemap"]);
     // ggx.wgsl reaches the bake too.
-    let mut rebuilt = r.reload_shaders_for(Some(&names(&["ggx.wgsl"]))).rebuilt;
-    rebuilt.sort();
-    assert_eq!(rebuilt, ["dfg", "environment", "pbr_forward"]);
-    assert!(r.reload_shaders_for(Some(&names(&["unrelated.wgsl"]))).rebuilt.is_empty());
+    let rebuilt = r.reload_shaders_for(Some(&touch(&root, "ggx.wgsl"))).rebuilt;
+    assert_eq!(sorted(rebuilt), ["dfg", "environment", "pbr_forward"]);
+    assert!(r.reload_shaders_for(Some(&["unrelated.wgsl".to_string()])).rebuilt.is_empty());
+    assert_eq!(r.pipeline_count(), pipelines, "a rebuilt pipeline replaces its old one");
+}
+
+#[test]
+fn a_file_named_but_unchanged_rebuilds_nothing() {
+    let (_dir, root) = shader_copy();
+    let mut r = renderer_on(&root);
+    frame(&mut r);
+    // Saved without a change (an editor's "save all"): every module composes to the same text.
+    let report = r.reload_shaders_for(Some(&["brdf.wgsl".to_string(), "numeric.wgsl".to_string()]));
+    assert!(report.rebuilt.is_empty() && report.failed.is_empty(), "{report:?}");
+    assert!(r.reload_shaders().rebuilt.is_empty(), "nothing changed anywhere");
+}
+
+#[test]
+fn an_edit_in_a_branch_no_variant_takes_rebuilds_nothing() {
+    let (_dir, root) = shader_copy();
+    let mut r = renderer_on(&root);
+    frame(&mut r);
+    // The scene's material has no maps, so no variant composes what ALBEDO_MAP guards.
+    let forward = root.join("pbr_forward.wgsl");
+    let text = std::fs::read_to_string(&forward).unwrap();
+    let guard = text.find("#ifdef ALBEDO_MAP").expect("pbr_forward.wgsl guards its albedo map");
+    let line_end = guard + text[guard..].find('\n').unwrap() + 1;
+    std::fs::write(&forward, format!("{}// only with an albedo map\n{}", &text[..line_end], &text[line_end..]))
+        .unwrap();
+    let report = r.reload_shaders_for(Some(&["pbr_forward.wgsl".to_string()]));
+    assert!(report.rebuilt.is_empty() && report.failed.is_empty(), "{report:?}");
+    // A material with an albedo map composes the branch, edit and all.
+    let scene = support::scene(&SCENE.replace(
+        "material = \"materials/rough_plastic.toml\"",
+        "material = { albedo_map = \"assets/textures/tiles_albedo.png\" }",
+    ));
+    support::render(&mut r, &scene, 16, 16);
+    let report = r.reload_shaders_for(Some(&touch(&root, "pbr_forward.wgsl")));
+    assert_eq!(report.rebuilt, ["pbr_forward"], "{report:?}");
 }
 
 #[test]
@@ -400,4 +436,31 @@ fn the_one_reaction_loads_a_changed_scene_keeps_the_last_good_one_and_leaves_a_m
     let reaction = react_to_changes(&mut r, &mut scene, std::slice::from_ref(&path), OnSceneFiles::Merge);
     assert!(matches!(reaction.scene, SceneReaction::ToMerge), "{reaction:?}");
     assert_eq!(centre_of(&mut r, &scene), blue, "nothing is loaded over the front end's document");
+}
+
+#[test]
+fn an_edit_of_the_bake_bakes_the_environment_again_and_lights_with_it() {
+    let (_dir, root) = shader_copy();
+    let mut r = renderer_on(&root);
+    let scene = support::scene(
+        "[environment]\nmap = \"builtin:environments/studio.exr\"\nbackground = [0.0, 0.0, 0.0]\n\
+         [render]\nenvironment_size = 16\n[[objects]]\nmesh = \"sphere\"\n\
+         material = { albedo = [0.9, 0.9, 0.9], roughness = 0.3, metallic = 1.0 }\n",
+    );
+    let (before, _, first) = support::render(&mut r, &scene, 32, 32);
+    let (_, _, cached) = support::render(&mut r, &scene, 32, 32);
+    let was_cached = |f: &kiln::render::FrameReport| f.environment.as_ref().map(|e| e.cached);
+    assert_eq!((was_cached(&first), was_cached(&cached)), (Some(false), Some(true)), "baked once, then reused");
+    // A quarter of the light reaches the cube: the metal sphere reflects less.
+    edit(
+        &root.join("environment.wgsl"),
+        "return vec4f(sum / f32(k * k), 1.0);",
+        "return vec4f(0.25 * sum / f32(k * k), 1.0);",
+    );
+    let report = r.reload_shaders_for(Some(&["environment.wgsl".to_string()]));
+    assert_eq!(report.rebuilt, ["environment"], "{report:?}");
+    let (after, _, rebaked) = support::render(&mut r, &scene, 32, 32);
+    assert_eq!(was_cached(&rebaked), Some(false), "the changed bake runs again");
+    let mean = |t: &[[f32; 4]]| t.iter().map(|p| p[0] as f64).sum::<f64>() / t.len() as f64;
+    assert!(mean(&after.texels) < 0.8 * mean(&before.texels), "{} vs {}", mean(&after.texels), mean(&before.texels));
 }

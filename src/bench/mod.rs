@@ -124,6 +124,7 @@ pub fn run_reload(args: &BenchConfig, edits: usize) -> anyhow::Result<Vec<Reload
         let applied = r.apply_file_changes(&changed);
         let report = applied.shaders.ok_or_else(|| anyhow::anyhow!("the watcher reported no shader: {changed:?}"))?;
         anyhow::ensure!(report.failed.is_empty(), "reload failed: {:?}", report.failed);
+        anyhow::ensure!(report.rebuilt.iter().any(|p| p == "pbr_forward"), "the edit rebuilt nothing: {report:?}");
         let reload_ms = t2.elapsed().as_secs_f64() * 1e3;
         let t3 = Instant::now();
         r.render(&scene, w, h)?;

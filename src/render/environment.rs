@@ -10,7 +10,8 @@
 //! (Rgba16Float, A and B of the split sum and the diffuse Fresnel loss). The shaders and their
 //! sources are in `shaders/environment.wgsl` (the bake, which imports only `ggx.wgsl`) and
 //! `shaders/dfg.wgsl` (the table, which imports the BRDF): an edit of `brdf.wgsl` recomputes the
-//! table but re-bakes no map.
+//! table but re-bakes no map. The bake and the table are keyed by the hash of their module in
+//! the renderer's pipeline cache, so a reload that changes a module makes them again.
 //!
 //! What the lighting pass binds is [`LightingBindings`], group 2: the DFG table and its sampler
 //! always; the specular cube with a map; the irradiance cube with convolution.
@@ -23,10 +24,10 @@ use crate::assets::AssetPath;
 use crate::environment::{EnvironmentError, EnvironmentMap, ShIrradiance};
 use crate::render::context::GpuContext;
 use crate::render::error::RenderError;
-use crate::render::gpu_util::shader_module;
+use crate::render::pipelines::{ModuleId, Owner, PipelineCache, PipelineError, PipelineId};
 use crate::scene::Scene;
 use crate::settings::{BrdfModel, IrradianceMethod, RenderSettings};
-use crate::shaders::{ShaderError, ShaderLibrary};
+use crate::shaders::ShaderLibrary;
 
 /// GGX samples per texel of the DFG table. Hammersley points; at 1024 the table's A + B at
 /// roughness 1 and normal view is within 1e-3 of the f64 integral (tests/environment_light.rs).
@@ -86,6 +87,8 @@ pub struct DfgParams {
 /// What the prefiltered cube maps depend on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct PrefilterKey {
+    /// The hash of the bake's module: a reload that changes it bakes again.
+    pub bake_shader: u64,
     pub content_hash: u64,
     pub size: u32,
     pub samples: u32,
@@ -161,29 +164,53 @@ pub struct LightingBindings {
     pub report: Option<EnvironmentReport>,
 }
 
+/// The DFG table's size, model, and the hash of the module it was computed with.
+type DfgKey = (u32, BrdfModel, u64);
+
 #[derive(Clone)]
 struct Dfg {
-    key: (u32, BrdfModel),
+    key: DfgKey,
     view: wgpu::TextureView,
     texture: wgpu::Texture,
 }
 
-#[derive(Clone)]
-struct BakePipelines {
-    equirect_to_cube: wgpu::RenderPipeline,
-    downsample: wgpu::RenderPipeline,
-    prefilter: wgpu::RenderPipeline,
-    irradiance: wgpu::RenderPipeline,
+/// The bake's pipelines in the cache, one per entry point of environment.wgsl.
+#[derive(Clone, Copy)]
+struct BakePipelines<T> {
+    equirect_to_cube: T,
+    downsample: T,
+    prefilter: T,
+    irradiance: T,
 }
+
+impl BakePipelines<PipelineId> {
+    /// The pipelines as the cache holds them now (after a reload, the rebuilt ones).
+    fn current(&self, pipelines: &PipelineCache) -> Result<BakePipelines<wgpu::RenderPipeline>, PipelineError> {
+        let BakePipelines { equirect_to_cube, downsample, prefilter, irradiance } = *self;
+        Ok(BakePipelines {
+            equirect_to_cube: pipelines.get(equirect_to_cube)?,
+            downsample: pipelines.get(downsample)?,
+            prefilter: pipelines.get(prefilter)?,
+            irradiance: pipelines.get(irradiance)?,
+        })
+    }
+}
+
+/// Who the bake's and the table's pipelines answer to in reload reports.
+pub const BAKE_OWNER: Owner = "environment";
+pub const DFG_OWNER: Owner = "dfg";
+pub const BAKE_SHADER: &str = "environment.wgsl";
+pub const DFG_SHADER: &str = "dfg.wgsl";
 
 /// Long-lived: the bake pipelines, the DFG table, decoded maps and the last bake.
 pub struct EnvironmentGpu {
     bake_layout: wgpu::BindGroupLayout,
-    bake: BakePipelines,
+    bake_module: ModuleId,
+    bake: BakePipelines<PipelineId>,
     dfg_layout: wgpu::BindGroupLayout,
-    dfg_module: wgpu::ShaderModule,
+    dfg_module: ModuleId,
     /// The DFG pipelines by BRDF model, built on first use.
-    dfg_pipelines: HashMap<BrdfModel, wgpu::RenderPipeline>,
+    dfg_pipelines: HashMap<BrdfModel, PipelineId>,
     /// Bilinear and trilinear; u wraps (the equirect seam), v clamps (the poles).
     bake_sampler: wgpu::Sampler,
     /// Clamp to edge: the DFG table's end points; cube lookups are seamless whatever it says.
@@ -194,7 +221,7 @@ pub struct EnvironmentGpu {
     maps: HashMap<AssetPath, Result<Arc<EnvironmentMap>, EnvironmentError>>,
     prefiltered: Option<Prefiltered>,
     /// The bind group of the last frame and what it was made of.
-    bind: Option<((Option<PrefilterKey>, (u32, BrdfModel), EnvironmentLighting), wgpu::BindGroup)>,
+    bind: Option<((Option<PrefilterKey>, DfgKey, EnvironmentLighting), wgpu::BindGroup)>,
 }
 
 fn cube_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
@@ -302,7 +329,11 @@ fn face_view(texture: &wgpu::Texture, face: u32, mip: u32) -> wgpu::TextureView 
 }
 
 impl EnvironmentGpu {
-    pub fn new(device: &wgpu::Device, shaders: &ShaderLibrary) -> Result<Self, ShaderError> {
+    pub fn new(
+        device: &wgpu::Device,
+        shaders: &ShaderLibrary,
+        pipelines: &PipelineCache,
+    ) -> Result<Self, PipelineError> {
         let bake_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("environment::bake"),
             entries: &[
@@ -321,12 +352,13 @@ impl EnvironmentGpu {
                 cube_entry(3),
             ],
         });
-        let bake = Self::bake_pipelines(device, shaders, &bake_layout)?;
+        let bake_module = pipelines.library(device, shaders, BAKE_OWNER, BAKE_SHADER, &[])?;
+        let bake = Self::bake_pipelines(device, pipelines, bake_module, &bake_layout)?;
         let dfg_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("dfg"),
             entries: &[crate::render::gpu_util::uniform_entry(0, wgpu::ShaderStages::FRAGMENT)],
         });
-        let dfg_module = Self::dfg_module(device, shaders)?;
+        let dfg_module = pipelines.library(device, shaders, DFG_OWNER, DFG_SHADER, &[])?;
         let sampler = |label, u| {
             device.create_sampler(&wgpu::SamplerDescriptor {
                 label: Some(label),
@@ -343,6 +375,7 @@ impl EnvironmentGpu {
             .collect();
         Ok(EnvironmentGpu {
             bake_layout,
+            bake_module,
             bake,
             dfg_layout,
             dfg_module,
@@ -359,64 +392,20 @@ impl EnvironmentGpu {
 
     fn bake_pipelines(
         device: &wgpu::Device,
-        shaders: &ShaderLibrary,
+        pipelines: &PipelineCache,
+        module: ModuleId,
         layout: &wgpu::BindGroupLayout,
-    ) -> Result<BakePipelines, ShaderError> {
-        let shader = shaders.load("environment.wgsl", &[])?;
-        let module = shader_module(device, "environment.wgsl", shader.composed.text);
+    ) -> Result<BakePipelines<PipelineId>, PipelineError> {
+        let make = |entry: &'static str| {
+            let layout = layout.clone();
+            pipelines
+                .render(device, module, entry, move |device, module| bake_pipeline(device, module, &layout, entry, &[]))
+        };
         Ok(BakePipelines {
-            equirect_to_cube: bake_pipeline(device, &module, layout, "fs_equirect_to_cube", &[]),
-            downsample: bake_pipeline(device, &module, layout, "fs_downsample", &[]),
-            prefilter: bake_pipeline(device, &module, layout, "fs_prefilter", &[]),
-            irradiance: bake_pipeline(device, &module, layout, "fs_irradiance", &[]),
-        })
-    }
-
-    fn dfg_module(device: &wgpu::Device, shaders: &ShaderLibrary) -> Result<wgpu::ShaderModule, ShaderError> {
-        let shader = shaders.load("dfg.wgsl", &[])?;
-        Ok(shader_module(device, "dfg.wgsl", shader.composed.text))
-    }
-
-    /// A copy with the bake pipelines rebuilt from the current `environment.wgsl` (and what it
-    /// imports); the next frame re-bakes its map. The DFG table is kept.
-    pub fn rebuilt_bake(&self, device: &wgpu::Device, shaders: &ShaderLibrary) -> Result<Self, ShaderError> {
-        Ok(EnvironmentGpu {
-            bake_layout: self.bake_layout.clone(),
-            bake: Self::bake_pipelines(device, shaders, &self.bake_layout)?,
-            dfg_layout: self.dfg_layout.clone(),
-            dfg_module: self.dfg_module.clone(),
-            dfg_pipelines: self.dfg_pipelines.clone(),
-            bake_sampler: self.bake_sampler.clone(),
-            cube_sampler: self.cube_sampler.clone(),
-            layouts: self.layouts.clone(),
-            dfg: self.dfg.clone(),
-            maps: self.maps.clone(),
-            prefiltered: None,
-            bind: None,
-        })
-    }
-
-    /// A copy with the DFG table's pipelines rebuilt from the current `dfg.wgsl` (and the BRDF
-    /// it imports); the next frame recomputes the table. The baked map is kept.
-    pub fn rebuilt_dfg(&self, device: &wgpu::Device, shaders: &ShaderLibrary) -> Result<Self, ShaderError> {
-        let dfg_module = Self::dfg_module(device, shaders)?;
-        // Build every model in use now, so that a shader that validates but fails to make a
-        // pipeline is caught here, inside the reload's error scope.
-        let dfg_pipelines =
-            self.dfg_pipelines.keys().map(|m| (*m, dfg_pipeline(device, &dfg_module, &self.dfg_layout, *m))).collect();
-        Ok(EnvironmentGpu {
-            bake_layout: self.bake_layout.clone(),
-            bake: self.bake.clone(),
-            dfg_layout: self.dfg_layout.clone(),
-            dfg_module,
-            dfg_pipelines,
-            bake_sampler: self.bake_sampler.clone(),
-            cube_sampler: self.cube_sampler.clone(),
-            layouts: self.layouts.clone(),
-            dfg: None,
-            maps: self.maps.clone(),
-            prefiltered: self.prefiltered.clone(),
-            bind: None,
+            equirect_to_cube: make("fs_equirect_to_cube")?,
+            downsample: make("fs_downsample")?,
+            prefilter: make("fs_prefilter")?,
+            irradiance: make("fs_irradiance")?,
         })
     }
 
@@ -437,9 +426,14 @@ impl EnvironmentGpu {
 
     /// Everything the lighting pass binds this frame, baking what the scene needs first. A map
     /// that fails to load fails the frame (allocating no target), like a material map.
-    pub fn prepare(&mut self, ctx: &GpuContext, scene: &Scene) -> Result<LightingBindings, RenderError> {
+    pub fn prepare(
+        &mut self,
+        ctx: &GpuContext,
+        pipelines: &PipelineCache,
+        scene: &Scene,
+    ) -> Result<LightingBindings, RenderError> {
         let render = &scene.desc.render;
-        self.ensure_dfg(ctx, render)?;
+        self.ensure_dfg(ctx, pipelines, render)?;
         // Only the scene's own map stays decoded: a session that tries many maps keeps one.
         self.maps.retain(|path, _| scene.environment_map.as_ref() == Some(path));
         let map = match &scene.environment_map {
@@ -455,13 +449,14 @@ impl EnvironmentGpu {
             }
             Some(map) => {
                 let key = PrefilterKey {
+                    bake_shader: pipelines.module_hash(self.bake_module),
                     content_hash: map.content_hash,
                     size: render.environment_size,
                     samples: render.environment_samples,
                     irradiance: render.irradiance,
                 };
                 if self.prefiltered.as_ref().is_none_or(|p| p.key != key) {
-                    self.prefiltered = Some(self.bake(ctx, map, key));
+                    self.prefiltered = Some(self.bake(ctx, pipelines, map, key)?);
                     cached = false;
                 }
                 match render.irradiance {
@@ -539,18 +534,31 @@ impl EnvironmentGpu {
         out
     }
 
-    fn ensure_dfg(&mut self, ctx: &GpuContext, render: &RenderSettings) -> Result<(), RenderError> {
-        let key = (render.dfg_size, render.brdf);
+    fn ensure_dfg(
+        &mut self,
+        ctx: &GpuContext,
+        pipelines: &PipelineCache,
+        render: &RenderSettings,
+    ) -> Result<(), RenderError> {
+        // A reload that changes the table's module changes its hash: the table is computed again.
+        let key = (render.dfg_size, render.brdf, pipelines.module_hash(self.dfg_module));
         if self.dfg.as_ref().is_some_and(|d| d.key == key) {
             return Ok(());
         }
         let device = &ctx.device;
-        let (module, layout) = (&self.dfg_module, &self.dfg_layout);
-        let pipeline = self
-            .dfg_pipelines
-            .entry(render.brdf)
-            .or_insert_with(|| dfg_pipeline(device, module, layout, render.brdf))
-            .clone();
+        let model = render.brdf;
+        let id = match self.dfg_pipelines.get(&model) {
+            Some(id) => *id,
+            None => {
+                let layout = self.dfg_layout.clone();
+                let id = pipelines.render(device, self.dfg_module, model, move |device, module| {
+                    dfg_pipeline(device, module, &layout, model)
+                })?;
+                self.dfg_pipelines.insert(model, id);
+                id
+            }
+        };
+        let pipeline = pipelines.get(id)?;
         let size = render.dfg_size;
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("dfg"),
@@ -588,8 +596,15 @@ impl EnvironmentGpu {
         Ok(())
     }
 
-    fn bake(&self, ctx: &GpuContext, map: &EnvironmentMap, key: PrefilterKey) -> Prefiltered {
+    fn bake(
+        &self,
+        ctx: &GpuContext,
+        pipelines: &PipelineCache,
+        map: &EnvironmentMap,
+        key: PrefilterKey,
+    ) -> Result<Prefiltered, PipelineError> {
         let start = Instant::now();
+        let pipeline = self.bake.current(pipelines)?;
         let device = &ctx.device;
         let size = key.size;
         let image = &map.image;
@@ -599,63 +614,20 @@ impl EnvironmentGpu {
         let source_levels = full_levels(size);
         let usage = wgpu::TextureUsages::RENDER_ATTACHMENT
             | wgpu::TextureUsages::TEXTURE_BINDING
-            | wgpu::TextureUsages::COPY_SRC
-            | wgpu::TextureUsages::COPY_DST;
+            | wgpu::TextureUsages::COPY_SRC;
         let source = cube_texture(device, "environment_source", size, source_levels, usage);
         let levels = specular_levels(size);
         let specular = cube_texture(device, "environment_specular", size, levels, usage);
         let irradiance = (key.irradiance == IrradianceMethod::Convolution)
             .then(|| cube_texture(device, "environment_irradiance", IRRADIANCE_SIZE, 1, usage));
-        let texel_solid_angle = 4.0 * std::f32::consts::PI / (6.0 * (size * size) as f32);
-        let base = BakeParams {
-            face: 0,
-            samples: 1,
-            size: size as f32,
-            roughness: 0.0,
-            source_texel_solid_angle: texel_solid_angle,
-            source_max_lod: (source_levels - 1) as f32,
-            source_lod: 0.0,
-            _pad: 0.0,
-        };
-        // Every draw's parameters, in draw order.
-        let mut params = Vec::new();
-        let subsamples = image.width.div_ceil(4 * size).clamp(1, 8);
-        for face in 0..6 {
-            params.push(BakeParams { face, samples: subsamples, ..base });
-        }
-        for level in 1..source_levels {
-            for face in 0..6 {
-                params.push(BakeParams {
-                    face,
-                    size: (size >> level).max(1) as f32,
-                    source_lod: (level - 1) as f32,
-                    ..base
-                });
-            }
-        }
-        for level in 1..levels {
-            for face in 0..6 {
-                params.push(BakeParams {
-                    face,
-                    samples: key.samples,
-                    size: (size >> level).max(1) as f32,
-                    roughness: level_roughness(level, levels),
-                    ..base
-                });
-            }
-        }
-        if irradiance.is_some() {
-            for face in 0..6 {
-                params.push(BakeParams { face, samples: key.samples, size: IRRADIANCE_SIZE as f32, ..base });
-            }
-        }
+        let params = bake_params(key, image.width, source_levels, levels, irradiance.is_some());
         let dummy = Dummies::new(device);
         let mut bake = Bake::new(ctx, self, &params);
         let mut slot = 0;
         // 1. The map onto the cube's six faces.
-        let bind = bake.bind(&equirect, &dummy.cube);
+        let onto_cube = bake.bind(&equirect, &dummy.cube);
         for face in 0..6 {
-            bake.draw(&self.bake.equirect_to_cube, &bind, slot, &face_view(&source, face, 0));
+            bake.draw(&pipeline.equirect_to_cube, &onto_cube, slot, &face_view(&source, face, 0));
             slot += 1;
         }
         // 2. Its mip chain, each level from the one above.
@@ -663,24 +635,28 @@ impl EnvironmentGpu {
             let above = cube_view(&source, level - 1, Some(1));
             let bind = bake.bind(&dummy.equirect, &above);
             for face in 0..6 {
-                bake.draw(&self.bake.downsample, &bind, slot, &face_view(&source, face, level));
+                bake.draw(&pipeline.downsample, &bind, slot, &face_view(&source, face, level));
                 slot += 1;
             }
         }
-        // 3. Level 0 of the specular chain is the map itself (roughness 0 stays sharp); the
-        //    others are prefiltered from the whole source chain.
-        bake.copy_level0(&source, &specular, size);
+        // 3. Level 0 of the specular chain is the map itself (roughness 0 stays sharp), drawn
+        //    again with step 1's parameters rather than copied: wgpu's GL backend fails a copy
+        //    between cube faces (GL_INVALID_OPERATION), which left the mirror black. The others
+        //    are prefiltered from the whole source chain.
+        for face in 0..6 {
+            bake.draw(&pipeline.equirect_to_cube, &onto_cube, face as usize, &face_view(&specular, face, 0));
+        }
         let all = cube_view(&source, 0, None);
         let bind = bake.bind(&dummy.equirect, &all);
         for level in 1..levels {
             for face in 0..6 {
-                bake.draw(&self.bake.prefilter, &bind, slot, &face_view(&specular, face, level));
+                bake.draw(&pipeline.prefilter, &bind, slot, &face_view(&specular, face, level));
                 slot += 1;
             }
         }
         if let Some(irr) = &irradiance {
             for face in 0..6 {
-                bake.draw(&self.bake.irradiance, &bind, slot, &face_view(irr, face, 0));
+                bake.draw(&pipeline.irradiance, &bind, slot, &face_view(irr, face, 0));
                 slot += 1;
             }
         }
@@ -691,7 +667,7 @@ impl EnvironmentGpu {
             let v = cube_view(&t, 0, None);
             (t, v)
         });
-        Prefiltered {
+        Ok(Prefiltered {
             key,
             source_path: map.source.clone(),
             map_size: (image.width, image.height),
@@ -702,8 +678,64 @@ impl EnvironmentGpu {
             sh,
             levels,
             bake_ms: start.elapsed().as_secs_f64() * 1e3,
+        })
+    }
+}
+
+/// Every bake draw's parameters, in draw order: the map onto the cube, the source's mip chain,
+/// the prefiltered specular levels, then the irradiance cube when it is convolved.
+fn bake_params(
+    key: PrefilterKey,
+    map_width: u32,
+    source_levels: u32,
+    levels: u32,
+    irradiance: bool,
+) -> Vec<BakeParams> {
+    let size = key.size;
+    let texel_solid_angle = 4.0 * std::f32::consts::PI / (6.0 * (size * size) as f32);
+    let base = BakeParams {
+        face: 0,
+        samples: 1,
+        size: size as f32,
+        roughness: 0.0,
+        source_texel_solid_angle: texel_solid_angle,
+        source_max_lod: (source_levels - 1) as f32,
+        source_lod: 0.0,
+        _pad: 0.0,
+    };
+    // Every draw's parameters, in draw order.
+    let mut params = Vec::new();
+    let subsamples = map_width.div_ceil(4 * size).clamp(1, 8);
+    for face in 0..6 {
+        params.push(BakeParams { face, samples: subsamples, ..base });
+    }
+    for level in 1..source_levels {
+        for face in 0..6 {
+            params.push(BakeParams {
+                face,
+                size: (size >> level).max(1) as f32,
+                source_lod: (level - 1) as f32,
+                ..base
+            });
         }
     }
+    for level in 1..levels {
+        for face in 0..6 {
+            params.push(BakeParams {
+                face,
+                samples: key.samples,
+                size: (size >> level).max(1) as f32,
+                roughness: level_roughness(level, levels),
+                ..base
+            });
+        }
+    }
+    if irradiance {
+        for face in 0..6 {
+            params.push(BakeParams { face, samples: key.samples, size: IRRADIANCE_SIZE as f32, ..base });
+        }
+    }
+    params
 }
 
 /// 1×1 stand-ins for the bake inputs a draw does not read.
@@ -823,14 +855,6 @@ impl<'a> Bake<'a> {
         pass.set_pipeline(pipeline);
         pass.set_bind_group(0, bind, &[(slot as u64 * self.stride) as u32]);
         pass.draw(0..3, 0..1);
-    }
-
-    fn copy_level0(&mut self, from: &wgpu::Texture, to: &wgpu::Texture, size: u32) {
-        self.encoder.copy_texture_to_texture(
-            from.as_image_copy(),
-            to.as_image_copy(),
-            wgpu::Extent3d { width: size, height: size, depth_or_array_layers: 6 },
-        );
     }
 
     fn finish(self) {

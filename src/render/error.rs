@@ -1,6 +1,7 @@
 //! The renderer's error, in a module of its own so that a pass importing it imports nothing
 //! else of the renderer.
 
+use crate::render::pipelines::PipelineError;
 use crate::render::plan::{LimitError, PlanError};
 use crate::render::readback::ReadbackError;
 use crate::render::textures::TextureError;
@@ -25,6 +26,8 @@ pub enum RenderError {
     NotInspectable(String),
     #[error(transparent)]
     Plan(#[from] PlanError),
+    #[error(transparent)]
+    Pipeline(PipelineError),
     #[error("GPU error during {stage}: {message}")]
     Gpu { stage: &'static str, message: String },
     #[error("render.msaa = {msaa} with render.hdr_format = {format:?}: this adapter cannot multisample that format")]
@@ -37,4 +40,13 @@ pub enum RenderError {
     Limits(#[from] LimitError),
     #[error("the GPU device was lost ({reason}); nothing more renders on it")]
     DeviceLost { reason: String },
+}
+
+impl From<PipelineError> for RenderError {
+    fn from(e: PipelineError) -> Self {
+        match e {
+            PipelineError::Shader(e) => RenderError::Shader(e),
+            e => RenderError::Pipeline(e),
+        }
+    }
 }

@@ -22,6 +22,8 @@
 //! * [`plan`]: the [`FramePlan`], pure data from the scene and the view: which passes run, why
 //!   the others do not, every target with its bytes and the passes it lives between.
 //! * [`passes`]: one module per pass ([`pass::FramePass`]), listed once in frame order.
+//! * [`pipelines`]: the one cache of every pass's and tool's pipelines, by composed module and
+//!   variant, which a reload rebuilds where a module's text changed.
 //! * [`targets`]: the pool that allocates the plan's targets and frees what a frame no longer uses.
 //! * [`scene_gpu`]: meshes, models and maps, cached until their files change; the draw list.
 //! * [`timestamps`]: GPU timestamps per pass. [`reload`]: hot reload of shaders and files;
@@ -40,6 +42,7 @@ pub mod gpu_util;
 pub mod live;
 pub mod pass;
 pub mod passes;
+pub mod pipelines;
 pub mod plan;
 pub mod readback;
 pub mod reload;
@@ -56,11 +59,12 @@ use crate::image_f32::ImageF32;
 use crate::scene::Scene;
 use crate::shaders::ShaderLibrary;
 pub use context::{ContextError, GpuContext};
-use environment::EnvironmentGpu;
+use environment::{BAKE_OWNER, DFG_OWNER, EnvironmentGpu};
 pub use error::RenderError;
 use pass::{FrameInputs, FramePass, LightingOverride, PassEntry, PassGpu};
 pub use passes::bloom::bloom_plan;
 pub use passes::{PassId, plan_frame};
+use pipelines::PipelineCache;
 pub use plan::hdr_texture_format;
 pub use plan::{FramePlan, FrameView, PlanError};
 pub use readback::ReadbackError;
@@ -74,8 +78,7 @@ use tools::inspect::InspectPass;
 pub struct Renderer {
     ctx: GpuContext,
     shaders: ShaderLibrary,
-    /// The frame's passes as `passes/mod.rs` lists them, and each built, in the same order.
-    frame_passes: &'static [PassEntry],
+    /// The frame's passes, each built, in the order `passes::FRAME` lists them.
     passes: Vec<Box<dyn FramePass>>,
     scene_gpu: SceneGpu,
     /// The DFG table and the baked environment, long-lived.
@@ -88,8 +91,8 @@ pub struct Renderer {
     copy: Option<CopyPass>,
     /// Applied to `scene_hdr` after the lighting pass of the next frame.
     lighting_override: LightingOverride,
-    /// Passes running on their last good pipelines since a failed reload.
-    stale: Vec<StaleShader>,
+    /// Every pipeline of the passes and tools, rebuilt when their shaders change.
+    pipelines: PipelineCache,
 }
 
 impl Renderer {
@@ -102,17 +105,27 @@ impl Renderer {
         let shaders = shaders.with_capabilities(capabilities);
         let device = &ctx.device;
         let scene_gpu = SceneGpu::new(device);
-        let gpu = PassGpu { device, shaders: &shaders, frame_layout: &scene_gpu.frame_layout };
         let frame_passes = passes::FRAME;
-        let passes = frame_passes.iter().map(|p| (p.create)(&gpu)).collect::<Result<Vec<_>, _>>()?;
-        let inspect = InspectPass::new(device, &shaders)?;
-        let environment = EnvironmentGpu::new(device, &shaders)?;
+        let pipelines = PipelineCache::new();
+        // Reports name the frame's passes in frame order, then the tools.
+        for owner in frame_passes.iter().map(PassEntry::name).chain([InspectPass::OWNER, BAKE_OWNER, DFG_OWNER]) {
+            pipelines.register(owner);
+        }
+        let passes = frame_passes
+            .iter()
+            .map(|p| {
+                let frame_layout = &scene_gpu.frame_layout;
+                let (name, shader, pipelines) = (p.name(), p.shader, &pipelines);
+                (p.create)(&PassGpu { name, shader, device, shaders: &shaders, frame_layout, pipelines })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let inspect = InspectPass::new(device, &shaders, &pipelines)?;
+        let environment = EnvironmentGpu::new(device, &shaders, &pipelines)?;
         let timestamps =
             ctx.timestamps.then(|| Timestamps::new(device, frame_passes.len() + passes::user_post::MAX_USER_PASSES));
         Ok(Renderer {
             ctx,
             shaders,
-            frame_passes,
             passes,
             scene_gpu,
             environment,
@@ -121,7 +134,7 @@ impl Renderer {
             inspect,
             copy: None,
             lighting_override: LightingOverride::default(),
-            stale: Vec::new(),
+            pipelines,
         })
     }
 
@@ -149,8 +162,13 @@ impl Renderer {
     }
 
     /// Pipeline variants of the lighting pass built so far.
+    /// Every pipeline the renderer holds (a reload replaces pipelines; it adds none).
+    pub fn pipeline_count(&self) -> usize {
+        self.pipelines.len()
+    }
+
     pub fn forward_variant_count(&self) -> usize {
-        self.passes[PassId::PbrForward.index()].variant_count()
+        self.pipelines.variant_count(PassId::PbrForward.name())
     }
 
     /// The glTF model at `path`, as the last frame that drew it loaded it.
@@ -231,7 +249,7 @@ impl Renderer {
         }
         // Resources first: the environment, meshes, maps and pipeline variants, so that a
         // failure allocates no target.
-        let lighting = self.environment.prepare(&self.ctx, scene)?;
+        let lighting = self.environment.prepare(&self.ctx, &self.pipelines, scene)?;
         let geometry = self.scene_gpu.prepare(&self.ctx, scene, &plan.view, &lighting)?;
         if geometry.items.iter().any(|i| i.alpha == crate::material::AlphaMode::Blend)
             && !self.ctx.can_blend(hdr_format)
@@ -247,6 +265,7 @@ impl Renderer {
             geometry: &geometry,
             lighting: &lighting,
             lighting_override: &lighting_override,
+            pipelines: &self.pipelines,
         };
         for (pass, planned) in self.passes.iter_mut().zip(&plan.passes) {
             if planned.runs() {

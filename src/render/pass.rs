@@ -1,18 +1,20 @@
 //! What every pass of the frame is to the renderer: built from the shader library, prepared
-//! (the part that may fail, before anything is allocated), recorded from the plan, and rebuilt
-//! when its shaders change. The renderer submits, waits and times each pass the same way, so a
+//! (the part that may fail, before anything is allocated) and recorded from the plan. Its
+//! pipelines live in the renderer's [`PipelineCache`], which rebuilds them when their shaders
+//! change. The renderer submits, waits and times each pass the same way, so a
 //! pass only records.
 
 use crate::image_f32::ImageF32;
 use crate::render::context::GpuContext;
 use crate::render::environment::LightingBindings;
 use crate::render::error::RenderError;
+use crate::render::pipelines::{PipelineCache, PipelineError};
 use crate::render::plan::{FramePlan, PlanEntry, PlannedPass, PlannedStep};
 use crate::render::scene_gpu::Geometry;
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
 use crate::scene::Scene;
-use crate::shaders::{ShaderError, ShaderLibrary};
+use crate::shaders::ShaderLibrary;
 
 /// One pass of the frame, as `passes/mod.rs` lists it: how it plans itself, its own shader,
 /// and how it is built.
@@ -21,7 +23,7 @@ pub struct PassEntry {
     pub plan: PlanEntry,
     /// Its module's shader file, `<stem>.wgsl`.
     pub shader: &'static str,
-    pub create: fn(&PassGpu) -> Result<Box<dyn FramePass>, ShaderError>,
+    pub create: fn(&PassGpu) -> Result<Box<dyn FramePass>, PipelineError>,
 }
 
 impl PassEntry {
@@ -31,11 +33,18 @@ impl PassEntry {
 }
 
 /// What a pass is built from.
+#[derive(Clone, Copy)]
 pub struct PassGpu<'a> {
+    /// The pass's name ([`PassEntry::name`]): whom its pipelines answer to in reload reports.
+    pub name: &'static str,
+    /// Its shader file ([`PassEntry::shader`]).
+    pub shader: &'static str,
     pub device: &'a wgpu::Device,
     pub shaders: &'a ShaderLibrary,
     /// Group 0 of the passes that draw the scene's meshes (`FrameUniforms`).
     pub frame_layout: &'a wgpu::BindGroupLayout,
+    /// Where every pipeline is built and kept (a pass keeps only their ids).
+    pub pipelines: &'a PipelineCache,
 }
 
 /// Texels written into `scene_hdr` right after the lighting pass (tests, hard cases, and the
@@ -58,6 +67,8 @@ pub struct FrameInputs<'a> {
     /// Group 2 of the lighting pass: the DFG table and the baked environment.
     pub lighting: &'a LightingBindings,
     pub lighting_override: &'a LightingOverride,
+    /// Every pipeline: a pass builds its variants here in `prepare` and looks them up to record.
+    pub pipelines: &'a PipelineCache,
 }
 
 /// `Send`: the workbench exports on a thread with a renderer of its own.
@@ -91,14 +102,5 @@ pub trait FramePass: Send {
         _timestamps: PassTimestamps,
     ) -> Result<(), RenderError> {
         Ok(())
-    }
-
-    /// The pass rebuilt from the current shader files, with every variant it has built so far.
-    /// On error the old pass keeps rendering.
-    fn rebuilt(&self, gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError>;
-
-    /// Pipeline variants built so far (for tests and the frame panel).
-    fn variant_count(&self) -> usize {
-        1
     }
 }

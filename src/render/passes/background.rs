@@ -11,14 +11,13 @@ use std::collections::HashMap;
 
 use crate::render::environment::EnvironmentLighting;
 use crate::render::error::RenderError;
-use crate::render::gpu_util::shader_module;
 use crate::render::pass::{FrameInputs, FramePass, PassGpu};
+use crate::render::pipelines::{ModuleId, PipelineError, PipelineId};
 use crate::render::plan::{LightingTarget, PlanBuilder, PlannedPass, hdr_texture_format};
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
 use crate::scene::Background;
 use crate::settings::HdrFormat;
-use crate::shaders::{ShaderError, ShaderLibrary};
 
 /// Runs with a map and a map background: writes the lighting target and publishes it.
 pub fn plan(frame: &mut PlanBuilder) {
@@ -41,8 +40,8 @@ pub fn plan(frame: &mut PlanBuilder) {
     frame.keep(lit);
 }
 
-pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
-    Ok(Box::new(BackgroundPass::new(gpu.device, gpu.shaders, gpu.frame_layout)?))
+pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, PipelineError> {
+    Ok(Box::new(BackgroundPass::new(gpu)?))
 }
 
 /// What a background pipeline is specialised on.
@@ -56,23 +55,16 @@ pub struct BackgroundKey {
 }
 
 pub struct BackgroundPass {
-    module: wgpu::ShaderModule,
+    module: ModuleId,
     frame_layout: wgpu::BindGroupLayout,
-    lighting_layouts: HashMap<EnvironmentLighting, wgpu::BindGroupLayout>,
-    pipelines: HashMap<BackgroundKey, wgpu::RenderPipeline>,
+    pipelines: HashMap<BackgroundKey, PipelineId>,
 }
 
 impl BackgroundPass {
-    pub fn new(
-        device: &wgpu::Device,
-        shaders: &ShaderLibrary,
-        frame_layout: &wgpu::BindGroupLayout,
-    ) -> Result<Self, ShaderError> {
-        let shader = shaders.load("background.wgsl", &[])?;
+    pub fn new(gpu: &PassGpu) -> Result<Self, PipelineError> {
         Ok(BackgroundPass {
-            module: shader_module(device, "background.wgsl", shader.composed.text),
-            frame_layout: frame_layout.clone(),
-            lighting_layouts: HashMap::new(),
+            module: gpu.pipelines.library(gpu.device, gpu.shaders, gpu.name, gpu.shader, &[])?,
+            frame_layout: gpu.frame_layout.clone(),
             pipelines: HashMap::new(),
         })
     }
@@ -86,54 +78,59 @@ impl BackgroundPass {
             lighting: frame.lighting.lighting,
         }
     }
+}
 
-    fn build(
-        &self,
-        device: &wgpu::Device,
-        key: BackgroundKey,
-        lighting_layout: &wgpu::BindGroupLayout,
-    ) -> wgpu::RenderPipeline {
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("background"),
-            bind_group_layouts: &[Some(&self.frame_layout), Some(lighting_layout)],
-            immediate_size: 0,
-        });
-        let constants = [("BLURRED", key.blurred as u32 as f64)];
-        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("background"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &self.module,
-                entry_point: Some("vs_fullscreen"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &self.module,
-                entry_point: Some("fs_background"),
-                compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: hdr_texture_format(key.hdr_format),
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            primitive: Default::default(),
-            depth_stencil: None,
-            multisample: wgpu::MultisampleState { count: key.msaa, ..Default::default() },
-            multiview_mask: None,
-            cache: None,
-        })
-    }
+/// The pipeline of `key`, its group 1 laid out as `lighting_layout` (the key's lighting mode).
+fn build(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    key: BackgroundKey,
+    frame_layout: &wgpu::BindGroupLayout,
+    lighting_layout: &wgpu::BindGroupLayout,
+) -> wgpu::RenderPipeline {
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("background"),
+        bind_group_layouts: &[Some(frame_layout), Some(lighting_layout)],
+        immediate_size: 0,
+    });
+    let constants = [("BLURRED", key.blurred as u32 as f64)];
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("background"),
+        layout: Some(&layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs_fullscreen"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some("fs_background"),
+            compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
+            targets: &[Some(wgpu::ColorTargetState {
+                format: hdr_texture_format(key.hdr_format),
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        primitive: Default::default(),
+        depth_stencil: None,
+        multisample: wgpu::MultisampleState { count: key.msaa, ..Default::default() },
+        multiview_mask: None,
+        cache: None,
+    })
 }
 
 impl FramePass for BackgroundPass {
     fn prepare(&mut self, frame: &FrameInputs, _pass: &PlannedPass) -> Result<(), RenderError> {
         let key = Self::key(frame);
-        let layout = self.lighting_layouts.entry(key.lighting).or_insert_with(|| frame.lighting.layout.clone()).clone();
         if !self.pipelines.contains_key(&key) {
-            let pipeline = self.build(&frame.ctx.device, key, &layout);
-            self.pipelines.insert(key, pipeline);
+            // The environment makes one group-1 layout per lighting mode, for the renderer's life.
+            let (frame_layout, lighting_layout) = (self.frame_layout.clone(), frame.lighting.layout.clone());
+            let id = frame.pipelines.render(&frame.ctx.device, self.module, key, move |device, module| {
+                build(device, module, key, &frame_layout, &lighting_layout)
+            })?;
+            self.pipelines.insert(key, id);
         }
         Ok(())
     }
@@ -146,7 +143,8 @@ impl FramePass for BackgroundPass {
         encoder: &mut wgpu::CommandEncoder,
         timestamps: PassTimestamps,
     ) -> Result<(), RenderError> {
-        let Some(pipeline) = self.pipelines.get(&Self::key(frame)) else { return Ok(()) };
+        let Some(id) = self.pipelines.get(&Self::key(frame)) else { return Ok(()) };
+        let pipeline = frame.pipelines.get(*id)?;
         let view = targets.view(planned.kept::<LightingTarget>()?.drawn());
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("background"),
@@ -164,24 +162,10 @@ impl FramePass for BackgroundPass {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_pipeline(pipeline);
+        pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, &frame.geometry.frame_bind, &[]);
         pass.set_bind_group(1, &frame.lighting.bind, &[]);
         pass.draw(0..3, 0..1);
         Ok(())
-    }
-
-    fn rebuilt(&self, gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
-        let mut new = BackgroundPass::new(gpu.device, gpu.shaders, gpu.frame_layout)?;
-        new.lighting_layouts = self.lighting_layouts.clone();
-        for key in self.pipelines.keys() {
-            let pipeline = new.build(gpu.device, *key, &new.lighting_layouts[&key.lighting]);
-            new.pipelines.insert(*key, pipeline);
-        }
-        Ok(Box::new(new))
-    }
-
-    fn variant_count(&self) -> usize {
-        self.pipelines.len()
     }
 }

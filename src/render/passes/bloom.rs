@@ -13,15 +13,14 @@ use std::collections::HashMap;
 
 use crate::render::error::RenderError;
 use crate::render::gpu_util::{
-    fullscreen, fullscreen_pipeline, linear_clamp_sampler, sampler_entry, shader_module, texture_entry, uniform_buffer,
-    uniform_entry,
+    fullscreen, fullscreen_pipeline, linear_clamp_sampler, sampler_entry, texture_entry, uniform_buffer, uniform_entry,
 };
 use crate::render::pass::{FrameInputs, FramePass, PassGpu};
+use crate::render::pipelines::{PipelineError, PipelineId};
 use crate::render::plan::{PlanBuilder, PlannedPass, Target, TargetDesc};
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
 use crate::settings::{BloomMethod, BloomSettings};
-use crate::shaders::{ShaderError, ShaderLibrary};
 
 /// Runs when enabled. Reads the HDR image of the chain, writes the targets of [`plan`]'s
 /// [`BloomPlan`], and publishes its output as `bloom`.
@@ -69,8 +68,8 @@ pub struct Kept {
     io: Vec<(Target, Target)>,
 }
 
-pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
-    Ok(Box::new(BloomPass::new(gpu.device, gpu.shaders)?))
+pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, PipelineError> {
+    Ok(Box::new(BloomPass::new(gpu)?))
 }
 
 pub mod gpu_data {
@@ -237,10 +236,10 @@ pub struct BloomPass {
     /// filterable: an Rgba32Float lighting target works without FLOAT32_FILTERABLE.
     bright_layout: wgpu::BindGroupLayout,
     pub sampler: wgpu::Sampler,
-    bright: wgpu::RenderPipeline,
-    blur: wgpu::RenderPipeline,
-    downsample: wgpu::RenderPipeline,
-    upsample: wgpu::RenderPipeline,
+    bright: PipelineId,
+    blur: PipelineId,
+    downsample: PipelineId,
+    upsample: PipelineId,
     /// One uniform buffer per step, grown to the longest plan so far.
     step_uniforms: Vec<wgpu::Buffer>,
 }
@@ -248,9 +247,9 @@ pub struct BloomPass {
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
 impl BloomPass {
-    pub fn new(device: &wgpu::Device, shaders: &ShaderLibrary) -> Result<Self, ShaderError> {
-        let shader = shaders.load("bloom.wgsl", &[])?;
-        let module = shader_module(device, "bloom.wgsl", shader.composed.text);
+    pub fn new(gpu: &PassGpu) -> Result<Self, PipelineError> {
+        let device = gpu.device;
+        let module = gpu.pipelines.library(device, gpu.shaders, gpu.name, gpu.shader, &[])?;
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("bloom"),
             entries: &[uniform_entry(0, wgpu::ShaderStages::FRAGMENT), texture_entry(1, true), sampler_entry(2)],
@@ -259,9 +258,6 @@ impl BloomPass {
             label: Some("bloom::bright"),
             entries: &[uniform_entry(0, wgpu::ShaderStages::FRAGMENT), texture_entry(1, false), sampler_entry(2)],
         });
-        let make = |entry: &str, layout: &wgpu::BindGroupLayout, blend| {
-            fullscreen_pipeline(device, &format!("bloom::{entry}"), &module, entry, &[layout], FORMAT, blend)
-        };
         let additive = wgpu::BlendState {
             color: wgpu::BlendComponent {
                 src_factor: wgpu::BlendFactor::One,
@@ -270,12 +266,19 @@ impl BloomPass {
             },
             alpha: wgpu::BlendComponent::REPLACE,
         };
+        // The entry point is the variant: each step kind has one pipeline.
+        let make = |entry: &'static str, layout: &wgpu::BindGroupLayout, blend: Option<wgpu::BlendState>| {
+            let layout = layout.clone();
+            gpu.pipelines.render(device, module, entry, move |device, module| {
+                fullscreen_pipeline(device, &format!("bloom::{entry}"), module, entry, &[&layout], FORMAT, blend)
+            })
+        };
         let sampler = linear_clamp_sampler(device, "bloom::linear_clamp");
         Ok(BloomPass {
-            bright: make("fs_bright_pass", &bright_layout, None),
-            blur: make("fs_blur", &layout, None),
-            downsample: make("fs_downsample", &layout, None),
-            upsample: make("fs_upsample", &layout, Some(additive)),
+            bright: make("fs_bright_pass", &bright_layout, None)?,
+            blur: make("fs_blur", &layout, None)?,
+            downsample: make("fs_downsample", &layout, None)?,
+            upsample: make("fs_upsample", &layout, Some(additive))?,
             layout,
             bright_layout,
             sampler,
@@ -288,12 +291,12 @@ impl BloomPass {
         if kind == StepKind::Bright { &self.bright_layout } else { &self.layout }
     }
 
-    pub fn pipeline(&self, kind: StepKind) -> &wgpu::RenderPipeline {
+    pub fn pipeline(&self, kind: StepKind) -> PipelineId {
         match kind {
-            StepKind::Bright => &self.bright,
-            StepKind::Blur => &self.blur,
-            StepKind::Downsample => &self.downsample,
-            StepKind::Upsample => &self.upsample,
+            StepKind::Bright => self.bright,
+            StepKind::Blur => self.blur,
+            StepKind::Downsample => self.downsample,
+            StepKind::Upsample => self.upsample,
         }
     }
 }
@@ -334,13 +337,10 @@ impl FramePass for BloomPass {
             });
             let clear = step.kind != StepKind::Upsample;
             let ts = timestamps.writes(i == 0, i == last);
-            fullscreen(encoder, "bloom", self.pipeline(step.kind), &bind, targets.view(*dest), clear, ts);
+            let pipeline = frame.pipelines.get(self.pipeline(step.kind))?;
+            fullscreen(encoder, "bloom", &pipeline, &bind, targets.view(*dest), clear, ts);
         }
         Ok(())
-    }
-
-    fn rebuilt(&self, gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
-        Ok(Box::new(BloomPass::new(gpu.device, gpu.shaders)?))
     }
 }
 

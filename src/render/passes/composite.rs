@@ -9,14 +9,14 @@ use std::collections::HashMap;
 
 use crate::render::error::RenderError;
 use crate::render::gpu_util::{
-    fullscreen, fullscreen_pipeline, linear_clamp_sampler, sampler_entry, shader_module, texture_entry, uniform_buffer,
-    uniform_entry,
+    fullscreen, fullscreen_pipeline, linear_clamp_sampler, sampler_entry, texture_entry, uniform_buffer, uniform_entry,
 };
 use crate::render::pass::{FrameInputs, FramePass, PassGpu};
+use crate::render::pipelines::{Owner, PipelineCache, PipelineError, PipelineId};
 use crate::render::plan::{PlanBuilder, PlannedPass, Target, TargetDesc};
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
-use crate::shaders::{ShaderError, ShaderLibrary};
+use crate::shaders::ShaderLibrary;
 
 /// Runs when bloom or shafts published a result. Reads the HDR image of the chain and those
 /// results; writes `post_hdr`, which becomes the HDR image of the chain.
@@ -44,7 +44,7 @@ struct Targets {
     out: Target,
 }
 
-pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
+pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, PipelineError> {
     Ok(Box::new(CompositePass::new(gpu.device)))
 }
 
@@ -74,8 +74,9 @@ pub struct CompositeKey {
     pub shafts: bool,
 }
 
+/// A variant's pipeline and the layout of its bind group.
 pub struct CompositeVariant {
-    pub pipeline: wgpu::RenderPipeline,
+    pub pipeline: PipelineId,
     pub layout: wgpu::BindGroupLayout,
 }
 
@@ -94,22 +95,15 @@ impl CompositePass {
         }
     }
 
-    /// A copy with every variant built so far rebuilt from the current shader files.
-    pub fn rebuilt(&self, device: &wgpu::Device, shaders: &ShaderLibrary) -> Result<Self, ShaderError> {
-        let mut new =
-            CompositePass { variants: HashMap::new(), sampler: self.sampler.clone(), uniforms: self.uniforms.clone() };
-        for key in self.variants.keys() {
-            new.variant(device, shaders, *key)?;
-        }
-        Ok(new)
-    }
-
+    /// The variant for `key`, built in `pipelines` on first use.
     pub fn variant(
         &mut self,
         device: &wgpu::Device,
         shaders: &ShaderLibrary,
+        pipelines: &PipelineCache,
+        owner: Owner,
         key: CompositeKey,
-    ) -> Result<&CompositeVariant, ShaderError> {
+    ) -> Result<&CompositeVariant, PipelineError> {
         if !self.variants.contains_key(&key) {
             let mut defines = Vec::new();
             if key.bloom {
@@ -118,8 +112,7 @@ impl CompositePass {
             if key.shafts {
                 defines.push("SHAFTS");
             }
-            let shader = shaders.load("composite.wgsl", &defines)?;
-            let module = shader_module(device, "composite.wgsl", shader.composed.text);
+            let module = pipelines.library(device, shaders, owner, "composite.wgsl", &defines)?;
             let mut entries =
                 vec![uniform_entry(0, wgpu::ShaderStages::FRAGMENT), texture_entry(1, false), sampler_entry(2)];
             if key.bloom {
@@ -132,7 +125,10 @@ impl CompositePass {
                 label: Some("composite"),
                 entries: &entries,
             });
-            let pipeline = fullscreen_pipeline(device, "composite", &module, "fs_main", &[&layout], FORMAT, None);
+            let group = layout.clone();
+            let pipeline = pipelines.render(device, module, key, move |device, module| {
+                fullscreen_pipeline(device, "composite", module, "fs_main", &[&group], FORMAT, None)
+            })?;
             self.variants.insert(key, CompositeVariant { pipeline, layout });
         }
         Ok(&self.variants[&key])
@@ -140,8 +136,8 @@ impl CompositePass {
 }
 
 impl FramePass for CompositePass {
-    fn prepare(&mut self, frame: &FrameInputs, _pass: &PlannedPass) -> Result<(), RenderError> {
-        self.variant(&frame.ctx.device, frame.shaders, key_of(frame))?;
+    fn prepare(&mut self, frame: &FrameInputs, pass: &PlannedPass) -> Result<(), RenderError> {
+        self.variant(&frame.ctx.device, frame.shaders, frame.pipelines, pass.name, key_of(frame))?;
         Ok(())
     }
 
@@ -181,15 +177,8 @@ impl FramePass for CompositePass {
             entries: &entries,
         });
         let out = targets.view(*out);
-        fullscreen(encoder, "composite", &variant.pipeline, &bind, out, true, timestamps.whole());
+        let pipeline = frame.pipelines.get(variant.pipeline)?;
+        fullscreen(encoder, "composite", &pipeline, &bind, out, true, timestamps.whole());
         Ok(())
-    }
-
-    fn rebuilt(&self, gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
-        Ok(Box::new(CompositePass::rebuilt(self, gpu.device, gpu.shaders)?))
-    }
-
-    fn variant_count(&self) -> usize {
-        self.variants.len()
     }
 }

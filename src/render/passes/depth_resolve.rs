@@ -7,13 +7,13 @@
 //! `shaders/depth_resolve.wgsl`.
 
 use crate::render::error::RenderError;
-use crate::render::gpu_util::{fullscreen, shader_module, uniform_entry};
+use crate::render::gpu_util::{fullscreen, fullscreen_pipeline, uniform_entry};
 use crate::render::pass::{FrameInputs, FramePass, PassGpu};
+use crate::render::pipelines::{PipelineError, PipelineId};
 use crate::render::plan::{PlanBuilder, PlannedPass, Target, TargetDesc};
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
 use crate::scene::Scene;
-use crate::shaders::{ShaderError, ShaderLibrary};
 
 /// What a user pass names to read the resolved depth.
 pub const VIEW_DEPTH: &str = "view_depth";
@@ -45,8 +45,8 @@ struct Targets {
     view_depth: Target,
 }
 
-pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
-    Ok(Box::new(DepthResolvePass::new(gpu.device, gpu.shaders)?))
+pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, PipelineError> {
+    Ok(Box::new(DepthResolvePass::new(gpu)?))
 }
 
 pub mod gpu_data {
@@ -65,7 +65,7 @@ pub mod gpu_data {
 /// The pipeline for one depth buffer kind and its layout.
 struct Variant {
     layout: wgpu::BindGroupLayout,
-    pipeline: wgpu::RenderPipeline,
+    pipeline: PipelineId,
 }
 
 pub struct DepthResolvePass {
@@ -75,11 +75,11 @@ pub struct DepthResolvePass {
 }
 
 impl DepthResolvePass {
-    pub fn new(device: &wgpu::Device, shaders: &ShaderLibrary) -> Result<Self, ShaderError> {
-        let variant = |multisampled: bool| -> Result<Variant, ShaderError> {
+    pub fn new(gpu: &PassGpu) -> Result<Self, PipelineError> {
+        let device = gpu.device;
+        let variant = |multisampled: bool| -> Result<Variant, PipelineError> {
             let defines: &[&str] = if multisampled { &["MULTISAMPLED"] } else { &[] };
-            let shader = shaders.load("depth_resolve.wgsl", defines)?;
-            let module = shader_module(device, "depth_resolve.wgsl", shader.composed.text);
+            let module = gpu.pipelines.library(device, gpu.shaders, gpu.name, gpu.shader, defines)?;
             let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("depth_resolve"),
                 entries: &[
@@ -96,15 +96,10 @@ impl DepthResolvePass {
                     },
                 ],
             });
-            let pipeline = crate::render::gpu_util::fullscreen_pipeline(
-                device,
-                "depth_resolve",
-                &module,
-                "fs_main",
-                &[&layout],
-                FORMAT,
-                None,
-            );
+            let group = layout.clone();
+            let pipeline = gpu.pipelines.render(device, module, multisampled, move |device, module| {
+                fullscreen_pipeline(device, "depth_resolve", module, "fs_main", &[&group], FORMAT, None)
+            })?;
             Ok(Variant { layout, pipeline })
         };
         Ok(DepthResolvePass { single: variant(false)?, multi: variant(true)? })
@@ -142,19 +137,16 @@ impl FramePass for DepthResolvePass {
                 wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&depth) },
             ],
         });
+        let pipeline = frame.pipelines.get(variant.pipeline)?;
         fullscreen(
             encoder,
             "depth_resolve",
-            &variant.pipeline,
+            &pipeline,
             &bind,
             targets.view(*view_depth),
             true,
             timestamps.whole(),
         );
         Ok(())
-    }
-
-    fn rebuilt(&self, gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
-        create(gpu)
     }
 }

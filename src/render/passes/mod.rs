@@ -5,8 +5,9 @@
 //!   not), which targets it writes and which it reads, and keeps the [`Target`] handles the
 //!   builder handed back ([`PlanBuilder::keep`]): `record` draws from those alone, so a pass
 //!   records only what it planned.
-//! * `pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError>`: its long-lived
-//!   pipelines, built from the shader library.
+//! * `pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, PipelineError>`: its
+//!   long-lived state; its pipelines are built in the renderer's pipeline cache
+//!   (`gpu.pipelines`), under its name (`gpu.name`), which rebuilds them when their shaders change.
 //!
 //! This is the one place that names every pass: the plan and the renderer are handed
 //! [`FRAME`], and no pass names another. Adding a pass is its two files plus its line in the

@@ -15,6 +15,7 @@ use crate::material::{AlphaMode, MapSlot, SamplerDesc, Wrap};
 use crate::render::environment::EnvironmentLighting;
 use crate::render::error::RenderError;
 use crate::render::pass::{FrameInputs, FramePass, LightingOverride, PassGpu};
+use crate::render::pipelines::{Compose, Owner, PipelineCache, PipelineError, PipelineId};
 use crate::render::plan::{LightingTarget, PlanBuilder, PlannedPass, Target, TargetDesc};
 use crate::render::scene_gpu::{Culling, gpu_data};
 use crate::render::targets::TargetViews;
@@ -25,7 +26,7 @@ use crate::settings::{BrdfModel, DebugView, HdrFormat};
 /// The define under which pbr_forward.wgsl composes debug_view.wgsl.
 pub const DEBUG_VIEW_DEFINE: &str = "DEBUG_VIEW";
 use crate::shaders::user::UserMaterialShader;
-use crate::shaders::{ShaderError, ShaderLibrary};
+use crate::shaders::ShaderLibrary;
 
 /// Reads the background when the background pass drew one; writes `scene_hdr` (and with MSAA
 /// `scene_hdr_msaa`) and `depth`.
@@ -49,7 +50,7 @@ struct Targets {
     drawn_over_background: bool,
 }
 
-pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
+pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, PipelineError> {
     Ok(Box::new(PbrForwardPass::new(gpu.frame_layout)))
 }
 
@@ -174,7 +175,7 @@ fn create_sampler(device: &wgpu::Device, key: SamplerKey) -> wgpu::Sampler {
 }
 
 pub struct Variant {
-    pub pipeline: wgpu::RenderPipeline,
+    pub pipeline: PipelineId,
     pub object_layout: wgpu::BindGroupLayout,
 }
 
@@ -191,6 +192,107 @@ pub struct PbrForwardPass {
     user_materials: HashMap<u64, Arc<UserMaterialShader>>,
     /// This frame's draws: the variant key and object bind group of each item, from `prepare`.
     draws: Vec<(VariantKey, wgpu::BindGroup)>,
+}
+
+/// Group 1 of variant `key`: the object's uniforms, and exactly its maps and user Params.
+fn object_layout(device: &wgpu::Device, key: VariantKey) -> wgpu::BindGroupLayout {
+    let mut entries = vec![wgpu::BindGroupLayoutEntry {
+        binding: 0,
+        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<gpu_data::ObjectUniforms>() as u64),
+        },
+        count: None,
+    }];
+    if key.map_mask != 0 {
+        entries.push(wgpu::BindGroupLayoutEntry {
+            binding: 1,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+            count: None,
+        });
+    }
+    for slot in key.slots() {
+        entries.push(wgpu::BindGroupLayoutEntry {
+            binding: map_binding(slot),
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        });
+    }
+    if let Some(UserMaterialKey { params: true, .. }) = key.user_material {
+        entries.push(crate::render::gpu_util::uniform_entry(
+            crate::shaders::user::MATERIAL_PARAMS_BINDING,
+            wgpu::ShaderStages::FRAGMENT,
+        ));
+    }
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("pbr_forward::object"), entries: &entries })
+}
+
+/// The lighting pipeline of variant `key`, with groups 0 (frame), 1 (object) and 2 (lighting).
+fn forward_pipeline(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    key: VariantKey,
+    groups: [&wgpu::BindGroupLayout; 3],
+) -> wgpu::RenderPipeline {
+    let [frame, object, lighting] = groups;
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("pbr_forward"),
+        bind_group_layouts: &[Some(frame), Some(object), Some(lighting)],
+        immediate_size: 0,
+    });
+    let constants = key.constants();
+    let vertex_attributes =
+        wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x2, 4 => Float32x4];
+    let blend = (key.alpha == AlphaMode::Blend).then_some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING);
+    let (cull_mode, front_face) = match key.culling {
+        Culling::None => (None, wgpu::FrontFace::Ccw),
+        Culling::Back => (Some(wgpu::Face::Back), wgpu::FrontFace::Ccw),
+        Culling::BackMirrored => (Some(wgpu::Face::Back), wgpu::FrontFace::Cw),
+    };
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("pbr_forward"),
+        layout: Some(&layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs_main"),
+            compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<crate::mesh::Vertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &vertex_attributes,
+            })],
+        },
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some("fs_main"),
+            compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
+            targets: &[Some(wgpu::ColorTargetState {
+                format: hdr_texture_format(key.hdr_format),
+                blend,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        primitive: wgpu::PrimitiveState { cull_mode, front_face, ..Default::default() },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            // Blended surfaces are depth-tested against the opaques but do not hide each other.
+            depth_write_enabled: Some(key.alpha != AlphaMode::Blend),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: wgpu::MultisampleState { count: key.msaa, ..Default::default() },
+        multiview_mask: None,
+        cache: None,
+    })
 }
 
 impl PbrForwardPass {
@@ -210,33 +312,17 @@ impl PbrForwardPass {
         self.samplers.entry(key).or_insert_with(|| create_sampler(device, key)).clone()
     }
 
-    /// A copy with every variant built so far rebuilt from the current shader files; the layouts
-    /// and sampler are shared, so bind groups made for either stay valid.
-    pub fn rebuilt(&self, device: &wgpu::Device, shaders: &ShaderLibrary) -> Result<Self, ShaderError> {
-        let mut new = PbrForwardPass {
-            frame_layout: self.frame_layout.clone(),
-            lighting_layouts: self.lighting_layouts.clone(),
-            samplers: self.samplers.clone(),
-            variants: HashMap::new(),
-            user_materials: self.user_materials.clone(),
-            draws: Vec::new(),
-        };
-        for key in self.variants.keys() {
-            let v = new.build_variant(device, shaders, *key)?;
-            new.variants.insert(*key, v);
-        }
-        Ok(new)
-    }
-
-    /// The variant for `key`, built on first use.
+    /// The variant for `key`, built in `pipelines` on first use.
     pub fn variant(
         &mut self,
         device: &wgpu::Device,
         shaders: &ShaderLibrary,
+        pipelines: &PipelineCache,
+        owner: Owner,
         key: VariantKey,
-    ) -> Result<&Variant, ShaderError> {
+    ) -> Result<&Variant, PipelineError> {
         if !self.variants.contains_key(&key) {
-            let v = self.build_variant(device, shaders, key)?;
+            let v = self.build_variant(device, shaders, pipelines, owner, key)?;
             self.variants.insert(key, v);
         }
         Ok(&self.variants[&key])
@@ -246,114 +332,33 @@ impl PbrForwardPass {
         &self,
         device: &wgpu::Device,
         shaders: &ShaderLibrary,
+        pipelines: &PipelineCache,
+        owner: Owner,
         key: VariantKey,
-    ) -> Result<Variant, ShaderError> {
-        let shader = match key.user_material {
+    ) -> Result<Variant, PipelineError> {
+        let defines = key.defines();
+        let module = match key.user_material {
             Some(UserMaterialKey { hash, .. }) => {
                 let user =
                     self.user_materials.get(&hash).expect("`prepare` records a user material before its variants");
-                user.compose(shaders, &key.defines())?
+                let (user, composed_defines) = (user.clone(), defines.clone());
+                let compose: Compose = Arc::new(move |lib| user.compose(lib, &composed_defines));
+                let name = format!("user material {hash:016x}");
+                pipelines.composed(device, shaders, owner, &name, &defines, Some(hash), compose)?
             }
-            None => shaders.load("pbr_forward.wgsl", &key.defines())?,
+            None => pipelines.library(device, shaders, owner, "pbr_forward.wgsl", &defines)?,
         };
         let lighting_layout = self
             .lighting_layouts
             .get(&key.environment)
-            .expect("`prepare` records the group-2 layout of a lighting mode before building its variants");
-        let mut entries = vec![wgpu::BindGroupLayoutEntry {
-            binding: 0,
-            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<gpu_data::ObjectUniforms>() as u64),
-            },
-            count: None,
-        }];
-        if key.map_mask != 0 {
-            entries.push(wgpu::BindGroupLayoutEntry {
-                binding: 1,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                count: None,
-            });
-        }
-        for slot in key.slots() {
-            entries.push(wgpu::BindGroupLayoutEntry {
-                binding: map_binding(slot),
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            });
-        }
-        if let Some(UserMaterialKey { params: true, .. }) = key.user_material {
-            entries.push(crate::render::gpu_util::uniform_entry(
-                crate::shaders::user::MATERIAL_PARAMS_BINDING,
-                wgpu::ShaderStages::FRAGMENT,
-            ));
-        }
-        let object_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("pbr_forward::object"),
-            entries: &entries,
-        });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("pbr_forward"),
-            bind_group_layouts: &[Some(&self.frame_layout), Some(&object_layout), Some(lighting_layout)],
-            immediate_size: 0,
-        });
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("pbr_forward.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(shader.composed.text.clone().into()),
-        });
-        let constants = key.constants();
-        let vertex_attributes =
-            wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x2, 4 => Float32x4];
-        let blend = (key.alpha == AlphaMode::Blend).then_some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING);
-        let (cull_mode, front_face) = match key.culling {
-            Culling::None => (None, wgpu::FrontFace::Ccw),
-            Culling::Back => (Some(wgpu::Face::Back), wgpu::FrontFace::Ccw),
-            Culling::BackMirrored => (Some(wgpu::Face::Back), wgpu::FrontFace::Cw),
-        };
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("pbr_forward"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<crate::mesh::Vertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &vertex_attributes,
-                })],
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: hdr_texture_format(key.hdr_format),
-                    blend,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            primitive: wgpu::PrimitiveState { cull_mode, front_face, ..Default::default() },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                // Blended surfaces are depth-tested against the opaques but do not hide each other.
-                depth_write_enabled: Some(key.alpha != AlphaMode::Blend),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: wgpu::MultisampleState { count: key.msaa, ..Default::default() },
-            multiview_mask: None,
-            cache: None,
-        });
+            .expect("`prepare` records the group-2 layout of a lighting mode before building its variants")
+            .clone();
+        let object_layout = object_layout(device, key);
+        let groups = [self.frame_layout.clone(), object_layout.clone(), lighting_layout];
+        let pipeline = pipelines.render(device, module, key, move |device, module| {
+            let [frame, object, lighting] = &groups;
+            forward_pipeline(device, module, key, [frame, object, lighting])
+        })?;
         Ok(Variant { pipeline, object_layout })
     }
 
@@ -393,7 +398,7 @@ impl PbrForwardPass {
 }
 
 impl FramePass for PbrForwardPass {
-    fn prepare(&mut self, frame: &FrameInputs, _pass: &PlannedPass) -> Result<(), RenderError> {
+    fn prepare(&mut self, frame: &FrameInputs, pass: &PlannedPass) -> Result<(), RenderError> {
         let render = &frame.scene.desc.render;
         let anisotropy = if frame.ctx.anisotropic_filtering() { render.anisotropy } else { 1 };
         let device = &frame.ctx.device;
@@ -403,6 +408,7 @@ impl FramePass for PbrForwardPass {
             frame.geometry.items.iter().filter_map(|i| i.user_material.as_ref().map(|(s, _)| s.hash)).collect();
         self.variants.retain(|k, _| k.user_material.is_none_or(|u| used.contains(&u.hash)));
         self.user_materials.retain(|h, _| used.contains(h));
+        frame.pipelines.retain_tagged(pass.name, |h| used.contains(&h));
         let mut draws = Vec::with_capacity(frame.geometry.items.len());
         for item in &frame.geometry.items {
             let map_mask = MapSlot::ALL
@@ -431,7 +437,7 @@ impl FramePass for PbrForwardPass {
             if let Some((shader, _)) = &item.user_material {
                 self.user_materials.entry(shader.hash).or_insert_with(|| shader.clone());
             }
-            let layout = self.variant(device, frame.shaders, key)?.object_layout.clone();
+            let layout = self.variant(device, frame.shaders, frame.pipelines, pass.name, key)?.object_layout.clone();
             let mut desc = item.sampler;
             desc.mip_nearest |= render.mip_filter == crate::settings::MipFilter::Nearest;
             let sampler = self.sampler(device, SamplerKey { desc, anisotropy });
@@ -500,7 +506,7 @@ impl FramePass for PbrForwardPass {
             pass.set_bind_group(2, &frame.lighting.bind, &[]);
             for (item, (key, bind)) in frame.geometry.items.iter().zip(&self.draws) {
                 let Some(variant) = self.variants.get(key) else { continue };
-                pass.set_pipeline(&variant.pipeline);
+                pass.set_pipeline(&frame.pipelines.get(variant.pipeline)?);
                 pass.set_bind_group(1, bind, &[]);
                 item.mesh.draw(&mut pass);
             }
@@ -508,14 +514,6 @@ impl FramePass for PbrForwardPass {
         let texture = targets.texture(lit.resolved);
         write_override(&frame.ctx.device, encoder, texture, scene.render.hdr_format, frame.lighting_override);
         Ok(())
-    }
-
-    fn rebuilt(&self, gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
-        Ok(Box::new(PbrForwardPass::rebuilt(self, gpu.device, gpu.shaders)?))
-    }
-
-    fn variant_count(&self) -> usize {
-        self.variants.len()
     }
 }
 

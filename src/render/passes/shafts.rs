@@ -10,18 +10,16 @@
 use glam::{Mat4, Vec3, Vec4};
 
 use crate::render::error::RenderError;
-use crate::render::gpu_util::fullscreen;
 use crate::render::gpu_util::{
-    fullscreen_pipeline, linear_clamp_sampler, sampler_entry, shader_module, texture_entry, uniform_buffer,
-    uniform_entry,
+    fullscreen, fullscreen_pipeline, linear_clamp_sampler, sampler_entry, texture_entry, uniform_buffer, uniform_entry,
 };
 use crate::render::pass::{FrameInputs, FramePass, PassGpu};
+use crate::render::pipelines::{PipelineError, PipelineId};
 use crate::render::plan::{PlanBuilder, PlannedPass, Target, TargetDesc};
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
 use crate::scene::Scene;
 use crate::settings::ShaftsSettings;
-use crate::shaders::{ShaderError, ShaderLibrary};
 
 /// Runs when enabled and an emitter is in view. Writes `shafts_occlusion`, `shafts_depth` and
 /// `shafts` at the shafts resolution, and publishes `shafts` for the composite pass.
@@ -54,8 +52,8 @@ struct Targets {
     out: Target,
 }
 
-pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
-    Ok(Box::new(ShaftsPass::new(gpu.device, gpu.shaders, gpu.frame_layout)?))
+pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, PipelineError> {
+    Ok(Box::new(ShaftsPass::new(gpu)?))
 }
 
 pub const MAX_SHAFT_LIGHTS: usize = 8;
@@ -161,81 +159,88 @@ pub fn uniforms(settings: &ShaftsSettings, lights: &[gpu_data::ShaftLight]) -> g
 
 /// Long-lived pipelines of the shafts pass.
 pub struct ShaftsPass {
-    frame_layout: wgpu::BindGroupLayout,
-    occlusion: wgpu::RenderPipeline,
+    occlusion: PipelineId,
     object_layout: wgpu::BindGroupLayout,
-    radial: wgpu::RenderPipeline,
+    radial: PipelineId,
     radial_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
     uniforms: wgpu::Buffer,
 }
 
+/// The occlusion pipeline: each mesh drawn into the occlusion target, depth-tested.
+fn occlusion_pipeline(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    frame_layout: &wgpu::BindGroupLayout,
+    object_layout: &wgpu::BindGroupLayout,
+) -> wgpu::RenderPipeline {
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("shafts::occlusion"),
+        bind_group_layouts: &[Some(frame_layout), Some(object_layout)],
+        immediate_size: 0,
+    });
+    let position_only = [wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x3, offset: 0, shader_location: 0 }];
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("shafts::occlusion"),
+        layout: Some(&layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs_occlusion"),
+            compilation_options: Default::default(),
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<crate::mesh::Vertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &position_only,
+            })],
+        },
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some("fs_occlusion"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: OCCLUSION_FORMAT,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        primitive: Default::default(),
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: crate::render::plan::DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
 impl ShaftsPass {
-    pub fn new(
-        device: &wgpu::Device,
-        shaders: &ShaderLibrary,
-        frame_layout: &wgpu::BindGroupLayout,
-    ) -> Result<Self, ShaderError> {
-        let occ_shader = shaders.load("shafts.wgsl", &["OCCLUSION"])?;
-        let radial_shader = shaders.load("shafts.wgsl", &[])?;
-        let occ_module = shader_module(device, "shafts.wgsl (occlusion)", occ_shader.composed.text);
-        let radial_module = shader_module(device, "shafts.wgsl", radial_shader.composed.text);
+    pub fn new(gpu: &PassGpu) -> Result<Self, PipelineError> {
+        let PassGpu { device, shaders, frame_layout, pipelines, name, shader } = *gpu;
+        let occ_module = pipelines.library(device, shaders, name, shader, &["OCCLUSION"])?;
+        let radial_module = pipelines.library(device, shaders, name, shader, &[])?;
         let object_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("shafts::object"),
             entries: &[uniform_entry(0, wgpu::ShaderStages::VERTEX_FRAGMENT)],
         });
-        let occ_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("shafts::occlusion"),
-            bind_group_layouts: &[Some(frame_layout), Some(&object_layout)],
-            immediate_size: 0,
-        });
-        let position_only =
-            [wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x3, offset: 0, shader_location: 0 }];
-        let occlusion = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("shafts::occlusion"),
-            layout: Some(&occ_layout),
-            vertex: wgpu::VertexState {
-                module: &occ_module,
-                entry_point: Some("vs_occlusion"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<crate::mesh::Vertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &position_only,
-                })],
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &occ_module,
-                entry_point: Some("fs_occlusion"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: OCCLUSION_FORMAT,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            primitive: Default::default(),
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: crate::render::plan::DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            multiview_mask: None,
-            cache: None,
-        });
+        let (frame_group, object_group) = (frame_layout.clone(), object_layout.clone());
+        let occlusion = pipelines.render(device, occ_module, "occlusion", move |device, module| {
+            occlusion_pipeline(device, module, &frame_group, &object_group)
+        })?;
         let radial_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("shafts::radial"),
             entries: &[uniform_entry(0, wgpu::ShaderStages::FRAGMENT), texture_entry(1, true), sampler_entry(2)],
         });
-        let radial =
-            fullscreen_pipeline(device, "shafts::radial", &radial_module, "fs_shafts", &[&radial_layout], FORMAT, None);
+        let radial_group = radial_layout.clone();
+        let radial = pipelines.render(device, radial_module, "radial", move |device, module| {
+            fullscreen_pipeline(device, "shafts::radial", module, "fs_shafts", &[&radial_group], FORMAT, None)
+        })?;
         let sampler = linear_clamp_sampler(device, "shafts::linear_clamp");
         let uniforms = uniform_buffer(device, "shafts::uniforms", std::mem::size_of::<gpu_data::ShaftsUniforms>());
-        let frame_layout = frame_layout.clone();
-        Ok(ShaftsPass { frame_layout, occlusion, object_layout, radial, radial_layout, sampler, uniforms })
+        Ok(ShaftsPass { occlusion, object_layout, radial, radial_layout, sampler, uniforms })
     }
 }
 
@@ -296,7 +301,7 @@ impl FramePass for ShaftsPass {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_pipeline(&self.occlusion);
+            pass.set_pipeline(&frame.pipelines.get(self.occlusion)?);
             pass.set_bind_group(0, &frame.geometry.frame_bind, &[]);
             for (item, bind) in frame.geometry.items.iter().zip(&object_binds) {
                 pass.set_bind_group(1, bind, &[]);
@@ -304,12 +309,9 @@ impl FramePass for ShaftsPass {
             }
         }
         let ts = timestamps.writes(false, true);
-        fullscreen(encoder, "shafts::radial", &self.radial, &radial_bind, out_view, true, ts);
+        let radial = frame.pipelines.get(self.radial)?;
+        fullscreen(encoder, "shafts::radial", &radial, &radial_bind, out_view, true, ts);
         Ok(())
-    }
-
-    fn rebuilt(&self, gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
-        Ok(Box::new(ShaftsPass::new(gpu.device, gpu.shaders, &self.frame_layout)?))
     }
 }
 

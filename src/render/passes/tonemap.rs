@@ -16,13 +16,13 @@
 use std::collections::HashMap;
 
 use crate::render::error::RenderError;
-use crate::render::gpu_util::{fullscreen, shader_module, specialized_fullscreen_pipeline, texture_entry};
+use crate::render::gpu_util::{fullscreen, specialized_fullscreen_pipeline, texture_entry};
 use crate::render::pass::{FrameInputs, FramePass, PassGpu};
+use crate::render::pipelines::{ModuleId, PipelineError, PipelineId};
 use crate::render::plan::{PlanBuilder, PlannedPass, Target, TargetDesc};
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
 use crate::settings::{DebugEncoding, DebugView, PostSettings, Tonemapper};
-use crate::shaders::{ShaderError, ShaderLibrary};
 
 use crate::render::plan::DISPLAY_FORMAT as OUTPUT_FORMAT;
 
@@ -46,8 +46,8 @@ struct Targets {
 /// The tone mapper's output when user passes follow it.
 pub const TONEMAPPED: &str = "tonemapped";
 
-pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
-    Ok(Box::new(TonemapPass::new(gpu.device, gpu.shaders)?))
+pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, PipelineError> {
+    Ok(Box::new(TonemapPass::new(gpu)?))
 }
 
 /// What a tone-map pipeline is specialised on.
@@ -90,43 +90,41 @@ impl TonemapKey {
 }
 
 pub struct TonemapPass {
-    module: wgpu::ShaderModule,
+    module: ModuleId,
     layout: wgpu::BindGroupLayout,
-    pipelines: HashMap<TonemapKey, wgpu::RenderPipeline>,
+    pipelines: HashMap<TonemapKey, PipelineId>,
 }
 
 impl TonemapPass {
-    pub fn new(device: &wgpu::Device, shaders: &ShaderLibrary) -> Result<Self, ShaderError> {
-        let shader = shaders.load("tonemap.wgsl", &[])?;
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+    pub fn new(gpu: &PassGpu) -> Result<Self, PipelineError> {
+        let module = gpu.pipelines.library(gpu.device, gpu.shaders, gpu.name, gpu.shader, &[])?;
+        let layout = gpu.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("tonemap"),
             entries: &[texture_entry(0, false)],
         });
-        let module = shader_module(device, "tonemap.wgsl", shader.composed.text);
         Ok(TonemapPass { module, layout, pipelines: HashMap::new() })
-    }
-
-    fn pipeline(&mut self, device: &wgpu::Device, key: TonemapKey) -> &wgpu::RenderPipeline {
-        let (module, layout) = (&self.module, &self.layout);
-        self.pipelines.entry(key).or_insert_with(|| {
-            let constants = key.constants();
-            specialized_fullscreen_pipeline(
-                device,
-                "tonemap",
-                module,
-                "fs_main",
-                &[layout],
-                OUTPUT_FORMAT,
-                None,
-                &constants,
-            )
-        })
     }
 }
 
 impl FramePass for TonemapPass {
     fn prepare(&mut self, frame: &FrameInputs, _pass: &PlannedPass) -> Result<(), RenderError> {
-        self.pipeline(&frame.ctx.device, TonemapKey::of_scene(frame.scene));
+        let key = TonemapKey::of_scene(frame.scene);
+        if !self.pipelines.contains_key(&key) {
+            let layout = self.layout.clone();
+            let id = frame.pipelines.render(&frame.ctx.device, self.module, key, move |device, module| {
+                specialized_fullscreen_pipeline(
+                    device,
+                    "tonemap",
+                    module,
+                    "fs_main",
+                    &[&layout],
+                    OUTPUT_FORMAT,
+                    None,
+                    &key.constants(),
+                )
+            })?;
+            self.pipelines.insert(key, id);
+        }
         Ok(())
     }
 
@@ -138,7 +136,8 @@ impl FramePass for TonemapPass {
         encoder: &mut wgpu::CommandEncoder,
         timestamps: PassTimestamps,
     ) -> Result<(), RenderError> {
-        let Some(pipeline) = self.pipelines.get(&TonemapKey::of_scene(frame.scene)) else { return Ok(()) };
+        let Some(id) = self.pipelines.get(&TonemapKey::of_scene(frame.scene)) else { return Ok(()) };
+        let pipeline = frame.pipelines.get(*id)?;
         let Targets { hdr_in, out } = planned.kept()?;
         let hdr_in = targets.view(*hdr_in);
         let bind = frame.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -147,19 +146,7 @@ impl FramePass for TonemapPass {
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(hdr_in) }],
         });
         let out = targets.view(*out);
-        fullscreen(encoder, "tonemap", pipeline, &bind, out, true, timestamps.whole());
+        fullscreen(encoder, "tonemap", &pipeline, &bind, out, true, timestamps.whole());
         Ok(())
-    }
-
-    fn rebuilt(&self, gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
-        let mut new = TonemapPass::new(gpu.device, gpu.shaders)?;
-        for key in self.pipelines.keys() {
-            new.pipeline(gpu.device, *key);
-        }
-        Ok(Box::new(new))
-    }
-
-    fn variant_count(&self) -> usize {
-        self.pipelines.len()
     }
 }

@@ -20,10 +20,10 @@ use wgpu::util::DeviceExt;
 
 use crate::render::error::RenderError;
 use crate::render::gpu_util::{
-    fullscreen_groups, linear_clamp_sampler, sampler_entry, shader_module, sparse_fullscreen_pipeline, texture_entry,
-    uniform_entry,
+    fullscreen_groups, linear_clamp_sampler, sampler_entry, sparse_fullscreen_pipeline, texture_entry, uniform_entry,
 };
 use crate::render::pass::{FrameInputs, FramePass, PassGpu};
+use crate::render::pipelines::{Owner, PipelineCache, PipelineError, PipelineId};
 use crate::render::plan::{
     DISPLAY_FORMAT, PlanBuilder, PlanError, PlannedPass, PlannedStep, TargetDesc, hdr_texture_format,
 };
@@ -31,8 +31,7 @@ use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
 use crate::scene::Scene;
 use crate::settings::PassStage;
-use crate::shaders::user::{INPUT_GROUP, PARAMS_GROUP, POST_ENTRY_POINT, POST_PRELUDE, UserPostShader};
-use crate::shaders::{ShaderError, ShaderLibrary};
+use crate::shaders::user::{INPUT_GROUP, PARAMS_GROUP, POST_ENTRY_POINT, UserPostShader};
 
 pub use crate::settings::user_pass::MAX_USER_PASSES;
 
@@ -44,8 +43,8 @@ pub mod user_before_tonemap {
         super::plan(frame, PassStage::BeforeTonemap);
     }
 
-    pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
-        Ok(Box::new(UserPostPass::new(gpu.device, gpu.shaders, PassStage::BeforeTonemap)?))
+    pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, PipelineError> {
+        Ok(Box::new(UserPostPass::new(gpu.device, PassStage::BeforeTonemap)))
     }
 }
 
@@ -57,8 +56,8 @@ pub mod user_after_tonemap {
         super::plan(frame, PassStage::AfterTonemap);
     }
 
-    pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
-        Ok(Box::new(UserPostPass::new(gpu.device, gpu.shaders, PassStage::AfterTonemap)?))
+    pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, PipelineError> {
+        Ok(Box::new(UserPostPass::new(gpu.device, PassStage::AfterTonemap)))
     }
 }
 
@@ -152,7 +151,7 @@ pub struct PostFrame {
 
 /// A user shader's pipeline and the layouts its bind groups are made with.
 struct UserPipeline {
-    pipeline: wgpu::RenderPipeline,
+    pipeline: PipelineId,
     params_layout: Option<wgpu::BindGroupLayout>,
     inputs_layout: Option<wgpu::BindGroupLayout>,
 }
@@ -166,18 +165,25 @@ pub struct UserPostPass {
 }
 
 impl UserPostPass {
-    pub fn new(device: &wgpu::Device, shaders: &ShaderLibrary, stage: PassStage) -> Result<Self, ShaderError> {
-        // The prelude is checked here so that an edit that breaks it marks this pass stale.
-        shaders.read(POST_PRELUDE)?;
+    pub fn new(device: &wgpu::Device, stage: PassStage) -> Self {
         let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("user_post::frame"),
             entries: &[uniform_entry(0, wgpu::ShaderStages::FRAGMENT), texture_entry(1, true), sampler_entry(2)],
         });
         let sampler = linear_clamp_sampler(device, "user_post");
-        Ok(UserPostPass { stage, frame_layout, sampler, pipelines: HashMap::new() })
+        UserPostPass { stage, frame_layout, sampler, pipelines: HashMap::new() }
     }
 
-    fn build(&self, device: &wgpu::Device, shader: &UserPostShader, format: wgpu::TextureFormat) -> UserPipeline {
+    /// The pipeline of `shader` writing `format`, in `pipelines`. The scene composed the
+    /// shader with Kiln's prelude, and composes it again when a file it reads changes.
+    fn build(
+        &self,
+        device: &wgpu::Device,
+        pipelines: &PipelineCache,
+        owner: Owner,
+        shader: &UserPostShader,
+        format: wgpu::TextureFormat,
+    ) -> Result<UserPipeline, PipelineError> {
         let params_layout = shader.params.as_ref().map(|_| {
             device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("user_post::params"),
@@ -191,16 +197,19 @@ impl UserPostPass {
                 entries: &entries,
             })
         });
-        // Group 1 is left out when the file has no Params but reads named inputs.
-        let mut layouts: Vec<Option<&wgpu::BindGroupLayout>> =
-            vec![Some(&self.frame_layout), params_layout.as_ref(), inputs_layout.as_ref()];
-        while layouts.last().is_some_and(Option::is_none) {
-            layouts.pop();
-        }
-        let module = shader_module(device, &shader.source.display_path().to_string_lossy(), shader.text.clone());
-        let pipeline =
-            sparse_fullscreen_pipeline(device, "user_post", &module, POST_ENTRY_POINT, &layouts, format, None, &[]);
-        UserPipeline { pipeline, params_layout, inputs_layout }
+        let label = shader.source.display_path().to_string_lossy().into_owned();
+        let module = pipelines.fixed(device, owner, &label, &shader.text, shader.hash)?;
+        let groups = (self.frame_layout.clone(), params_layout.clone(), inputs_layout.clone());
+        let pipeline = pipelines.render(device, module, format, move |device, module| {
+            // Group 1 is left out when the file has no Params but reads named inputs.
+            let (frame, params, inputs) = &groups;
+            let mut layouts: Vec<Option<&wgpu::BindGroupLayout>> = vec![Some(frame), params.as_ref(), inputs.as_ref()];
+            while layouts.last().is_some_and(Option::is_none) {
+                layouts.pop();
+            }
+            sparse_fullscreen_pipeline(device, "user_post", module, POST_ENTRY_POINT, &layouts, format, None, &[])
+        })?;
+        Ok(UserPipeline { pipeline, params_layout, inputs_layout })
     }
 
     fn format(&self, frame: &FrameInputs) -> wgpu::TextureFormat {
@@ -221,20 +230,19 @@ impl FramePass for UserPostPass {
             .filter_map(|s| frame.scene.user_passes[s.index].shader.as_deref())
             .map(|s| (s.hash, s))
             .collect();
+        // A user shader edited away leaves no pipeline behind.
         self.pipelines.retain(|(hash, f), _| *f == format && used.iter().any(|(h, _)| h == hash));
+        frame.pipelines.retain_tagged(planned.name, |hash| used.iter().any(|(h, _)| *h == hash));
         for (hash, shader) in used {
             if self.pipelines.contains_key(&(hash, format)) {
                 continue;
             }
-            let device = &frame.ctx.device;
-            let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-            let built = self.build(device, shader, format);
-            if let Some(e) = pollster::block_on(scope.pop()) {
-                return Err(RenderError::Gpu {
+            let built = self.build(&frame.ctx.device, frame.pipelines, planned.name, shader, format).map_err(|e| {
+                RenderError::Gpu {
                     stage: "building a user post pass",
                     message: format!("{}: {e}", shader.source.display_path().display()),
-                });
-            }
+                }
+            })?;
             self.pipelines.insert((hash, format), built);
         }
         Ok(())
@@ -334,16 +342,8 @@ impl FramePass for UserPostPass {
         let mut groups: [Option<&wgpu::BindGroup>; 3] = [Some(&frame_group), None, None];
         groups[PARAMS_GROUP as usize] = params_group.as_ref();
         groups[INPUT_GROUP as usize] = inputs_group.as_ref();
-        fullscreen_groups(encoder, &step.name, &p.pipeline, &groups, targets.view(io.output), true, timestamps.whole());
+        let pipeline = frame.pipelines.get(p.pipeline)?;
+        fullscreen_groups(encoder, &step.name, &pipeline, &groups, targets.view(io.output), true, timestamps.whole());
         Ok(())
-    }
-
-    fn rebuilt(&self, gpu: &PassGpu) -> Result<Box<dyn FramePass>, ShaderError> {
-        // The user's pipelines are rebuilt on the next frame, from the scene's shaders.
-        Ok(Box::new(UserPostPass::new(gpu.device, gpu.shaders, self.stage)?))
-    }
-
-    fn variant_count(&self) -> usize {
-        self.pipelines.len()
     }
 }

@@ -9,8 +9,9 @@
 use serde::{Deserialize, Serialize};
 
 use crate::render::context::GpuContext;
-use crate::render::gpu_util::{fullscreen_pipeline, shader_module, texture_entry, uniform_buffer, uniform_entry};
-use crate::shaders::{ShaderError, ShaderLibrary};
+use crate::render::gpu_util::{fullscreen_pipeline, texture_entry, uniform_buffer, uniform_entry};
+use crate::render::pipelines::{Owner, PipelineCache, PipelineError, PipelineId};
+use crate::shaders::ShaderLibrary;
 
 pub const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
@@ -187,7 +188,7 @@ pub fn uniforms(s: &InspectSettings) -> gpu_data::InspectUniforms {
 }
 
 pub struct InspectPass {
-    pipeline: wgpu::RenderPipeline,
+    pipeline: PipelineId,
     layout: wgpu::BindGroupLayout,
     uniforms: wgpu::Buffer,
     /// The last output, reused while the source size stays the same.
@@ -196,15 +197,23 @@ pub struct InspectPass {
 
 impl InspectPass {
     pub const SHADER: &str = "inspect.wgsl";
+    /// Whom its pipeline answers to in reload reports.
+    pub const OWNER: Owner = "inspect";
 
-    pub fn new(device: &wgpu::Device, shaders: &ShaderLibrary) -> Result<Self, ShaderError> {
-        let shader = shaders.load(Self::SHADER, &[])?;
+    pub fn new(
+        device: &wgpu::Device,
+        shaders: &ShaderLibrary,
+        pipelines: &PipelineCache,
+    ) -> Result<Self, PipelineError> {
+        let module = pipelines.library(device, shaders, Self::OWNER, Self::SHADER, &[])?;
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("inspect"),
             entries: &[uniform_entry(0, wgpu::ShaderStages::FRAGMENT), texture_entry(1, false)],
         });
-        let module = shader_module(device, "inspect.wgsl", shader.composed.text);
-        let pipeline = fullscreen_pipeline(device, "inspect", &module, "fs_main", &[&layout], OUTPUT_FORMAT, None);
+        let group = layout.clone();
+        let pipeline = pipelines.render(device, module, (), move |device, module| {
+            fullscreen_pipeline(device, "inspect", module, "fs_main", &[&group], OUTPUT_FORMAT, None)
+        })?;
         let uniforms = uniform_buffer(device, "inspect::uniforms", std::mem::size_of::<gpu_data::InspectUniforms>());
         Ok(InspectPass { pipeline, layout, uniforms, output: None })
     }
@@ -215,11 +224,13 @@ impl InspectPass {
     pub fn run(
         &mut self,
         ctx: &GpuContext,
+        pipelines: &PipelineCache,
         source: &wgpu::Texture,
         layer: u32,
         mip: u32,
         settings: &InspectSettings,
-    ) -> wgpu::Texture {
+    ) -> Result<wgpu::Texture, PipelineError> {
+        let pipeline = pipelines.get(self.pipeline)?;
         let (w, h) = ((source.width() >> mip).max(1), (source.height() >> mip).max(1));
         let output = match &self.output {
             Some(t) if t.width() == w && t.height() == h => t.clone(),
@@ -276,11 +287,11 @@ impl InspectPass {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_pipeline(&self.pipeline);
+            pass.set_pipeline(&pipeline);
             pass.set_bind_group(0, &bind, &[]);
             pass.draw(0..3, 0..1);
         }
         ctx.queue.submit([encoder.finish()]);
-        output
+        Ok(output)
     }
 }

@@ -27,7 +27,8 @@ impl Renderer {
             return Err(RenderError::NotInspectable(target.name.clone()));
         }
         let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let texture = self.inspect.run(&self.ctx, &target.texture, target.layer, target.mip, settings);
+        let texture =
+            self.inspect.run(&self.ctx, &self.pipelines, &target.texture, target.layer, target.mip, settings)?;
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Gpu { stage: "inspecting", message: e.to_string() });
         }
