@@ -1,13 +1,17 @@
 #!/usr/bin/env bash
 # Installs what Kiln's tests need on a fresh Debian/Ubuntu machine, then runs every test.
 # GPU tests run on whatever adapter wgpu finds; on a machine without a GPU that is Mesa's
-# software Vulkan driver (lavapipe), which this script installs when it is missing.
+# software Vulkan driver (lavapipe), which this script installs when it is missing, and the
+# backend parity test also renders through GL on Mesa's llvmpipe (EGL), installed likewise.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 need=()
 [ -e /usr/share/vulkan/icd.d/lvp_icd.x86_64.json ] || [ -e /usr/share/vulkan/icd.d/lvp_icd.json ] || need+=(mesa-vulkan-drivers)
 command -v Xvfb >/dev/null 2>&1 || need+=(xvfb)
+# Mesa's EGL and its software GL driver (llvmpipe), for the backend parity test on GL.
+ldconfig -p | grep -q 'libEGL_mesa.so.0' || need+=(libegl1 libegl-mesa0)
+[ -e /usr/lib/x86_64-linux-gnu/dri/swrast_dri.so ] || [ -e /usr/lib/dri/swrast_dri.so ] || need+=(libgl1-mesa-dri)
 if [ ${#need[@]} -gt 0 ]; then
   echo "installing: ${need[*]}"
   SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"

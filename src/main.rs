@@ -25,6 +25,7 @@ fn main() -> ExitCode {
         Some(Command::New(args)) => kiln::cli::new_file(args),
         Some(Command::Sheet(args)) => kiln::cli::sheet(args),
         Some(Command::ExportModel(args)) => kiln::cli::export_model(args),
+        Some(Command::Info(args)) => kiln::cli::info(args),
         // Its own exit codes: 1 for a threshold exceeded, 2 for bad input.
         Some(Command::Diff(args)) => return kiln::cli::diff(args),
         None => kiln::app::run(kiln::app::Options {

@@ -272,7 +272,7 @@ fn violations(files: &[(String, String)]) -> Vec<String> {
 /// * nothing outside `render` reaches into `render::passes` (the renderer re-exports what
 ///   others need).
 /// What `render/mod.rs` re-exports of `render::passes`: naming one is naming the passes.
-const PASS_REEXPORTS: &[&str] = &["PassId", "plan_frame", "bloom_plan"];
+const PASS_REEXPORTS: &[&str] = &["PassId", "plan_frame", "plan_frame_on", "bloom_plan"];
 
 fn pass_rules(files: &[(String, String)]) -> Vec<String> {
     let mut out = Vec::new();

@@ -58,6 +58,9 @@ pub enum Command {
     New(NewArgs),
     /// Merge the indexes of a sharded sweep into index.json and draw its contact sheet.
     Sheet(SheetArgs),
+    /// List every GPU adapter and backend this machine offers: the features and limits Kiln
+    /// uses, and what Kiln refuses there and why.
+    Info(InfoArgs),
     /// Compare two render bundles (or two EXR/PNG files), B against A: relative RMSE, max abs
     /// error, mean ratio, FLIP and non-finite texels per file. Exit 1 when a threshold is
     /// exceeded, 2 on bad input.
@@ -410,6 +413,31 @@ pub struct WatchArgs {
     /// Stop after this many renders (for scripts and tests; default: run until interrupted).
     #[arg(long, hide = true)]
     pub max_renders: Option<u32>,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct InfoArgs {
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `kiln info`: every adapter, as [`crate::render::adapters::describe`] sees it.
+pub fn info(args: &InfoArgs) -> anyhow::Result<()> {
+    let adapters = crate::render::adapters::all();
+    anyhow::ensure!(
+        !adapters.is_empty(),
+        "no GPU adapter found on any backend; on Linux without a GPU, `apt-get install mesa-vulkan-drivers` \
+         (Vulkan) or `libegl1 libegl-mesa0 libgl1-mesa-dri` (GL)"
+    );
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&adapters)?);
+    } else {
+        for a in &adapters {
+            print!("{a}");
+        }
+    }
+    Ok(())
 }
 
 #[derive(Debug, clap::Args)]

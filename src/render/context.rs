@@ -2,6 +2,8 @@
 
 use std::sync::{Arc, Mutex};
 
+use crate::render::plan::TargetFormats;
+
 /// A device and queue, with what the adapter can do.
 #[derive(Clone)]
 pub struct GpuContext {
@@ -30,6 +32,24 @@ pub enum ContextError {
     Device { adapter: String, source: wgpu::RequestDeviceError },
 }
 
+/// Filters cube maps across their faces on desktop GL, as WebGPU, Vulkan, Metal, D3D and GLES 3
+/// always do: desktop GL filters each face alone unless told, and wgpu does not tell it, which
+/// leaves a seam along every face edge of a blurred environment (an edge texel's bilinear
+/// footprint is clamped to its face instead of reaching into the next one).
+fn enable_seamless_cube_maps(device: &wgpu::Device) {
+    use glow::HasContext;
+    // SAFETY: the GL context is locked for the call, and enabling a capability touches no
+    // object wgpu tracks.
+    unsafe {
+        if let Some(hal) = device.as_hal::<wgpu::hal::api::Gles>() {
+            let gl = hal.context().lock();
+            if !gl.version().is_embedded {
+                gl.enable(glow::TEXTURE_CUBE_MAP_SEAMLESS);
+            }
+        }
+    }
+}
+
 /// Features Kiln uses when the adapter has them.
 pub fn optional_features() -> wgpu::Features {
     wgpu::Features::TIMESTAMP_QUERY
@@ -50,8 +70,18 @@ impl GpuContext {
             Some(b) => vec![b],
             None => vec![wgpu::Backends::PRIMARY, wgpu::Backends::all()],
         };
+        Self::first_of(&tries)
+    }
+
+    /// A device with no window on one of `backends` (the backend parity test asks for each in
+    /// turn); `WGPU_ADAPTER_NAME` still chooses among its adapters.
+    pub fn new_headless_on(backends: wgpu::Backends) -> Result<Self, ContextError> {
+        Self::first_of(&[backends])
+    }
+
+    fn first_of(tries: &[wgpu::Backends]) -> Result<Self, ContextError> {
         let mut last_error = None;
-        for backends in tries {
+        for &backends in tries {
             let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
             desc.backends = backends;
             let instance = wgpu::Instance::new(desc);
@@ -109,6 +139,9 @@ impl GpuContext {
             }
         });
         let adapter_info = adapter.get_info();
+        if adapter_info.backend == wgpu::Backend::Gl {
+            enable_seamless_cube_maps(&device);
+        }
         let timestamps = device.features().contains(wgpu::Features::TIMESTAMP_QUERY);
         GpuContext { adapter, device, queue, adapter_info, timestamps, lost, uncaptured }
     }
@@ -143,6 +176,22 @@ impl GpuContext {
             format.guaranteed_format_features(features).flags
         };
         flags.sample_count_supported(samples) && flags.contains(wgpu::TextureFormatFeatureFlags::MULTISAMPLE_RESOLVE)
+    }
+
+    /// The target formats this device takes ([`TargetFormats`]).
+    pub fn target_formats(&self) -> TargetFormats {
+        let flags = self.adapter.get_texture_format_features(wgpu::TextureFormat::R32Float);
+        let renders = flags.allowed_usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let filters = self.device.features().contains(wgpu::Features::FLOAT32_FILTERABLE)
+            && flags.flags.contains(wgpu::TextureFormatFeatureFlags::FILTERABLE);
+        let view_depth = if renders && filters { wgpu::TextureFormat::R32Float } else { wgpu::TextureFormat::R16Float };
+        TargetFormats { view_depth }
+    }
+
+    /// Whether the adapter renders into `format` (wgpu's GL backend on Mesa renders into no
+    /// 32-bit float target).
+    pub fn can_render(&self, format: wgpu::TextureFormat) -> bool {
+        self.adapter.get_texture_format_features(format).allowed_usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
     }
 
     /// Whether a render target of `format` can be blended into.

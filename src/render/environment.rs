@@ -624,20 +624,36 @@ impl EnvironmentGpu {
         let dummy = Dummies::new(device);
         let mut bake = Bake::new(ctx, self, &params);
         let mut slot = 0;
-        // 1. The map onto the cube's six faces.
+        // 1. The map onto the cube's six faces, and onto the first level of a scratch chain.
+        //    The chain is built in scratch cubes, one per level, each sampled to make the next,
+        //    and every level is then drawn into `source`, which is sampled only once it is
+        //    whole: on GL, wgpu gives a texture the level range of the view it is sampled
+        //    through, and a texture sampled through one level can no more be drawn into at
+        //    another (the framebuffer is incomplete and the draw is lost).
         let onto_cube = bake.bind(&equirect, &dummy.cube);
+        let mut scratch = cube_texture(device, "environment_chain", size, 1, usage);
         for face in 0..6 {
             bake.draw(&pipeline.equirect_to_cube, &onto_cube, slot, &face_view(&source, face, 0));
+            bake.draw(&pipeline.equirect_to_cube, &onto_cube, slot, &face_view(&scratch, face, 0));
             slot += 1;
         }
-        // 2. Its mip chain, each level from the one above.
+        // 2. Its mip chain, each level from the one above: a bilinear tap of the scratch level
+        //    above into the next scratch level, then the same tap at texel centres (a copy)
+        //    into `source`.
         for level in 1..source_levels {
-            let above = cube_view(&source, level - 1, Some(1));
-            let bind = bake.bind(&dummy.equirect, &above);
+            let above = cube_view(&scratch, 0, Some(1));
+            let this = cube_texture(device, "environment_chain", (size >> level).max(1), 1, usage);
+            let down = bake.bind(&dummy.equirect, &above);
+            let level_slot = slot;
             for face in 0..6 {
-                bake.draw(&pipeline.downsample, &bind, slot, &face_view(&source, face, level));
+                bake.draw(&pipeline.downsample, &down, slot, &face_view(&this, face, 0));
                 slot += 1;
             }
+            let copy = bake.bind(&dummy.equirect, &cube_view(&this, 0, Some(1)));
+            for face in 0..6 {
+                bake.draw(&pipeline.downsample, &copy, level_slot + face as usize, &face_view(&source, face, level));
+            }
+            scratch = this;
         }
         // 3. Level 0 of the specular chain is the map itself (roughness 0 stays sharp), drawn
         //    again with step 1's parameters rather than copied: wgpu's GL backend fails a copy
@@ -711,12 +727,8 @@ fn bake_params(
     }
     for level in 1..source_levels {
         for face in 0..6 {
-            params.push(BakeParams {
-                face,
-                size: (size >> level).max(1) as f32,
-                source_lod: (level - 1) as f32,
-                ..base
-            });
+            // Each level samples a scratch cube of one level: its lod 0.
+            params.push(BakeParams { face, size: (size >> level).max(1) as f32, source_lod: 0.0, ..base });
         }
     }
     for level in 1..levels {

@@ -30,6 +30,11 @@ pub enum RenderError {
     Pipeline(PipelineError),
     #[error("GPU error during {stage}: {message}")]
     Gpu { stage: &'static str, message: String },
+    #[error(
+        "render.hdr_format = {format:?}: {adapter} cannot render into that format (wgpu's GL backend renders into \
+         no 32-bit float target); use rgba16_float, or a Vulkan, Metal or DX12 adapter"
+    )]
+    UnsupportedHdrFormat { format: HdrFormat, adapter: String },
     #[error("render.msaa = {msaa} with render.hdr_format = {format:?}: this adapter cannot multisample that format")]
     UnsupportedMultisample { msaa: u32, format: HdrFormat },
     #[error(

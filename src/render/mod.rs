@@ -33,6 +33,7 @@
 //! nothing and allocates nothing. The same [`Renderer`] serves the CLI (headless device) and the
 //! workbench (eframe's device).
 
+pub mod adapters;
 pub mod bindings;
 pub mod brdf_probe;
 pub mod context;
@@ -45,6 +46,7 @@ pub mod passes;
 pub mod pipelines;
 pub mod plan;
 pub mod readback;
+pub mod refusals;
 pub mod reload;
 pub mod report;
 pub mod scene_gpu;
@@ -63,7 +65,7 @@ use environment::{BAKE_OWNER, DFG_OWNER, EnvironmentGpu};
 pub use error::RenderError;
 use pass::{FrameInputs, FramePass, LightingOverride, PassEntry, PassGpu};
 pub use passes::bloom::bloom_plan;
-pub use passes::{PassId, plan_frame};
+pub use passes::{PassId, plan_frame, plan_frame_on};
 use pipelines::PipelineCache;
 pub use plan::hdr_texture_format;
 pub use plan::{FramePlan, FrameView, PlanError};
@@ -138,16 +140,6 @@ impl Renderer {
         })
     }
 
-    /// What this device allows a frame (its texture and buffer limits, and the memory budget).
-    pub fn limits(&self) -> plan::FrameLimits {
-        let l = self.ctx.device.limits();
-        plan::FrameLimits {
-            max_texture_dimension_2d: l.max_texture_dimension_2d,
-            max_buffer_size: l.max_buffer_size,
-            memory_budget: crate::limits::gpu_budget(),
-        }
-    }
-
     pub fn context(&self) -> &GpuContext {
         &self.ctx
     }
@@ -162,11 +154,6 @@ impl Renderer {
     }
 
     /// Pipeline variants of the lighting pass built so far.
-    /// Every pipeline the renderer holds (a reload replaces pipelines; it adds none).
-    pub fn pipeline_count(&self) -> usize {
-        self.pipelines.len()
-    }
-
     pub fn forward_variant_count(&self) -> usize {
         self.pipelines.variant_count(PassId::PbrForward.name())
     }
@@ -202,16 +189,21 @@ impl Renderer {
         if let Some(reason) = self.ctx.lost_reason() {
             return Err(RenderError::DeviceLost { reason });
         }
+        let internal = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Internal);
         let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let result = self.render_inner(scene, width, height);
-        let gpu_error = pollster::block_on(scope.pop());
-        // A device lost part way through fails every call after it: say that, not the symptom.
+        let gpu_error = pollster::block_on(scope.pop()).or(pollster::block_on(internal.pop()));
+        // A device lost part way fails every call after it: say that, not the symptom.
         if let Some(reason) = self.ctx.lost_reason() {
             return Err(RenderError::DeviceLost { reason });
         }
         let frame = result?;
         if let Some(e) = gpu_error {
             return Err(RenderError::Gpu { stage: "rendering", message: e.to_string() });
+        }
+        // A refusal outside any scope since the last frame fails this one too.
+        if let Some(message) = self.ctx.take_uncaptured_error() {
+            return Err(RenderError::Gpu { stage: "rendering (outside an error scope)", message });
         }
         Ok(frame)
     }
@@ -241,14 +233,11 @@ impl Renderer {
     fn render_inner(&mut self, scene: &Scene, width: u32, height: u32) -> Result<Frame, RenderError> {
         let render = &scene.desc.render;
         let hdr_format = plan::hdr_texture_format(render.hdr_format);
-        let plan = plan_frame(scene, FrameView::of_scene(scene, width, height))?;
+        let plan = plan_frame_on(scene, FrameView::of_scene(scene, width, height), self.ctx.target_formats())?;
         // What the device cannot hold is refused before anything is created.
         plan.check_limits(&self.limits())?;
-        if render.msaa > 1 && !self.ctx.can_multisample(hdr_format, render.msaa) {
-            return Err(RenderError::UnsupportedMultisample { msaa: render.msaa, format: render.hdr_format });
-        }
-        // Resources first: the environment, meshes, maps and pipeline variants, so that a
-        // failure allocates no target.
+        self.refuse_unsupported(render)?;
+        // Resources first (environment, meshes, maps, variants): a failure allocates no target.
         let lighting = self.environment.prepare(&self.ctx, &self.pipelines, scene)?;
         let geometry = self.scene_gpu.prepare(&self.ctx, scene, &plan.view, &lighting)?;
         if geometry.items.iter().any(|i| i.alpha == crate::material::AlphaMode::Blend)
@@ -371,6 +360,7 @@ impl Renderer {
             .collect();
         let report = FrameReport {
             adapter: self.ctx.adapter_description(),
+            adapter_refusals: adapters::refusals(&self.ctx.adapter),
             width: plan.view.width,
             height: plan.view.height,
             timing: if self.timestamps.is_some() { "gpu_timestamps".into() } else { "cpu_wall".into() },

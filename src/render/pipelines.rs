@@ -111,11 +111,15 @@ fn variant_hash(owner: Owner, variant: &impl Hash) -> u64 {
     h.finish()
 }
 
-/// Builds inside a validation error scope: what wgpu refused is an `Err`.
+/// Builds inside validation and internal error scopes: what wgpu refused is an `Err`. The
+/// internal scope catches what a backend's shader compiler refuses (naga's GLSL writer on GL).
 fn scoped<T>(device: &wgpu::Device, build: impl FnOnce() -> T) -> Result<T, String> {
-    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let internal = device.push_error_scope(wgpu::ErrorFilter::Internal);
+    let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
     let built = build();
-    match pollster::block_on(scope.pop()) {
+    let refused = pollster::block_on(validation.pop());
+    let failed = pollster::block_on(internal.pop());
+    match refused.or(failed) {
         None => Ok(built),
         Some(e) => Err(e.to_string()),
     }

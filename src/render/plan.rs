@@ -263,17 +263,44 @@ pub struct FramePlan {
     outputs: Vec<Published>,
 }
 
+/// Formats of the targets whose best choice depends on the device, chosen once per device
+/// (`GpuContext::target_formats`); the default is what a WebGPU-conformant device takes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TargetFormats {
+    /// `view_depth`: R32Float where the device renders into it and filters it (user passes
+    /// sample their inputs filtered); else R16Float, whose 11 significant bits hold a view
+    /// depth to 1 part in 2048 (wgpu's GL backend on Mesa renders into no 32-bit float target).
+    pub view_depth: wgpu::TextureFormat,
+}
+
+impl Default for TargetFormats {
+    fn default() -> Self {
+        TargetFormats { view_depth: wgpu::TextureFormat::R32Float }
+    }
+}
+
 impl FramePlan {
-    /// Plans `entries`, in their order, for `scene` seen through `view` (the frame's passes are
-    /// listed in `passes/mod.rs`: `render::plan_frame`).
+    /// Plans `entries`, in their order, for `scene` seen through `view` with the default
+    /// [`TargetFormats`] (the frame's passes are listed in `passes/mod.rs`: `render::plan_frame`).
     pub fn new<'e>(
         scene: &Scene,
         view: FrameView,
         entries: impl IntoIterator<Item = &'e PlanEntry>,
     ) -> Result<FramePlan, PlanError> {
+        Self::with_formats(scene, view, TargetFormats::default(), entries)
+    }
+
+    /// [`Self::new`] on a device whose target formats are `formats`.
+    pub fn with_formats<'e>(
+        scene: &Scene,
+        view: FrameView,
+        formats: TargetFormats,
+        entries: impl IntoIterator<Item = &'e PlanEntry>,
+    ) -> Result<FramePlan, PlanError> {
         let mut b = PlanBuilder {
             scene,
             view,
+            formats,
             hdr: String::new(),
             ldr: String::new(),
             outputs: Vec::new(),
@@ -539,6 +566,8 @@ impl LightingTarget {
 pub struct PlanBuilder<'a> {
     pub scene: &'a Scene,
     pub view: FrameView,
+    /// The device's choice of the formats that depend on it.
+    pub formats: TargetFormats,
     hdr: String,
     ldr: String,
     outputs: Vec<Published>,

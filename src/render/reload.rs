@@ -74,6 +74,11 @@ impl Renderer {
         report
     }
 
+    /// Every pipeline the renderer holds (a reload replaces pipelines; it adds none).
+    pub fn pipeline_count(&self) -> usize {
+        self.pipelines.len()
+    }
+
     /// Passes and tools running on their last good pipelines because their shader failed to
     /// rebuild.
     pub fn stale_shaders(&self) -> Vec<StaleShader> {

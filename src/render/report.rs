@@ -35,6 +35,9 @@ pub struct TargetReport {
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct FrameReport {
     pub adapter: String,
+    /// What Kiln refuses or substitutes on this adapter, each with why (`kiln info` lists them
+    /// for every adapter).
+    pub adapter_refusals: Vec<String>,
     pub width: u32,
     pub height: u32,
     /// `gpu_timestamps` or `cpu_wall`: where `gpu_ms` comes from.

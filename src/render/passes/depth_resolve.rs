@@ -1,15 +1,18 @@
 //! Depth resolve: the lighting pass's depth buffer as a target a user pass can read.
 //!
 //! Reads: `depth` (Depth32Float, multisampled with MSAA: its first sample). Writes: `view_depth`
-//! (R32Float), the distance from the camera along its view axis in metres, 0 where nothing was
+//! (R32Float, or R16Float on a device that cannot render and filter R32Float: the plan's
+//! `TargetFormats`), the distance from the camera along its view axis in metres, 0 where nothing was
 //! drawn. Runs only when an enabled user pass declares `view_depth` at @group(2); otherwise
 //! the depth buffer stays a discarded attachment and nothing is allocated. See
 //! `shaders/depth_resolve.wgsl`.
 
+use std::collections::HashMap;
+
 use crate::render::error::RenderError;
 use crate::render::gpu_util::{fullscreen, fullscreen_pipeline, uniform_entry};
 use crate::render::pass::{FrameInputs, FramePass, PassGpu};
-use crate::render::pipelines::{PipelineError, PipelineId};
+use crate::render::pipelines::{ModuleId, PipelineError, PipelineId};
 use crate::render::plan::{PlanBuilder, PlannedPass, Target, TargetDesc};
 use crate::render::targets::TargetViews;
 use crate::render::timestamps::PassTimestamps;
@@ -17,7 +20,6 @@ use crate::scene::Scene;
 
 /// What a user pass names to read the resolved depth.
 pub const VIEW_DEPTH: &str = "view_depth";
-pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 
 /// Whether an enabled user pass of `scene` reads `view_depth`: then the lighting pass keeps its
 /// depth buffer (stored, and sampleable) and this pass resolves it.
@@ -34,15 +36,18 @@ pub fn plan(frame: &mut PlanBuilder) {
         return frame.skip(format!("no user pass reads {VIEW_DEPTH}"));
     }
     let depth = frame.read("depth");
-    let view_depth = frame.write(VIEW_DEPTH, TargetDesc::color(FORMAT, frame.view.size()));
+    let format = frame.formats.view_depth;
+    let view_depth = frame.write(VIEW_DEPTH, TargetDesc::color(format, frame.view.size()));
     frame.fetches(frame.texels(VIEW_DEPTH));
-    frame.keep(Targets { depth, view_depth });
+    frame.keep(Targets { depth, view_depth, format });
 }
 
 /// What the pass records from.
 struct Targets {
     depth: Target,
     view_depth: Target,
+    /// `view_depth`'s format, as the device chose it.
+    format: wgpu::TextureFormat,
 }
 
 pub fn create(gpu: &PassGpu) -> Result<Box<dyn FramePass>, PipelineError> {
@@ -62,25 +67,26 @@ pub mod gpu_data {
     }
 }
 
-/// The pipeline for one depth buffer kind and its layout.
-struct Variant {
-    layout: wgpu::BindGroupLayout,
-    pipeline: PipelineId,
-}
+/// A pipeline's key: the depth buffer's kind and the output's format.
+type VariantKey = (bool, wgpu::TextureFormat);
 
 pub struct DepthResolvePass {
-    /// Single-sampled and multisampled depth, each built from its own shader variant.
-    single: Variant,
-    multi: Variant,
+    /// Single-sampled and multisampled depth, each from its own shader variant.
+    modules: [ModuleId; 2],
+    /// Group 0 for single-sampled and multisampled depth.
+    layouts: [wgpu::BindGroupLayout; 2],
+    pipelines: HashMap<VariantKey, PipelineId>,
 }
 
 impl DepthResolvePass {
     pub fn new(gpu: &PassGpu) -> Result<Self, PipelineError> {
         let device = gpu.device;
-        let variant = |multisampled: bool| -> Result<Variant, PipelineError> {
+        let module = |multisampled: bool| {
             let defines: &[&str] = if multisampled { &["MULTISAMPLED"] } else { &[] };
-            let module = gpu.pipelines.library(device, gpu.shaders, gpu.name, gpu.shader, defines)?;
-            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            gpu.pipelines.library(device, gpu.shaders, gpu.name, gpu.shader, defines)
+        };
+        let layout = |multisampled: bool| {
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("depth_resolve"),
                 entries: &[
                     uniform_entry(0, wgpu::ShaderStages::FRAGMENT),
@@ -88,25 +94,42 @@ impl DepthResolvePass {
                         binding: 1,
                         visibility: wgpu::ShaderStages::FRAGMENT,
                         ty: wgpu::BindingType::Texture {
-                            sample_type: wgpu::TextureSampleType::Depth,
+                            // See depth_resolve.wgsl: a float load, which GL can do.
+                            sample_type: wgpu::TextureSampleType::Float { filterable: false },
                             view_dimension: wgpu::TextureViewDimension::D2,
                             multisampled,
                         },
                         count: None,
                     },
                 ],
-            });
-            let group = layout.clone();
-            let pipeline = gpu.pipelines.render(device, module, multisampled, move |device, module| {
-                fullscreen_pipeline(device, "depth_resolve", module, "fs_main", &[&group], FORMAT, None)
-            })?;
-            Ok(Variant { layout, pipeline })
+            })
         };
-        Ok(DepthResolvePass { single: variant(false)?, multi: variant(true)? })
+        Ok(DepthResolvePass {
+            modules: [module(false)?, module(true)?],
+            layouts: [layout(false), layout(true)],
+            pipelines: HashMap::new(),
+        })
+    }
+
+    fn key(frame: &FrameInputs, planned: &PlannedPass) -> Result<VariantKey, RenderError> {
+        Ok((frame.scene.desc.render.msaa > 1, planned.kept::<Targets>()?.format))
     }
 }
 
 impl FramePass for DepthResolvePass {
+    fn prepare(&mut self, frame: &FrameInputs, planned: &PlannedPass) -> Result<(), RenderError> {
+        let key = Self::key(frame, planned)?;
+        if !self.pipelines.contains_key(&key) {
+            let (multisampled, format) = key;
+            let (module, layout) = (self.modules[multisampled as usize], self.layouts[multisampled as usize].clone());
+            let id = frame.pipelines.render(&frame.ctx.device, module, format, move |device, module| {
+                fullscreen_pipeline(device, "depth_resolve", module, "fs_main", &[&layout], format, None)
+            })?;
+            self.pipelines.insert(key, id);
+        }
+        Ok(())
+    }
+
     fn record(
         &self,
         frame: &FrameInputs,
@@ -116,7 +139,7 @@ impl FramePass for DepthResolvePass {
         timestamps: PassTimestamps,
     ) -> Result<(), RenderError> {
         use wgpu::util::DeviceExt;
-        let Targets { depth, view_depth } = planned.kept()?;
+        let Targets { depth, view_depth, format: _ } = planned.kept()?;
         let camera = &frame.scene.desc.camera;
         let params = gpu_data::DepthParams { near: camera.near, far: camera.far, _pad: [0.0; 2] };
         let device = &frame.ctx.device;
@@ -125,19 +148,21 @@ impl FramePass for DepthResolvePass {
             contents: bytemuck::bytes_of(&params),
             usage: wgpu::BufferUsages::UNIFORM,
         });
-        let variant = if frame.scene.desc.render.msaa > 1 { &self.multi } else { &self.single };
+        let key = Self::key(frame, planned)?;
+        let Some(id) = self.pipelines.get(&key) else { return Ok(()) };
+        let layout = &self.layouts[key.0 as usize];
         let depth = targets
             .texture(*depth)
             .create_view(&wgpu::TextureViewDescriptor { aspect: wgpu::TextureAspect::DepthOnly, ..Default::default() });
         let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("depth_resolve"),
-            layout: &variant.layout,
+            layout,
             entries: &[
                 wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&depth) },
             ],
         });
-        let pipeline = frame.pipelines.get(variant.pipeline)?;
+        let pipeline = frame.pipelines.get(*id)?;
         fullscreen(
             encoder,
             "depth_resolve",

@@ -101,12 +101,17 @@ macro_rules! frame_passes {
 }
 
 use crate::render::pass::PassEntry;
-use crate::render::plan::{FramePlan, FrameView, PlanEntry, PlanError, PlannedPass};
+use crate::render::plan::{FramePlan, FrameView, PlanEntry, PlanError, PlannedPass, TargetFormats};
 use crate::scene::Scene;
 
 /// The frame's plan for `scene` seen through `view`: every pass of [`FRAME`], in order.
 pub fn plan_frame(scene: &Scene, view: FrameView) -> Result<FramePlan, PlanError> {
-    FramePlan::new(scene, view, FRAME.iter().map(|p| &p.plan))
+    plan_frame_on(scene, view, TargetFormats::default())
+}
+
+/// [`plan_frame`] on a device whose target formats are `formats`.
+pub fn plan_frame_on(scene: &Scene, view: FrameView, formats: TargetFormats) -> Result<FramePlan, PlanError> {
+    FramePlan::with_formats(scene, view, formats, FRAME.iter().map(|p| &p.plan))
 }
 
 frame_passes! {
