@@ -17,8 +17,29 @@ const MAX_FLIP: f32 = 0.01;
 
 const SIZE: (u32, u32) = (48, 32);
 
+/// A glTF with textures of its own: Kiln's test model with a base-colour and a normal map,
+/// written by `kiln export-model` into `dir` (the .gltf, its buffer and its images).
+fn textured_gltf(dir: &std::path::Path) -> std::path::PathBuf {
+    let repo = support::repo();
+    std::fs::copy(repo.join("assets/models/two_nodes.gltf"), dir.join("two_nodes.gltf")).unwrap();
+    for map in ["tiles_albedo.png", "tiles_normal.png"] {
+        std::fs::copy(repo.join("assets/textures").join(map), dir.join(map)).unwrap();
+    }
+    let scene = dir.join("scene.toml");
+    let text = "[[objects]]\nmesh = \"two_nodes.gltf\"\n[objects.materials.red]\nalbedo_map = \"tiles_albedo.png\"\n\
+                normal_map = \"tiles_normal.png\"\nuv_scale = [2.0, 2.0]\n";
+    std::fs::write(&scene, text).unwrap();
+    let scene = Scene::load(Some(&scene), &[]).unwrap_or_else(|e| panic!("{e}"));
+    let out = dir.join("out").join("textured.gltf");
+    std::fs::create_dir_all(out.parent().unwrap()).unwrap();
+    let written = kiln::export::model::export_model(&scene, 0, &out).unwrap_or_else(|e| panic!("{e}"));
+    let images = written.files.iter().filter(|f| f.extension().is_some_and(|e| e == "png")).count();
+    assert_eq!(images, 2, "the exported model carries its two maps as images: {:?}", written.files);
+    out
+}
+
 /// (name, scene text, overrides): each a feature of the frame, drawn small.
-fn feature_scenes() -> Vec<(String, String, Vec<String>)> {
+fn feature_scenes(textured: &std::path::Path) -> Vec<(String, String, Vec<String>)> {
     let lit = "[[lights]]\nposition = [2.0, 2.0, 3.0]\nintensity = 20.0\n";
     let sphere = "[[objects]]\nmesh = \"sphere\"\nmaterial = { albedo = [0.8, 0.3, 0.2], roughness = 0.5 }\n";
     let map = "[environment]\nmap = \"builtin:environments/studio.exr\"\n[render]\nenvironment_size = 32\n";
@@ -26,10 +47,12 @@ fn feature_scenes() -> Vec<(String, String, Vec<String>)> {
                   material = { albedo = [0.95, 0.95, 0.95], roughness = 0.0, metallic = 1.0 }\n\
                   [[objects]]\nmesh = \"sphere\"\ntranslation = [0.6, 0.0, 0.0]\nscale = 0.55\n\
                   material = { albedo = [0.9, 0.6, 0.3], roughness = 0.6, metallic = 1.0 }\n";
-    let emitter = "[[objects]]\nmesh = \"plane\"\nrotation_deg = [90.0, 0.0, 0.0]\nscale = 10.0\nemitter = true\n\
-                   translation = [0.6, 0.4, -2.0]\n\
-                   material = { albedo = [0.0, 0.0, 0.0], emissive = [4.0, 4.0, 4.0] }\n\
-                   [[objects]]\nmesh = \"cube\"\ntranslation = [-0.3, -0.2, 0.0]\nscale = 0.4\n";
+    // A small bright sphere (the shafts' emitter) half behind a cube, beside a lit sphere: bloom
+    // spreads its glow and the shafts streak past the cube's edge.
+    let emitter = "[[objects]]\nmesh = \"sphere\"\nscale = 0.3\ntranslation = [0.3, 0.2, -1.0]\nemitter = true\n\
+                   material = { albedo = [0.0, 0.0, 0.0], emissive = [40.0, 30.0, 20.0] }\n\
+                   [[objects]]\nmesh = \"cube\"\ntranslation = [0.0, 0.0, 0.0]\nscale = 0.35\n\
+                   [[objects]]\nmesh = \"sphere\"\nscale = 0.4\ntranslation = [-0.8, -0.2, 0.0]\n";
     let none: Vec<String> = Vec::new();
     let mut scenes = vec![
         ("default scene".to_string(), String::new(), none.clone()),
@@ -71,10 +94,26 @@ fn feature_scenes() -> Vec<(String, String, Vec<String>)> {
         ),
         ("msaa 4".into(), format!("{lit}{metals}"), vec!["render.msaa=4".into()]),
         ("rgba32_float".into(), format!("{lit}{sphere}"), vec!["render.hdr_format=\"rgba32_float\"".into()]),
+        (
+            "textured glTF".into(),
+            format!(
+                "[camera]\nposition = [6.0, 1.2, -0.3]\ntarget = [1.0, 1.2, -0.3]\nfov_y_deg = 40.0\n\
+                 [[lights]]\nposition = [4.0, 2.0, 1.0]\nintensity = 30.0\n[[objects]]\nmesh = \"{}\"\n",
+                textured.display().to_string().replace('\\', "/")
+            ),
+            none.clone(),
+        ),
     ];
+    // Maps give every material view something to show, a glowing sphere the emissive one, and
+    // the environment map its own two.
+    let views = format!(
+        "{map}{lit}[[objects]]\nmesh = \"sphere\"\nmaterial = \"materials/worn_tiles.toml\"\n\
+         [[objects]]\nmesh = \"sphere\"\nscale = 0.3\ntranslation = [0.8, 0.5, 0.5]\n\
+         material = {{ albedo = [0.2, 0.2, 0.2], emissive = [2.0, 1.0, 0.5] }}\n"
+    );
     for view in DebugView::ALL.into_iter().filter(|v| v.is_on()) {
         let set = format!("render.debug_view=\"{}\"", view.name());
-        scenes.push((format!("debug view {}", view.name()), format!("{lit}{sphere}"), vec![set]));
+        scenes.push((format!("debug view {}", view.name()), views.clone(), vec![set]));
     }
     scenes
 }
@@ -110,9 +149,16 @@ fn gl_draws_every_feature_scene_as_vulkan_does() {
     let mut on_gl = Renderer::new(gl, support::shaders()).expect("a renderer on GL");
     let mut table = Vec::new();
     let mut failures = Vec::new();
-    for (name, text, overrides) in feature_scenes() {
+    let dir = tempfile::tempdir().unwrap();
+    let textured = textured_gltf(dir.path());
+    for (name, text, overrides) in feature_scenes(&textured) {
         let scene = load(&text, &overrides);
         let reference = display(&mut on_vulkan, &scene).unwrap_or_else(|e| panic!("{name} fails on Vulkan: {e}"));
+        // A scene that draws nothing would match on any backend: each must show its feature.
+        let mut colours: Vec<[u8; 4]> = reference.pixels().map(|p| p.0).collect();
+        colours.sort();
+        colours.dedup();
+        assert!(colours.len() >= 2, "{name} shows {} colour on Vulkan: it draws nothing to compare", colours.len());
         match display(&mut on_gl, &scene) {
             Ok(image) => {
                 let flip = support::flip_mean(&reference, &image);

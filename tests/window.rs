@@ -15,6 +15,11 @@ use std::process::Command;
 const WINDOW_FLIP_TOLERANCE: f32 = 0.01;
 
 fn xvfb_run(args: &[&str]) -> (std::process::Output, String) {
+    xvfb_run_with(args, &[])
+}
+
+/// [`xvfb_run`] with environment variables set for the workbench (`WGPU_BACKEND`).
+fn xvfb_run_with(args: &[&str], env: &[(&str, &str)]) -> (std::process::Output, String) {
     let xvfb = Command::new("sh").args(["-c", "command -v xvfb-run"]).output().expect("sh");
     assert!(
         xvfb.status.success(),
@@ -23,6 +28,7 @@ fn xvfb_run(args: &[&str]) -> (std::process::Output, String) {
     let o = Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 1280x800x24", env!("CARGO_BIN_EXE_kiln")])
         .args(args)
+        .envs(env.iter().copied())
         .current_dir(support::repo())
         .output()
         .expect("run xvfb-run");
@@ -46,6 +52,21 @@ fn the_workbench_window_on_the_test_scene_matches_its_golden_screenshot() {
     assert!(!stderr.contains("panicked"), "{stderr}");
     let img = image::open(&shot).unwrap_or_else(|e| panic!("no screenshot ({e}); stderr: {stderr}")).to_rgba8();
     assert_eq!(img.dimensions(), (1280, 800), "the window is not the size the golden was taken at");
+    support::check_golden("window__workbench", &img, WINDOW_FLIP_TOLERANCE);
+}
+
+#[test]
+fn the_workbench_window_on_gl_matches_the_same_golden_screenshot() {
+    let dir = tempfile::tempdir().unwrap();
+    let shot = dir.path().join("window.png");
+    let args =
+        ["--scene", "tests/scenes/workbench.toml", "--screenshot", shot.to_str().unwrap(), "--exit-after-frames", "3"];
+    let (o, stderr) = xvfb_run_with(&args, &[("WGPU_BACKEND", "gl")]);
+    assert!(o.status.success(), "the workbench failed on GL: {stderr}");
+    // The screenshot names its adapter; a silent fall back to Vulkan would prove nothing.
+    assert!(stderr.contains("screenshot") && stderr.contains("(Gl, "), "the workbench did not draw on GL: {stderr}");
+    let img = image::open(&shot).unwrap_or_else(|e| panic!("no screenshot ({e}); stderr: {stderr}")).to_rgba8();
+    // The Vulkan golden, at the same bound: the backends must draw the same window.
     support::check_golden("window__workbench", &img, WINDOW_FLIP_TOLERANCE);
 }
 

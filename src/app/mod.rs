@@ -412,17 +412,23 @@ impl Workbench {
         exit.requested = true;
         let ctx = ui.ctx().clone();
         match exit.screenshot.clone() {
-            Some(path) => ui.ctx().request_screenshot(move |image| {
-                let [w, h] = image.size;
-                let bytes: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
-                let save = |img: image::RgbaImage| crate::export::write_png_rgba8(&path, &img);
-                match image::RgbaImage::from_raw(w as u32, h as u32, bytes).map(save) {
-                    Some(Ok(())) => eprintln!("saved a {w}x{h} screenshot to {}", path.display()),
-                    Some(Err(e)) => eprintln!("error: {}: {e}", path.display()),
-                    None => eprintln!("error: the screenshot has an unexpected size {w}x{h}"),
-                }
-                ctx.send_viewport_cmd(egui::ViewportCommand::Close);
-            }),
+            Some(path) => {
+                // Which device drew it: a screenshot names its adapter, as a render's report does.
+                let adapter = self.renderer.context().adapter_description();
+                ui.ctx().request_screenshot(move |image| {
+                    let [w, h] = image.size;
+                    let bytes: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
+                    let save = |img: image::RgbaImage| crate::export::write_png_rgba8(&path, &img);
+                    match image::RgbaImage::from_raw(w as u32, h as u32, bytes).map(save) {
+                        Some(Ok(())) => {
+                            eprintln!("saved a {w}x{h} screenshot to {} (drawn on {adapter})", path.display())
+                        }
+                        Some(Err(e)) => eprintln!("error: {}: {e}", path.display()),
+                        None => eprintln!("error: the screenshot has an unexpected size {w}x{h}"),
+                    }
+                    ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+                })
+            }
             None => ctx.send_viewport_cmd(egui::ViewportCommand::Close),
         }
     }
