@@ -159,6 +159,12 @@ fn gl_draws_every_feature_scene_as_vulkan_does() {
         colours.sort();
         colours.dedup();
         assert!(colours.len() >= 2, "{name} shows {} colour on Vulkan: it draws nothing to compare", colours.len());
+        // A feature set by overrides must change the picture, or the comparison proves nothing
+        // of it (rgba32_float's point is its refusal, and its display image may equal f16's).
+        if !overrides.is_empty() && name != "rgba32_float" {
+            let without = display(&mut on_vulkan, &load(&text, &[])).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_ne!(reference, without, "{name}: its overrides change nothing on Vulkan");
+        }
         match display(&mut on_gl, &scene) {
             Ok(image) => {
                 let flip = support::flip_mean(&reference, &image);
@@ -188,28 +194,28 @@ fn kiln_info_lists_each_backend_with_what_kiln_refuses_there() {
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_kiln")).args(["info", "--json"]).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let adapters: serde_json::Value = serde_json::from_slice(&o.stdout).expect("kiln info --json prints JSON");
-    let of = |backend: &str| {
-        adapters
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|a| a["backend"] == backend)
+    let gl = GpuContext::new_headless_on(wgpu::Backends::GL).expect("the GL backend (see the parity test)");
+    // Each backend's adapter in the listing; for GL, the one a GL render runs on, by name.
+    let of = |backend: &str, name: Option<&str>| {
+        let listed = adapters.as_array().unwrap().iter();
+        let mut matching = listed.filter(|a| a["backend"] == backend && name.is_none_or(|n| a["name"] == n));
+        matching
+            .next()
             .cloned()
-            .unwrap_or_else(|| panic!("kiln info lists no {backend} adapter: {adapters:#}"))
+            .unwrap_or_else(|| panic!("kiln info lists no {backend} adapter {name:?}: {adapters:#}"))
     };
-    let (vulkan, gl) = (of("Vulkan"), of("Gl"));
+    let (vulkan, listed_gl) = (of("Vulkan", None), of("Gl", Some(gl.adapter_info.name.as_str())));
     let refusals = |a: &serde_json::Value| {
         a["refusals"].as_array().unwrap().iter().map(|r| r.as_str().unwrap().to_string()).collect::<Vec<_>>()
     };
     assert!(refusals(&vulkan).is_empty(), "lavapipe can do everything Kiln asks: {:?}", refusals(&vulkan));
-    let gl_refusals = refusals(&gl);
+    let gl_refusals = refusals(&listed_gl);
     assert!(
         gl_refusals.iter().any(|r| r.contains("rgba32_float") && r.contains("use rgba16_float")),
         "{gl_refusals:?}"
     );
     assert!(gl_refusals.iter().any(|r| r.starts_with("view_depth is R16Float")), "{gl_refusals:?}");
     // The render's report names the refusals of the adapter it ran on.
-    let gl = GpuContext::new_headless_on(wgpu::Backends::GL).expect("the GL backend (see the parity test)");
     let mut renderer = Renderer::new(gl, support::shaders()).expect("a renderer on GL");
     let frame = renderer.render(&load("", &[]), 16, 16).expect("the default scene renders on GL");
     assert_eq!(frame.report.adapter_refusals, gl_refusals);

@@ -250,8 +250,8 @@ fn an_edit_rebuilds_only_the_passes_that_import_the_file() {
         "only the lighting pass and the DFG table import brdf.wgsl: no map is re-baked"
     );
     // numeric.wgsl is imported by brdf.wgsl (so pbr_forward and the DFG table), the background,
-    // bloom, composite, tonemap and the workbench's inspect pass. The user passes have no
-    // pipeline in this scene, so nothing of theirs is rebuilt.
+    // bloom, composite, tonemap and the workbench's inspect pass. A user pass's module is
+    // composed by the scene (which reads it again), never rebuilt here.
     let rebuilt = r.reload_shaders_for(Some(&touch(&root, "numeric.wgsl"))).rebuilt;
     assert_eq!(sorted(rebuilt), ["background", "bloom", "composite", "dfg", "inspect", "pbr_forward", "tonemap"]);
     // ggx.wgsl reaches the bake too.
@@ -277,22 +277,25 @@ fn an_edit_in_a_branch_no_variant_takes_rebuilds_nothing() {
     let (_dir, root) = shader_copy();
     let mut r = renderer_on(&root);
     frame(&mut r);
-    // The scene's material has no maps, so no variant composes what ALBEDO_MAP guards.
+    // A comment inside what ALBEDO_MAP guards: only a variant with an albedo map composes it.
     let forward = root.join("pbr_forward.wgsl");
-    let text = std::fs::read_to_string(&forward).unwrap();
-    let guard = text.find("#ifdef ALBEDO_MAP").expect("pbr_forward.wgsl guards its albedo map");
-    let line_end = guard + text[guard..].find('\n').unwrap() + 1;
-    std::fs::write(&forward, format!("{}// only with an albedo map\n{}", &text[..line_end], &text[line_end..]))
-        .unwrap();
-    let report = r.reload_shaders_for(Some(&["pbr_forward.wgsl".to_string()]));
+    let edit_in_branch = |comment: &str| {
+        let text = std::fs::read_to_string(&forward).unwrap();
+        let guard = text.find("#ifdef ALBEDO_MAP").expect("pbr_forward.wgsl guards its albedo map");
+        let line_end = guard + text[guard..].find('\n').unwrap() + 1;
+        std::fs::write(&forward, format!("{}// {comment}\n{}", &text[..line_end], &text[line_end..])).unwrap();
+        vec!["pbr_forward.wgsl".to_string()]
+    };
+    // The scene's material has no maps: no variant in use takes the branch.
+    let report = r.reload_shaders_for(Some(&edit_in_branch("first edit")));
     assert!(report.rebuilt.is_empty() && report.failed.is_empty(), "{report:?}");
-    // A material with an albedo map composes the branch, edit and all.
+    // Once a material with an albedo map has drawn, the same kind of edit rebuilds its variant.
     let scene = support::scene(&SCENE.replace(
         "material = \"materials/rough_plastic.toml\"",
         "material = { albedo_map = \"assets/textures/tiles_albedo.png\" }",
     ));
     support::render(&mut r, &scene, 16, 16);
-    let report = r.reload_shaders_for(Some(&touch(&root, "pbr_forward.wgsl")));
+    let report = r.reload_shaders_for(Some(&edit_in_branch("second edit")));
     assert_eq!(report.rebuilt, ["pbr_forward"], "{report:?}");
 }
 

@@ -281,3 +281,28 @@ fn a_pass_named_like_a_built_in_target_gets_its_own_and_one_reading_depth_is_ski
         )
     );
 }
+
+#[test]
+fn one_file_at_both_stages_edited_again_and_again_keeps_its_two_pipelines() {
+    let dir = tempfile::tempdir().unwrap();
+    let shader = dir.path().join("pass.wgsl");
+    let original = std::fs::read_to_string(support::repo().join("tests/shaders/gain.wgsl")).unwrap();
+    std::fs::write(&shader, &original).unwrap();
+    let scene_path = dir.path().join("scene.toml");
+    let passes = "shader = \"pass.wgsl\"\nparams = { gain = 1.5 }\n\
+                  [[post.passes]]\nshader = \"pass.wgsl\"\nat = \"after_tonemap\"\nparams = { gain = 0.5 }";
+    std::fs::write(&scene_path, with_pass(passes)).unwrap();
+    let mut scene = Scene::load(Some(&scene_path), &[]).unwrap();
+    let mut r = support::renderer();
+    r.render(&scene, 16, 16).unwrap();
+    let pipelines = r.pipeline_count();
+    let on_scene_files = OnSceneFiles::Reload { path: Some(&scene_path), overrides: &[] };
+    for i in 1..=5 {
+        // The same text at both stages: their modules share a hash but not a pipeline.
+        std::fs::write(&shader, format!("{original}\n// edit {i}\n")).unwrap();
+        let reaction = react_to_changes(&mut r, &mut scene, std::slice::from_ref(&shader), on_scene_files);
+        assert!(reaction.user_shader_errors.is_empty(), "{:?}", reaction.user_shader_errors);
+        r.render(&scene, 16, 16).unwrap();
+        assert_eq!(r.pipeline_count(), pipelines, "edit {i}: an edited user shader leaves no pipeline behind");
+    }
+}

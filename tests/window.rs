@@ -66,8 +66,11 @@ fn the_workbench_window_on_gl_matches_the_same_golden_screenshot() {
     // The screenshot names its adapter; a silent fall back to Vulkan would prove nothing.
     assert!(stderr.contains("screenshot") && stderr.contains("(Gl, "), "the workbench did not draw on GL: {stderr}");
     let img = image::open(&shot).unwrap_or_else(|e| panic!("no screenshot ({e}); stderr: {stderr}")).to_rgba8();
-    // The Vulkan golden, at the same bound: the backends must draw the same window.
-    support::check_golden("window__workbench", &img, WINDOW_FLIP_TOLERANCE);
+    // The Vulkan golden, at the same bound: the backends must draw the same window. Compared
+    // only, never written: UPDATE_GOLDEN takes the golden from Vulkan.
+    let golden = image::open(support::repo().join("tests/golden/window__workbench.png")).unwrap().to_rgba8();
+    let flip = support::flip_mean(&golden, &img);
+    assert!(flip <= WINDOW_FLIP_TOLERANCE, "the window on GL is FLIP {flip} from the Vulkan golden");
 }
 
 #[test]

@@ -193,6 +193,9 @@ impl Renderer {
         let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let result = self.render_inner(scene, width, height);
         let gpu_error = pollster::block_on(scope.pop()).or(pollster::block_on(internal.pop()));
+        // A refusal outside any scope since the last frame fails this one (taken on every path,
+        // so that it never fails a later, good frame).
+        let stray = self.ctx.take_uncaptured_error();
         // A device lost part way fails every call after it: say that, not the symptom.
         if let Some(reason) = self.ctx.lost_reason() {
             return Err(RenderError::DeviceLost { reason });
@@ -201,11 +204,10 @@ impl Renderer {
         if let Some(e) = gpu_error {
             return Err(RenderError::Gpu { stage: "rendering", message: e.to_string() });
         }
-        // A refusal outside any scope since the last frame fails this one too.
-        if let Some(message) = self.ctx.take_uncaptured_error() {
-            return Err(RenderError::Gpu { stage: "rendering (outside an error scope)", message });
+        match stray {
+            Some(message) => Err(RenderError::Gpu { stage: "rendering (outside an error scope)", message }),
+            None => Ok(frame),
         }
-        Ok(frame)
     }
 
     /// A new headless device in place of a lost one, with every pass rebuilt on it. What the

@@ -241,7 +241,7 @@ impl PipelineCache {
     /// The pipeline `recipe` makes from module `module` under `variant`, made on first use
     /// inside an error scope. `variant` must capture everything the recipe depends on (entry
     /// point, formats, constants, layouts' shapes): two calls with the same key get the same
-    /// pipeline.
+    /// pipeline. The recipe runs with the cache locked, so it must not call the cache.
     pub fn render(
         &self,
         device: &wgpu::Device,
@@ -257,6 +257,12 @@ impl PipelineCache {
         let variant = variant_hash(owner, &variant);
         let id = PipelineId { module, variant };
         if inner.pipelines.contains_key(&(hash, variant)) {
+            // Built by another module of the same text: this one needs the recipe too, to
+            // rebuild it when its own text changes.
+            let m = inner.modules.get_mut(&module).expect("looked up above");
+            if !m.recipes.iter().any(|(v, _)| *v == variant) {
+                m.recipes.push((variant, Arc::new(recipe)));
+            }
             return Ok(id);
         }
         let gpu = m.gpu.clone();
@@ -297,9 +303,8 @@ impl PipelineCache {
         for id in gone {
             let m = inner.modules.remove(&id).expect("listed above");
             inner.ids.remove(&m.key);
-            let shared = inner.modules.values().any(|o| o.hash == m.hash);
-            if !shared {
-                for (variant, _) in &m.recipes {
+            for (variant, _) in &m.recipes {
+                if !Self::in_use(&inner.modules, m.hash, *variant) {
                     inner.pipelines.remove(&(m.hash, *variant));
                 }
             }
@@ -392,14 +397,19 @@ impl PipelineCache {
         m.gpu = gpu;
         m.files = shader.composed.files;
         m.stale = None;
-        let shared = inner.modules.values().any(|o| o.hash == old);
         for (variant, pipeline) in pipelines {
-            if !shared {
+            if !Self::in_use(&inner.modules, old, variant) {
                 inner.pipelines.remove(&(old, variant));
             }
             inner.pipelines.insert((hash, variant), pipeline);
         }
         Some(Ok(()))
+    }
+
+    /// Whether a module of text `hash` still builds `variant` (two modules of one owner and
+    /// the same text share their pipelines).
+    fn in_use(modules: &HashMap<ModuleId, Module>, hash: u64, variant: u64) -> bool {
+        modules.values().any(|m| m.hash == hash && m.recipes.iter().any(|(v, _)| *v == variant))
     }
 
     /// One outcome per owner (a failure of any of its modules wins), in report order.

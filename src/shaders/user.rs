@@ -347,10 +347,14 @@ pub fn load_material(
             .1
             .push_str(&format!("\n@group(1) @binding({MATERIAL_PARAMS_BINDING}) var<uniform> params: Params;\n"));
     }
-    let hash = user
-        .sources
-        .iter()
-        .fold(0u64, |h, (n, t)| h ^ content_hash(n.as_bytes()).rotate_left(7) ^ content_hash(t.as_bytes()));
+    // Every file's name and text in order, so that no two sets of files hash alike by swapping.
+    let hash = content_hash(
+        &user
+            .sources
+            .iter()
+            .flat_map(|(n, t)| [n.as_bytes(), b"\0", t.as_bytes(), b"\0"].concat())
+            .collect::<Vec<u8>>(),
+    );
     let mut shader = UserMaterialShader { source: source.clone(), user, params: None, custom_shading: false, hash };
     let signature = "fn material(in: MaterialInput) -> MaterialOutput";
     let missing = || {

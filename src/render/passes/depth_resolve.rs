@@ -122,7 +122,7 @@ impl FramePass for DepthResolvePass {
         if !self.pipelines.contains_key(&key) {
             let (multisampled, format) = key;
             let (module, layout) = (self.modules[multisampled as usize], self.layouts[multisampled as usize].clone());
-            let id = frame.pipelines.render(&frame.ctx.device, module, format, move |device, module| {
+            let id = frame.pipelines.render(&frame.ctx.device, module, key, move |device, module| {
                 fullscreen_pipeline(device, "depth_resolve", module, "fs_main", &[&layout], format, None)
             })?;
             self.pipelines.insert(key, id);
