@@ -10,8 +10,9 @@ need=()
 [ -e /usr/share/vulkan/icd.d/lvp_icd.x86_64.json ] || [ -e /usr/share/vulkan/icd.d/lvp_icd.json ] || need+=(mesa-vulkan-drivers)
 command -v Xvfb >/dev/null 2>&1 || need+=(xvfb)
 # Mesa's EGL and its software GL driver (llvmpipe), for the backend parity test on GL.
-ldconfig -p | grep -q 'libEGL_mesa.so.0' || need+=(libegl1 libegl-mesa0)
-[ -e /usr/lib/x86_64-linux-gnu/dri/swrast_dri.so ] || [ -e /usr/lib/dri/swrast_dri.so ] || need+=(libgl1-mesa-dri)
+compgen -G '/usr/lib/*/libEGL.so.1' >/dev/null || need+=(libegl1)
+[ -e /usr/share/glvnd/egl_vendor.d/50_mesa.json ] || need+=(libegl-mesa0)
+compgen -G '/usr/lib/*/dri/swrast_dri.so' >/dev/null || need+=(libgl1-mesa-dri)
 if [ ${#need[@]} -gt 0 ]; then
   echo "installing: ${need[*]}"
   SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"

@@ -773,3 +773,22 @@ fn printing_into_a_closed_pipe_ends_quietly_not_in_a_panic() {
     assert!(!err.contains("panicked"), "{err}");
     assert!(dir.path().join("out/final.png").is_file(), "the bundle is written before the summary: {err}");
 }
+
+#[test]
+fn a_pipeline_the_gpu_refuses_fails_the_render_naming_its_pass_and_writes_nothing() {
+    // Valid WGSL whose tone-map pipeline names an entry point that is gone: naga accepts the
+    // module and only wgpu refuses the pipeline. Before every pipeline was made inside an error
+    // scope, such a refusal was logged and the render went on to exit 0.
+    let shaders = support::shader_copy();
+    let tonemap = shaders.path().join("tonemap.wgsl");
+    let text = std::fs::read_to_string(&tonemap).unwrap();
+    std::fs::write(&tonemap, text.replacen("fn fs_main(", "fn fs_main_renamed(", 1)).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let o =
+        kiln(&["--shaders", shaders.path().to_str().unwrap(), "render", "--size", "32x24", "--out", "out"], dir.path());
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "stderr: {err}");
+    assert!(err.contains("tonemap") && err.contains("fs_main"), "the error names the pass and what is wrong: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!dir.path().join("out").exists(), "a failed render writes nothing");
+}

@@ -36,6 +36,9 @@ pub enum ContextError {
 /// always do: desktop GL filters each face alone unless told, and wgpu does not tell it, which
 /// leaves a seam along every face edge of a blurred environment (an edge texel's bilinear
 /// footprint is clamped to its face instead of reaching into the next one).
+// wgpu builds its GL backend on Windows and on Linux-like systems (on Apple systems only with
+// ANGLE, which Kiln does not ask for).
+#[cfg(any(windows, all(unix, not(any(target_os = "macos", target_os = "ios")))))]
 fn enable_seamless_cube_maps(device: &wgpu::Device) {
     use glow::HasContext;
     // SAFETY: the GL context is locked for the call, and enabling a capability touches no
@@ -49,6 +52,9 @@ fn enable_seamless_cube_maps(device: &wgpu::Device) {
         }
     }
 }
+
+#[cfg(not(any(windows, all(unix, not(any(target_os = "macos", target_os = "ios"))))))]
+fn enable_seamless_cube_maps(_device: &wgpu::Device) {}
 
 /// Features Kiln uses when the adapter has them.
 pub fn optional_features() -> wgpu::Features {
