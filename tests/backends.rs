@@ -208,13 +208,20 @@ fn kiln_info_lists_each_backend_with_what_kiln_refuses_there() {
     let refusals = |a: &serde_json::Value| {
         a["refusals"].as_array().unwrap().iter().map(|r| r.as_str().unwrap().to_string()).collect::<Vec<_>>()
     };
-    assert!(refusals(&vulkan).is_empty(), "lavapipe can do everything Kiln asks: {:?}", refusals(&vulkan));
     let gl_refusals = refusals(&listed_gl);
-    assert!(
-        gl_refusals.iter().any(|r| r.contains("rgba32_float") && r.contains("use rgba16_float")),
-        "{gl_refusals:?}"
-    );
-    assert!(gl_refusals.iter().any(|r| r.starts_with("view_depth is R16Float")), "{gl_refusals:?}");
+    // What Mesa 22.3's drivers can do, measured on them: lavapipe everything Kiln asks, llvmpipe's
+    // GL no 32-bit float target. Another driver answers for itself, through the report below.
+    let mesa = |a: &serde_json::Value| a["name"].as_str().is_some_and(|n| n.starts_with("llvmpipe"));
+    if mesa(&vulkan) {
+        assert!(refusals(&vulkan).is_empty(), "lavapipe can do everything Kiln asks: {:?}", refusals(&vulkan));
+    }
+    if mesa(&listed_gl) {
+        assert!(
+            gl_refusals.iter().any(|r| r.contains("rgba32_float") && r.contains("use rgba16_float")),
+            "{gl_refusals:?}"
+        );
+        assert!(gl_refusals.iter().any(|r| r.starts_with("view_depth is R16Float")), "{gl_refusals:?}");
+    }
     // The render's report names the refusals of the adapter it ran on.
     let mut renderer = Renderer::new(gl, support::shaders()).expect("a renderer on GL");
     let frame = renderer.render(&load("", &[]), 16, 16).expect("the default scene renders on GL");

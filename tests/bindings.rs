@@ -100,146 +100,153 @@ fn bind_and_draw(ctx: &GpuContext, plan: &StagePlan) {
         plan.wgsl()
     );
 
-    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("bindings worst case"),
-        source: wgpu::ShaderSource::Wgsl(source.clone().into()),
-    });
-    let layouts: Vec<wgpu::BindGroupLayout> = (0..3)
-        .map(|g| {
-            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("bindings worst case"),
-                entries: &plan.layout_entries(g),
+    // Internal errors too: on GL, what the GLSL writer refuses is one.
+    let ((), error) = kiln::render::gpu_util::in_error_scopes(&device, || {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("bindings worst case"),
+            source: wgpu::ShaderSource::Wgsl(source.clone().into()),
+        });
+        let layouts: Vec<wgpu::BindGroupLayout> = (0..3)
+            .map(|g| {
+                device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                    label: Some("bindings worst case"),
+                    entries: &plan.layout_entries(g),
+                })
             })
-        })
-        .collect();
-    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some("bindings worst case"),
-        bind_group_layouts: &layouts.iter().map(Some).collect::<Vec<_>>(),
-        immediate_size: 0,
-    });
-    let format = wgpu::TextureFormat::Rgba16Float;
-    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some("bindings worst case"),
-        layout: Some(&pipeline_layout),
-        vertex: wgpu::VertexState {
-            module: &module,
-            entry_point: Some("vs"),
-            compilation_options: Default::default(),
-            buffers: &[],
-        },
-        fragment: Some(wgpu::FragmentState {
-            module: &module,
-            entry_point: Some("fs"),
-            compilation_options: Default::default(),
-            targets: &[Some(format.into())],
-        }),
-        primitive: Default::default(),
-        depth_stencil: None,
-        multisample: Default::default(),
-        multiview_mask: None,
-        cache: None,
-    });
+            .collect();
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("bindings worst case"),
+            bind_group_layouts: &layouts.iter().map(Some).collect::<Vec<_>>(),
+            immediate_size: 0,
+        });
+        let format = wgpu::TextureFormat::Rgba16Float;
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("bindings worst case"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs"),
+                compilation_options: Default::default(),
+                targets: &[Some(format.into())],
+            }),
+            primitive: Default::default(),
+            depth_stencil: None,
+            multisample: Default::default(),
+            multiview_mask: None,
+            cache: None,
+        });
 
-    // Real resources for every binding: a uniform block, one sampler per key, and a texture of
-    // each kind (arrays with as many layers as the plan packed into them).
-    let uniform = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("block"),
-        size: 16,
-        usage: wgpu::BufferUsages::UNIFORM,
-        mapped_at_creation: false,
-    });
-    let mut keep_views = Vec::new();
-    let mut keep_samplers = Vec::new();
-    for (_, bindings) in &plan.groups {
-        for b in bindings {
-            match &b.bound {
-                Bound::Sampler { key, .. } => keep_samplers.push(device.create_sampler(&wgpu::SamplerDescriptor {
-                    compare: key.compare.then_some(wgpu::CompareFunction::LessEqual),
-                    mag_filter: wgpu::FilterMode::Linear,
-                    min_filter: wgpu::FilterMode::Linear,
-                    ..Default::default()
-                })),
-                Bound::Texture { kind, layers, .. } => {
-                    let depth = matches!(kind, TextureKind::Depth2dArray | TextureKind::DepthCubeArray);
-                    let layer_count = match kind {
-                        TextureKind::Cube => 6,
-                        TextureKind::CubeArray | TextureKind::DepthCubeArray => 12,
-                        TextureKind::D2Array => layers.len().max(2) as u32,
-                        TextureKind::Depth2dArray => 2,
-                        TextureKind::D2 => 1,
-                    };
-                    let texture = device.create_texture(&wgpu::TextureDescriptor {
-                        label: Some("binding"),
-                        size: wgpu::Extent3d { width: SIZE, height: SIZE, depth_or_array_layers: layer_count },
-                        mip_level_count: 1,
-                        sample_count: 1,
-                        dimension: wgpu::TextureDimension::D2,
-                        format: if depth { wgpu::TextureFormat::Depth32Float } else { wgpu::TextureFormat::Rgba8Unorm },
-                        usage: wgpu::TextureUsages::TEXTURE_BINDING,
-                        view_formats: &[],
-                    });
-                    let dimension = match kind {
-                        TextureKind::D2 => wgpu::TextureViewDimension::D2,
-                        TextureKind::D2Array | TextureKind::Depth2dArray => wgpu::TextureViewDimension::D2Array,
-                        TextureKind::Cube => wgpu::TextureViewDimension::Cube,
-                        TextureKind::CubeArray | TextureKind::DepthCubeArray => wgpu::TextureViewDimension::CubeArray,
-                    };
-                    keep_views.push(texture.create_view(&wgpu::TextureViewDescriptor {
-                        dimension: Some(dimension),
+        // Real resources for every binding: a uniform block, one sampler per key, and a texture of
+        // each kind (arrays with as many layers as the plan packed into them).
+        let uniform = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("block"),
+            size: 16,
+            usage: wgpu::BufferUsages::UNIFORM,
+            mapped_at_creation: false,
+        });
+        let mut keep_views = Vec::new();
+        let mut keep_samplers = Vec::new();
+        for (_, bindings) in &plan.groups {
+            for b in bindings {
+                match &b.bound {
+                    Bound::Sampler { key, .. } => keep_samplers.push(device.create_sampler(&wgpu::SamplerDescriptor {
+                        compare: key.compare.then_some(wgpu::CompareFunction::LessEqual),
+                        mag_filter: wgpu::FilterMode::Linear,
+                        min_filter: wgpu::FilterMode::Linear,
                         ..Default::default()
-                    }));
+                    })),
+                    Bound::Texture { kind, layers, .. } => {
+                        let depth = matches!(kind, TextureKind::Depth2dArray | TextureKind::DepthCubeArray);
+                        let layer_count = match kind {
+                            TextureKind::Cube => 6,
+                            TextureKind::CubeArray | TextureKind::DepthCubeArray => 12,
+                            TextureKind::D2Array => layers.len().max(2) as u32,
+                            TextureKind::Depth2dArray => 2,
+                            TextureKind::D2 => 1,
+                        };
+                        let texture = device.create_texture(&wgpu::TextureDescriptor {
+                            label: Some("binding"),
+                            size: wgpu::Extent3d { width: SIZE, height: SIZE, depth_or_array_layers: layer_count },
+                            mip_level_count: 1,
+                            sample_count: 1,
+                            dimension: wgpu::TextureDimension::D2,
+                            format: if depth {
+                                wgpu::TextureFormat::Depth32Float
+                            } else {
+                                wgpu::TextureFormat::Rgba8Unorm
+                            },
+                            usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                            view_formats: &[],
+                        });
+                        let dimension = match kind {
+                            TextureKind::D2 => wgpu::TextureViewDimension::D2,
+                            TextureKind::D2Array | TextureKind::Depth2dArray => wgpu::TextureViewDimension::D2Array,
+                            TextureKind::Cube => wgpu::TextureViewDimension::Cube,
+                            TextureKind::CubeArray | TextureKind::DepthCubeArray => {
+                                wgpu::TextureViewDimension::CubeArray
+                            }
+                        };
+                        keep_views.push(texture.create_view(&wgpu::TextureViewDescriptor {
+                            dimension: Some(dimension),
+                            ..Default::default()
+                        }));
+                    }
+                    Bound::Uniform { .. } => {}
                 }
-                Bound::Uniform { .. } => {}
             }
         }
-    }
-    let (mut views, mut samplers) = (keep_views.iter(), keep_samplers.iter());
-    let groups: Vec<wgpu::BindGroup> = plan
-        .groups
-        .iter()
-        .map(|(g, bindings)| {
-            let entries: Vec<wgpu::BindGroupEntry> = bindings
-                .iter()
-                .map(|b| wgpu::BindGroupEntry {
-                    binding: b.binding,
-                    resource: match &b.bound {
-                        Bound::Uniform { .. } => uniform.as_entire_binding(),
-                        Bound::Sampler { .. } => wgpu::BindingResource::Sampler(samplers.next().unwrap()),
-                        Bound::Texture { .. } => wgpu::BindingResource::TextureView(views.next().unwrap()),
-                    },
+        let (mut views, mut samplers) = (keep_views.iter(), keep_samplers.iter());
+        let groups: Vec<wgpu::BindGroup> = plan
+            .groups
+            .iter()
+            .map(|(g, bindings)| {
+                let entries: Vec<wgpu::BindGroupEntry> = bindings
+                    .iter()
+                    .map(|b| wgpu::BindGroupEntry {
+                        binding: b.binding,
+                        resource: match &b.bound {
+                            Bound::Uniform { .. } => uniform.as_entire_binding(),
+                            Bound::Sampler { .. } => wgpu::BindingResource::Sampler(samplers.next().unwrap()),
+                            Bound::Texture { .. } => wgpu::BindingResource::TextureView(views.next().unwrap()),
+                        },
+                    })
+                    .collect();
+                device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("bindings worst case"),
+                    layout: &layouts[*g as usize],
+                    entries: &entries,
                 })
-                .collect();
-            device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("bindings worst case"),
-                layout: &layouts[*g as usize],
-                entries: &entries,
             })
-        })
-        .collect();
-    let target = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("out"),
-        size: wgpu::Extent3d { width: SIZE, height: SIZE, depth_or_array_layers: 1 },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-        view_formats: &[],
+            .collect();
+        let target = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("out"),
+            size: wgpu::Extent3d { width: SIZE, height: SIZE, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        let view = target.create_view(&Default::default());
+        let mut encoder = device.create_command_encoder(&Default::default());
+        let binds: Vec<Option<&wgpu::BindGroup>> = groups.iter().map(Some).collect();
+        kiln::render::gpu_util::fullscreen_groups(
+            &mut encoder,
+            "bindings worst case",
+            &pipeline,
+            &binds,
+            &view,
+            true,
+            None,
+        );
+        ctx.queue.submit([encoder.finish()]);
     });
-    let view = target.create_view(&Default::default());
-    let mut encoder = device.create_command_encoder(&Default::default());
-    let binds: Vec<Option<&wgpu::BindGroup>> = groups.iter().map(Some).collect();
-    kiln::render::gpu_util::fullscreen_groups(
-        &mut encoder,
-        "bindings worst case",
-        &pipeline,
-        &binds,
-        &view,
-        true,
-        None,
-    );
-    ctx.queue.submit([encoder.finish()]);
-    let error = pollster::block_on(scope.pop());
     assert!(error.is_none(), "{}\n--- shader ---\n{source}", error.unwrap());
 }

@@ -257,7 +257,11 @@ fn an_edit_rebuilds_only_the_passes_that_import_the_file() {
     // ggx.wgsl reaches the bake too.
     let rebuilt = r.reload_shaders_for(Some(&touch(&root, "ggx.wgsl"))).rebuilt;
     assert_eq!(sorted(rebuilt), ["dfg", "environment", "pbr_forward"]);
+    // A file is composed again only when it is named: brdf.wgsl changed, but the reload is told
+    // of another file, so nothing rebuilds (the text check alone would rebuild pbr_forward).
+    touch(&root, "brdf.wgsl");
     assert!(r.reload_shaders_for(Some(&["unrelated.wgsl".to_string()])).rebuilt.is_empty());
+    assert_eq!(r.reload_shaders_for(Some(&["brdf.wgsl".to_string()])).rebuilt, ["pbr_forward", "dfg"]);
     assert_eq!(r.pipeline_count(), pipelines, "a rebuilt pipeline replaces its old one");
 }
 

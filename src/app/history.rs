@@ -40,12 +40,9 @@ impl Workbench {
     /// Loads a scene file (TOML) or a glTF model (shown alone on the default stage); on failure
     /// the current scene stays and the error is shown.
     pub fn open(&mut self, ctx: &egui::Context, path: &Path) {
-        let lower = path.to_string_lossy().to_ascii_lowercase();
-        let loaded = if lower.ends_with(".gltf") || lower.ends_with(".glb") {
-            self.scene_for_model(path)
-        } else {
-            Scene::load(Some(path), &[]).map_err(|e| e.to_string())
-        };
+        let is_model = crate::scene::is_model_path(path);
+        let loaded =
+            if is_model { self.scene_for_model(path) } else { Scene::load(Some(path), &[]).map_err(|e| e.to_string()) };
         match loaded {
             Ok(scene) => {
                 // A model must also be readable as a mesh before it replaces the scene.
@@ -56,11 +53,10 @@ impl Workbench {
                     self.file_error = Some(format!("{e} (the current scene stays)"));
                     return;
                 }
-                let is_scene = !(lower.ends_with(".gltf") || lower.ends_with(".glb"));
-                self.path = is_scene.then(|| path.to_path_buf());
+                self.path = (!is_model).then(|| path.to_path_buf());
                 self.replace_scene(scene);
                 // A model's scene saves beside it as TOML, never over the model.
-                let field = if is_scene { path.to_path_buf() } else { path.with_extension("toml") };
+                let field = if is_model { path.with_extension("toml") } else { path.to_path_buf() };
                 self.path_field = field.display().to_string();
                 self.file_error = None;
                 self.start_watching(ctx, self.debounce);

@@ -272,7 +272,7 @@ impl Inspector {
     /// The inspector's controls. `targets` are the inspectable targets of the last frame: name,
     /// description, and whether it holds linear values (then sRGB encoding is on by default).
     pub fn ui(&mut self, ui: &mut egui::Ui, targets: &[(String, String, bool)]) {
-        let before = (self.target.clone(), self.settings, self.auto_range, self.histogram_mode);
+        let before = (self.settings, self.auto_range, self.histogram_mode);
         self.target_picker(ui, targets);
         if self.target.is_none() {
             return;
@@ -284,9 +284,10 @@ impl Inspector {
         if let Some(r) = &self.readback {
             readback_readout(ui, r, self.hovered);
         }
-        let after = (self.target.clone(), self.settings, self.auto_range, self.histogram_mode);
-        // What is read back is kept; only what is derived from it is computed again.
-        if after.1.channel != before.1.channel || after.3 != before.3 || (after.2 && !before.2) {
+        let after = (self.settings, self.auto_range, self.histogram_mode);
+        // What is read back is kept; only what is derived from it is computed again (a new
+        // target is read back by the picker itself).
+        if after.0.channel != before.0.channel || after.2 != before.2 || (after.1 && !before.1) {
             self.refresh();
         }
     }

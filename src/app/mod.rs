@@ -68,7 +68,7 @@ pub fn run(opts: Options) -> anyhow::Result<()> {
     let mut setup = egui_wgpu::WgpuSetupCreateNew::without_display_handle();
     setup.device_descriptor = Arc::new(|adapter| wgpu::DeviceDescriptor {
         label: Some("kiln workbench"),
-        required_features: adapter.features() & crate::render::context::optional_features(),
+        required_features: crate::render::adapters::device_features(adapter),
         required_limits: crate::render::bindings::required_limits(&adapter.limits()),
         ..Default::default()
     });

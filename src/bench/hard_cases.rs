@@ -41,11 +41,7 @@ type Case = (&'static str, Scene, Injection);
 pub fn run_hard_cases(args: &BenchConfig, shaders: ShaderLibrary) -> anyhow::Result<Vec<HardCase>> {
     let (w, h) = if args.quick { (96, 64) } else { (256, 192) };
     let mut r = Renderer::new(GpuContext::new_headless()?, shaders)?;
-    let hard = Scene::from_text(
-        crate::assets::AssetPath::Builtin("assets/scenes/hard_cases.toml".into()),
-        std::str::from_utf8(crate::assets::builtin_bytes("assets/scenes/hard_cases.toml").expect("embedded"))?,
-        &[],
-    )?;
+    let hard = super::builtin_scene("assets/scenes/hard_cases.toml")?;
     let mut cases = scene_cases(&hard, w, h)?;
     // The maps are read when a case renders: the folder lives until every case has.
     let maps = HardMaps { dir: tempfile::tempdir()? };

@@ -41,7 +41,13 @@ pub(super) fn shaft_settings(quick: bool) -> Vec<ShaftSetting> {
 
 /// How many 4096-sample references the shaft settings need (one per reference resolution).
 pub(super) fn shaft_references(quick: bool) -> usize {
-    if quick { 1 } else { 2 }
+    let mut resolutions: Vec<Resolution> = Vec::new();
+    for (_, _, _, reference) in shaft_settings(quick) {
+        if !resolutions.contains(&reference) {
+            resolutions.push(reference);
+        }
+    }
+    resolutions.len()
 }
 
 /// `base` with only bloom on, at the given method, resolution, blur passes and pyramid levels.

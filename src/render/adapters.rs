@@ -4,7 +4,17 @@
 
 use serde::Serialize;
 
-use crate::render::context::optional_features;
+use crate::render::plan::TargetFormats;
+
+/// Features Kiln uses when the adapter has them.
+pub fn optional_features() -> wgpu::Features {
+    wgpu::Features::TIMESTAMP_QUERY
+        | wgpu::Features::FLOAT32_FILTERABLE
+        // Blending (glTF BLEND materials) into an Rgba32Float lighting target.
+        | wgpu::Features::FLOAT32_BLENDABLE
+        // Multisampling an Rgba32Float lighting target is an adapter-specific capability.
+        | wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES
+}
 
 /// One adapter as `kiln info` shows it.
 #[derive(Debug, Clone, Serialize)]
@@ -23,12 +33,56 @@ pub struct AdapterReport {
     pub refusals: Vec<String>,
 }
 
-fn renders(adapter: &wgpu::Adapter, format: wgpu::TextureFormat) -> bool {
+/// The features a device made on `adapter` gets: those of [`optional_features`] it has.
+pub fn device_features(adapter: &wgpu::Adapter) -> wgpu::Features {
+    adapter.features() & optional_features()
+}
+
+/// What `format` can do on `adapter` for a device with `features`: the adapter's own answer
+/// where the device may use it, else what WebGPU guarantees.
+fn format_flags(
+    adapter: &wgpu::Adapter,
+    features: wgpu::Features,
+    format: wgpu::TextureFormat,
+) -> wgpu::TextureFormatFeatureFlags {
+    if features.contains(wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES) {
+        adapter.get_texture_format_features(format).flags
+    } else {
+        format.guaranteed_format_features(features).flags
+    }
+}
+
+/// Whether `adapter` renders into `format`.
+pub fn renders(adapter: &wgpu::Adapter, format: wgpu::TextureFormat) -> bool {
     adapter.get_texture_format_features(format).allowed_usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
 }
 
-fn has(adapter: &wgpu::Adapter, format: wgpu::TextureFormat, flag: wgpu::TextureFormatFeatureFlags) -> bool {
-    adapter.get_texture_format_features(format).flags.contains(flag)
+/// Whether a target of `format` can be drawn with `samples` samples and resolved.
+pub fn multisamples(
+    adapter: &wgpu::Adapter,
+    features: wgpu::Features,
+    format: wgpu::TextureFormat,
+    samples: u32,
+) -> bool {
+    let flags = format_flags(adapter, features, format);
+    flags.sample_count_supported(samples) && flags.contains(wgpu::TextureFormatFeatureFlags::MULTISAMPLE_RESOLVE)
+}
+
+/// Whether a target of `format` can be blended into.
+pub fn blends(adapter: &wgpu::Adapter, features: wgpu::Features, format: wgpu::TextureFormat) -> bool {
+    use wgpu::TextureFormat::{R32Float, Rg32Float, Rgba32Float};
+    let float32 = matches!(format, R32Float | Rg32Float | Rgba32Float);
+    format_flags(adapter, features, format).contains(wgpu::TextureFormatFeatureFlags::BLENDABLE)
+        && (!float32 || features.contains(wgpu::Features::FLOAT32_BLENDABLE))
+}
+
+/// The plan's device-dependent formats ([`TargetFormats`]): `view_depth` is R32Float where it
+/// can be rendered into and filtered (user passes sample their inputs filtered), else R16Float.
+pub fn target_formats(adapter: &wgpu::Adapter, features: wgpu::Features) -> TargetFormats {
+    use wgpu::TextureFormat::{R16Float, R32Float};
+    let filters = features.contains(wgpu::Features::FLOAT32_FILTERABLE)
+        && format_flags(adapter, features, R32Float).contains(wgpu::TextureFormatFeatureFlags::FILTERABLE);
+    TargetFormats { view_depth: if renders(adapter, R32Float) && filters { R32Float } else { R16Float } }
 }
 
 /// What Kiln refuses or substitutes on `adapter`, each with why and what to use instead; the
@@ -36,8 +90,7 @@ fn has(adapter: &wgpu::Adapter, format: wgpu::TextureFormat, flag: wgpu::Texture
 /// `GpuContext::target_formats`).
 pub fn refusals(adapter: &wgpu::Adapter) -> Vec<String> {
     use wgpu::TextureFormat::{R32Float, Rgba16Float, Rgba32Float};
-    use wgpu::TextureFormatFeatureFlags as F;
-    let features = adapter.features();
+    let features = device_features(adapter);
     let mut out = Vec::new();
     if !renders(adapter, Rgba32Float) {
         out.push(
@@ -46,19 +99,17 @@ pub fn refusals(adapter: &wgpu::Adapter) -> Vec<String> {
                 .to_string(),
         );
     } else {
-        if !has(adapter, Rgba32Float, F::MULTISAMPLE_X4) {
+        if !multisamples(adapter, features, Rgba32Float, 4) {
             out.push("render.msaa > 1 with rgba32_float is refused: Rgba32Float does not multisample here".into());
         }
-        if !(features.contains(wgpu::Features::FLOAT32_BLENDABLE) && has(adapter, Rgba32Float, F::BLENDABLE)) {
+        if !blends(adapter, features, Rgba32Float) {
             out.push("BLEND materials with rgba32_float are refused: Rgba32Float does not blend here".into());
         }
     }
-    if !has(adapter, Rgba16Float, F::MULTISAMPLE_X4) {
+    if !multisamples(adapter, features, Rgba16Float, 4) {
         out.push("render.msaa = 4 is refused: Rgba16Float does not multisample 4× here".into());
     }
-    let float32_filters =
-        features.contains(wgpu::Features::FLOAT32_FILTERABLE) && has(adapter, R32Float, F::FILTERABLE);
-    if !(renders(adapter, R32Float) && float32_filters) {
+    if target_formats(adapter, features).view_depth != R32Float {
         out.push(
             "view_depth is R16Float instead of R32Float (1 part in 2048): R32Float cannot be rendered into and filtered here"
                 .into(),

@@ -2,6 +2,7 @@
 
 use std::sync::{Arc, Mutex};
 
+use crate::render::adapters;
 use crate::render::plan::TargetFormats;
 
 /// A device and queue, with what the adapter can do.
@@ -18,6 +19,8 @@ pub struct GpuContext {
     lost: Arc<Mutex<Option<String>>>,
     /// The last error wgpu raised outside any error scope.
     uncaptured: Arc<Mutex<Option<String>>>,
+    /// What the plan's device-dependent targets are stored as on this device.
+    target_formats: TargetFormats,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -55,16 +58,6 @@ fn enable_seamless_cube_maps(device: &wgpu::Device) {
 
 #[cfg(not(any(windows, all(unix, not(any(target_os = "macos", target_os = "ios"))))))]
 fn enable_seamless_cube_maps(_device: &wgpu::Device) {}
-
-/// Features Kiln uses when the adapter has them.
-pub fn optional_features() -> wgpu::Features {
-    wgpu::Features::TIMESTAMP_QUERY
-        | wgpu::Features::FLOAT32_FILTERABLE
-        // Blending (glTF BLEND materials) into an Rgba32Float lighting target.
-        | wgpu::Features::FLOAT32_BLENDABLE
-        // Multisampling an Rgba32Float lighting target is an adapter-specific capability.
-        | wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES
-}
 
 impl GpuContext {
     /// A device with no window. `WGPU_BACKEND` and `WGPU_ADAPTER_NAME` choose the adapter.
@@ -108,7 +101,7 @@ impl GpuContext {
 
     pub fn from_adapter(adapter: wgpu::Adapter) -> Result<Self, ContextError> {
         let adapter_info = adapter.get_info();
-        let features = adapter.features() & optional_features();
+        let features = adapters::device_features(&adapter);
         let desc = wgpu::DeviceDescriptor {
             label: Some("kiln"),
             required_features: features,
@@ -149,7 +142,8 @@ impl GpuContext {
             enable_seamless_cube_maps(&device);
         }
         let timestamps = device.features().contains(wgpu::Features::TIMESTAMP_QUERY);
-        GpuContext { adapter, device, queue, adapter_info, timestamps, lost, uncaptured }
+        let target_formats = adapters::target_formats(&adapter, device.features());
+        GpuContext { adapter, device, queue, adapter_info, timestamps, lost, uncaptured, target_formats }
     }
 
     /// Why the device was lost, once it has been. Polls the device (without waiting), which is
@@ -175,45 +169,23 @@ impl GpuContext {
 
     /// Whether a render target of `format` can be drawn with `samples` samples and resolved.
     pub fn can_multisample(&self, format: wgpu::TextureFormat, samples: u32) -> bool {
-        let features = self.device.features();
-        let flags = if features.contains(wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES) {
-            self.adapter.get_texture_format_features(format).flags
-        } else {
-            format.guaranteed_format_features(features).flags
-        };
-        flags.sample_count_supported(samples) && flags.contains(wgpu::TextureFormatFeatureFlags::MULTISAMPLE_RESOLVE)
+        adapters::multisamples(&self.adapter, self.device.features(), format, samples)
     }
 
-    /// The target formats this device takes ([`TargetFormats`]).
+    /// The target formats this device takes ([`TargetFormats`]), chosen when it was made.
     pub fn target_formats(&self) -> TargetFormats {
-        let flags = self.adapter.get_texture_format_features(wgpu::TextureFormat::R32Float);
-        let renders = flags.allowed_usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT);
-        let filters = self.device.features().contains(wgpu::Features::FLOAT32_FILTERABLE)
-            && flags.flags.contains(wgpu::TextureFormatFeatureFlags::FILTERABLE);
-        let view_depth = if renders && filters { wgpu::TextureFormat::R32Float } else { wgpu::TextureFormat::R16Float };
-        TargetFormats { view_depth }
+        self.target_formats
     }
 
     /// Whether the adapter renders into `format` (wgpu's GL backend on Mesa renders into no
     /// 32-bit float target).
     pub fn can_render(&self, format: wgpu::TextureFormat) -> bool {
-        self.adapter.get_texture_format_features(format).allowed_usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
+        adapters::renders(&self.adapter, format)
     }
 
     /// Whether a render target of `format` can be blended into.
     pub fn can_blend(&self, format: wgpu::TextureFormat) -> bool {
-        let features = self.device.features();
-        let flags = if features.contains(wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES) {
-            self.adapter.get_texture_format_features(format).flags
-        } else {
-            format.guaranteed_format_features(features).flags
-        };
-        let float32 = matches!(
-            format,
-            wgpu::TextureFormat::R32Float | wgpu::TextureFormat::Rg32Float | wgpu::TextureFormat::Rgba32Float
-        );
-        flags.contains(wgpu::TextureFormatFeatureFlags::BLENDABLE)
-            && (!float32 || features.contains(wgpu::Features::FLOAT32_BLENDABLE))
+        adapters::blends(&self.adapter, self.device.features(), format)
     }
 
     /// Whether the adapter filters anisotropically (else `render.anisotropy` is clamped to 1).

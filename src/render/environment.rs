@@ -624,18 +624,26 @@ impl EnvironmentGpu {
         let dummy = Dummies::new(device);
         let mut bake = Bake::new(ctx, self, &params);
         let mut slot = 0;
-        // 1. The map onto the cube's six faces, and onto the first level of a scratch chain.
-        //    The chain is built in scratch cubes, one per level, each sampled to make the next,
-        //    and every level is then drawn into `source`, which is sampled only once it is
-        //    whole: on GL, wgpu gives a texture the level range of the view it is sampled
-        //    through, and a texture sampled through one level can no more be drawn into at
-        //    another (the framebuffer is incomplete and the draw is lost).
+        // 1. The map onto the first level of a scratch chain, once (the costly draw: up to 8×8
+        //    sub-samples a texel), then copied by a draw, a bilinear tap at texel centres, into
+        //    level 0 of `source` and of the specular chain (roughness 0 stays sharp). The chain
+        //    is built in scratch cubes, one per level, each sampled to make the next, and each
+        //    level is copied into `source`, which is sampled only once it is whole. Both for GL:
+        //    wgpu's GL backend fails a copy between cube faces (GL_INVALID_OPERATION: the mirror
+        //    rendered black), and it gives a texture the level range of the view it is sampled
+        //    through, so a texture sampled at one level can no more be drawn into at another (the
+        //    framebuffer is incomplete and the draw is lost).
         let onto_cube = bake.bind(&equirect, &dummy.cube);
         let mut scratch = cube_texture(device, "environment_chain", size, 1, usage);
         for face in 0..6 {
-            bake.draw(&pipeline.equirect_to_cube, &onto_cube, slot, &face_view(&source, face, 0));
             bake.draw(&pipeline.equirect_to_cube, &onto_cube, slot, &face_view(&scratch, face, 0));
             slot += 1;
+        }
+        // Step 1's parameters (face, lod 0) are a copy's at level 0.
+        let copy = bake.bind(&dummy.equirect, &cube_view(&scratch, 0, Some(1)));
+        for face in 0..6 {
+            bake.draw(&pipeline.downsample, &copy, face as usize, &face_view(&source, face, 0));
+            bake.draw(&pipeline.downsample, &copy, face as usize, &face_view(&specular, face, 0));
         }
         // 2. Its mip chain, each level from the one above: a bilinear tap of the scratch level
         //    above into the next scratch level, then the same tap at texel centres (a copy)
@@ -655,13 +663,7 @@ impl EnvironmentGpu {
             }
             scratch = this;
         }
-        // 3. Level 0 of the specular chain is the map itself (roughness 0 stays sharp), drawn
-        //    again with step 1's parameters rather than copied: wgpu's GL backend fails a copy
-        //    between cube faces (GL_INVALID_OPERATION), which left the mirror black. The others
-        //    are prefiltered from the whole source chain.
-        for face in 0..6 {
-            bake.draw(&pipeline.equirect_to_cube, &onto_cube, face as usize, &face_view(&specular, face, 0));
-        }
+        // 3. The specular chain's other levels, prefiltered from the whole source chain.
         let all = cube_view(&source, 0, None);
         let bind = bake.bind(&dummy.equirect, &all);
         for level in 1..levels {

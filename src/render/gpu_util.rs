@@ -92,11 +92,12 @@ pub fn specialized_fullscreen_pipeline(
     constants: &[(&str, f64)],
 ) -> wgpu::RenderPipeline {
     let layouts: Vec<Option<&wgpu::BindGroupLayout>> = bind_group_layouts.iter().map(|l| Some(*l)).collect();
-    sparse_fullscreen_pipeline(device, label, module, entry, &layouts, format, blend, constants)
+    sparse_fullscreen_pipeline(device, label, module, entry, &layouts, format, blend, constants, 1)
 }
 
-/// [`specialized_fullscreen_pipeline`] whose layout may leave groups out (`None`): a user pass
-/// without Params has no group 1 but may have a group 2.
+/// [`specialized_fullscreen_pipeline`] whose layout may leave groups out (`None`: a user pass
+/// without Params has no group 1 but may have a group 2), drawing with `samples` samples (the
+/// background into a multisampled lighting target).
 #[allow(clippy::too_many_arguments)]
 pub fn sparse_fullscreen_pipeline(
     device: &wgpu::Device,
@@ -107,6 +108,7 @@ pub fn sparse_fullscreen_pipeline(
     format: wgpu::TextureFormat,
     blend: Option<wgpu::BlendState>,
     constants: &[(&str, f64)],
+    samples: u32,
 ) -> wgpu::RenderPipeline {
     let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(label),
@@ -130,18 +132,30 @@ pub fn sparse_fullscreen_pipeline(
         }),
         primitive: Default::default(),
         depth_stencil: None,
-        multisample: Default::default(),
+        multisample: wgpu::MultisampleState { count: samples, ..Default::default() },
         multiview_mask: None,
         cache: None,
     })
 }
 
 /// A module from composed WGSL.
-pub fn shader_module(device: &wgpu::Device, label: &str, wgsl: String) -> wgpu::ShaderModule {
+pub fn shader_module(device: &wgpu::Device, label: &str, wgsl: &str) -> wgpu::ShaderModule {
     device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(label),
         source: wgpu::ShaderSource::Wgsl(wgsl.into()),
     })
+}
+
+/// Runs `work` inside validation and internal error scopes and returns what it made with what
+/// wgpu refused meanwhile, if anything. The internal scope catches what a backend's shader
+/// compiler refuses (naga's GLSL writer on GL), which a validation scope alone lets through.
+pub fn in_error_scopes<T>(device: &wgpu::Device, work: impl FnOnce() -> T) -> (T, Option<wgpu::Error>) {
+    let internal = device.push_error_scope(wgpu::ErrorFilter::Internal);
+    let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let made = work();
+    let refused = pollster::block_on(validation.pop());
+    let failed = pollster::block_on(internal.pop());
+    (made, refused.or(failed))
 }
 
 /// Maps `slice` of a MAP_READ buffer, waits for the GPU, and copies the bytes out.

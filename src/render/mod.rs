@@ -189,10 +189,8 @@ impl Renderer {
         if let Some(reason) = self.ctx.lost_reason() {
             return Err(RenderError::DeviceLost { reason });
         }
-        let internal = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Internal);
-        let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let result = self.render_inner(scene, width, height);
-        let gpu_error = pollster::block_on(scope.pop()).or(pollster::block_on(internal.pop()));
+        let device = self.ctx.device.clone();
+        let (result, gpu_error) = gpu_util::in_error_scopes(&device, || self.render_inner(scene, width, height));
         // A refusal outside any scope since the last frame fails this one (taken on every path,
         // so that it never fails a later, good frame).
         let stray = self.ctx.take_uncaptured_error();

@@ -19,6 +19,7 @@ use std::hash::{Hash, Hasher};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Instant;
 
+use crate::render::gpu_util::{in_error_scopes, shader_module};
 use crate::shaders::{ShaderError, ShaderLibrary, ValidatedShader, content_hash};
 
 /// Who builds a pipeline and answers for it in reload reports.
@@ -111,25 +112,12 @@ fn variant_hash(owner: Owner, variant: &impl Hash) -> u64 {
     h.finish()
 }
 
-/// Builds inside validation and internal error scopes: what wgpu refused is an `Err`. The
-/// internal scope catches what a backend's shader compiler refuses (naga's GLSL writer on GL).
+/// Builds inside error scopes ([`in_error_scopes`]): what wgpu refused is an `Err`.
 fn scoped<T>(device: &wgpu::Device, build: impl FnOnce() -> T) -> Result<T, String> {
-    let internal = device.push_error_scope(wgpu::ErrorFilter::Internal);
-    let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let built = build();
-    let refused = pollster::block_on(validation.pop());
-    let failed = pollster::block_on(internal.pop());
-    match refused.or(failed) {
-        None => Ok(built),
-        Some(e) => Err(e.to_string()),
+    match in_error_scopes(device, build) {
+        (built, None) => Ok(built),
+        (_, Some(e)) => Err(e.to_string()),
     }
-}
-
-fn gpu_module(device: &wgpu::Device, label: &str, text: &str) -> wgpu::ShaderModule {
-    device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(label),
-        source: wgpu::ShaderSource::Wgsl(text.into()),
-    })
 }
 
 impl PipelineCache {
@@ -221,11 +209,8 @@ impl PipelineCache {
         text: &str,
     ) -> Result<ModuleId, PipelineError> {
         let owner = key.owner;
-        let gpu = scoped(device, || gpu_module(device, &key.shader, text)).map_err(|message| PipelineError::Gpu {
-            owner,
-            what: "its shader module",
-            message,
-        })?;
+        let gpu = scoped(device, || shader_module(device, &key.shader, text))
+            .map_err(|message| PipelineError::Gpu { owner, what: "its shader module", message })?;
         let mut inner = self.lock();
         if !inner.owners.contains(&owner) {
             inner.owners.push(owner);
@@ -381,7 +366,7 @@ impl PipelineCache {
             return m.stale.take().map(|_| Ok(()));
         }
         let built = scoped(device, || {
-            let gpu = gpu_module(device, &m.key.shader, &shader.composed.text);
+            let gpu = shader_module(device, &m.key.shader, &shader.composed.text);
             let pipelines: Vec<(u64, wgpu::RenderPipeline)> =
                 m.recipes.iter().map(|(variant, recipe)| (*variant, recipe(device, &gpu))).collect();
             (gpu, pipelines)

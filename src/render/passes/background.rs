@@ -11,6 +11,7 @@ use std::collections::HashMap;
 
 use crate::render::environment::EnvironmentLighting;
 use crate::render::error::RenderError;
+use crate::render::gpu_util::sparse_fullscreen_pipeline;
 use crate::render::pass::{FrameInputs, FramePass, PassGpu};
 use crate::render::pipelines::{ModuleId, PipelineError, PipelineId};
 use crate::render::plan::{LightingTarget, PlanBuilder, PlannedPass, hdr_texture_format};
@@ -88,37 +89,10 @@ fn build(
     frame_layout: &wgpu::BindGroupLayout,
     lighting_layout: &wgpu::BindGroupLayout,
 ) -> wgpu::RenderPipeline {
-    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some("background"),
-        bind_group_layouts: &[Some(frame_layout), Some(lighting_layout)],
-        immediate_size: 0,
-    });
+    let layouts = [Some(frame_layout), Some(lighting_layout)];
+    let format = hdr_texture_format(key.hdr_format);
     let constants = [("BLURRED", key.blurred as u32 as f64)];
-    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some("background"),
-        layout: Some(&layout),
-        vertex: wgpu::VertexState {
-            module,
-            entry_point: Some("vs_fullscreen"),
-            compilation_options: Default::default(),
-            buffers: &[],
-        },
-        fragment: Some(wgpu::FragmentState {
-            module,
-            entry_point: Some("fs_background"),
-            compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
-            targets: &[Some(wgpu::ColorTargetState {
-                format: hdr_texture_format(key.hdr_format),
-                blend: None,
-                write_mask: wgpu::ColorWrites::ALL,
-            })],
-        }),
-        primitive: Default::default(),
-        depth_stencil: None,
-        multisample: wgpu::MultisampleState { count: key.msaa, ..Default::default() },
-        multiview_mask: None,
-        cache: None,
-    })
+    sparse_fullscreen_pipeline(device, "background", module, "fs_background", &layouts, format, None, &constants, key.msaa)
 }
 
 impl FramePass for BackgroundPass {
@@ -143,7 +117,7 @@ impl FramePass for BackgroundPass {
         encoder: &mut wgpu::CommandEncoder,
         timestamps: PassTimestamps,
     ) -> Result<(), RenderError> {
-        let Some(id) = self.pipelines.get(&Self::key(frame)) else { return Ok(()) };
+        let id = self.pipelines.get(&Self::key(frame)).ok_or(PipelineError::Unbuilt { owner: planned.name })?;
         let pipeline = frame.pipelines.get(*id)?;
         let view = targets.view(planned.kept::<LightingTarget>()?.drawn());
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {

@@ -151,7 +151,7 @@ impl FramePass for CompositePass {
     ) -> Result<(), RenderError> {
         let (plan, post) = (frame.plan, &frame.scene.desc.post);
         let Targets { hdr_in, bloom, shafts, out } = planned.kept()?;
-        let Some(variant) = self.variants.get(&key_of(frame)) else { return Ok(()) };
+        let variant = self.variants.get(&key_of(frame)).ok_or(PipelineError::Unbuilt { owner: planned.name })?;
         // The pyramid sums its levels: the bloom publishes the scale that averages them.
         let bloom_scale = plan.published("bloom").map_or(1.0, |p| p.scale);
         let uniforms = gpu_data::CompositeUniforms {

@@ -149,7 +149,7 @@ impl FramePass for DepthResolvePass {
             usage: wgpu::BufferUsages::UNIFORM,
         });
         let key = Self::key(frame, planned)?;
-        let Some(id) = self.pipelines.get(&key) else { return Ok(()) };
+        let id = self.pipelines.get(&key).ok_or(PipelineError::Unbuilt { owner: planned.name })?;
         let layout = &self.layouts[key.0 as usize];
         let depth = targets
             .texture(*depth)

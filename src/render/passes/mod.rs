@@ -63,21 +63,9 @@ macro_rules! frame_passes {
                 }
             }
 
-            /// The pass's own shader file: its module's stem.
-            pub fn shader(self) -> &'static str {
-                match self {
-                    $(PassId::$id => concat!(stringify!($module), ".wgsl")),+
-                }
-            }
-
             /// Position in the frame.
             pub fn index(self) -> usize {
                 self as usize
-            }
-
-            /// The pass as the frame lists it.
-            pub fn entry(self) -> &'static PassEntry {
-                &FRAME[self.index()]
             }
 
             /// The pass as `plan` planned it.

@@ -15,7 +15,7 @@ use crate::material::{AlphaMode, MapSlot, SamplerDesc, Wrap};
 use crate::render::environment::EnvironmentLighting;
 use crate::render::error::RenderError;
 use crate::render::pass::{FrameInputs, FramePass, LightingOverride, PassGpu};
-use crate::render::pipelines::{Compose, Owner, PipelineCache, PipelineError, PipelineId};
+use crate::render::pipelines::{Compose, Owner, PipelineError, PipelineId};
 use crate::render::plan::{LightingTarget, PlanBuilder, PlannedPass, Target, TargetDesc};
 use crate::render::scene_gpu::{Culling, gpu_data};
 use crate::render::targets::TargetViews;
@@ -26,7 +26,6 @@ use crate::settings::{BrdfModel, DebugView, HdrFormat};
 /// The define under which pbr_forward.wgsl composes debug_view.wgsl.
 pub const DEBUG_VIEW_DEFINE: &str = "DEBUG_VIEW";
 use crate::shaders::user::UserMaterialShader;
-use crate::shaders::ShaderLibrary;
 
 /// Reads the background when the background pass drew one; writes `scene_hdr` (and with MSAA
 /// `scene_hdr_msaa`) and `depth`.
@@ -183,13 +182,8 @@ pub struct Variant {
 /// frame, the variant and bind group of each draw item.
 pub struct PbrForwardPass {
     frame_layout: wgpu::BindGroupLayout,
-    /// Group 2 by lighting mode, as the environment made them (taken from the first frame
-    /// of each mode).
-    lighting_layouts: HashMap<EnvironmentLighting, wgpu::BindGroupLayout>,
     samplers: HashMap<SamplerKey, wgpu::Sampler>,
     variants: HashMap<VariantKey, Variant>,
-    /// The user materials of the variants built, by hash.
-    user_materials: HashMap<u64, Arc<UserMaterialShader>>,
     /// This frame's draws: the variant key and object bind group of each item, from `prepare`.
     draws: Vec<(VariantKey, wgpu::BindGroup)>,
 }
@@ -299,10 +293,8 @@ impl PbrForwardPass {
     pub fn new(frame_layout: &wgpu::BindGroupLayout) -> Self {
         PbrForwardPass {
             frame_layout: frame_layout.clone(),
-            lighting_layouts: HashMap::new(),
             samplers: HashMap::new(),
             variants: HashMap::new(),
-            user_materials: HashMap::new(),
             draws: Vec::new(),
         }
     }
@@ -312,17 +304,17 @@ impl PbrForwardPass {
         self.samplers.entry(key).or_insert_with(|| create_sampler(device, key)).clone()
     }
 
-    /// The variant for `key`, built in `pipelines` on first use.
-    pub fn variant(
+    /// The variant for `key` (made with the user material `user` when it has one), built in
+    /// the frame's pipeline cache on first use, its group 2 laid out as the frame's lighting.
+    fn variant(
         &mut self,
-        device: &wgpu::Device,
-        shaders: &ShaderLibrary,
-        pipelines: &PipelineCache,
+        frame: &FrameInputs,
         owner: Owner,
         key: VariantKey,
+        user: Option<&Arc<UserMaterialShader>>,
     ) -> Result<&Variant, PipelineError> {
         if !self.variants.contains_key(&key) {
-            let v = self.build_variant(device, shaders, pipelines, owner, key)?;
+            let v = self.build_variant(frame, owner, key, user)?;
             self.variants.insert(key, v);
         }
         Ok(&self.variants[&key])
@@ -330,31 +322,25 @@ impl PbrForwardPass {
 
     fn build_variant(
         &self,
-        device: &wgpu::Device,
-        shaders: &ShaderLibrary,
-        pipelines: &PipelineCache,
+        frame: &FrameInputs,
         owner: Owner,
         key: VariantKey,
+        user: Option<&Arc<UserMaterialShader>>,
     ) -> Result<Variant, PipelineError> {
+        let (device, shaders, pipelines) = (&frame.ctx.device, frame.shaders, frame.pipelines);
         let defines = key.defines();
-        let module = match key.user_material {
-            Some(UserMaterialKey { hash, .. }) => {
-                let user =
-                    self.user_materials.get(&hash).expect("`prepare` records a user material before its variants");
+        let module = match (key.user_material, user) {
+            (Some(UserMaterialKey { hash, .. }), Some(user)) => {
                 let (user, composed_defines) = (user.clone(), defines.clone());
                 let compose: Compose = Arc::new(move |lib| user.compose(lib, &composed_defines));
                 let name = format!("user material {hash:016x}");
                 pipelines.composed(device, shaders, owner, &name, &defines, Some(hash), compose)?
             }
-            None => pipelines.library(device, shaders, owner, "pbr_forward.wgsl", &defines)?,
+            _ => pipelines.library(device, shaders, owner, "pbr_forward.wgsl", &defines)?,
         };
-        let lighting_layout = self
-            .lighting_layouts
-            .get(&key.environment)
-            .expect("`prepare` records the group-2 layout of a lighting mode before building its variants")
-            .clone();
         let object_layout = object_layout(device, key);
-        let groups = [self.frame_layout.clone(), object_layout.clone(), lighting_layout];
+        // The environment makes one group-2 layout per lighting mode, for the renderer's life.
+        let groups = [self.frame_layout.clone(), object_layout.clone(), frame.lighting.layout.clone()];
         let pipeline = pipelines.render(device, module, key, move |device, module| {
             let [frame, object, lighting] = &groups;
             forward_pipeline(device, module, key, [frame, object, lighting])
@@ -402,12 +388,10 @@ impl FramePass for PbrForwardPass {
         let render = &frame.scene.desc.render;
         let anisotropy = if frame.ctx.anisotropic_filtering() { render.anisotropy } else { 1 };
         let device = &frame.ctx.device;
-        self.lighting_layouts.entry(frame.lighting.lighting).or_insert_with(|| frame.lighting.layout.clone());
         // A user material edited away leaves no variant behind: only this frame's are kept.
         let used: Vec<u64> =
             frame.geometry.items.iter().filter_map(|i| i.user_material.as_ref().map(|(s, _)| s.hash)).collect();
         self.variants.retain(|k, _| k.user_material.is_none_or(|u| used.contains(&u.hash)));
-        self.user_materials.retain(|h, _| used.contains(h));
         frame.pipelines.retain_tagged(pass.name, |h| used.contains(&h));
         let mut draws = Vec::with_capacity(frame.geometry.items.len());
         for item in &frame.geometry.items {
@@ -434,10 +418,8 @@ impl FramePass for PbrForwardPass {
                 }),
                 debug_view: render.debug_view,
             };
-            if let Some((shader, _)) = &item.user_material {
-                self.user_materials.entry(shader.hash).or_insert_with(|| shader.clone());
-            }
-            let layout = self.variant(device, frame.shaders, frame.pipelines, pass.name, key)?.object_layout.clone();
+            let user = item.user_material.as_ref().map(|(shader, _)| shader);
+            let layout = self.variant(frame, pass.name, key, user)?.object_layout.clone();
             let mut desc = item.sampler;
             desc.mip_nearest |= render.mip_filter == crate::settings::MipFilter::Nearest;
             let sampler = self.sampler(device, SamplerKey { desc, anisotropy });
@@ -505,7 +487,7 @@ impl FramePass for PbrForwardPass {
             pass.set_bind_group(0, &frame.geometry.frame_bind, &[]);
             pass.set_bind_group(2, &frame.lighting.bind, &[]);
             for (item, (key, bind)) in frame.geometry.items.iter().zip(&self.draws) {
-                let Some(variant) = self.variants.get(key) else { continue };
+                let variant = self.variants.get(key).ok_or(PipelineError::Unbuilt { owner: planned.name })?;
                 pass.set_pipeline(&frame.pipelines.get(variant.pipeline)?);
                 pass.set_bind_group(1, bind, &[]);
                 item.mesh.draw(&mut pass);

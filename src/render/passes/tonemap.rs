@@ -136,7 +136,7 @@ impl FramePass for TonemapPass {
         encoder: &mut wgpu::CommandEncoder,
         timestamps: PassTimestamps,
     ) -> Result<(), RenderError> {
-        let Some(id) = self.pipelines.get(&TonemapKey::of_scene(frame.scene)) else { return Ok(()) };
+        let id = self.pipelines.get(&TonemapKey::of_scene(frame.scene)).ok_or(PipelineError::Unbuilt { owner: planned.name })?;
         let pipeline = frame.pipelines.get(*id)?;
         let Targets { hdr_in, out } = planned.kept()?;
         let hdr_in = targets.view(*hdr_in);

@@ -207,7 +207,7 @@ impl UserPostPass {
             while layouts.last().is_some_and(Option::is_none) {
                 layouts.pop();
             }
-            sparse_fullscreen_pipeline(device, "user_post", module, POST_ENTRY_POINT, &layouts, format, None, &[])
+            sparse_fullscreen_pipeline(device, "user_post", module, POST_ENTRY_POINT, &layouts, format, None, &[], 1)
         })?;
         Ok(UserPipeline { pipeline, params_layout, inputs_layout })
     }
@@ -275,7 +275,10 @@ impl FramePass for UserPostPass {
         };
         let pass = &frame.scene.user_passes[step.index];
         let Some(shader) = pass.shader.as_deref() else { return Ok(()) };
-        let Some(p) = self.pipelines.get(&(shader.hash, self.format(frame))) else { return Ok(()) };
+        let p = self
+            .pipelines
+            .get(&(shader.hash, self.format(frame)))
+            .ok_or(PipelineError::Unbuilt { owner: planned.name })?;
         let device = &frame.ctx.device;
         let (w, h) = frame.plan.view.size();
         let uniform = PostFrame {

@@ -26,7 +26,7 @@ impl CopyPass {
             label: Some("copy"),
             entries: &[texture_entry(0, false)],
         });
-        let module = shader_module(&ctx.device, Self::SHADER, shader.composed.text);
+        let module = shader_module(&ctx.device, Self::SHADER, &shader.composed.text);
         let timestamps = ctx.timestamps.then(|| Timestamps::new(&ctx.device, 1));
         Ok(CopyPass { layout, module, last: None, timestamps })
     }
