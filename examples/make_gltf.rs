@@ -11,6 +11,7 @@
 //! | `mask_quad.gltf` | data-URI image with a checker alpha, alphaMode MASK, doubleSided |
 //! | `blend_quads.gltf` | two overlapping half-transparent quads listed front first (BLEND) |
 //! | `normal_tilt.gltf` | a quad whose normal map tilts every normal toward +u and image-up |
+//! | `three_lights.gltf` | KHR_lights_punctual's three kinds on nodes: a ranged point light, a spot with its cone turned 45° down by its node, a directional light turned straight down under a parent, over a floor quad |
 
 use std::path::Path;
 
@@ -430,6 +431,45 @@ fn normal_tilt(dir: &Path) {
     write_gltf(&dir.join("normal_tilt.gltf"), &doc);
 }
 
+fn three_lights(dir: &Path) {
+    let mut buf = Buffer::default();
+    let (qp, qn, quv, qi) = quad(4.0, 4.0, [0.0, 0.0, 0.0]);
+    let quad_p = buf.floats(&qp, 3, true);
+    let quad_n = buf.floats(&qn, 3, false);
+    let quad_uv = buf.floats(&quv, 2, false);
+    let quad_i = buf.indices(&qi, 5121);
+    let half = std::f32::consts::FRAC_1_SQRT_2;
+    // sin and cos of 22.5°: a quaternion of −45° about +X.
+    let (s, c) = (0.382_683_43f32, 0.923_879_5f32);
+    let doc = json!({
+        "asset": asset(),
+        "extensionsUsed": ["KHR_lights_punctual"],
+        "extensions": { "KHR_lights_punctual": { "lights": [
+            { "name": "bulb", "type": "point", "color": [1.0, 0.5, 0.25], "intensity": 20.0, "range": 10.0 },
+            { "name": "spot", "type": "spot", "intensity": 40.0,
+              "spot": { "innerConeAngle": 0.2, "outerConeAngle": 0.6 } },
+            { "name": "sun", "type": "directional", "color": [1.0, 1.0, 0.9], "intensity": 3.0 }] } },
+        "scene": 0,
+        "scenes": [{ "nodes": [0, 1, 2, 3] }],
+        "nodes": [
+            { "name": "floor", "mesh": 0, "rotation": [-half, 0.0, 0.0, half] },
+            { "name": "bulb", "translation": [1.0, 2.0, 0.0], "extensions": { "KHR_lights_punctual": { "light": 0 } } },
+            // −Z turned 45° down toward −Y.
+            { "name": "spot", "translation": [0.0, 2.0, 1.0], "rotation": [-s, 0.0, 0.0, c],
+              "extensions": { "KHR_lights_punctual": { "light": 1 } } },
+            // The parent turns −Z straight down; the sun inherits it.
+            { "name": "sun_parent", "rotation": [-half, 0.0, 0.0, half], "children": [4] },
+            { "name": "sun", "translation": [0.0, 0.0, 5.0], "extensions": { "KHR_lights_punctual": { "light": 2 } } }],
+        "meshes": [{ "name": "floor", "primitives": [
+            { "attributes": { "POSITION": quad_p, "NORMAL": quad_n, "TEXCOORD_0": quad_uv }, "indices": quad_i, "material": 0 }] }],
+        "materials": [{ "name": "grey", "pbrMetallicRoughness": { "baseColorFactor": [0.5, 0.5, 0.5, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.7 } }],
+        "buffers": [{ "uri": buf.data_uri(), "byteLength": buf.bin.len() }],
+        "bufferViews": buf.views,
+        "accessors": buf.accessors,
+    });
+    write_gltf(&dir.join("three_lights.gltf"), &doc);
+}
+
 fn main() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models");
     std::fs::create_dir_all(&dir).expect("create assets/models");
@@ -439,4 +479,5 @@ fn main() {
     mask_quad(&dir);
     blend_quads(&dir);
     normal_tilt(&dir);
+    three_lights(&dir);
 }

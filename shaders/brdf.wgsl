@@ -1,4 +1,4 @@
-// brdf.wgsl: the Cook-Torrance microfacet BRDF and point-light evaluation. Import-only.
+// brdf.wgsl: the Cook-Torrance microfacet BRDF, and a surface lit by one light. Import-only.
 //
 // Standard model (BRDF_STANDARD), as in Filament's documentation and glTF 2.0 Appendix B:
 //   f = D·V·F + (1 − F)(1 − metallic)·albedo/π
@@ -19,9 +19,9 @@
 // inputs are replaced before use.
 #import "numeric.wgsl"
 #import "ggx.wgsl"
+#import "lights.wgsl"
 
 const MIN_N_DOT_V: f32 = 1e-4;
-const MIN_LIGHT_DISTANCE_SQ: f32 = 1e-4;
 
 const BRDF_STANDARD: u32 = 0u;
 const BRDF_UE4: u32 = 1u;
@@ -144,42 +144,28 @@ fn brdf_lobes(model: u32, n: vec3f, v: vec3f, l: vec3f, surface: Surface) -> Lob
     return out;
 }
 
-// Reflected radiance from one point light of radiant intensity `intensity` (W/sr, per channel).
-// Falloff 1/max(d², 1e-4), with the Frostbite/Filament window saturate(1 − (d/range)⁴)² when range > 0.
-fn point_light_radiance(model: u32, n: vec3f, v: vec3f, position: vec3f, surface: Surface,
-                        light_position: vec3f, intensity: vec3f, range: f32) -> vec3f {
-    let lobes = point_light_lobes(model, n, v, position, surface, light_position, intensity, range);
-    return lobes.specular + lobes.diffuse;
-}
-
-fn point_light_lobes(model: u32, n: vec3f, v: vec3f, position: vec3f, surface: Surface,
-                     light_position: vec3f, intensity: vec3f, range: f32) -> Lobes {
+// Reflected radiance from one light's incident light (lights.wgsl `incident`), lobe by lobe.
+// A light at the point itself (l = 0) lights it along the normal.
+fn light_lobes(model: u32, n: vec3f, v: vec3f, surface: Surface, light: Incident) -> Lobes {
     var none: Lobes;
     none.specular = vec3f(0.0);
     none.diffuse = vec3f(0.0);
-    let to_light = light_position - position;
-    let d2 = dot(to_light, to_light);
-    // A light at the shading point has no direction: take the normal rather than normalize(0).
-    let l = select(n, to_light * inverseSqrt(d2), d2 > 1e-20);
+    let l = select(light.l, n, dot(light.l, light.l) == 0.0);
     let n_dot_l = dot(n, l);
-    if !(n_dot_l > 0.0) {
-        return none;
-    }
-    var attenuation = 1.0 / max(d2, MIN_LIGHT_DISTANCE_SQ);
-    if range > 0.0 {
-        let x = d2 / (range * range);
-        let window = clamp(1.0 - x * x, 0.0, 1.0);
-        attenuation *= window * window;
-    }
-    if !(attenuation > 0.0) {
+    if !(n_dot_l > 0.0) || !(max(light.irradiance.r, max(light.irradiance.g, light.irradiance.b)) > 0.0) {
         return none;
     }
     let lobes = brdf_lobes(model, n, v, l, surface);
-    let scale = intensity * (min(n_dot_l, 1.0) * attenuation);
+    let scale = light.irradiance * min(n_dot_l, 1.0);
     var out: Lobes;
     out.specular = lobes.specular * scale;
     out.diffuse = lobes.diffuse * scale;
     return out;
+}
+
+fn light_radiance(model: u32, n: vec3f, v: vec3f, surface: Surface, light: Incident) -> vec3f {
+    let lobes = light_lobes(model, n, v, surface, light);
+    return lobes.specular + lobes.diffuse;
 }
 
 // Directional albedo of the specular lobe under uniform lighting, split-sum style

@@ -17,9 +17,8 @@ struct ProbeInput {
     albedo_roughness: vec4f,
     // x metallic, y α for the D/G1/V terms, zw unused.
     params: vec4f,
-    // Light for point_light_radiance: xyz position (the shading point is the origin), w range.
-    light_position: vec4f,
-    light_intensity: vec4f,
+    // The light (lights.wgsl); the shading point is the origin.
+    light: Light,
 }
 
 // Keep in sync with `ProbeOutput` in src/render/brdf_probe.rs.
@@ -28,8 +27,10 @@ struct ProbeOutput {
     brdf: vec4f,
     // x D(h), y G1(v), z V(v, l), w unused; all at α = params.y.
     terms: vec4f,
-    // rgb point_light_radiance.
+    // rgb light_radiance of the light.
     light: vec4f,
+    // rgb the light's incident irradiance, w its distance.
+    incident: vec4f,
 }
 
 @group(0) @binding(0) var<storage, read> inputs: array<ProbeInput>;
@@ -57,7 +58,8 @@ fn cs_main(@builtin(global_invocation_id) id: vec3u) {
         smith_g1_ggx(n_dot_v, alpha),
         v_smith_ggx_correlated(n_dot_v, n_dot_l, alpha),
         0.0);
-    out.light = vec4f(point_light_radiance(BRDF_MODEL, n, p.v.xyz, vec3f(0.0), s,
-                                           p.light_position.xyz, p.light_intensity.rgb, p.light_position.w), 0.0);
+    let light = incident(p.light, vec3f(0.0));
+    out.light = vec4f(light_radiance(BRDF_MODEL, n, p.v.xyz, s, light), 0.0);
+    out.incident = vec4f(light.irradiance, light.distance);
     outputs[i] = out;
 }

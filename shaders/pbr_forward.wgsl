@@ -192,12 +192,13 @@ fn environment_irradiance_at(n_map: vec3f) -> vec3f {
 #endif
 
 #ifdef USER_MATERIAL
-// For a user material's `shade`: the scene's point lights (PointLight, scene_types.wgsl).
+// For a user material's `shade`: the scene's lights (`Light`, lights.wgsl), whose `incident`
+// gives the light any of them sends to a point.
 fn light_count() -> u32 {
     return min(frame.light_count, MAX_LIGHTS);
 }
 
-fn light(i: u32) -> PointLight {
+fn light(i: u32) -> Light {
     return frame.lights[i];
 }
 #endif
@@ -323,9 +324,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     var radiance = emissive + ambient;
     let count = min(frame.light_count, MAX_LIGHTS);
     for (var i = 0u; i < count; i++) {
-        let light = frame.lights[i];
-        let lobes = point_light_lobes(BRDF_MODEL, n, v, world_position, surface,
-                                      light.position, light.intensity, light.range);
+        let lobes = light_lobes(BRDF_MODEL, n, v, surface, incident(frame.lights[i], world_position));
         radiance += lobes.specular * compensation + lobes.diffuse;
 #ifdef DEBUG_VIEW
         debug_diffuse += lobes.diffuse;

@@ -1,15 +1,9 @@
 // scene_types.wgsl: the frame and object uniforms shared by the passes that draw the scene's
 // meshes (pbr_forward, and the shafts occlusion map). Import-only.
 
-const MAX_LIGHTS: u32 = 32u;
+#import "lights.wgsl"
 
-// Keep in sync with `PointLight` in src/render/scene_gpu.rs.
-struct PointLight {
-    position: vec3f,
-    range: f32,
-    intensity: vec3f,
-    _pad: f32,
-}
+const MAX_LIGHTS: u32 = 32u;
 
 // Keep in sync with `FrameUniforms` in src/render/scene_gpu.rs.
 struct FrameUniforms {
@@ -25,7 +19,7 @@ struct FrameUniforms {
     specular_max_lod: f32,
     // The level `background = "blurred"` shows.
     background_lod: f32,
-    lights: array<PointLight, MAX_LIGHTS>,
+    lights: array<Light, MAX_LIGHTS>,
     // The inverse of clip_from_world: the background's view rays.
     world_from_clip: mat4x4f,
     // E(n) of the map as order-2 spherical harmonics, rgb per basis function in the order of

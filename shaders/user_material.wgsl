@@ -4,7 +4,9 @@
 // A user material defines `fn material(in: MaterialInput) -> MaterialOutput`, and may define
 // `fn shade(in: ShadeInput) -> vec3f` to light the point itself: it returns the radiance toward
 // the eye in scene units (Kiln pre-exposes it), reading the scene's lights through
-// `light_count()` and `light(i)` (a PointLight: position, intensity in W/sr, range). Kiln evaluates the
+// `light_count()` and `light(i)` (a `Light` of shaders/lights.wgsl: kind, position, direction, cone,
+// intensity, range), and `incident(light(i), position)` gives any kind's direction toward the
+// point's light, its distance and its unshadowed irradiance (W/m²). Kiln evaluates the
 // material file's constants and maps first (the input's base_color … alpha), calls `material`,
 // and lights what it returns with its own BRDF, environment and lights. `material_output(in)`
 // is the material unchanged, a starting point to modify. When the file has a `struct Params`,

@@ -626,7 +626,12 @@ pub fn turntable_overrides(scene: &Scene, orbit: TurntableOrbit, deg: f64) -> Ve
             out.push(ov("camera.target", array(turned(c.target, pivot, -deg))));
             out.push(ov("camera.up", array(turned(c.up, glam::Vec3::ZERO, -deg))));
             for (i, l) in scene.desc.lights.iter().enumerate() {
-                out.push(ov(&format!("lights[{i}].position"), array(turned(l.position, pivot, -deg))));
+                if let Some(p) = l.position {
+                    out.push(ov(&format!("lights[{i}].position"), array(turned(p, pivot, -deg))));
+                }
+                if let Some(d) = l.direction {
+                    out.push(ov(&format!("lights[{i}].direction"), array(turned(d, glam::Vec3::ZERO, -deg))));
+                }
             }
             out.push(ov("environment.rotation_deg", toml::Value::Float(rotation - deg)));
         }

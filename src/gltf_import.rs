@@ -1,4 +1,4 @@
-//! glTF 2.0 models: meshes, node hierarchy, materials, images, cameras and point lights.
+//! glTF 2.0 models: meshes, node hierarchy, materials, images, cameras and lights.
 //!
 //! A model is kept as glTF structures it: one [`ModelMesh`] per primitive (with its material)
 //! and one [`ModelInstance`] per node that draws it, with the node's world transform (TRS or
@@ -69,13 +69,24 @@ pub struct ModelCamera {
     pub zfar: Option<f32>,
 }
 
-/// A `KHR_lights_punctual` point light, in model space.
+/// What a `KHR_lights_punctual` light is, with the spot's cone half-angles in radians.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ModelLightKind {
+    Point,
+    Spot { inner_cone_angle: f32, outer_cone_angle: f32 },
+    Directional,
+}
+
+/// A `KHR_lights_punctual` light, in model space.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelLight {
     pub node: String,
+    pub kind: ModelLightKind,
     pub position: Vec3,
+    /// Where the light points: the node's −Z, unit length (spot and directional lights).
+    pub direction: Vec3,
     pub color: [f32; 3],
-    /// glTF point-light intensity in candela (lm/sr), taken as Kiln's W/sr.
+    /// Candela (lm/sr) for point and spot lights, lux (lm/m²) for directional ones.
     pub intensity: f32,
     /// 0 when the light has no range.
     pub range: f32,
@@ -891,7 +902,7 @@ fn add_scene_nodes(
     Ok(())
 }
 
-/// `node`'s perspective camera and point light, if it has them, placed at `world`.
+/// `node`'s perspective camera and light, if it has them, placed at `world`.
 fn add_camera_and_light(node: &gltf::Node, node_name: &str, world: Mat4, model: &mut Model) {
     if let Some(cam) = node.camera()
         && let gltf::camera::Projection::Perspective(p) = cam.projection()
@@ -904,12 +915,19 @@ fn add_camera_and_light(node: &gltf::Node, node_name: &str, world: Mat4, model: 
             zfar: p.zfar(),
         });
     }
-    if let Some(light) = node.light()
-        && let gltf::khr_lights_punctual::Kind::Point = light.kind()
-    {
+    if let Some(light) = node.light() {
+        let kind = match light.kind() {
+            gltf::khr_lights_punctual::Kind::Point => ModelLightKind::Point,
+            gltf::khr_lights_punctual::Kind::Spot { inner_cone_angle, outer_cone_angle } => {
+                ModelLightKind::Spot { inner_cone_angle, outer_cone_angle }
+            }
+            gltf::khr_lights_punctual::Kind::Directional => ModelLightKind::Directional,
+        };
         model.lights.push(ModelLight {
             node: node_name.to_string(),
+            kind,
             position: world.transform_point3(Vec3::ZERO),
+            direction: world.transform_vector3(Vec3::NEG_Z).try_normalize().unwrap_or(Vec3::NEG_Z),
             color: light.color(),
             intensity: light.intensity(),
             range: light.range().unwrap_or(0.0),

@@ -8,7 +8,7 @@
 //! is tested through the renderer in `tests/environment_light.rs` and `tests/reference_sphere.rs`)
 //! and the hard cases of §8 that concern a BRDF evaluation (1–13, 24, 25).
 //!
-//! Inputs are batched: each test makes one or a few dispatches (at most 2^20 inputs each, the
+//! Inputs are batched: each test makes one or a few dispatches (as many inputs as fit the
 //! 128 MiB storage-binding limit of the device Kiln asks for), and the two largest input sets are
 //! evaluated once and shared between the tests that read them.
 
@@ -18,11 +18,14 @@ use std::sync::OnceLock;
 
 use glam::{DVec3, Vec3};
 use kiln::reference::brdf::{self as rb, AlbedoGrid, Surface, appendix};
+use kiln::reference::lights;
 use kiln::render::brdf_probe::{BrdfProbe, ProbeInput, ProbeOutput};
+use kiln::render::scene_gpu::{gpu_data, gpu_light};
+use kiln::scene::{LightDesc, RangeWindow};
 use kiln::settings::BrdfModel;
 
-/// 2^20 inputs of 128 bytes fill the 128 MiB storage binding of the downlevel limits.
-const MAX_PER_DISPATCH: usize = 1 << 20;
+/// As many inputs as fit the 128 MiB storage binding of the downlevel limits.
+const MAX_PER_DISPATCH: usize = (128 << 20) / std::mem::size_of::<ProbeInput>();
 /// f32 unit roundoff, 2^-24.
 const U: f64 = f32::EPSILON as f64 / 2.0;
 /// The smallest α the shader uses: (0.045)².
@@ -64,8 +67,7 @@ fn input(n: Vec3, v: Vec3, l: Vec3, albedo: Vec3, roughness: f32, metallic: f32)
         h: v4(n, 0.0),
         albedo_roughness: v4(albedo, roughness),
         params: [metallic, 0.25, 0.0, 0.0],
-        light_position: v4(l * 2.0, 0.0),
-        light_intensity: [1.0, 1.0, 1.0, 0.0],
+        light: point_light(l * 2.0, 0.0, 1.0),
     }
 }
 
@@ -75,9 +77,14 @@ fn with_terms(mut p: ProbeInput, h: Vec3, alpha: f32) -> ProbeInput {
     p
 }
 
+/// A white point light's GPU record, as the renderer makes it from a scene's light.
+fn point_light(position: Vec3, range: f32, intensity: f32) -> gpu_data::Light {
+    let desc = LightDesc { intensity, range: Some(range), ..LightDesc::point(position.to_array()) };
+    gpu_light(&desc)
+}
+
 fn with_light(mut p: ProbeInput, position: Vec3, range: f32, intensity: f32) -> ProbeInput {
-    p.light_position = v4(position, range);
-    p.light_intensity = [intensity, intensity, intensity, 0.0];
+    p.light = point_light(position, range, intensity);
     p
 }
 
@@ -90,17 +97,12 @@ fn ref_brdf(model: BrdfModel, p: &ProbeInput) -> DVec3 {
     rb::brdf_eval(model, d3(p.n), d3(p.v), d3(p.l), surface(p))
 }
 
+/// The f64 radiance from the probe's point light.
 fn ref_light(model: BrdfModel, p: &ProbeInput) -> DVec3 {
-    rb::point_light_radiance(
-        model,
-        d3(p.n),
-        d3(p.v),
-        DVec3::ZERO,
-        surface(p),
-        d3(p.light_position),
-        d3(p.light_intensity),
-        p.light_position[3] as f64,
-    )
+    let l = &p.light;
+    let light =
+        lights::Light::point(Vec3::from(l.position).as_dvec3(), Vec3::from(l.intensity).as_dvec3(), l.range as f64);
+    rb::light_radiance(model, d3(p.n), d3(p.v), surface(p), &lights::incident(&light, DVec3::ZERO))
 }
 
 /// D(h), G1(v), V(v, l) at α = params.y, with the probe's clamps.
@@ -524,10 +526,11 @@ fn gpu_brdf_matches_the_f64_reference() {
             let f = ref_brdf(model, p);
             let light = ref_light(model, p);
             // I·NoL·attenuation, the factor from f to the light's radiance.
-            let pos = d3(p.light_position);
-            let factor = d3(p.light_intensity)
+            let pos = Vec3::from(p.light.position).as_dvec3();
+            let factor = Vec3::from(p.light.intensity).as_dvec3()
                 * (d3(p.n).dot(pos.normalize()).min(1.0)
-                    * rb::light_attenuation(pos.length_squared(), p.light_position[3] as f64));
+                    * lights::range_window(pos.length_squared(), p.light.range as f64, RangeWindow::Smooth)
+                    / pos.length_squared().max(lights::MIN_LIGHT_DISTANCE_SQ));
             // The specular lobe at F0 = 0.04 (albedo 0, metallic 0): the error scale of channels
             // whose F0 is lower.
             let f0 = DVec3::splat(0.04).lerp(s.albedo, s.metallic);
@@ -839,10 +842,10 @@ fn light_at_zero_distance_is_finite_and_bounded() {
         for (p, o) in inputs.iter().zip(&out) {
             assert!(finite_non_negative(o.light), "{model:?}: {o:?} at {p:?}");
             let reference = ref_light(model, p);
-            let pos = d3(p.light_position);
+            let pos = Vec3::from(p.light.position).as_dvec3();
             let l = if pos.length_squared() > 1e-20 { pos.normalize() } else { DVec3::Z };
             let f = rb::brdf_eval(model, DVec3::Z, d3(p.v), l, surface(p));
-            let bound = 1e4 * p.light_intensity[0] as f64 * f.max_element();
+            let bound = 1e4 * p.light.intensity[0] as f64 * f.max_element();
             assert!(reference.max_element() <= bound * (1.0 + 1e-12));
             if l.z > 0.0 {
                 assert!(reference.x > 0.0);
@@ -888,7 +891,7 @@ fn light_beyond_its_range_is_exactly_zero_and_continuous_at_it() {
                 // Near the range the window ~(4ε)² cancels; compare there against the scale of the
                 // unwindowed radiance, elsewhere relatively.
                 let unwindowed =
-                    reference.max(ref_light(model, &with_light(*p, d3(p.light_position).as_vec3(), 0.0, 5.0)).x * 1e-4);
+                    reference.max(ref_light(model, &with_light(*p, Vec3::from(p.light.position), 0.0, 5.0)).x * 1e-4);
                 assert!((x - reference).abs() <= 1e-4 * unwindowed, "{model:?}: d = {d}: {x} vs {reference}");
             }
         }
@@ -1122,4 +1125,87 @@ fn huge_light_intensity_stays_finite_in_f32() {
             assert!(out[0].light[0] > 1e15, "{model:?}: {:?}", out[0].light);
         }
     }
+}
+
+/// A spot light's GPU record and its f64 twin, at `position`, pointing along `direction`.
+fn spot(position: Vec3, direction: Vec3, inner_deg: f32, outer_deg: f32) -> (gpu_data::Light, lights::Light) {
+    let desc = LightDesc {
+        intensity: 2.0,
+        inner_cone_deg: Some(inner_deg),
+        outer_cone_deg: Some(outer_deg),
+        ..LightDesc::spot(position.to_array(), direction.to_array())
+    };
+    (gpu_light(&desc), lights::Light::from_desc(&desc))
+}
+
+/// accuracy.md §1 item 15.
+#[test]
+fn spot_falloff_equals_the_khr_formula_within_1e_5_relative_rmse() {
+    // The spot sits 2 m above the shading point (the origin) and is tilted by θ away from it, so
+    // the point is θ off the axis. The f64 side evaluates KHR_lights_punctual's formula from the
+    // cone angles, at the very f32 position and direction the GPU received.
+    let cones = [(0.0, 45.0), (10.0, 30.0), (20.0, 20.0), (0.0, 90.0), (60.0, 90.0), (89.0, 90.0)];
+    for (inner, outer) in cones {
+        let mut inputs = Vec::new();
+        let mut twins = Vec::new();
+        let steps = 2000;
+        for k in 0..=steps {
+            let theta = (outer as f64 * 1.1).min(95.0) * k as f64 / steps as f64;
+            let (s, c) = theta.to_radians().sin_cos();
+            let direction = Vec3::new(s as f32, -c as f32, 0.0);
+            let (gpu, twin) = spot(Vec3::new(0.0, 2.0, 0.0), direction, inner, outer);
+            let mut p = input(Vec3::Y, Vec3::Y, Vec3::Y, Vec3::splat(0.5), 0.5, 0.0);
+            p.light = gpu;
+            inputs.push(p);
+            twins.push(twin);
+        }
+        let out = eval(BrdfModel::Standard, &inputs);
+        let (mut err2, mut ref2, mut lit, mut dark) = (0.0f64, 0.0f64, 0, 0);
+        for (o, twin) in out.iter().zip(&twins) {
+            let reference = lights::incident(twin, DVec3::ZERO).irradiance.x;
+            err2 += (o.incident[0] as f64 - reference).powi(2);
+            ref2 += reference * reference;
+            lit += usize::from(reference > 0.4);
+            dark += usize::from(reference == 0.0);
+            assert!(o.incident[0].is_finite() && o.incident[0] >= 0.0);
+        }
+        let rel_rmse = (err2 / ref2).sqrt();
+        assert!(rel_rmse <= 1e-5, "cone {inner}°–{outer}°: relative RMSE {rel_rmse:.2e}");
+        // The sweep covers the cone's inside and (for outer < 90°) its outside.
+        assert!(lit > 0, "cone {inner}°–{outer}°: nothing lit");
+        assert!(outer >= 90.0 || dark > 0, "cone {inner}°–{outer}°: nothing outside the cone");
+    }
+}
+
+/// accuracy.md §8 case 26.
+#[test]
+fn a_narrow_spot_and_a_hard_edge_stay_finite() {
+    // A 0.1° cone: with KHR's floor of 1e-4 on cos θi − cos θo it never reaches full intensity
+    // (s·(1 − cos 0.1°) ≈ 0.015), which the f64 formula says too.
+    for (inner, outer) in [(0.0, 0.1), (0.1, 0.1), (45.0, 45.0), (90.0, 90.0)] {
+        let (gpu, twin) = spot(Vec3::new(0.0, 2.0, 0.0), -Vec3::Y, inner, outer);
+        let mut p = input(Vec3::Y, Vec3::Y, Vec3::Y, Vec3::splat(0.5), 0.5, 0.0);
+        p.light = gpu;
+        let o = eval(BrdfModel::Standard, &[p])[0];
+        let reference = lights::incident(&twin, DVec3::ZERO).irradiance.x;
+        assert!(o.incident[0].is_finite() && o.light[0].is_finite());
+        assert!(
+            (o.incident[0] as f64 - reference).abs() <= 1e-5 * reference.max(1e-3),
+            "cone {inner}°–{outer}°: {} vs {reference}",
+            o.incident[0]
+        );
+    }
+}
+
+#[test]
+fn a_directional_light_lights_from_minus_its_direction_at_its_irradiance() {
+    let desc = LightDesc { intensity: 3.0, ..LightDesc::directional([0.3, -1.0, 0.2]) };
+    let mut p = input(Vec3::Y, Vec3::Y, Vec3::Y, Vec3::splat(0.5), 0.5, 0.0);
+    p.light = gpu_light(&desc);
+    let o = eval(BrdfModel::Standard, &[p])[0];
+    let twin = lights::incident(&lights::Light::from_desc(&desc), DVec3::ZERO);
+    assert_eq!(o.incident[0], 3.0, "no falloff: the irradiance is the intensity");
+    assert_eq!(o.incident[3], f32::MAX, "at no finite distance");
+    let reference = rb::light_radiance(BrdfModel::Standard, DVec3::Y, DVec3::Y, surface(&p), &twin);
+    assert!(rel_err3(o.light, reference) <= 1e-5, "{:?} vs {reference}", o.light);
 }

@@ -232,6 +232,73 @@ fn nan_parameter_names_the_key() {
 }
 
 #[test]
+fn a_bad_light_is_an_error_at_its_file_line_and_key_from_the_file_and_from_set() {
+    // (the light's keys after `[[lights]]` on line 4, the key and line the error must name, and
+    // words of the message).
+    let cases: &[(&str, &str, usize, &[&str])] = &[
+        ("kind = \"spott\"", "kind", 5, &["spott", "point", "spot", "directional"]),
+        ("kind = \"spot\"\nposition = [0.0, 1.0, 0.0]", "direction", 4, &["needs a `direction"]),
+        ("kind = \"directional\"\ndirection = [0.0, 0.0, 0.0]", "direction", 6, &["non-zero"]),
+        ("kind = \"spot\"\ndirection = [0.0, nan, 0.0]", "direction", 6, &["finite"]),
+        (
+            "kind = \"spot\"\ndirection = [0.0, -1.0, 0.0]\ninner_cone_deg = 30.0\nouter_cone_deg = 20.0",
+            "inner_cone_deg",
+            7,
+            &["inner ≤ outer"],
+        ),
+        ("kind = \"spot\"\ndirection = [0.0, -1.0, 0.0]\nouter_cone_deg = 0.0", "outer_cone_deg", 7, &["(0, 90]"]),
+        (
+            "kind = \"directional\"\ndirection = [0.0, -1.0, 0.0]\nposition = [1.0, 2.0, 3.0]",
+            "position",
+            7,
+            &["directional light takes no `position`", "`point` and `spot`"],
+        ),
+        ("inner_cone_deg = 3.0", "inner_cone_deg", 5, &["point light takes no `inner_cone_deg`", "only `spot`"]),
+        (
+            "kind = \"spot\"\ndirection = [0.0, -1.0, 0.0]\nangular_diameter_deg = 1.0",
+            "angular_diameter_deg",
+            7,
+            &["only `directional`"],
+        ),
+    ];
+    for (keys, key, line, words) in cases {
+        let (err, path) = render_fails(&format!("[camera]\nfov_y_deg = 30.0\n\n[[lights]]\n{keys}\n"), &[]);
+        assert!(err.contains(&format!("{}:{line}: key `lights[0].{key}`", path.display())), "{keys}: {err}");
+        for w in *words {
+            assert!(err.contains(w), "{keys}: {err}");
+        }
+    }
+    // The same mistakes made with --set over a valid point light (line 2 is its `position`).
+    let point = "[[lights]]\nposition = [0.0, 1.0, 0.0]\n";
+    let sets: &[(&[&str], &str, &str)] = &[
+        (&["lights[0].kind=\"sport\""], "kind", "unknown variant `sport`"),
+        (&["lights[0].kind=\"directional\""], "position", "directional light takes no `position`"),
+        (&["lights[0].direction=[0.0, -1.0, 0.0]"], "direction", "point light takes no `direction`"),
+        (&["lights[0].kind=\"spot\""], "direction", "needs a `direction"),
+        (&["lights[0].kind=\"spot\"", "lights[0].direction=[0.0, 0.0, 0.0]"], "direction", "non-zero"),
+        (
+            &["lights[0].kind=\"spot\"", "lights[0].direction=[0.0, -1.0, 0.0]", "lights[0].inner_cone_deg=50.0"],
+            "inner_cone_deg",
+            "inner ≤ outer",
+        ),
+        (
+            &["lights[0].kind=\"spot\"", "lights[0].direction=[0.0, -1.0, 0.0]", "lights[0].outer_cone_deg=0.0"],
+            "outer_cone_deg",
+            "(0, 90]",
+        ),
+    ];
+    for (overrides, key, words) in sets {
+        let args: Vec<&str> = overrides.iter().flat_map(|o| ["--set", *o]).collect();
+        let (err, path) = render_fails(point, &args);
+        assert!(
+            err.contains(&format!("{}:", path.display())) && err.contains(&format!("key `lights[0].{key}`")),
+            "{overrides:?}: {err}"
+        );
+        assert!(err.contains(words), "{overrides:?}: {err}");
+    }
+}
+
+#[test]
 fn negative_parameter_names_the_key() {
     let (err, _) = render_fails("[[objects]]\nmesh = \"sphere\"\nmaterial = { roughness = -0.5 }\n", &[]);
     assert!(err.contains("objects[0].material.roughness"), "{err}");

@@ -72,6 +72,7 @@ use glam::{Mat4, Vec3, Vec4Swizzles};
 use kiln::assets::AssetPath;
 use kiln::gltf_import::{Model, load_model};
 use kiln::material::{AlphaMode, Channel, MapSlot, Wrap};
+use kiln::scene::{LightKind, RangeWindow};
 
 /// Golden images of glTF models: the tolerance of tests/frame.rs (see there for why 0.02).
 const GOLDEN_FLIP_TOLERANCE: f32 = 0.02;
@@ -527,8 +528,8 @@ fn objects_import_the_models_camera_and_point_lights_when_asked() {
     assert_eq!(d.lights.len(), 2, "the scene's light and the model's one point light");
     let bulb = &d.lights[1];
     assert_eq!(
-        (bulb.position, bulb.color, bulb.intensity, bulb.range),
-        ([10.0, 3.0, 1.0], [1.0, 0.9, 0.8], 20.0, 10.0)
+        (bulb.kind, bulb.position, bulb.color, bulb.intensity, bulb.range, bulb.range_window),
+        (LightKind::Point, Some([10.0, 3.0, 1.0]), [1.0, 0.9, 0.8], 20.0, Some(10.0), Some(RangeWindow::Gltf))
     );
     assert_eq!(d.camera.position, [10.0, 1.0, 5.0]);
     assert!((Vec3::from(d.camera.target) - Vec3::new(10.0, 1.0, 4.0)).length() < 1e-6, "looks down −Z");
@@ -543,6 +544,45 @@ fn objects_import_the_models_camera_and_point_lights_when_asked() {
     let plain = support::scene("[[objects]]\nmesh = \"assets/models/two_nodes.gltf\"\n");
     assert!(plain.desc.lights.is_empty());
     assert_eq!(plain.desc.camera, kiln::scene::CameraDesc::default());
+}
+
+#[test]
+fn a_model_with_every_light_kind_imports_each_with_the_documented_units() {
+    let text = "[[objects]]\nmesh = \"assets/models/three_lights.gltf\"\ntranslation = [0.0, 1.0, 0.0]\n\
+                rotation_deg = [0.0, 90.0, 0.0]\nimport_lights = true\n";
+    let d = support::scene(text).desc;
+    assert_eq!(
+        d.lights.iter().map(|l| l.kind).collect::<Vec<_>>(),
+        [LightKind::Point, LightKind::Spot, LightKind::Directional]
+    );
+    let close = |a: [f32; 3], b: [f32; 3]| (Vec3::from(a) - Vec3::from(b)).length() < 1e-5;
+    // 1 cd is 1 W/sr; a ranged light keeps glTF's unsquared window. The object's 90° about +Y
+    // takes the model's +X to −Z.
+    let bulb = &d.lights[0];
+    assert!(close(bulb.position.unwrap(), [0.0, 3.0, -1.0]), "{:?}", bulb.position);
+    assert_eq!(
+        (bulb.intensity, bulb.color, bulb.range, bulb.range_window),
+        (20.0, [1.0, 0.5, 0.25], Some(10.0), Some(RangeWindow::Gltf))
+    );
+    let spot = &d.lights[1];
+    assert!(close(spot.position.unwrap(), [1.0, 3.0, 0.0]), "{:?}", spot.position);
+    // The node's −Z turned 45° down, then the object's 90° about +Y: toward −X and down.
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    assert!(close(spot.direction.unwrap(), [-h, -h, 0.0]), "{:?}", spot.direction);
+    assert_eq!(spot.intensity, 40.0);
+    assert!((spot.inner_cone_deg.unwrap() - 0.2f32.to_degrees()).abs() < 1e-4);
+    assert!((spot.outer_cone_deg.unwrap() - 0.6f32.to_degrees()).abs() < 1e-4);
+    assert_eq!((spot.range, spot.range_window), (None, None), "no range in the file, none imported");
+    // 1 lx is 1 W/m²; the parent's turn points it straight down, and a directional light has
+    // no position.
+    let sun = &d.lights[2];
+    assert!(close(sun.direction.unwrap(), [0.0, -1.0, 0.0]), "{:?}", sun.direction);
+    assert_eq!((sun.intensity, sun.color, sun.position), (3.0, [1.0, 1.0, 0.9], None));
+    assert!(d.problems().is_empty(), "{:?}", d.problems());
+    // Written out and read back, each keeps its kind and keys.
+    let text = toml::to_string(&d).unwrap();
+    let again: kiln::scene::SceneDesc = toml::from_str(&text).unwrap();
+    assert_eq!(again.lights, d.lights, "{text}");
 }
 
 #[test]

@@ -370,3 +370,38 @@ fn rgba32float_lighting_target_runs_the_whole_post_chain() {
         support::flip_mean(&support::to_rgba8(&target(&r, &a, "final")), &support::to_rgba8(&target(&r, &b, "final")));
     assert!(flip < 0.01, "FLIP between the f16 and f32 frames: {flip}");
 }
+
+#[test]
+fn a_directional_emitter_is_a_sun_disc_that_feeds_the_shafts_until_geometry_covers_it() {
+    let mut r = support::renderer();
+    // The sun 6° above the view axis, 3° across; a sphere beside the line of sight to it.
+    let text = |sphere_x: f32| {
+        format!(
+            "[camera]\nposition = [0.0, 0.0, 4.0]\nfov_y_deg = 40.0\n\
+             [[lights]]\nkind = \"directional\"\ndirection = [0.0, -0.1051, 1.0]\nintensity = 3.0\nemitter = true\n\
+             angular_diameter_deg = 3.0\n\
+             [[objects]]\nmesh = \"sphere\"\nscale = 0.5\ntranslation = [{sphere_x}, 0.42, 0.0]\n"
+        )
+    };
+    let on = ["post.shafts.enabled=true", "post.shafts.resolution=full"];
+    let (w, h) = (96, 96);
+    // Where the sun is on screen: 6° up at 40° field of view.
+    let sun_row = (h as f32 * (0.5 - (6f32.to_radians().tan() / 20f32.to_radians().tan()) * 0.5)) as u32;
+    let clear = render(&mut r, &support::scene_with(&text(3.0), &on), w, h);
+    let pass = clear.report.passes.iter().find(|p| p.name == "shafts").unwrap();
+    assert!(pass.enabled, "a sun in view runs the shafts: {pass:?}");
+    let occlusion = target(&r, &clear, "shafts_occlusion");
+    assert!(occlusion.get(w / 2, sun_row)[0] > 0.99, "the sun is white in the occlusion map");
+    let hdr = target(&r, &clear, "scene_hdr");
+    // Its radiance is E/Ω: 3 W/m² over 2π(1 − cos 1.5°) sr.
+    let radiance = 3.0 / (2.0 * std::f64::consts::PI * (1.0 - 1.5f64.to_radians().cos()));
+    let seen = hdr.get(w / 2, sun_row)[0] as f64;
+    assert!((seen - radiance).abs() <= radiance * 2e-3, "sun radiance {seen} vs {radiance}");
+    let shafts_clear = target(&r, &clear, "shafts").get(w / 2, sun_row + 10)[0];
+    // The sphere moved onto the line of sight hides the sun: the occlusion map is black there,
+    // through the depth buffer, and the shafts below it are gone.
+    let covered = render(&mut r, &support::scene_with(&text(0.0), &on), w, h);
+    assert_eq!(target(&r, &covered, "shafts_occlusion").get(w / 2, sun_row)[0], 0.0, "geometry occludes the sun");
+    let shafts_covered = target(&r, &covered, "shafts").get(w / 2, sun_row + 10)[0];
+    assert!(shafts_clear > 0.0 && shafts_covered < 0.25 * shafts_clear, "shafts {shafts_clear} → {shafts_covered}");
+}

@@ -398,3 +398,79 @@ fn compensated_rough_metal_matches_the_compensated_f64_reference() {
     assert!(c.rel_rmse <= tol, "relative RMSE {:.3e} exceeds {tol:.3e}", c.rel_rmse);
     assert!((c.energy_ratio - 1.0).abs() <= 8.1e-3 + F16_REL, "energy ratio {}", c.energy_ratio);
 }
+
+/// A sphere on a plane under one light of each kind: a spot whose cone edge crosses the plane, a
+/// directional light from the upper left, and a ranged point light with glTF's window.
+const EVERY_KIND: &str = r#"
+[camera]
+position = [0.5, 2.2, 4.5]
+target = [0.0, 0.0, 0.0]
+fov_y_deg = 40.0
+[[lights]]
+kind = "spot"
+position = [1.2, 2.5, 0.8]
+direction = [-0.5, -1.0, -0.3]
+intensity = 30.0
+inner_cone_deg = 12.0
+outer_cone_deg = 28.0
+[[lights]]
+kind = "directional"
+direction = [0.6, -0.7, -0.4]
+color = [0.9, 0.95, 1.0]
+intensity = 1.5
+[[lights]]
+position = [-1.5, 0.8, 1.0]
+color = [1.0, 0.6, 0.3]
+intensity = 6.0
+range = 3.0
+range_window = "gltf"
+[[objects]]
+mesh = "sphere"
+translation = [0.0, 0.6, 0.0]
+scale = 0.6
+material = { albedo = [0.8, 0.5, 0.3], roughness = 0.4 }
+[[objects]]
+mesh = "plane"
+scale = 3.0
+material = { albedo = [0.5, 0.5, 0.55], roughness = 0.6 }
+"#;
+
+#[test]
+fn spot_directional_and_gltf_windowed_lights_match_the_f64_reference() {
+    let name = "spot, directional and point lights";
+    let run = run(name, EVERY_KIND, 192, 144);
+    assert!(run.comparison.pixels > 10000, "{name}: only {} px", run.comparison.pixels);
+    assert_within(name, &run, false);
+    // The spot's cone is on the plane: some plane pixels are lit by it and some are not, so a
+    // broken falloff (none, or the wrong edge) changes the picture there.
+    let without_spot = support::single_scattering_scene(&EVERY_KIND.replacen("intensity = 30.0", "intensity = 0.0", 1));
+    let reference_without = rr::render(&without_spot, 192, 144, 1).unwrap();
+    let spot_lit = run
+        .reference
+        .texels
+        .iter()
+        .zip(&reference_without.texels)
+        .zip(&run.mask)
+        .filter(|((a, b), m)| **m && a[0] > b[0] * 1.05)
+        .count();
+    assert!(spot_lit > 500 && spot_lit < run.comparison.pixels * 3 / 4, "the spot lights {spot_lit} px");
+}
+
+#[test]
+fn a_sun_disc_matches_the_f64_reference_in_place_size_and_radiance() {
+    // A 3° sun 6° above the view axis, beside a sphere it lights.
+    let text = "[camera]\nposition = [0.0, 0.0, 4.0]\nfov_y_deg = 40.0\n\
+                [[lights]]\nkind = \"directional\"\ndirection = [0.3, -0.1051, 1.0]\nintensity = 3.0\nemitter = true\n\
+                angular_diameter_deg = 3.0\n\
+                [[objects]]\nmesh = \"sphere\"\nscale = 0.5\ntranslation = [-0.6, -0.3, 0.0]\n";
+    let name = "sun disc";
+    let run = run(name, text, 128, 128);
+    let cov = rr::coverage(&support::single_scattering_scene(text), 128, 128).unwrap();
+    let sun: Vec<bool> = cov.iter().map(|c| matches!(c, PixelCoverage::Interior(id) if id.primitive == 1)).collect();
+    let c = rr::compare(&run.gpu, &run.reference, &sun);
+    // 3° across at 40° over 128 px: about 9.6 px, so some 60 interior pixels.
+    assert!(c.pixels >= 40, "{} sun pixels", c.pixels);
+    let tol = tolerance(&run.reference, &sun, false);
+    assert!(c.rel_rmse <= tol, "{name}: relative RMSE {:.3e} exceeds {tol:.3e}", c.rel_rmse);
+    assert_within(name, &run, false);
+}

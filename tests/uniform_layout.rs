@@ -71,7 +71,24 @@ fn scene_uniforms_match_wgsl() {
             time,
         ]
     );
-    assert_layout!("pbr_forward.wgsl", &[], fwd::PointLight, [position, range, intensity]);
+    assert_layout!(
+        "pbr_forward.wgsl",
+        &[],
+        fwd::Light,
+        [
+            position,
+            range,
+            intensity,
+            kind,
+            direction,
+            cone_scale,
+            cone_outer_versine,
+            shadow_layer,
+            light_size,
+            range_window
+        ]
+    );
+    assert_eq!(size_of::<fwd::Light>(), 64, "the light record docs/lights_and_shadows.md describes");
     assert_layout!(
         "pbr_forward.wgsl",
         &[],
@@ -195,6 +212,9 @@ fn shader_id_constants_match_rust() {
     use kiln::settings::{BrdfModel, Tonemapper};
     assert_ids("tonemap.wgsl", "TONEMAP_", &Tonemapper::ALL, Tonemapper::shader_id);
     assert_ids("pbr_forward.wgsl", "BRDF_", &BrdfModel::ALL, BrdfModel::shader_id);
+    use kiln::scene::{LightKind, RangeWindow};
+    assert_ids("pbr_forward.wgsl", "LIGHT_", &LightKind::ALL, LightKind::shader_id);
+    assert_ids("pbr_forward.wgsl", "RANGE_WINDOW_", &[RangeWindow::Smooth, RangeWindow::Gltf], RangeWindow::shader_id);
     assert_ids("inspect.wgsl", "CHANNEL_", &Channel::ALL, Channel::shader_id);
     use kiln::render::tools::inspect::Mapping;
     for (m, name) in
@@ -233,10 +253,11 @@ fn a_renamed_id_constant_is_caught() {
 fn brdf_probe_records_match_wgsl() {
     let i = wgsl_layout("brdf_probe.wgsl", "ProbeInput");
     assert_eq!(i.0 as usize, size_of::<ProbeInput>());
-    assert_eq!(offset(&i, "light_intensity"), offset_of!(ProbeInput, light_intensity));
+    assert_eq!(offset(&i, "light"), offset_of!(ProbeInput, light));
     let o = wgsl_layout("brdf_probe.wgsl", "ProbeOutput");
     assert_eq!(o.0 as usize, size_of::<ProbeOutput>());
     assert_eq!(offset(&o, "light"), offset_of!(ProbeOutput, light));
+    assert_eq!(offset(&o, "incident"), offset_of!(ProbeOutput, incident));
 }
 
 #[test]

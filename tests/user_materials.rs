@@ -78,20 +78,26 @@ fn normalize(a: [f64; 3]) -> [f64; 3] {
 }
 
 #[test]
-fn blinn_phong_matches_an_f64_blinn_phong_of_the_same_sphere_and_light() {
+fn blinn_phong_matches_an_f64_blinn_phong_of_the_same_sphere_and_lights_of_every_kind() {
     let (albedo, specular, shininess) = ([0.8, 0.25, 0.2], 0.5, 32.0);
-    let (light, intensity) = ([2.0, 2.0, 3.0], 30.0);
     let material = format!(
         "{{ shader = \"builtin:shaders/user/blinn_phong.wgsl\", albedo = {albedo:?}, \
          params = {{ specular = {specular:?}, shininess = {shininess:?} }} }}"
     );
-    let scene = support::scene_with(&sphere(&material), &EXACT);
+    // A point light, a ranged spot whose cone edge crosses the sphere, and a directional light.
+    let lights = "[[lights]]\nkind = \"spot\"\nposition = [-2.0, 1.0, 2.0]\ndirection = [1.0, -0.5, -1.0]\n\
+                  intensity = 40.0\ninner_cone_deg = 5.0\nouter_cone_deg = 15.0\nrange = 6.0\n\
+                  [[lights]]\nkind = \"directional\"\ndirection = [-0.3, -1.0, -0.4]\nintensity = 2.0\n";
+    let scene = support::scene_with(&format!("{}{lights}", sphere(&material)), &EXACT);
     assert!(scene.objects[0].material.shader.as_ref().unwrap().custom_shading);
+    let twins: Vec<_> = scene.desc.lights.iter().map(kiln::reference::lights::Light::from_desc).collect();
+    assert_eq!(twins.len(), 3);
     let (w, h) = (64, 64);
     let mut r = support::renderer();
     let img = hdr(&mut r, &scene, w, h);
     let eye = [0.0, 0.0, 4.0];
     let (mut worst, mut compared, mut sum_sq, mut sum_ref_sq) = (0.0f64, 0, 0.0f64, 0.0f64);
+    let mut lit_by = [0usize; 3];
     for py in 0..h {
         for px in 0..w {
             // The unit sphere at the origin: |eye + t·d|² = 1.
@@ -110,26 +116,35 @@ fn blinn_phong_matches_an_f64_blinn_phong_of_the_same_sphere_and_light() {
             if dot(n, v) < 0.3 {
                 continue;
             }
-            let to_light = [light[0] - p[0], light[1] - p[1], light[2] - p[2]];
-            let d2 = dot(to_light, to_light);
-            let l = normalize(to_light);
-            let n_dot_l = dot(n, l).max(0.0);
-            let hv = normalize([l[0] + v[0], l[1] + v[1], l[2] + v[2]]);
-            let n_dot_h = dot(n, hv).max(0.0);
             let pi = std::f64::consts::PI;
-            let spec = specular * (shininess + 8.0) / (8.0 * pi) * n_dot_h.powf(shininess);
+            let mut reference = [0.0f64; 3];
+            for (k, twin) in twins.iter().enumerate() {
+                let inc = kiln::reference::lights::incident(twin, glam::DVec3::from(p));
+                let l = inc.l.to_array();
+                let n_dot_l = dot(n, l).max(0.0);
+                let hv = normalize([l[0] + v[0], l[1] + v[1], l[2] + v[2]]);
+                let n_dot_h = dot(n, hv).max(0.0);
+                let spec = specular * (shininess + 8.0) / (8.0 * pi) * n_dot_h.powf(shininess);
+                let e = inc.irradiance.to_array();
+                if e[0] * n_dot_l > 0.0 {
+                    lit_by[k] += 1;
+                }
+                for c in 0..3 {
+                    reference[c] += e[c] * n_dot_l * (albedo[c] / pi + spec);
+                }
+            }
             let gpu = img.get(px, py);
             for c in 0..3 {
-                let reference = intensity * n_dot_l / d2 * (albedo[c] / pi + spec);
-                let err = (gpu[c] as f64 - reference).abs();
-                worst = worst.max(err / reference.max(1e-3));
+                let err = (gpu[c] as f64 - reference[c]).abs();
+                worst = worst.max(err / reference[c].max(1e-2));
                 sum_sq += err * err;
-                sum_ref_sq += reference * reference;
+                sum_ref_sq += reference[c] * reference[c];
             }
             compared += 1;
         }
     }
     assert!(compared > 1500, "{compared} pixels compared");
+    assert!(lit_by.iter().all(|&n| n > 100), "each light lights part of the sphere: {lit_by:?}");
     let rel_rmse = (sum_sq / sum_ref_sq).sqrt();
     eprintln!("Blinn-Phong against f64 over {compared} pixels: relative RMSE {rel_rmse:.2e}, worst {worst:.2e}");
     // f32 shading of the exact sphere against f64: rounding only (the shader's π is 3.14159265).

@@ -365,7 +365,9 @@ fn editing_a_light_in_the_scene_panel_changes_the_render() {
     let mean =
         |img: &ImageF32| img.texels.iter().map(|t| (t[0] + t[1] + t[2]) as f64).sum::<f64>() / img.texels.len() as f64;
     let before = mean(&final_image(&h));
-    h.get_by_label("Light 0").click();
+    let original = h.state().scene.desc.lights[0].clone();
+    assert!(original.emitter(), "the default scene's light is drawn");
+    h.get_by_label_contains("Light 0").click();
     h.run_steps(2);
     h.get_by_role_and_label(egui::accesskit::Role::Slider, "intensity").set_value_accesskit(0.0);
     h.run_steps(3);
@@ -375,7 +377,14 @@ fn editing_a_light_in_the_scene_panel_changes_the_render() {
     assert!(after < 0.8 * before, "mean brightness {before} → {after}");
     h.get_by_label("emitter").click();
     h.run_steps(2);
-    assert!(!h.state().scene.desc.lights[0].emitter, "the emitter checkbox did not reach the light");
+    assert!(!h.state().scene.desc.lights[0].emitter(), "the emitter checkbox did not reach the light");
+    // Each edit is an undo step.
+    assert!(h.state_mut().undo());
+    h.run_steps(2);
+    assert!(h.state().scene.desc.lights[0].emitter(), "undo brings the emitter back");
+    assert!(h.state_mut().undo());
+    h.run_steps(2);
+    assert_eq!(h.state().scene.desc.lights[0].intensity, original.intensity, "undo brings the intensity back");
 }
 
 #[test]

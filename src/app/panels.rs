@@ -158,51 +158,11 @@ impl Workbench {
         }
         self.model_materials_list(ui);
         ui.separator();
-        let defaults = LightDesc::default();
         let mut remove = None;
         for (i, l) in self.scene.desc.lights.iter_mut().enumerate() {
-            egui::CollapsingHeader::new(format!("Light {i}")).id_salt(("light", i)).show(ui, |ui| {
-                ui.horizontal(|ui| {
-                    ui.label("position (m)");
-                    for (c, name) in l.position.iter_mut().zip(["x ", "y ", "z "]) {
-                        changed |= ui.add(egui::DragValue::new(c).speed(0.02).prefix(name)).changed();
-                    }
-                });
-                ui.horizontal(|ui| {
-                    ui.label("colour (linear)");
-                    changed |= color_edit(ui, &mut l.color).changed();
-                });
-                changed |= param(
-                    ui,
-                    &mut l.intensity,
-                    0.0..=1000.0,
-                    "intensity",
-                    "W/sr",
-                    "radiant intensity; irradiance falls off as I/d²",
-                    defaults.intensity,
-                );
-                changed |= param(
-                    ui,
-                    &mut l.range,
-                    0.0..=100.0,
-                    "range",
-                    "m",
-                    "0 is unbounded; otherwise a smooth window reaching 0 at the range",
-                    defaults.range,
-                );
-                changed |= ui
-                    .checkbox(&mut l.emitter, "emitter")
-                    .on_hover_text("draw the light as a glowing sphere (a source for sun shafts)")
-                    .changed();
-                changed |= param(
-                    ui,
-                    &mut l.emitter_radius,
-                    0.001..=1.0,
-                    "emitter radius",
-                    "m",
-                    "radius of the emitter sphere",
-                    defaults.emitter_radius,
-                );
+            let title = format!("Light {i} ({})", l.kind.name());
+            egui::CollapsingHeader::new(title).id_salt(("light", i)).show(ui, |ui| {
+                changed |= super::settings_ui::light_ui(ui, l);
                 if ui.button("Remove light").clicked() {
                     remove = Some(i);
                 }
@@ -213,7 +173,7 @@ impl Workbench {
             changed = true;
         }
         if self.scene.desc.lights.len() < crate::render::scene_gpu::MAX_LIGHTS && ui.button("Add light").clicked() {
-            self.scene.desc.lights.push(LightDesc { position: [2.0, 2.0, 2.0], ..Default::default() });
+            self.scene.desc.lights.push(LightDesc::point([2.0, 2.0, 2.0]));
             changed = true;
         }
         changed

@@ -11,7 +11,7 @@ use std::ops::RangeInclusive;
 
 use eframe::egui;
 
-use crate::scene::{Background, EnvironmentDesc, UserPass};
+use crate::scene::{Background, EnvironmentDesc, LightDesc, LightKind, RangeWindow, UserPass};
 use crate::settings::{
     BloomMethod, BloomSettings, DebugView, HdrFormat, IrradianceMethod, MipFilter, ParamValue, PassStage, PostSettings,
     RenderSettings, Resolution, ShaftsSettings, Tonemapper, UserPassDesc,
@@ -517,4 +517,234 @@ pub fn user_passes_ui(ui: &mut egui::Ui, passes: &mut [UserPassDesc], resolved: 
         });
     }
     changed
+}
+
+/// A slider over a key the file may leave out: shows `default` until edited, then writes it.
+#[allow(clippy::too_many_arguments)]
+fn optional_param(
+    ui: &mut egui::Ui,
+    value: &mut Option<f32>,
+    range: RangeInclusive<f32>,
+    label: &str,
+    unit: &str,
+    tip: &str,
+    default: f32,
+) -> bool {
+    let mut v = value.unwrap_or(default);
+    let changed = param(ui, &mut v, range, label, unit, tip, default);
+    if changed {
+        *value = Some(v);
+    }
+    changed
+}
+
+/// Where a light travelling along `direction` comes from, as (azimuth, elevation) in degrees:
+/// azimuth about +Y from +Z toward +X, elevation above the horizon.
+pub fn azimuth_elevation_from_direction(direction: glam::Vec3) -> (f32, f32) {
+    let from = -direction.normalize_or(glam::Vec3::NEG_Y);
+    // Straight up or down has no azimuth: 0, rather than atan2's ±180° of a signed zero.
+    let azimuth = if from.x.hypot(from.z) > 1e-6 { from.x.atan2(from.z).to_degrees() } else { 0.0 };
+    (azimuth, from.y.clamp(-1.0, 1.0).asin().to_degrees())
+}
+
+/// The direction a light coming from (azimuth, elevation), degrees, travels.
+pub fn direction_from_azimuth_elevation(azimuth_deg: f32, elevation_deg: f32) -> glam::Vec3 {
+    let (sin_az, cos_az) = azimuth_deg.to_radians().sin_cos();
+    let (sin_el, cos_el) = elevation_deg.to_radians().sin_cos();
+    -glam::Vec3::new(cos_el * sin_az, sin_el, cos_el * cos_az)
+}
+
+/// One `[[lights]]` entry: its kind, then the keys that kind takes. Changing the kind drops the
+/// keys the new kind does not take and gives a direction to a kind that needs one, so the light
+/// stays valid.
+pub fn light_ui(ui: &mut egui::Ui, light: &mut LightDesc) -> bool {
+    let mut changed = false;
+    let before = light.kind;
+    egui::ComboBox::from_label("kind").selected_text(light.kind.name()).show_ui(ui, |ui| {
+        for kind in LightKind::ALL {
+            ui.selectable_value(&mut light.kind, kind, kind.name());
+        }
+    });
+    if light.kind != before {
+        *light = light_as_kind(light, light.kind);
+        changed = true;
+    }
+    let LightDesc {
+        kind,
+        color,
+        intensity,
+        position,
+        range,
+        range_window,
+        emitter,
+        emitter_radius,
+        direction,
+        inner_cone_deg,
+        outer_cone_deg,
+        angular_diameter_deg,
+    } = light;
+    let kind = *kind;
+    changed |= light_placement_ui(ui, kind, position, direction);
+    ui.horizontal(|ui| {
+        ui.label("colour (linear)");
+        changed |= color_edit(ui, color).changed();
+    });
+    let (unit, tip) = match kind {
+        LightKind::Directional => ("W/m²", "irradiance on a surface facing the light"),
+        LightKind::Point => ("W/sr", "radiant intensity; irradiance falls off as I/d²"),
+        LightKind::Spot => ("W/sr", "radiant intensity on the axis; irradiance falls off as I/d²"),
+    };
+    changed |= param(ui, intensity, 0.0..=1000.0, "intensity", unit, tip, 10.0);
+    if kind == LightKind::Spot {
+        changed |= spot_cone_ui(ui, inner_cone_deg, outer_cone_deg);
+    }
+    if LightDesc::takes(kind, "range") {
+        changed |= light_range_ui(ui, range, range_window);
+    }
+    if kind == LightKind::Directional {
+        changed |= optional_param(
+            ui,
+            angular_diameter_deg,
+            0.01..=90.0,
+            "angular diameter",
+            "°",
+            "the sun disc's size (the sun: 0.53°)",
+            LightDesc::DEFAULT_ANGULAR_DIAMETER_DEG,
+        );
+    }
+    let mut e = emitter.unwrap_or(false);
+    let tip = match kind {
+        LightKind::Directional => "draw a sun disc at infinity (a source for sun shafts)",
+        _ => "draw the light as a glowing sphere (a source for sun shafts)",
+    };
+    if ui.checkbox(&mut e, "emitter").on_hover_text(tip).changed() {
+        *emitter = Some(e);
+        changed = true;
+    }
+    if LightDesc::takes(kind, "emitter_radius") {
+        changed |= optional_param(
+            ui,
+            emitter_radius,
+            0.001..=1.0,
+            "emitter radius",
+            "m",
+            "radius of the emitter sphere",
+            LightDesc::DEFAULT_EMITTER_RADIUS,
+        );
+    }
+    changed
+}
+
+/// A light's position (point, spot) and direction as azimuth and elevation (spot, directional).
+fn light_placement_ui(
+    ui: &mut egui::Ui,
+    kind: LightKind,
+    position: &mut Option<[f32; 3]>,
+    direction: &mut Option<[f32; 3]>,
+) -> bool {
+    let mut changed = false;
+    if LightDesc::takes(kind, "position") {
+        ui.horizontal(|ui| {
+            ui.label("position (m)");
+            let mut p = position.unwrap_or([0.0; 3]);
+            let mut moved = false;
+            for (c, name) in p.iter_mut().zip(["x ", "y ", "z "]) {
+                moved |= ui.add(egui::DragValue::new(c).speed(0.02).prefix(name)).changed();
+            }
+            if moved {
+                *position = Some(p);
+                changed = true;
+            }
+        });
+    }
+    if LightDesc::takes(kind, "direction") {
+        let d = direction.map_or(glam::Vec3::from(LightDesc::FALLBACK_DIRECTION), glam::Vec3::from);
+        let (mut azimuth, mut elevation) = azimuth_elevation_from_direction(d);
+        let tip = "where the light comes from, about +Y from +Z toward +X";
+        let a = param(ui, &mut azimuth, -180.0..=180.0, "azimuth", "°", tip, 0.0);
+        let e = param(ui, &mut elevation, -90.0..=90.0, "elevation", "°", "the light's height above the horizon", 90.0);
+        if a || e {
+            *direction = Some(direction_from_azimuth_elevation(azimuth, elevation).to_array());
+            changed = true;
+        }
+    }
+    changed
+}
+
+/// A spot's cone half-angles, kept inner ≤ outer whichever moved.
+fn spot_cone_ui(ui: &mut egui::Ui, inner_cone_deg: &mut Option<f32>, outer_cone_deg: &mut Option<f32>) -> bool {
+    let mut changed = optional_param(
+        ui,
+        inner_cone_deg,
+        0.0..=90.0,
+        "inner cone",
+        "°",
+        "half-angle of full intensity",
+        LightDesc::DEFAULT_INNER_CONE_DEG,
+    );
+    changed |= optional_param(
+        ui,
+        outer_cone_deg,
+        0.1..=90.0,
+        "outer cone",
+        "°",
+        "half-angle beyond which the spot is dark",
+        LightDesc::DEFAULT_OUTER_CONE_DEG,
+    );
+    if let (Some(i), o) = (*inner_cone_deg, outer_cone_deg.unwrap_or(LightDesc::DEFAULT_OUTER_CONE_DEG))
+        && i > o
+    {
+        *inner_cone_deg = Some(o);
+    }
+    changed
+}
+
+/// A point or spot light's range, and the window's shape once it has one.
+fn light_range_ui(ui: &mut egui::Ui, range: &mut Option<f32>, range_window: &mut Option<RangeWindow>) -> bool {
+    let mut changed = optional_param(
+        ui,
+        range,
+        0.0..=100.0,
+        "range",
+        "m",
+        "0 is unbounded; otherwise a window reaching 0 at the range",
+        0.0,
+    );
+    if range.is_some_and(|r| r > 0.0) {
+        let mut w = range_window.unwrap_or_default();
+        let before = w;
+        egui::ComboBox::from_label("range window").selected_text(format!("{w:?}")).show_ui(ui, |ui| {
+            ui.selectable_value(&mut w, RangeWindow::Smooth, "Smooth").on_hover_text("saturate(1 − (d/r)⁴)²");
+            ui.selectable_value(&mut w, RangeWindow::Gltf, "Gltf").on_hover_text("saturate(1 − (d/r)⁴), glTF's");
+        });
+        if w != before {
+            *range_window = Some(w);
+            changed = true;
+        }
+    }
+    changed
+}
+
+/// `light` turned into `kind`: the keys both take are kept, the others dropped, and a kind that
+/// needs a direction gets one (toward the origin from a point light, else straight down).
+pub fn light_as_kind(light: &LightDesc, kind: LightKind) -> LightDesc {
+    let keep = |key: &str| LightDesc::takes(kind, key);
+    let direction = light.direction.or_else(|| {
+        let toward_origin = (-light.position()).try_normalize()?;
+        Some(toward_origin.to_array())
+    });
+    LightDesc {
+        kind,
+        color: light.color,
+        intensity: light.intensity,
+        position: light.position.filter(|_| keep("position")),
+        range: light.range.filter(|_| keep("range")),
+        range_window: light.range_window.filter(|_| keep("range_window")),
+        emitter: light.emitter.filter(|_| keep("emitter")),
+        emitter_radius: light.emitter_radius.filter(|_| keep("emitter_radius")),
+        direction: if keep("direction") { Some(direction.unwrap_or(LightDesc::FALLBACK_DIRECTION)) } else { None },
+        inner_cone_deg: light.inner_cone_deg.filter(|_| keep("inner_cone_deg")),
+        outer_cone_deg: light.outer_cone_deg.filter(|_| keep("outer_cone_deg")),
+        angular_diameter_deg: light.angular_diameter_deg.filter(|_| keep("angular_diameter_deg")),
+    }
 }

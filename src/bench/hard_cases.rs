@@ -1,5 +1,5 @@
 //! `kiln bench --hard-cases`: the numerically hard inputs of the stability suite (extreme
-//! exposure, a 1e7 W/sr emitter, NaN and Inf injected, environment maps with a sun texel,
+//! exposure, a 1e7 W/sr emitter, spot cones and suns at their limits, NaN and Inf injected, environment maps with a sun texel,
 //! non-finite texels or a torn file, a glTF model's overrides at their extremes), each rendered
 //! with every pass enabled. Every readable target is checked for NaN and Inf, and the lighting
 //! target is measured against the f64 reference where the reference can trace the scene.
@@ -43,6 +43,7 @@ pub fn run_hard_cases(args: &BenchConfig, shaders: ShaderLibrary) -> anyhow::Res
     let mut r = Renderer::new(GpuContext::new_headless()?, shaders)?;
     let hard = super::builtin_scene("assets/scenes/hard_cases.toml")?;
     let mut cases = scene_cases(&hard, w, h)?;
+    cases.extend(light_cases(&hard)?);
     // The maps are read when a case renders: the folder lives until every case has.
     let maps = HardMaps { dir: tempfile::tempdir()? };
     cases.extend(environment_cases(&hard, &maps)?);
@@ -108,6 +109,35 @@ fn scene_cases(hard: &Scene, w: u32, h: u32) -> anyhow::Result<Vec<Case>> {
             set(hard, &["render.debug_view=diffuse_only", "post.exposure_ev=20"])?,
             vec![],
         ),
+    ])
+}
+
+/// The hard scene's objects under one light at the edge of what a kind takes: spot cones of
+/// 0.1° (which KHR's 1e-4 floor on cos θi − cos θo keeps from ever reaching full intensity) and
+/// 90°, a hard-edged cone (inner = outer), and a sun straight down and exactly at the horizon.
+fn light_cases(hard: &Scene) -> anyhow::Result<Vec<Case>> {
+    use crate::scene::LightDesc;
+    let lit = |light: LightDesc| -> anyhow::Result<Scene> {
+        let mut desc = hard.desc.clone();
+        desc.lights = vec![light];
+        // A little ambient light, so that what a narrow cone leaves dark still has a reference
+        // value to err from.
+        desc.environment.ambient = [0.05; 3];
+        Ok(Scene::from_text(hard.source.clone(), &toml::to_string(&desc)?, &[])?)
+    };
+    let spot = |inner: f32, outer: f32| LightDesc {
+        intensity: 20.0,
+        inner_cone_deg: Some(inner),
+        outer_cone_deg: Some(outer),
+        ..LightDesc::spot([0.3, 2.0, 0.5], [0.0, -1.0, 0.0])
+    };
+    let sun = |direction: [f32; 3]| LightDesc { intensity: 3.0, ..LightDesc::directional(direction) };
+    Ok(vec![
+        ("spot light, a 0.1° cone", lit(spot(0.0, 0.1))?, vec![]),
+        ("spot light, a 90° cone", lit(spot(0.0, 90.0))?, vec![]),
+        ("spot light, inner = outer (a hard edge)", lit(spot(20.0, 20.0))?, vec![]),
+        ("sun straight down", lit(sun([0.0, -1.0, 0.0]))?, vec![]),
+        ("sun exactly at the horizon", lit(sun([1.0, 0.0, 0.0]))?, vec![]),
     ])
 }
 

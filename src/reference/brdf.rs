@@ -58,10 +58,11 @@ use glam::DVec3;
 
 use crate::settings::BrdfModel;
 
+use super::lights::Incident;
+
 const INV_PI: f64 = 1.0 / PI;
 pub const MIN_PERCEPTUAL_ROUGHNESS: f64 = 0.045;
 pub const MIN_N_DOT_V: f64 = 1e-4;
-pub const MIN_LIGHT_DISTANCE_SQ: f64 = 1e-4;
 
 /// The material inputs of one shading point (brdf.wgsl `Surface`), perceptual roughness.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -213,60 +214,23 @@ pub fn brdf_eval(model: BrdfModel, n: DVec3, v: DVec3, l: DVec3, surface: Surfac
     brdf_lobes(model, n, v, l, surface).total()
 }
 
-/// The attenuation of brdf.wgsl `point_light_radiance`: 1/max(d², 1e-4), times the window
-/// saturate(1 − (d/range)⁴)² when range > 0.
-pub fn light_attenuation(d2: f64, range: f64) -> f64 {
-    let mut attenuation = 1.0 / d2.max(MIN_LIGHT_DISTANCE_SQ);
-    if range > 0.0 {
-        let x = d2 / (range * range);
-        let window = (1.0 - x * x).clamp(0.0, 1.0);
-        attenuation *= window * window;
-    }
-    attenuation
-}
-
-/// Reflected radiance at `position` from a point light of radiant intensity `intensity` (W/sr).
-#[allow(clippy::too_many_arguments)]
-pub fn point_light_radiance(
-    model: BrdfModel,
-    n: DVec3,
-    v: DVec3,
-    position: DVec3,
-    surface: Surface,
-    light_position: DVec3,
-    intensity: DVec3,
-    range: f64,
-) -> DVec3 {
-    point_light_lobes(model, n, v, position, surface, light_position, intensity, range).total()
-}
-
-/// [`point_light_radiance`] lobe by lobe (brdf.wgsl `point_light_lobes`): multiple-scattering
-/// compensation scales the specular one.
-#[allow(clippy::too_many_arguments)]
-pub fn point_light_lobes(
-    model: BrdfModel,
-    n: DVec3,
-    v: DVec3,
-    position: DVec3,
-    surface: Surface,
-    light_position: DVec3,
-    intensity: DVec3,
-    range: f64,
-) -> Lobes {
-    let to_light = light_position - position;
-    let d2 = to_light.dot(to_light);
-    let l = if d2 > 1e-20 { to_light / d2.sqrt() } else { n };
+/// Reflected radiance from one light's incident light, lobe by lobe (brdf.wgsl `light_lobes`):
+/// multiple-scattering compensation scales the specular one. A light at the point (l = 0) lights
+/// it along the normal.
+pub fn light_lobes(model: BrdfModel, n: DVec3, v: DVec3, surface: Surface, light: &Incident) -> Lobes {
+    let l = if light.l == DVec3::ZERO { n } else { light.l };
     let n_dot_l = n.dot(l);
-    if !(n_dot_l > 0.0) {
-        return Lobes::default();
-    }
-    let attenuation = light_attenuation(d2, range);
-    if !(attenuation > 0.0) {
+    if !(n_dot_l > 0.0) || !(light.irradiance.max_element() > 0.0) {
         return Lobes::default();
     }
     let lobes = brdf_lobes(model, n, v, l, surface);
-    let scale = intensity * (n_dot_l.min(1.0) * attenuation);
+    let scale = light.irradiance * n_dot_l.min(1.0);
     Lobes { specular: lobes.specular * scale, diffuse: lobes.diffuse * scale }
+}
+
+/// [`light_lobes`] summed (brdf.wgsl `light_radiance`).
+pub fn light_radiance(model: BrdfModel, n: DVec3, v: DVec3, surface: Surface, light: &Incident) -> DVec3 {
+    light_lobes(model, n, v, surface, light).total()
 }
 
 /// Karis 2014's EnvBRDFApprox: the split-sum specular albedo F0·A + B.
@@ -896,7 +860,9 @@ mod tests {
                         let s = Surface::new(DVec3::splat(x), x, x);
                         let f = brdf_eval(model, DVec3::Z, v, l, s);
                         assert!(f.is_finite() && f.min_element() >= 0.0, "{model:?} v={v} l={l} x={x}: {f}");
-                        let p = point_light_radiance(model, DVec3::Z, v, DVec3::ZERO, s, l * 1e-7, DVec3::ONE, 0.0);
+                        let light = super::super::lights::Light::point(l * 1e-7, DVec3::ONE, 0.0);
+                        let p =
+                            light_radiance(model, DVec3::Z, v, s, &super::super::lights::incident(&light, DVec3::ZERO));
                         assert!(p.is_finite() && p.min_element() >= 0.0, "{model:?}: {p}");
                         let a = ambient_radiance(DVec3::Z, v, s, DVec3::ONE);
                         assert!(a.is_finite() && a.min_element() >= 0.0, "{model:?}: {a}");
@@ -904,16 +870,6 @@ mod tests {
                 }
             }
         }
-    }
-
-    #[test]
-    fn range_window_is_zero_beyond_the_range_and_continuous_at_it() {
-        assert_eq!(light_attenuation(4.0, 2.0), 0.0);
-        assert_eq!(light_attenuation(9.0, 2.0), 0.0);
-        let d: f64 = 2.0 * (1.0 - 1e-6);
-        let a = light_attenuation(d * d, 2.0);
-        assert!(a > 0.0 && a < 1e-9, "{a}");
-        assert_eq!(light_attenuation(0.0, 0.0), 1e4);
     }
 
     #[test]

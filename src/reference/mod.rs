@@ -2,6 +2,8 @@
 //!
 //! * [`brdf`]: an f64 mirror of `shaders/brdf.wgsl` (every model, guard and clamp), plus the
 //!   quadratures of accuracy.md §9 (NDF normalisation, weak white furnace, directional albedo).
+//! * [`lights`]: an f64 mirror of `shaders/lights.wgsl` (the incident light of each kind) and
+//!   KHR_lights_punctual's spot falloff from the specification's angles.
 //! * [`render`]: a CPU ray tracer for analytic scenes (built-in sphere, plane and cube, and the
 //!   emitter spheres of lights) that shades exactly as the lighting pass does, with the GPU's
 //!   camera, and the comparison helpers of accuracy.md §7 (silhouette mask, relative RMSE, max
@@ -20,6 +22,7 @@
 
 pub mod brdf;
 pub mod environment;
+pub mod lights;
 pub mod post;
 pub mod render;
 pub mod tonemap;

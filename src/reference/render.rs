@@ -16,7 +16,7 @@
 //!   inverted in f64), so no convention is restated here: pixel (x, y) has its centre at
 //!   (x + 0.5, y + 0.5), NDC y points up while row 0 is the top, and a ray runs from the near plane
 //!   to the far plane, so clipping matches too.
-//! * **Shading**: emissive + [`brdf::ambient_radiance`] + Σ [`brdf::point_light_radiance`], the
+//! * **Shading**: emissive + [`brdf::ambient_radiance`] + Σ [`brdf::light_radiance`] of each light's [`lights::incident`], the
 //!   f64 mirror of the lighting pass, with v towards the camera position and no shadows (the GPU
 //!   pass has none); with `render.multiscatter`, the specular lobes scaled by 1 + F0·(1/E − 1)
 //!   with E in f64; with `environment.map`, the map's exact integral (or the f64 split sum,
@@ -35,6 +35,7 @@ use crate::reference::brdf::{self, Surface};
 use crate::reference::environment::{
     DEFAULT_SAMPLES, EnvironmentLight, SingleScatterAlbedo, SplitSumTables, reflected_radiance, split_sum_radiance,
 };
+use crate::reference::lights::{self, Light};
 use crate::scene::{BuiltinMesh, MeshRef, Scene};
 use crate::settings::BrdfModel;
 
@@ -92,13 +93,6 @@ struct Hit {
     t: f64,
     id: SurfaceId,
     normal_local: DVec3,
-}
-
-#[derive(Debug, Clone, Copy)]
-struct Light {
-    position: DVec3,
-    intensity: DVec3,
-    range: f64,
 }
 
 /// One traced ray.
@@ -203,10 +197,17 @@ impl ReferenceScene {
                 single_scatter,
             });
         }
-        for l in d.lights.iter().filter(|l| l.emitter) {
-            let r = l.emitter_radius as f64;
-            let world_from_local =
-                DMat4::from_scale_rotation_translation(DVec3::splat(r), DQuat::IDENTITY, dvec3(l.position));
+        // A directional light's emitter is its sun disc, the sphere the GPU draws.
+        for l in d.lights.iter().filter(|l| l.emitter()) {
+            let eye = glam::Vec3::from(d.camera.position);
+            let (centre, r, radiance) = match l.sun_disc(eye, d.camera.far) {
+                Some((centre, r, radiance)) => (centre.as_dvec3(), r as f64, radiance.as_dvec3()),
+                None => {
+                    let r = l.emitter_radius() as f64;
+                    (l.position().as_dvec3(), r, l.scaled_color().as_dvec3() / (std::f64::consts::PI * r * r))
+                }
+            };
+            let world_from_local = DMat4::from_scale_rotation_translation(DVec3::splat(r), DQuat::IDENTITY, centre);
             let normal_from_local = normal_matrix(&world_from_local)
                 .ok_or(ReferenceError::SingularTransform { object: "light emitter".into() })?;
             primitives.push(Primitive {
@@ -214,20 +215,12 @@ impl ReferenceScene {
                 local_from_world: world_from_local.inverse(),
                 normal_from_local,
                 surface: Surface::new(DVec3::ZERO, 1.0, 0.0),
-                emissive: dvec3(l.color) * l.intensity as f64 / (std::f64::consts::PI * r * r),
+                emissive: radiance,
                 // Black: its specular lobe has F0 = 0.04 and nothing to compensate worth the table.
                 single_scatter: None,
             });
         }
-        let lights = d
-            .lights
-            .iter()
-            .map(|l| Light {
-                position: dvec3(l.position),
-                intensity: dvec3(l.color) * l.intensity as f64,
-                range: l.range as f64,
-            })
-            .collect();
+        let lights = d.lights.iter().map(Light::from_desc).collect();
         // The very matrix the renderer uploads (f32), inverted in f64.
         let clip_from_world = d.camera.clip_from_view(width as f32 / height as f32) * d.camera.view_from_world();
         let world_from_clip = clip_from_world.as_dmat4().inverse();
@@ -319,31 +312,8 @@ impl ReferenceScene {
             None => DVec3::ONE,
         };
         for l in &self.lights {
-            radiance += match prim.single_scatter {
-                None => brdf::point_light_radiance(
-                    self.model,
-                    n,
-                    v,
-                    position,
-                    prim.surface,
-                    l.position,
-                    l.intensity,
-                    l.range,
-                ),
-                Some(_) => {
-                    let lobes = brdf::point_light_lobes(
-                        self.model,
-                        n,
-                        v,
-                        position,
-                        prim.surface,
-                        l.position,
-                        l.intensity,
-                        l.range,
-                    );
-                    lobes.specular * compensation + lobes.diffuse
-                }
-            };
+            let lobes = brdf::light_lobes(self.model, n, v, prim.surface, &lights::incident(l, position));
+            radiance += lobes.specular * compensation + lobes.diffuse;
         }
         let mut error = DVec3::ZERO;
         if let Some(env) = &self.environment {

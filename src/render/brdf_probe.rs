@@ -12,7 +12,7 @@ use crate::shaders::ShaderLibrary;
 
 /// Keep in sync with `ProbeInput` in shaders/brdf_probe.wgsl.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, Default, Pod, Zeroable, PartialEq)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
 pub struct ProbeInput {
     pub n: [f32; 4],
     pub v: [f32; 4],
@@ -22,9 +22,8 @@ pub struct ProbeInput {
     pub albedo_roughness: [f32; 4],
     /// x metallic, y α for the D/G1/V terms.
     pub params: [f32; 4],
-    /// xyz light position relative to the shading point (at the origin), w range.
-    pub light_position: [f32; 4],
-    pub light_intensity: [f32; 4],
+    /// The light, as the lighting pass reads it (the shading point is the origin).
+    pub light: crate::render::scene_gpu::gpu_data::Light,
 }
 
 /// Keep in sync with `ProbeOutput` in shaders/brdf_probe.wgsl.
@@ -35,8 +34,10 @@ pub struct ProbeOutput {
     pub brdf: [f32; 4],
     /// D(h), G1(v), V(v, l) at α = params.y.
     pub terms: [f32; 4],
-    /// rgb reflected radiance from the probe's point light.
+    /// rgb reflected radiance from the probe's light.
     pub light: [f32; 4],
+    /// rgb the light's `incident` irradiance at the origin, w its distance.
+    pub incident: [f32; 4],
 }
 
 pub struct BrdfProbe {

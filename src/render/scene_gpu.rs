@@ -30,14 +30,27 @@ pub const MAX_LIGHTS: usize = 32;
 pub mod gpu_data {
     use bytemuck::{Pod, Zeroable};
 
-    /// Keep in sync with `PointLight` in shaders/scene_types.wgsl.
+    /// One light, 64 bytes. Keep in sync with `Light` in shaders/lights.wgsl.
     #[repr(C)]
-    #[derive(Debug, Clone, Copy, Pod, Zeroable)]
-    pub struct PointLight {
+    #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+    pub struct Light {
         pub position: [f32; 3],
         pub range: f32,
+        /// colour × intensity: W/sr (point, spot) or W/m² (directional).
         pub intensity: [f32; 3],
-        pub _pad: f32,
+        /// `LightKind::shader_id`.
+        pub kind: u32,
+        pub direction: [f32; 3],
+        /// s of the spot falloff.
+        pub cone_scale: f32,
+        /// 1 − cos of the outer half-angle.
+        pub cone_outer_versine: f32,
+        /// −1: no shadow map.
+        pub shadow_layer: i32,
+        /// Emitter radius, or tan of half the angular diameter.
+        pub light_size: f32,
+        /// `RangeWindow::shader_id`.
+        pub range_window: u32,
     }
 
     /// Keep in sync with `FrameUniforms` in shaders/scene_types.wgsl.
@@ -56,7 +69,7 @@ pub mod gpu_data {
         pub specular_max_lod: f32,
         /// The level shown by `background = "blurred"`.
         pub background_lod: f32,
-        pub lights: [PointLight; super::MAX_LIGHTS],
+        pub lights: [Light; super::MAX_LIGHTS],
         pub world_from_clip: [[f32; 4]; 4],
         /// E(n) as order-2 SH, rgb per basis function (map space).
         pub environment_sh: [[f32; 4]; 9],
@@ -483,11 +496,17 @@ impl SceneGpu {
         }
         // Emitter lights are drawn as spheres whose radiance gives the light's intensity:
         // a uniformly bright sphere of radius r has intensity L·πr².
-        for l in scene.desc.lights.iter().filter(|l| l.emitter) {
-            let r = l.emitter_radius;
-            let world =
-                Mat4::from_scale_rotation_translation(Vec3::splat(r), glam::Quat::IDENTITY, Vec3::from(l.position));
-            let radiance = (Vec3::from(l.color) * l.intensity / (std::f32::consts::PI * r * r)).to_array();
+        // A directional light's emitter is its sun disc (`LightDesc::sun_disc`).
+        for l in scene.desc.lights.iter().filter(|l| l.emitter()) {
+            let (centre, r, radiance) = match l.sun_disc(eye, scene.desc.camera.far) {
+                Some(disc) => disc,
+                None => {
+                    let r = l.emitter_radius();
+                    (l.position(), r, l.scaled_color() / (std::f32::consts::PI * r * r))
+                }
+            };
+            let world = Mat4::from_scale_rotation_translation(Vec3::splat(r), glam::Quat::IDENTITY, centre);
+            let radiance = radiance.to_array();
             let mut m = crate::material::MaterialDesc::default()
                 .resolve("emitter", &AssetPath::File(Default::default()))
                 .expect("no paths to resolve");
@@ -510,6 +529,28 @@ impl SceneGpu {
     }
 }
 
+/// A scene light as the lighting pass reads it.
+pub fn gpu_light(l: &crate::scene::LightDesc) -> gpu_data::Light {
+    use crate::scene::LightKind;
+    let (cone_scale, cone_outer_versine) = l.cone_scale_versine();
+    let light_size = match l.kind {
+        LightKind::Point | LightKind::Spot => l.emitter_radius(),
+        LightKind::Directional => (l.angular_diameter_deg() as f64 * 0.5).to_radians().tan() as f32,
+    };
+    gpu_data::Light {
+        position: l.position().to_array(),
+        range: l.range(),
+        intensity: l.scaled_color().to_array(),
+        kind: l.kind.shader_id(),
+        direction: l.direction().to_array(),
+        cone_scale,
+        cone_outer_versine,
+        shadow_layer: -1,
+        light_size,
+        range_window: l.range_window().shader_id(),
+    }
+}
+
 fn frame_uniforms(
     scene: &Scene,
     view: &FrameView,
@@ -519,12 +560,9 @@ fn frame_uniforms(
     if d.lights.len() > MAX_LIGHTS {
         return Err(RenderError::TooManyLights(d.lights.len()));
     }
-    let mut lights =
-        [gpu_data::PointLight { position: [0.0; 3], range: 0.0, intensity: [0.0; 3], _pad: 0.0 }; MAX_LIGHTS];
+    let mut lights = [<gpu_data::Light as bytemuck::Zeroable>::zeroed(); MAX_LIGHTS];
     for (dst, l) in lights.iter_mut().zip(&d.lights) {
-        dst.position = l.position;
-        dst.range = l.range;
-        dst.intensity = (Vec3::from(l.color) * l.intensity).to_array();
+        *dst = gpu_light(l);
     }
     Ok(gpu_data::FrameUniforms {
         clip_from_world: view.clip_from_world.to_cols_array_2d(),

@@ -180,36 +180,295 @@ impl<'de> Deserialize<'de> for Background {
     }
 }
 
-/// `[[lights]]`: an isotropic point light.
+/// `[[lights]]` `kind`: what sort of light it is (default: `point`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LightKind {
+    /// Isotropic, at `position`: `intensity` is W/sr.
+    #[default]
+    Point,
+    /// A cone from `position` along `direction`: `intensity` is W/sr on the axis, with
+    /// KHR_lights_punctual's falloff between `inner_cone_deg` and `outer_cone_deg`.
+    Spot,
+    /// At infinity, travelling along `direction`: `intensity` is irradiance in W/m² on a surface
+    /// facing it.
+    Directional,
+}
+
+impl LightKind {
+    pub const ALL: [LightKind; 3] = [LightKind::Point, LightKind::Spot, LightKind::Directional];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            LightKind::Point => "point",
+            LightKind::Spot => "spot",
+            LightKind::Directional => "directional",
+        }
+    }
+
+    /// The value `kind` of the GPU light record and of the f64 reference's light (`LIGHT_*` in
+    /// shaders/lights.wgsl).
+    pub fn shader_id(self) -> u32 {
+        match self {
+            LightKind::Point => 0,
+            LightKind::Spot => 1,
+            LightKind::Directional => 2,
+        }
+    }
+}
+
+/// `[[lights]]` `range_window`: how a light with a `range` fades to 0 there (default: `smooth`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RangeWindow {
+    /// saturate(1 − (d/range)⁴)² (Karis 2013, as Frostbite and Filament).
+    #[default]
+    Smooth,
+    /// saturate(1 − (d/range)⁴), not squared: KHR_lights_punctual's recommendation, which a
+    /// light imported from glTF keeps.
+    Gltf,
+}
+
+impl RangeWindow {
+    /// The value `range_window` of the GPU light record (`RANGE_WINDOW_*` in shaders/lights.wgsl).
+    pub fn shader_id(self) -> u32 {
+        match self {
+            RangeWindow::Smooth => 0,
+            RangeWindow::Gltf => 1,
+        }
+    }
+}
+
+/// The keys of `[[lights]]` that only some kinds take, and which: the one table validation
+/// reads, so that the rule is the same for every kind and key.
+pub const LIGHT_KEYS_BY_KIND: &[(&str, &[LightKind])] = &[
+    ("position", &[LightKind::Point, LightKind::Spot]),
+    ("range", &[LightKind::Point, LightKind::Spot]),
+    ("range_window", &[LightKind::Point, LightKind::Spot]),
+    ("emitter", &[LightKind::Point, LightKind::Spot, LightKind::Directional]),
+    ("emitter_radius", &[LightKind::Point, LightKind::Spot]),
+    ("direction", &[LightKind::Spot, LightKind::Directional]),
+    ("inner_cone_deg", &[LightKind::Spot]),
+    ("outer_cone_deg", &[LightKind::Spot]),
+    ("angular_diameter_deg", &[LightKind::Directional]),
+];
+
+/// `[[lights]]`: a point, spot or directional light. `color` and `intensity` apply to every
+/// kind; the other keys only to the kinds [`LIGHT_KEYS_BY_KIND`] names, so they are `Option`s
+/// (given or not) and are read through the methods below, which supply the defaults.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LightDesc {
-    /// World-space position, metres.
-    pub position: [f32; 3],
+    /// `point`, `spot` or `directional` (default: point).
+    pub kind: LightKind,
     /// Linear RGB tint, multiplies `intensity` (default: white).
     pub color: [f32; 3],
-    /// Radiant intensity, W/sr; irradiance falls off as intensity / d² (default: 10).
+    /// Point and spot: radiant intensity, W/sr (on the axis for a spot); irradiance falls off as
+    /// intensity / d². Directional: irradiance, W/m², on a surface facing the light (default: 10).
     pub intensity: f32,
-    /// Range, metres: 0 is unbounded, otherwise a smooth window reaching 0 at `range` (default: 0).
-    pub range: f32,
-    /// Draw the light as a small glowing sphere whose radiance matches its intensity (default: false).
-    pub emitter: bool,
-    /// Radius of the emitter sphere, metres (default: 0.05).
-    pub emitter_radius: f32,
+    /// Point and spot: world-space position, metres (default: origin).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub position: Option<[f32; 3]>,
+    /// Point and spot: range, metres: 0 is unbounded, otherwise a window reaching 0 at `range`
+    /// (default: 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub range: Option<f32>,
+    /// Point and spot: the window's shape, `smooth` or `gltf` (default: smooth).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub range_window: Option<RangeWindow>,
+    /// Draw the light (default: false): point and spot as a small glowing sphere whose radiance
+    /// matches the intensity, directional as a sun disc at infinity of the matching radiance.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub emitter: Option<bool>,
+    /// Point and spot: radius of the emitter sphere, metres (default: 0.05).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub emitter_radius: Option<f32>,
+    /// Spot and directional: where the light points (travels), normalised on load. Required.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub direction: Option<[f32; 3]>,
+    /// Spot: half-angle, degrees, inside which the cone is at full intensity (default: 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inner_cone_deg: Option<f32>,
+    /// Spot: half-angle, degrees, outside which it is dark (default: 45). 0 ≤ inner ≤ outer ≤ 90,
+    /// outer > 0; inner = outer is a hard edge.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub outer_cone_deg: Option<f32>,
+    /// Directional: the light's angular diameter, degrees, in (0, 90] (default: 0.53, the sun's).
+    /// It sizes the sun disc `emitter` draws.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub angular_diameter_deg: Option<f32>,
 }
 
 impl Default for LightDesc {
     fn default() -> Self {
         LightDesc {
-            position: [0.0; 3],
+            kind: LightKind::Point,
             color: [1.0; 3],
             intensity: 10.0,
-            range: 0.0,
-            emitter: false,
-            emitter_radius: 0.05,
+            position: None,
+            range: None,
+            range_window: None,
+            emitter: None,
+            emitter_radius: None,
+            direction: None,
+            inner_cone_deg: None,
+            outer_cone_deg: None,
+            angular_diameter_deg: None,
         }
     }
 }
+
+impl LightDesc {
+    pub const DEFAULT_EMITTER_RADIUS: f32 = 0.05;
+    pub const DEFAULT_INNER_CONE_DEG: f32 = 0.0;
+    pub const DEFAULT_OUTER_CONE_DEG: f32 = 45.0;
+    /// The sun's angular diameter seen from the Earth, degrees.
+    pub const DEFAULT_ANGULAR_DIAMETER_DEG: f32 = 0.53;
+    /// Where a spot or directional light points when it has no valid `direction`: straight down.
+    pub const FALLBACK_DIRECTION: [f32; 3] = [0.0, -1.0, 0.0];
+
+    /// A point light at `position`.
+    pub fn point(position: [f32; 3]) -> Self {
+        LightDesc { position: Some(position), ..Default::default() }
+    }
+
+    /// A spot light at `position` pointing along `direction`, with glTF's default cone.
+    pub fn spot(position: [f32; 3], direction: [f32; 3]) -> Self {
+        LightDesc { kind: LightKind::Spot, position: Some(position), direction: Some(direction), ..Default::default() }
+    }
+
+    /// A directional light travelling along `direction`.
+    pub fn directional(direction: [f32; 3]) -> Self {
+        LightDesc { kind: LightKind::Directional, direction: Some(direction), ..Default::default() }
+    }
+
+    /// Whether the kind takes `key` (one of [`LIGHT_KEYS_BY_KIND`]; a key for every kind is true).
+    pub fn takes(kind: LightKind, key: &str) -> bool {
+        LIGHT_KEYS_BY_KIND.iter().find(|(k, _)| *k == key).is_none_or(|(_, kinds)| kinds.contains(&kind))
+    }
+
+    /// The kind-specific keys given, as (key, given).
+    pub fn kind_keys_given(&self) -> [(&'static str, bool); 9] {
+        let LightDesc {
+            kind: _,
+            color: _,
+            intensity: _,
+            position,
+            range,
+            range_window,
+            emitter,
+            emitter_radius,
+            direction,
+            inner_cone_deg,
+            outer_cone_deg,
+            angular_diameter_deg,
+        } = self;
+        [
+            ("position", position.is_some()),
+            ("range", range.is_some()),
+            ("range_window", range_window.is_some()),
+            ("emitter", emitter.is_some()),
+            ("emitter_radius", emitter_radius.is_some()),
+            ("direction", direction.is_some()),
+            ("inner_cone_deg", inner_cone_deg.is_some()),
+            ("outer_cone_deg", outer_cone_deg.is_some()),
+            ("angular_diameter_deg", angular_diameter_deg.is_some()),
+        ]
+    }
+
+    /// World-space position (the origin when not given; unused by a directional light).
+    pub fn position(&self) -> Vec3 {
+        Vec3::from(self.position.unwrap_or([0.0; 3]))
+    }
+
+    /// Range, metres, 0 when unbounded.
+    pub fn range(&self) -> f32 {
+        self.range.unwrap_or(0.0)
+    }
+
+    pub fn range_window(&self) -> RangeWindow {
+        self.range_window.unwrap_or_default()
+    }
+
+    pub fn emitter(&self) -> bool {
+        self.emitter.unwrap_or(false)
+    }
+
+    pub fn emitter_radius(&self) -> f32 {
+        self.emitter_radius.unwrap_or(Self::DEFAULT_EMITTER_RADIUS)
+    }
+
+    /// The unit direction the light travels along; straight down when none is given or it cannot
+    /// be normalised (validation refuses both for the kinds that need one).
+    pub fn direction(&self) -> Vec3 {
+        self.direction.map(Vec3::from).and_then(|d| d.try_normalize()).unwrap_or(Vec3::from(Self::FALLBACK_DIRECTION))
+    }
+
+    pub fn inner_cone_deg(&self) -> f32 {
+        self.inner_cone_deg.unwrap_or(Self::DEFAULT_INNER_CONE_DEG)
+    }
+
+    pub fn outer_cone_deg(&self) -> f32 {
+        self.outer_cone_deg.unwrap_or(Self::DEFAULT_OUTER_CONE_DEG)
+    }
+
+    pub fn angular_diameter_deg(&self) -> f32 {
+        self.angular_diameter_deg.unwrap_or(Self::DEFAULT_ANGULAR_DIAMETER_DEG)
+    }
+
+    /// Linear RGB colour × intensity: W/sr per channel for point and spot, W/m² for directional.
+    pub fn scaled_color(&self) -> Vec3 {
+        Vec3::from(self.color) * self.intensity
+    }
+
+    /// KHR_lights_punctual's cone as the GPU evaluates it: (s, 1 − cos θo), with the falloff
+    /// saturate(cos θ·s − cos θo·s)² written as saturate(((1 − cos θo) − (1 − cos θ))·s)², which
+    /// is the same number but, with 1 − cos θ taken from |axis − w|²/2, keeps f32 precision for
+    /// narrow cones. s = 1/max(cos θi − cos θo, 1e-4). (0, 0) for point and directional lights.
+    pub fn cone_scale_versine(&self) -> (f32, f32) {
+        if self.kind != LightKind::Spot {
+            return (0.0, 0.0);
+        }
+        let versine = |deg: f32| 2.0 * ((deg as f64).to_radians() * 0.5).sin().powi(2);
+        let (inner, outer) = (versine(self.inner_cone_deg()), versine(self.outer_cone_deg()));
+        let scale = 1.0 / (outer - inner).max(SPOT_MIN_COS_DIFFERENCE);
+        (scale as f32, outer as f32)
+    }
+
+    /// The solid angle of a directional light's disc, sr: 2π(1 − cos(diameter/2)).
+    pub fn sun_solid_angle(&self) -> f64 {
+        let half = (self.angular_diameter_deg() as f64).to_radians() * 0.5;
+        // 1 − cos x = 2 sin²(x/2), exact for the small angles a sun has.
+        2.0 * std::f64::consts::PI * 2.0 * (half * 0.5).sin().powi(2)
+    }
+}
+
+/// How far along the view a sun disc is drawn, as a fraction of the camera's far distance: behind
+/// everything the camera can see, and inside the depth range.
+pub const SUN_DISC_FAR_FRACTION: f32 = 0.98;
+
+impl LightDesc {
+    /// A directional light's emitter, the sun disc: a sphere centred `SUN_DISC_FAR_FRACTION` of
+    /// `far` from `eye` toward the light, whose radius makes it subtend the angular diameter from
+    /// the eye, and whose radiance L = E/Ω gives the light's irradiance E over its solid angle
+    /// Ω = 2π(1 − cos(diameter/2)). Kept at a fixed distance from the eye it shows no parallax,
+    /// as a disc at infinity would, and it occludes and is occluded like any geometry (so sun
+    /// shafts see it through the depth buffer). `None` for other kinds or without `emitter`.
+    /// Returns (centre, radius, radiance).
+    pub fn sun_disc(&self, eye: Vec3, far: f32) -> Option<(Vec3, f32, Vec3)> {
+        if self.kind != LightKind::Directional || !self.emitter() {
+            return None;
+        }
+        let distance = SUN_DISC_FAR_FRACTION * far;
+        let half = (self.angular_diameter_deg() as f64).to_radians() * 0.5;
+        let radius = (distance as f64 * half.sin()) as f32;
+        let radiance = self.scaled_color().as_dvec3() / self.sun_solid_angle();
+        Some((eye - self.direction() * distance, radius, radiance.as_vec3()))
+    }
+}
+
+/// KHR_lights_punctual's floor on cos(inner) − cos(outer), which keeps inner = outer finite.
+pub const SPOT_MIN_COS_DIFFERENCE: f64 = 1e-4;
 
 /// A material named by path, or written inline.
 #[derive(Debug, Clone, PartialEq, Serialize)]

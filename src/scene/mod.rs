@@ -30,7 +30,10 @@ use crate::settings::BrdfModel;
 use crate::shaders::user::UserPostShader;
 use crate::toml_doc::DocError;
 
-pub use format::{Background, CameraDesc, EnvironmentDesc, LightDesc, MaterialRef, ObjectDesc, Scale, SceneDesc};
+pub use format::{
+    Background, CameraDesc, EnvironmentDesc, LIGHT_KEYS_BY_KIND, LightDesc, LightKind, MaterialRef, ObjectDesc,
+    RangeWindow, SPOT_MIN_COS_DIFFERENCE, Scale, SceneDesc,
+};
 
 /// The built-in meshes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -9,8 +9,8 @@ use std::sync::Arc;
 
 use super::set_paths::apply_overrides;
 use super::{
-    BuiltinMesh, CameraDesc, LightDesc, MaterialRef, MeshRef, Object, ObjectDesc, Scene, SceneDesc, SceneError,
-    UserPass, framing, is_model_path, is_reserved_target, model_material_index, toml_key,
+    BuiltinMesh, CameraDesc, LightDesc, LightKind, MaterialRef, MeshRef, Object, ObjectDesc, RangeWindow, Scene,
+    SceneDesc, SceneError, UserPass, framing, is_model_path, is_reserved_target, model_material_index, toml_key,
 };
 use crate::assets::{AssetPath, DEFAULT_SCENE};
 use crate::material::overrides::{MaterialOverride, MaterialPatch};
@@ -234,13 +234,7 @@ fn import_from_model(source: &AssetPath, base: &AssetPath, desc: &mut SceneDesc,
     let (import_lights, import_camera) = (o.import_lights, o.import_camera);
     if import_lights {
         for l in &model.lights {
-            desc.lights.push(LightDesc {
-                position: world.transform_point3(l.position).into(),
-                color: l.color,
-                intensity: l.intensity,
-                range: l.range,
-                ..LightDesc::default()
-            });
+            desc.lights.push(light_from_model(l, world));
         }
     }
     if import_camera {
@@ -414,4 +408,35 @@ fn user_passes_of(desc: &SceneDesc, base: &AssetPath) -> Result<Vec<UserPass>, S
         user_passes.push(UserPass { name, path: base.join(&p.shader)?, shader: None, error: None, warnings: vec![] });
     }
     Ok(user_passes)
+}
+
+/// A glTF light placed by the object's `world`. KHR_lights_punctual's candela is taken as W/sr
+/// and its lux as W/m², 1:1 (README "glTF"); a ranged light keeps the spec's window.
+fn light_from_model(l: &crate::gltf_import::ModelLight, world: glam::Mat4) -> LightDesc {
+    use crate::gltf_import::ModelLightKind;
+    let direction = world.transform_vector3(l.direction).try_normalize().unwrap_or(l.direction);
+    let ranged = l.range > 0.0;
+    let position = Some(world.transform_point3(l.position).to_array());
+    let base = LightDesc { color: l.color, intensity: l.intensity, ..LightDesc::default() };
+    match l.kind {
+        ModelLightKind::Point => LightDesc {
+            position,
+            range: ranged.then_some(l.range),
+            range_window: ranged.then_some(RangeWindow::Gltf),
+            ..base
+        },
+        ModelLightKind::Spot { inner_cone_angle, outer_cone_angle } => LightDesc {
+            kind: LightKind::Spot,
+            position,
+            range: ranged.then_some(l.range),
+            range_window: ranged.then_some(RangeWindow::Gltf),
+            direction: Some(direction.to_array()),
+            inner_cone_deg: Some(inner_cone_angle.to_degrees()),
+            outer_cone_deg: Some(outer_cone_angle.to_degrees()),
+            ..base
+        },
+        ModelLightKind::Directional => {
+            LightDesc { kind: LightKind::Directional, direction: Some(direction.to_array()), ..base }
+        }
+    }
 }

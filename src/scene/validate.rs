@@ -6,8 +6,8 @@
 use glam::Vec3;
 
 use super::{
-    Background, BuiltinMesh, CameraDesc, EnvironmentDesc, LightDesc, MaterialRef, ObjectDesc, Scene, SceneDesc,
-    toml_key,
+    Background, BuiltinMesh, CameraDesc, EnvironmentDesc, LIGHT_KEYS_BY_KIND, LightDesc, LightKind, MaterialRef,
+    ObjectDesc, Scene, SceneDesc, toml_key,
 };
 
 fn check_finite(out: &mut Vec<(String, String)>, key: &str, values: &[f32]) {
@@ -100,15 +100,64 @@ fn environment_problems(out: &mut Vec<(String, String)>, e: &EnvironmentDesc) {
 
 fn light_problems(out: &mut Vec<(String, String)>, i: usize, l: &LightDesc) {
     let k = |f: &str| format!("lights[{i}].{f}");
-    check_finite(out, &k("position"), &l.position);
+    let kind = l.kind;
+    for (key, given) in l.kind_keys_given() {
+        if given && !LightDesc::takes(kind, key) {
+            let takers = LIGHT_KEYS_BY_KIND
+                .iter()
+                .find(|(k, _)| *k == key)
+                .map(|(_, kinds)| kinds.iter().map(|k| format!("`{}`", k.name())).collect::<Vec<_>>().join(" and "))
+                .unwrap_or_default();
+            out.push((k(key), format!("a {} light takes no `{key}`; only {takers} lights do", kind.name())));
+        }
+    }
+    if let Some(p) = &l.position {
+        check_finite(out, &k("position"), p);
+    }
     check_finite(out, &k("color"), &l.color);
     check_non_negative(out, &k("color"), &l.color);
     check_finite(out, &k("intensity"), &[l.intensity]);
     check_non_negative(out, &k("intensity"), &[l.intensity]);
-    check_finite(out, &k("range"), &[l.range]);
-    check_non_negative(out, &k("range"), &[l.range]);
-    if !(l.emitter_radius > 0.0 && l.emitter_radius.is_finite()) {
-        out.push((k("emitter_radius"), format!("must be a finite number > 0, got {}", l.emitter_radius)));
+    if let Some(range) = l.range {
+        check_finite(out, &k("range"), &[range]);
+        check_non_negative(out, &k("range"), &[range]);
+    }
+    if let Some(r) = l.emitter_radius
+        && !(r > 0.0 && r.is_finite())
+    {
+        out.push((k("emitter_radius"), format!("must be a finite number > 0, got {r}")));
+    }
+    if LightDesc::takes(kind, "direction") {
+        match l.direction {
+            None => out.push((
+                k("direction"),
+                format!("a {} light needs a `direction = [x, y, z]`, where it points", kind.name()),
+            )),
+            Some(d) if !Vec3::from(d).is_finite() => {
+                out.push((k("direction"), format!("must be finite, got {d:?}")));
+            }
+            Some(d) if Vec3::from(d).try_normalize().is_none() => {
+                out.push((k("direction"), format!("must be a non-zero vector, got {d:?}")));
+            }
+            Some(_) => {}
+        }
+    }
+    if kind == LightKind::Spot {
+        let (inner, outer) = (l.inner_cone_deg(), l.outer_cone_deg());
+        if !(outer > 0.0 && outer <= 90.0) {
+            out.push((k("outer_cone_deg"), format!("must be a half-angle in (0, 90] degrees, got {outer}")));
+        } else if !(inner >= 0.0 && inner <= outer) {
+            out.push((
+                k("inner_cone_deg"),
+                format!("must be a half-angle with 0 ≤ inner ≤ outer_cone_deg ({outer}), got {inner}"),
+            ));
+        }
+    }
+    if kind == LightKind::Directional {
+        let a = l.angular_diameter_deg();
+        if !(a > 0.0 && a <= 90.0) {
+            out.push((k("angular_diameter_deg"), format!("must be in (0, 90] degrees, got {a}")));
+        }
     }
 }
 

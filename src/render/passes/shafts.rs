@@ -97,24 +97,30 @@ fn fade(outside: f32) -> f32 {
     t * t * (3.0 - 2.0 * t)
 }
 
-/// One emitter as the shafts pass sees it: world position and linear colour (max channel 1).
-pub fn emitters(scene: &Scene) -> Vec<(Vec3, Vec3)> {
+/// One emitter as the shafts pass sees it: its homogeneous world position (w = 1, or for a sun
+/// w = 0 and xyz the direction toward it, a point at infinity) and linear colour (max channel 1).
+pub fn emitters(scene: &Scene) -> Vec<(Vec4, Vec3)> {
     let norm = |c: Vec3| if c.max_element() > 0.0 { c / c.max_element() } else { Vec3::ONE };
-    let lights =
-        scene.desc.lights.iter().filter(|l| l.emitter).map(|l| (Vec3::from(l.position), norm(Vec3::from(l.color))));
+    let lights = scene.desc.lights.iter().filter(|l| l.emitter()).map(|l| {
+        let at = match l.kind {
+            crate::scene::LightKind::Directional => (-l.direction()).extend(0.0),
+            _ => l.position().extend(1.0),
+        };
+        (at, norm(Vec3::from(l.color)))
+    });
     let objects = scene.objects.iter().filter(|o| o.emitter).map(|o| {
         let e = Vec3::from(o.material.emissive);
-        (o.world_from_local.w_axis.truncate(), if e.max_element() > 0.0 { norm(e) } else { Vec3::ONE })
+        (o.world_from_local.w_axis.truncate().extend(1.0), if e.max_element() > 0.0 { norm(e) } else { Vec3::ONE })
     });
     lights.chain(objects).collect()
 }
 
 /// The emitters in view, projected to screen UV with their fade. Emitters behind the camera are
 /// left out: their projection is mirrored through the screen centre.
-pub fn project(emitters: &[(Vec3, Vec3)], clip_from_world: Mat4) -> Vec<gpu_data::ShaftLight> {
+pub fn project(emitters: &[(Vec4, Vec3)], clip_from_world: Mat4) -> Vec<gpu_data::ShaftLight> {
     let mut out = Vec::new();
     for (position, color) in emitters {
-        let clip: Vec4 = clip_from_world * position.extend(1.0);
+        let clip: Vec4 = clip_from_world * *position;
         if clip.w <= 1e-6 {
             continue;
         }
@@ -322,10 +328,26 @@ mod tests {
     #[test]
     fn emitter_behind_the_camera_is_left_out() {
         let clip = glam::camera::rh::proj::directx::perspective(1.0, 1.0, 0.1, 100.0);
-        let ahead = project(&[(Vec3::new(0.0, 0.0, -5.0), Vec3::ONE)], clip);
+        let ahead = project(&[(Vec4::new(0.0, 0.0, -5.0, 1.0), Vec3::ONE)], clip);
         assert_eq!(ahead.len(), 1);
         assert!((ahead[0].uv[0] - 0.5).abs() < 1e-6 && (ahead[0].fade - 1.0).abs() < 1e-6);
-        assert!(project(&[(Vec3::new(0.0, 0.0, 5.0), Vec3::ONE)], clip).is_empty());
+        assert!(project(&[(Vec4::new(0.0, 0.0, 5.0, 1.0), Vec3::ONE)], clip).is_empty());
+    }
+
+    #[test]
+    fn a_sun_projects_from_its_direction_wherever_the_camera_stands() {
+        let proj = glam::camera::rh::proj::directx::perspective(1.0, 1.0, 0.1, 100.0);
+        // Toward −Z and a little up, a point at infinity: the same screen position from any eye.
+        let toward_sun = Vec4::new(0.0, 0.2, -1.0, 0.0);
+        let at = |eye: Vec3| {
+            let view = glam::camera::rh::view::look_at_mat4(eye, eye - Vec3::Z, Vec3::Y);
+            project(&[(toward_sun, Vec3::ONE)], proj * view)[0].uv
+        };
+        let (a, b) = (at(Vec3::ZERO), at(Vec3::new(3.0, -2.0, 7.0)));
+        assert!((a[0] - b[0]).abs() < 1e-6 && (a[1] - b[1]).abs() < 1e-6, "{a:?} vs {b:?}");
+        assert!(a[1] < 0.5, "above the centre: {a:?}");
+        // Behind the camera, it is left out.
+        assert!(project(&[(-toward_sun, Vec3::ONE)], proj).is_empty());
     }
 
     #[test]
@@ -336,7 +358,7 @@ mod tests {
         let mut previous = 1.0;
         for i in 0..800 {
             let x = i as f32 * 0.005;
-            let f = project(&[(Vec3::new(x, 0.0, -2.0), Vec3::ONE)], clip).first().map_or(0.0, |l| l.fade);
+            let f = project(&[(Vec4::new(x, 0.0, -2.0, 1.0), Vec3::ONE)], clip).first().map_or(0.0, |l| l.fade);
             assert!(f <= previous + 1e-6 && previous - f < 0.015, "fade jumps from {previous} to {f} at x = {x}");
             previous = f;
         }
