@@ -61,6 +61,22 @@ override MULTISCATTER: bool = true;
 #ifdef IRRADIANCE_CUBE
 @group(2) @binding(3) var environment_irradiance: texture_cube<f32>;
 #endif
+// With SHADOWS (a light casts shadows; src/render/shadows.rs): shadow_lookup.wgsl declares the
+// shadow maps in group 2 (bindings 4–7), one layer per spot light and sun and six per point light.
+#ifdef SHADOWS
+#import "shadow_lookup.wgsl"
+#endif
+// The fragment's pixel, for the shadow filters' per-pixel rotation (set first in fs_main).
+var<private> fragment_pixel: vec2f;
+
+// How much of light `i` reaches `position` past the shadow casters (1 without shadows).
+fn light_visibility(i: u32, position: vec3f, n_geometry: vec3f) -> f32 {
+#ifdef SHADOWS
+    return shadow_visibility(frame.lights[i], position, n_geometry, fragment_pixel);
+#else
+    return 1.0;
+#endif
+}
 
 struct VertexIn {
     @location(0) position: vec3f,
@@ -205,6 +221,7 @@ fn light(i: u32) -> Light {
 
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @location(0) vec4f {
+    fragment_pixel = in.clip_position.xy;
     let shading = sphere_point(in.world_position, in.world_normal);
     let world_position = shading.position;
     let v = safe_normalize(frame.camera_position - world_position, vec3f(0.0, 0.0, 1.0));
@@ -214,8 +231,9 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     if front_facing != (object.winding >= 0.0) {
         n = -n;
     }
-#ifdef DEBUG_VIEW
+    // The normal before the normal map: what the shadow lookup offsets along.
     let n_geometry = n;
+#ifdef DEBUG_VIEW
     var normal_sample = vec3f(0.5, 0.5, 1.0);
 #endif
 
@@ -324,7 +342,10 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     var radiance = emissive + ambient;
     let count = min(frame.light_count, MAX_LIGHTS);
     for (var i = 0u; i < count; i++) {
-        let lobes = light_lobes(BRDF_MODEL, n, v, surface, incident(frame.lights[i], world_position));
+        let visibility = light_visibility(i, world_position, n_geometry);
+        var lobes = light_lobes(BRDF_MODEL, n, v, surface, incident(frame.lights[i], world_position));
+        lobes.specular *= visibility;
+        lobes.diffuse *= visibility;
         radiance += lobes.specular * compensation + lobes.diffuse;
 #ifdef DEBUG_VIEW
         debug_diffuse += lobes.diffuse;

@@ -6,7 +6,9 @@
 // the eye in scene units (Kiln pre-exposes it), reading the scene's lights through
 // `light_count()` and `light(i)` (a `Light` of shaders/lights.wgsl: kind, position, direction, cone,
 // intensity, range), and `incident(light(i), position)` gives any kind's direction toward the
-// point's light, its distance and its unshadowed irradiance (W/m²). Kiln evaluates the
+// point's light, its distance and its unshadowed irradiance (W/m²), and
+// `light_visibility(i, position, normal)` the fraction of it the shadow maps let through (1 for
+// a light without shadows). Kiln evaluates the
 // material file's constants and maps first (the input's base_color … alpha), calls `material`,
 // and lights what it returns with its own BRDF, environment and lights. `material_output(in)`
 // is the material unchanged, a starting point to modify. When the file has a `struct Params`,

@@ -268,6 +268,16 @@ fn a_bad_light_is_an_error_at_its_file_line_and_key_from_the_file_and_from_set()
             assert!(err.contains(w), "{keys}: {err}");
         }
     }
+    // The shadow settings, likewise.
+    for (table, key, words) in [
+        ("[render.shadows]\nmap_size = 0\n", "render.shadows.map_size", "[1, 8192]"),
+        ("[render.shadows]\nfilter = \"soft\"\n", "render.shadows.filter", "unknown variant `soft`"),
+        ("[render.shadows]\ndepth_bias = -1.0\n", "render.shadows.depth_bias", "[0, 16]"),
+    ] {
+        let (err, path) = render_fails(table, &[]);
+        assert!(err.contains(&format!("{}:", path.display())) && err.contains(&format!("key `{key}`")), "{err}");
+        assert!(err.contains(words), "{err}");
+    }
     // The same mistakes made with --set over a valid point light (line 2 is its `position`).
     let point = "[[lights]]\nposition = [0.0, 1.0, 0.0]\n";
     let sets: &[(&[&str], &str, &str)] = &[

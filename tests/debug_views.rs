@@ -236,6 +236,7 @@ fn with_the_view_off_nothing_of_it_is_composed() {
         alpha: AlphaMode::Opaque,
         culling: Culling::None,
         environment: EnvironmentLighting::Convolution,
+        shadows: true,
         multiscatter: true,
         user_material: None,
         debug_view,

@@ -244,6 +244,7 @@ fn the_variant_key_alone_decides_what_the_shader_binds() {
                 alpha,
                 culling: Culling::None,
                 environment: EnvironmentLighting::None,
+                shadows: false,
                 multiscatter: true,
                 user_material: None,
                 debug_view: kiln::settings::DebugView::Off,
@@ -271,11 +272,15 @@ fn the_variant_key_alone_decides_what_the_shader_binds() {
         }
     }
     // Group 2: the DFG table and its sampler always (point lights use the table for their
-    // energy compensation), the specular cube with a map, the irradiance cube with convolution.
-    for (lighting, expected) in [
-        (EnvironmentLighting::None, vec![0, 1]),
-        (EnvironmentLighting::Sh, vec![0, 1, 2]),
-        (EnvironmentLighting::Convolution, vec![0, 1, 2, 3]),
+    // energy compensation), the specular cube with a map, the irradiance cube with convolution,
+    // and only with a shadowing light the shadow maps, their comparison sampler, their
+    // uniforms and their float view.
+    for (lighting, shadows, expected) in [
+        (EnvironmentLighting::None, false, vec![0, 1]),
+        (EnvironmentLighting::Sh, false, vec![0, 1, 2]),
+        (EnvironmentLighting::Convolution, false, vec![0, 1, 2, 3]),
+        (EnvironmentLighting::None, true, vec![0, 1, 4, 5, 6, 7]),
+        (EnvironmentLighting::Convolution, true, vec![0, 1, 2, 3, 4, 5, 6, 7]),
     ] {
         let key = VariantKey {
             map_mask: 0,
@@ -285,6 +290,7 @@ fn the_variant_key_alone_decides_what_the_shader_binds() {
             alpha: AlphaMode::Opaque,
             culling: Culling::None,
             environment: lighting,
+            shadows,
             multiscatter: true,
             user_material: None,
             debug_view: kiln::settings::DebugView::Off,
@@ -297,7 +303,7 @@ fn the_variant_key_alone_decides_what_the_shader_binds() {
             .filter_map(|(_, g)| g.binding.as_ref().filter(|b| b.group == 2).map(|b| b.binding))
             .collect();
         bindings.sort();
-        assert_eq!(bindings, expected, "{lighting:?}");
+        assert_eq!(bindings, expected, "{lighting:?}, shadows {shadows}");
     }
 }
 

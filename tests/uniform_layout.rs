@@ -146,6 +146,25 @@ fn post_uniforms_match_wgsl() {
 }
 
 #[test]
+fn shadow_uniforms_match_wgsl() {
+    use kiln::render::shadows::{LayerUniforms, MAX_SHADOW_LAYERS, ShadowLayer, ShadowUniforms};
+    assert_layout!("pbr_forward.wgsl", &["SHADOWS"], ShadowLayer, [clip_from_world, origin, axis, texel]);
+    assert_layout!(
+        "pbr_forward.wgsl",
+        &["SHADOWS"],
+        ShadowUniforms,
+        [layers, map_size, depth_bias, normal_bias, pcf_radius, filter_kind, pcf_taps, blocker_taps]
+    );
+    assert_layout!("shadows.wgsl", &[], LayerUniforms, [clip_from_world, origin, axis]);
+    let lib = ShaderLibrary::with_root(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders"));
+    let s = lib.load("pbr_forward.wgsl", &["SHADOWS"]).unwrap();
+    let (_, c) = s.module.constants.iter().find(|(_, c)| c.name.as_deref() == Some("MAX_SHADOW_LAYERS")).unwrap();
+    assert!(
+        matches!(s.module.global_expressions[c.init], naga::Expression::Literal(naga::Literal::U32(n)) if n as usize == MAX_SHADOW_LAYERS)
+    );
+}
+
+#[test]
 fn environment_uniforms_match_wgsl() {
     use kiln::render::environment::{BakeParams, DfgParams};
     assert_layout!(
@@ -215,6 +234,19 @@ fn shader_id_constants_match_rust() {
     use kiln::scene::{LightKind, RangeWindow};
     assert_ids("pbr_forward.wgsl", "LIGHT_", &LightKind::ALL, LightKind::shader_id);
     assert_ids("pbr_forward.wgsl", "RANGE_WINDOW_", &[RangeWindow::Smooth, RangeWindow::Gltf], RangeWindow::shader_id);
+    use kiln::settings::ShadowFilter;
+    let with_shadows = |name: &str| {
+        let lib = ShaderLibrary::with_root(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders"));
+        let s = lib.load("pbr_forward.wgsl", &["SHADOWS"]).unwrap();
+        let (_, c) = s.module.constants.iter().find(|(_, c)| c.name.as_deref() == Some(name)).unwrap();
+        match s.module.global_expressions[c.init] {
+            naga::Expression::Literal(naga::Literal::U32(v)) => v,
+            ref e => panic!("{name}: {e:?}"),
+        }
+    };
+    for f in ShadowFilter::ALL {
+        assert_eq!(with_shadows(&constant_name("SHADOW_FILTER_", f)), f.shader_id(), "{f:?}");
+    }
     assert_ids("inspect.wgsl", "CHANNEL_", &Channel::ALL, Channel::shader_id);
     use kiln::render::tools::inspect::Mapping;
     for (m, name) in

@@ -4,8 +4,9 @@
 // Energy-normalised (Akenine-Möller et al., Real-Time Rendering, 4th ed., §9.8): for each light
 // of any kind, `incident` (lights.wgsl) gives the direction l toward it and the irradiance E on a
 // surface facing it (a point light's I/d², a spot's cone falloff, a directional light's W/m²,
-// each with its range window), and
-//   L = E·(n·l) · (albedo/π + specular · (s + 8)/(8π) · (n·h)^s) + emissive,
+// each with its range window), `light_visibility` what its shadow map lets through (V = 1 for a
+// light without shadows), and
+//   L = V·E·(n·l) · (albedo/π + specular · (s + 8)/(8π) · (n·h)^s) + emissive,
 // h the half vector of l and v. The (s + 8)/(8π) factor keeps the highlight's energy as the
 // exponent s changes, which the seed's unnormalised form did not. The environment does not
 // light it: only the scene's lights do.
@@ -37,7 +38,7 @@ fn shade(in: ShadeInput) -> vec3f {
         let n_dot_h = max(dot(in.normal, h), 0.0);
         let s = params.shininess;
         let lobe = in.base_color / 3.14159265 + params.specular * (s + 8.0) / (8.0 * 3.14159265) * pow(n_dot_h, s);
-        radiance += light.irradiance * n_dot_l * lobe;
+        radiance += light.irradiance * (n_dot_l * light_visibility(i, in.world_position, in.normal)) * lobe;
     }
     return radiance;
 }

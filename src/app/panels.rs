@@ -135,6 +135,8 @@ impl Workbench {
         let desc = &mut self.scene.desc;
         egui::CollapsingHeader::new("Lighting")
             .show(ui, |ui| changed |= lighting_ui(ui, &mut desc.render, &mut desc.environment));
+        egui::CollapsingHeader::new("Shadows")
+            .show(ui, |ui| changed |= super::settings_ui::shadows_ui(ui, &mut desc.render.shadows));
         egui::CollapsingHeader::new("Inspector").show(ui, |ui| self.inspector_panel(ui));
         egui::CollapsingHeader::new("Compare (A/B)").id_salt("compare").show(ui, |ui| self.compare_panel(ui));
         egui::CollapsingHeader::new("Export reference").show(ui, |ui| self.export_panel(ui));

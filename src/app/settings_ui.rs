@@ -14,7 +14,7 @@ use eframe::egui;
 use crate::scene::{Background, EnvironmentDesc, LightDesc, LightKind, RangeWindow, UserPass};
 use crate::settings::{
     BloomMethod, BloomSettings, DebugView, HdrFormat, IrradianceMethod, MipFilter, ParamValue, PassStage, PostSettings,
-    RenderSettings, Resolution, ShaftsSettings, Tonemapper, UserPassDesc,
+    RenderSettings, Resolution, ShadowFilter, ShadowSettings, ShaftsSettings, Tonemapper, UserPassDesc,
 };
 use crate::shaders::params::{ParamControl, ParamField, ParamType};
 
@@ -159,6 +159,34 @@ pub fn debug_view_ui(ui: &mut egui::Ui, view: &mut DebugView, has_environment: b
     changed
 }
 
+/// `[render.shadows]`: the filter, the map size, the taps and both biases.
+pub fn shadows_ui(ui: &mut egui::Ui, shadows: &mut ShadowSettings) -> bool {
+    let ShadowSettings { filter, map_size, pcf_taps, blocker_taps, pcf_radius, depth_bias, normal_bias } = shadows;
+    let d = ShadowSettings::DEFAULT;
+    let mut changed = false;
+    egui::ComboBox::from_label("shadow filter")
+        .selected_text(filter.name())
+        .show_ui(ui, |ui| {
+            for f in ShadowFilter::ALL {
+                changed |= ui.selectable_value(filter, f, f.name()).changed();
+            }
+        })
+        .response
+        .on_hover_text("hard: one comparison; pcf: a fixed soft edge; pcss: a penumbra that follows the light's size");
+    changed |= ui
+        .add(egui::Slider::new(map_size, 16..=8192).logarithmic(true).text("map size").suffix(" texels"))
+        .on_hover_text(format!("texels per side of each shadow map (default {})", d.map_size))
+        .changed();
+    changed |= param(ui, pcf_taps, 1..=64, "PCF taps", "", "comparisons per shadowed pixel", d.pcf_taps);
+    changed |= param(ui, blocker_taps, 1..=64, "blocker taps", "", "PCSS's blocker search", d.blocker_taps);
+    changed |= param(ui, pcf_radius, 0.0..=32.0, "PCF radius", "texels", "the pcf filter's radius", d.pcf_radius);
+    let tip = "toward the light, times the slope min(tan θ, 10): removes acne, may lift contact shadows";
+    changed |= param(ui, depth_bias, 0.0..=16.0, "depth bias", "texels", tip, d.depth_bias);
+    let tip = "along the normal, times sin θ: removes acne at grazing light";
+    changed |= param(ui, normal_bias, 0.0..=16.0, "normal bias", "texels", tip, d.normal_bias);
+    changed
+}
+
 /// The lighting pass's `[render]` options and the `[environment]` terms.
 pub fn lighting_ui(ui: &mut egui::Ui, render: &mut RenderSettings, environment: &mut EnvironmentDesc) -> bool {
     // The output size follows the viewport; analytic spheres and the BRDF are edited elsewhere.
@@ -181,6 +209,8 @@ pub fn lighting_ui(ui: &mut egui::Ui, render: &mut RenderSettings, environment: 
         time: _,
         // Its own section: debug_view_ui.
         debug_view: _,
+        // Its own section: shadows_ui.
+        shadows: _,
     } = render;
     let mut changed = false;
     changed |= ui
@@ -573,6 +603,7 @@ pub fn light_ui(ui: &mut egui::Ui, light: &mut LightDesc) -> bool {
         kind,
         color,
         intensity,
+        shadows,
         position,
         range,
         range_window,
@@ -612,6 +643,10 @@ pub fn light_ui(ui: &mut egui::Ui, light: &mut LightDesc) -> bool {
             LightDesc::DEFAULT_ANGULAR_DIAMETER_DEG,
         );
     }
+    changed |= ui
+        .checkbox(shadows, "casts shadows")
+        .on_hover_text("render a shadow map for this light ([render.shadows] sets how)")
+        .changed();
     let mut e = emitter.unwrap_or(false);
     let tip = match kind {
         LightKind::Directional => "draw a sun disc at infinity (a source for sun shafts)",
@@ -737,6 +772,7 @@ pub fn light_as_kind(light: &LightDesc, kind: LightKind) -> LightDesc {
         kind,
         color: light.color,
         intensity: light.intensity,
+        shadows: light.shadows,
         position: light.position.filter(|_| keep("position")),
         range: light.range.filter(|_| keep("range")),
         range_window: light.range_window.filter(|_| keep("range_window")),

@@ -23,6 +23,8 @@ pub struct Light {
     /// Spot half-angles, radians.
     pub inner_cone: f64,
     pub outer_cone: f64,
+    /// It casts shadows (the ray tracer then casts a shadow ray toward it).
+    pub shadows: bool,
 }
 
 impl Light {
@@ -36,6 +38,7 @@ impl Light {
             range_window: l.range_window(),
             inner_cone: (l.inner_cone_deg() as f64).to_radians(),
             outer_cone: (l.outer_cone_deg() as f64).to_radians(),
+            shadows: l.shadows,
         }
     }
 
@@ -50,6 +53,7 @@ impl Light {
             range_window: RangeWindow::Smooth,
             inner_cone: 0.0,
             outer_cone: 0.0,
+            shadows: false,
         }
     }
 }

@@ -78,6 +78,8 @@ struct Primitive {
     emissive: DVec3,
     /// With multiple-scattering compensation: E(μ) of this surface's roughness.
     single_scatter: Option<SingleScatterAlbedo>,
+    /// Blocks shadow rays: everything but a light's own emitter (and the sun's disc).
+    casts_shadows: bool,
 }
 
 /// What a ray hit: the primitive (scene objects first, in order, then the emitter spheres of the
@@ -94,6 +96,10 @@ struct Hit {
     id: SurfaceId,
     normal_local: DVec3,
 }
+
+/// How far a shadow ray toward the sun reaches, metres: past any caster of a Kiln scene (the sun
+/// disc itself casts nothing).
+const SUN_RAY_LENGTH: f64 = 1e4;
 
 /// One traced ray.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -195,6 +201,7 @@ impl ReferenceScene {
                 surface,
                 emissive: dvec3(m.emissive),
                 single_scatter,
+                casts_shadows: true,
             });
         }
         // A directional light's emitter is its sun disc, the sphere the GPU draws.
@@ -218,6 +225,7 @@ impl ReferenceScene {
                 emissive: radiance,
                 // Black: its specular lobe has F0 = 0.04 and nothing to compensate worth the table.
                 single_scatter: None,
+                casts_shadows: false,
             });
         }
         let lights = d.lights.iter().map(Light::from_desc).collect();
@@ -282,6 +290,32 @@ impl ReferenceScene {
         })
     }
 
+    /// Whether a caster lies on the segment `origin + t·dir`, 0 < t < `t_max` (a shadow ray).
+    fn occluded(&self, origin: DVec3, dir: DVec3, t_max: f64) -> bool {
+        self.primitives.iter().filter(|p| p.casts_shadows).any(|p| {
+            let o = p.local_from_world.transform_point3(origin);
+            let d = p.local_from_world.transform_vector3(dir);
+            intersect_local(p.shape, o, d, 0.0, t_max).is_some()
+        })
+    }
+
+    /// How much of `light` reaches `position` (geometric normal `n`) past the casters: 1 or 0,
+    /// a hard shadow, for a light with `shadows`; 1 for one without.
+    fn visibility(&self, light: &Light, position: DVec3, n: DVec3, incident: &lights::Incident) -> f64 {
+        if !light.shadows || incident.l == DVec3::ZERO || n.dot(incident.l) <= 0.0 {
+            return 1.0;
+        }
+        // Off the surface by a hair, toward the light's side; the segment stops short of a point
+        // light (whose own emitter casts nothing anyway), and reaches far past every caster
+        // toward the sun.
+        let origin = position + n * (1e-9 * (1.0 + position.length()));
+        let (dir, t_max) = match light.kind {
+            crate::scene::LightKind::Directional => (incident.l * SUN_RAY_LENGTH, 1.0),
+            _ => (light.position - origin, 1.0 - 1e-9),
+        };
+        if self.occluded(origin, dir, t_max) { 0.0 } else { 1.0 }
+    }
+
     /// Traces the ray through pixel coordinates (`px`, `py`).
     pub fn trace(&self, px: f64, py: f64) -> Sample {
         self.trace_estimate(px, py).0
@@ -312,8 +346,10 @@ impl ReferenceScene {
             None => DVec3::ONE,
         };
         for l in &self.lights {
-            let lobes = brdf::light_lobes(self.model, n, v, prim.surface, &lights::incident(l, position));
-            radiance += lobes.specular * compensation + lobes.diffuse;
+            let incident = lights::incident(l, position);
+            let visibility = self.visibility(l, position, n, &incident);
+            let lobes = brdf::light_lobes(self.model, n, v, prim.surface, &incident);
+            radiance += (lobes.specular * compensation + lobes.diffuse) * visibility;
         }
         let mut error = DVec3::ZERO;
         if let Some(env) = &self.environment {

@@ -154,6 +154,8 @@ pub struct EnvironmentReport {
 #[derive(Clone)]
 pub struct LightingBindings {
     pub lighting: EnvironmentLighting,
+    /// Group 2 binds the shadow maps too (the SHADOWS variant).
+    pub shadows: bool,
     pub bind: wgpu::BindGroup,
     pub layout: wgpu::BindGroupLayout,
     /// Levels of the specular chain (0 without a map).
@@ -215,13 +217,13 @@ pub struct EnvironmentGpu {
     bake_sampler: wgpu::Sampler,
     /// Clamp to edge: the DFG table's end points; cube lookups are seamless whatever it says.
     cube_sampler: wgpu::Sampler,
-    /// Group-2 layouts by lighting mode.
-    layouts: HashMap<EnvironmentLighting, wgpu::BindGroupLayout>,
+    /// Group-2 layouts by lighting mode, and whether the shadow maps are bound too.
+    layouts: HashMap<(EnvironmentLighting, bool), wgpu::BindGroupLayout>,
     dfg: Option<Dfg>,
     maps: HashMap<AssetPath, Result<Arc<EnvironmentMap>, EnvironmentError>>,
     prefiltered: Option<Prefiltered>,
     /// The bind group of the last frame and what it was made of.
-    bind: Option<((Option<PrefilterKey>, DfgKey, EnvironmentLighting), wgpu::BindGroup)>,
+    bind: Option<((Option<PrefilterKey>, DfgKey, EnvironmentLighting, Option<u64>), wgpu::BindGroup)>,
 }
 
 fn cube_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
@@ -237,7 +239,25 @@ fn cube_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
     }
 }
 
-fn lighting_layout(device: &wgpu::Device, lighting: EnvironmentLighting) -> wgpu::BindGroupLayout {
+/// What group 2 of the lighting pass binds of the shadows: the array, the comparison sampler and
+/// the uniforms. `generation` changes when the array is made again.
+#[derive(Clone)]
+pub struct ShadowBinding {
+    pub view: wgpu::TextureView,
+    pub sampler: wgpu::Sampler,
+    pub uniforms: wgpu::Buffer,
+    pub generation: u64,
+}
+
+/// Group 2's bindings of the shadow maps (shadow_lookup.wgsl, under SHADOWS).
+pub const SHADOW_MAPS_BINDING: u32 = 4;
+pub const SHADOW_SAMPLER_BINDING: u32 = 5;
+pub const SHADOW_UNIFORMS_BINDING: u32 = 6;
+/// The same maps read as unfilterable floats, for PCSS's blocker search: GLSL has no texel fetch
+/// from a depth texture, and every backend can load depth as a float.
+pub const SHADOW_DEPTHS_BINDING: u32 = 7;
+
+fn lighting_layout(device: &wgpu::Device, lighting: EnvironmentLighting, shadows: bool) -> wgpu::BindGroupLayout {
     use crate::render::gpu_util::{sampler_entry, texture_entry};
     let mut entries = vec![texture_entry(0, true), sampler_entry(1)];
     if lighting != EnvironmentLighting::None {
@@ -245,6 +265,36 @@ fn lighting_layout(device: &wgpu::Device, lighting: EnvironmentLighting) -> wgpu
     }
     if lighting == EnvironmentLighting::Convolution {
         entries.push(cube_entry(3));
+    }
+    if shadows {
+        let fragment = wgpu::ShaderStages::FRAGMENT;
+        entries.push(wgpu::BindGroupLayoutEntry {
+            binding: SHADOW_MAPS_BINDING,
+            visibility: fragment,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Depth,
+                view_dimension: wgpu::TextureViewDimension::D2Array,
+                multisampled: false,
+            },
+            count: None,
+        });
+        entries.push(wgpu::BindGroupLayoutEntry {
+            binding: SHADOW_SAMPLER_BINDING,
+            visibility: fragment,
+            ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+            count: None,
+        });
+        entries.push(crate::render::gpu_util::uniform_entry(SHADOW_UNIFORMS_BINDING, fragment));
+        entries.push(wgpu::BindGroupLayoutEntry {
+            binding: SHADOW_DEPTHS_BINDING,
+            visibility: fragment,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                view_dimension: wgpu::TextureViewDimension::D2Array,
+                multisampled: false,
+            },
+            count: None,
+        });
     }
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("environment::lighting"),
@@ -371,7 +421,7 @@ impl EnvironmentGpu {
         };
         let layouts = [EnvironmentLighting::None, EnvironmentLighting::Sh, EnvironmentLighting::Convolution]
             .into_iter()
-            .map(|l| (l, lighting_layout(device, l)))
+            .flat_map(|l| [false, true].map(|shadows| ((l, shadows), lighting_layout(device, l, shadows))))
             .collect();
         Ok(EnvironmentGpu {
             bake_layout,
@@ -409,9 +459,9 @@ impl EnvironmentGpu {
         })
     }
 
-    /// The group-2 layout of the lighting pass for `lighting`.
-    pub fn layout(&self, lighting: EnvironmentLighting) -> &wgpu::BindGroupLayout {
-        &self.layouts[&lighting]
+    /// The group-2 layout of the lighting pass for `lighting`, with or without shadow maps.
+    pub fn layout(&self, lighting: EnvironmentLighting, shadows: bool) -> &wgpu::BindGroupLayout {
+        &self.layouts[&(lighting, shadows)]
     }
 
     /// Forgets a decoded map read from `path` (it changed on disk); the next frame re-bakes it.
@@ -431,6 +481,7 @@ impl EnvironmentGpu {
         ctx: &GpuContext,
         pipelines: &PipelineCache,
         scene: &Scene,
+        shadows: Option<&ShadowBinding>,
     ) -> Result<LightingBindings, RenderError> {
         let render = &scene.desc.render;
         self.ensure_dfg(ctx, pipelines, render)?;
@@ -467,7 +518,7 @@ impl EnvironmentGpu {
         };
         let dfg = self.dfg.as_ref().expect("ensured above");
         let prefiltered = self.prefiltered.as_ref().filter(|_| lighting != EnvironmentLighting::None);
-        let bind_key = (prefiltered.map(|p| p.key), dfg.key, lighting);
+        let bind_key = (prefiltered.map(|p| p.key), dfg.key, lighting, shadows.map(|s| s.generation));
         if self.bind.as_ref().is_none_or(|(k, _)| *k != bind_key) {
             let mut entries = vec![
                 wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&dfg.view) },
@@ -485,9 +536,27 @@ impl EnvironmentGpu {
                         .push(wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(view) });
                 }
             }
+            if let Some(s) = shadows {
+                entries.push(wgpu::BindGroupEntry {
+                    binding: SHADOW_MAPS_BINDING,
+                    resource: wgpu::BindingResource::TextureView(&s.view),
+                });
+                entries.push(wgpu::BindGroupEntry {
+                    binding: SHADOW_SAMPLER_BINDING,
+                    resource: wgpu::BindingResource::Sampler(&s.sampler),
+                });
+                entries.push(wgpu::BindGroupEntry {
+                    binding: SHADOW_UNIFORMS_BINDING,
+                    resource: s.uniforms.as_entire_binding(),
+                });
+                entries.push(wgpu::BindGroupEntry {
+                    binding: SHADOW_DEPTHS_BINDING,
+                    resource: wgpu::BindingResource::TextureView(&s.view),
+                });
+            }
             let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("environment::lighting"),
-                layout: &self.layouts[&lighting],
+                layout: &self.layouts[&(lighting, shadows.is_some())],
                 entries: &entries,
             });
             self.bind = Some((bind_key, bind));
@@ -515,7 +584,8 @@ impl EnvironmentGpu {
             }
             _ => (0, [[0.0; 4]; 9], None),
         };
-        Ok(LightingBindings { lighting, bind, layout: self.layouts[&lighting].clone(), specular_levels, sh, report })
+        let layout = self.layouts[&(lighting, shadows.is_some())].clone();
+        Ok(LightingBindings { lighting, shadows: shadows.is_some(), bind, layout, specular_levels, sh, report })
     }
 
     /// The baked textures of the current environment, for the inspector: (name, texture).

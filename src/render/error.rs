@@ -43,6 +43,8 @@ pub enum RenderError {
     UnsupportedBlend { format: HdrFormat },
     #[error(transparent)]
     Limits(#[from] LimitError),
+    #[error(transparent)]
+    Shadows(#[from] crate::render::shadow_plan::ShadowError),
     #[error("the GPU device was lost ({reason}); nothing more renders on it")]
     DeviceLost { reason: String },
 }

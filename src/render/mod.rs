@@ -39,6 +39,7 @@ pub mod brdf_probe;
 pub mod context;
 pub mod environment;
 pub mod error;
+mod frame_report;
 pub mod gpu_util;
 pub mod live;
 pub mod pass;
@@ -50,6 +51,8 @@ pub mod refusals;
 pub mod reload;
 pub mod report;
 pub mod scene_gpu;
+pub mod shadow_plan;
+pub mod shadows;
 pub mod targets;
 pub mod textures;
 pub mod timestamps;
@@ -85,6 +88,8 @@ pub struct Renderer {
     scene_gpu: SceneGpu,
     /// The DFG table and the baked environment, long-lived.
     environment: EnvironmentGpu,
+    /// The shadow maps, long-lived while the scene has a shadowing light.
+    shadows: shadows::ShadowGpu,
     targets: TargetPool,
     timestamps: Option<Timestamps>,
     /// Not part of the frame: the workbench's view of one target.
@@ -110,7 +115,12 @@ impl Renderer {
         let frame_passes = passes::FRAME;
         let pipelines = PipelineCache::new();
         // Reports name the frame's passes in frame order, then the tools.
-        for owner in frame_passes.iter().map(PassEntry::name).chain([InspectPass::OWNER, BAKE_OWNER, DFG_OWNER]) {
+        for owner in frame_passes.iter().map(PassEntry::name).chain([
+            InspectPass::OWNER,
+            shadows::SHADOW_OWNER,
+            BAKE_OWNER,
+            DFG_OWNER,
+        ]) {
             pipelines.register(owner);
         }
         let passes = frame_passes
@@ -123,6 +133,7 @@ impl Renderer {
             .collect::<Result<Vec<_>, _>>()?;
         let inspect = InspectPass::new(device, &shaders, &pipelines)?;
         let environment = EnvironmentGpu::new(device, &shaders, &pipelines)?;
+        let shadows = shadows::ShadowGpu::new(&ctx, &shaders, &pipelines)?;
         let timestamps =
             ctx.timestamps.then(|| Timestamps::new(device, frame_passes.len() + passes::user_post::MAX_USER_PASSES));
         Ok(Renderer {
@@ -131,6 +142,7 @@ impl Renderer {
             passes,
             scene_gpu,
             environment,
+            shadows,
             targets: TargetPool::default(),
             timestamps,
             inspect,
@@ -237,9 +249,13 @@ impl Renderer {
         // What the device cannot hold is refused before anything is created.
         plan.check_limits(&self.limits())?;
         self.refuse_unsupported(render)?;
-        // Resources first (environment, meshes, maps, variants): a failure allocates no target.
-        let lighting = self.environment.prepare(&self.ctx, &self.pipelines, scene)?;
-        let geometry = self.scene_gpu.prepare(&self.ctx, scene, &plan.view, &lighting)?;
+        let shadow_plan = self.shadows.plan(scene, &plan, &self.limits(), &self.ctx.device.limits())?;
+        // Resources first (shadows, environment, meshes, maps, variants): a failure allocates no target.
+        let shadow_binding = self.shadows.prepare(&self.ctx, shadow_plan.as_ref());
+        let lighting = self.environment.prepare(&self.ctx, &self.pipelines, scene, shadow_binding.as_ref())?;
+        let layers = shadow_plan.as_ref().map(|p| p.layers_by_light(scene)).unwrap_or_default();
+        let geometry = self.scene_gpu.prepare(&self.ctx, scene, &plan.view, &lighting, &layers)?;
+        let shadows = self.shadows.render(&self.ctx, &self.pipelines, scene, shadow_plan.as_ref(), &geometry)?;
         if geometry.items.iter().any(|i| i.alpha == crate::material::AlphaMode::Blend)
             && !self.ctx.can_blend(hdr_format)
         {
@@ -327,57 +343,10 @@ impl Renderer {
             }
         }
         let mut frame = self.frame(&plan, &targets, reports, scene);
-        frame.report.environment = lighting.report.clone();
+        (frame.report.environment, frame.report.shadow_map_bytes) =
+            (lighting.report.clone(), shadow_plan.map_or(0, |p| p.bytes()));
+        frame.report.shadows = shadows;
         Ok(frame)
-    }
-
-    fn frame(&self, plan: &FramePlan, targets: &targets::TargetViews, passes: Vec<PassReport>, scene: &Scene) -> Frame {
-        let frame_targets = targets
-            .iter()
-            .zip(&plan.targets)
-            .map(|((name, texture), t)| FrameTarget {
-                name: name.to_string(),
-                texture: texture.clone(),
-                readable: t.desc.readable(),
-                layer: 0,
-                mip: 0,
-            })
-            .collect();
-        let target_reports = plan
-            .targets
-            .iter()
-            .map(|t| TargetReport {
-                name: t.name.clone(),
-                format: format!("{:?}", t.desc.format),
-                width: t.desc.width,
-                height: t.desc.height,
-                samples: t.desc.samples,
-                bytes: t.desc.bytes(),
-                written_by: t.first_pass.to_string(),
-                last_used_by: t.last_pass.to_string(),
-                nonfinite_texels: None,
-            })
-            .collect();
-        let report = FrameReport {
-            adapter: self.ctx.adapter_description(),
-            adapter_refusals: adapters::refusals(&self.ctx.adapter),
-            width: plan.view.width,
-            height: plan.view.height,
-            timing: if self.timestamps.is_some() { "gpu_timestamps".into() } else { "cpu_wall".into() },
-            passes,
-            targets: target_reports,
-            total_target_bytes: plan.total_bytes(),
-            material_warnings: Vec::new(),
-            stale_maps: self.scene_gpu.stale_maps(),
-            environment: None,
-        };
-        Frame {
-            targets: frame_targets,
-            environment: self.environment_targets(),
-            report,
-            exposure: scene.desc.post.exposure_multiplier(),
-            display_hdr: plan.display_hdr.clone(),
-        }
     }
 }
 

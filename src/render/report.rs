@@ -53,6 +53,10 @@ pub struct FrameReport {
     /// The environment map lighting the frame, its bake and its time; absent without a map.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub environment: Option<crate::render::environment::EnvironmentReport>,
+    /// Bytes of the shadow maps (0 without a shadowing light), beside `total_target_bytes`.
+    pub shadow_map_bytes: u64,
+    /// The shadow maps and whether each was rendered or reused; null without a shadowing light.
+    pub shadows: Option<crate::render::shadows::ShadowReport>,
 }
 
 /// A pass whose shader failed to rebuild: it keeps rendering with its last good pipelines.

@@ -165,6 +165,8 @@ pub struct GpuMesh {
     pub vertices: wgpu::Buffer,
     pub indices: wgpu::Buffer,
     pub index_count: u32,
+    /// The box around its vertices, in its own space.
+    pub local_bounds: (Vec3, Vec3),
 }
 
 impl GpuMesh {
@@ -202,6 +204,13 @@ pub struct DrawItem {
     pub object_uniforms: wgpu::Buffer,
     /// The material's user shader and, when it has a Params, its uniform buffer for this frame.
     pub user_material: Option<(Arc<UserMaterialShader>, Option<wgpu::Buffer>)>,
+    /// Whether it casts shadows: everything but a light's own emitter.
+    pub casts_shadows: bool,
+    /// The box around it in world space.
+    pub world_bounds: (Vec3, Vec3),
+    /// A hash of its mesh and base-colour map, what a shadow map shows of it besides its
+    /// transform and alpha.
+    pub shadow_key: u64,
 }
 
 /// What the geometry passes draw this frame: opaque and masked items first, in scene order;
@@ -240,6 +249,7 @@ struct PendingItem {
     centre: Vec3,
     /// The user shader and its Params encoded.
     user_material: Option<(Arc<UserMaterialShader>, Option<Vec<u8>>)>,
+    casts_shadows: bool,
 }
 
 impl PendingItem {
@@ -262,6 +272,7 @@ impl PendingItem {
                     shader.params.as_ref().map(|layout| layout.encode(&|n| m.desc.params.get(n).map(|v| v.0.clone())));
                 (shader.clone(), bytes)
             }),
+            casts_shadows: true,
         }
     }
 }
@@ -333,8 +344,9 @@ impl SceneGpu {
         scene: &Scene,
         view: &FrameView,
         lighting: &LightingBindings,
+        shadow_layers: &[i32],
     ) -> Result<Geometry, RenderError> {
-        let frame_uniforms = frame_uniforms(scene, view, lighting)?;
+        let frame_uniforms = frame_uniforms(scene, view, lighting, shadow_layers)?;
         for o in &scene.objects {
             if let MeshRef::Gltf(p) = &o.mesh {
                 self.model(p)?;
@@ -364,7 +376,25 @@ impl SceneGpu {
                 });
                 (shader, buffer)
             });
+            let world = Mat4::from_cols_array_2d(&p.uniforms.world_from_local);
+            let (lo, hi) = mesh.local_bounds;
+            let mut world_bounds = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+            for i in 0..8 {
+                let corner = Vec3::new([lo.x, hi.x][i & 1], [lo.y, hi.y][(i >> 1) & 1], [lo.z, hi.z][(i >> 2) & 1]);
+                let c = world.transform_point3(corner);
+                world_bounds = (world_bounds.0.min(c), world_bounds.1.max(c));
+            }
+            let shadow_key = {
+                use std::hash::{Hash, Hasher};
+                let mut h = std::collections::hash_map::DefaultHasher::new();
+                p.mesh.hash(&mut h);
+                p.material_maps.iter().find(|(s, _)| *s == MapSlot::Albedo).map(|(_, m)| m.display_path()).hash(&mut h);
+                h.finish()
+            };
             items.push(DrawItem {
+                casts_shadows: p.casts_shadows,
+                world_bounds,
+                shadow_key,
                 user_material,
                 mesh,
                 uniforms: p.uniforms,
@@ -447,10 +477,14 @@ impl SceneGpu {
             let buffer = |label, contents: &[u8], usage| {
                 device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
             };
+            let local_bounds = mesh.vertices.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), v| {
+                (lo.min(Vec3::from(v.position)), hi.max(Vec3::from(v.position)))
+            });
             let gpu = GpuMesh {
                 vertices: buffer("mesh::vertices", bytemuck::cast_slice(&mesh.vertices), wgpu::BufferUsages::VERTEX),
                 indices: buffer("mesh::indices", bytemuck::cast_slice(&mesh.indices), wgpu::BufferUsages::INDEX),
                 index_count: mesh.indices.len() as u32,
+                local_bounds,
             };
             self.meshes.insert(key.clone(), gpu);
         }
@@ -514,7 +548,8 @@ impl SceneGpu {
             m.roughness = 1.0;
             m.emissive = radiance;
             let key = MeshKey::Builtin(BuiltinMesh::Sphere, segments.min(64));
-            items.push(PendingItem::new(key, world, &m, true, Vec3::ZERO));
+            // A light's own emitter casts nothing (in the reference too).
+            items.push(PendingItem { casts_shadows: false, ..PendingItem::new(key, world, &m, true, Vec3::ZERO) });
         }
         if scene.desc.render.analytic_spheres {
             for item in items.iter_mut().filter(|i| matches!(i.mesh, MeshKey::Builtin(BuiltinMesh::Sphere, _))) {
@@ -555,14 +590,16 @@ fn frame_uniforms(
     scene: &Scene,
     view: &FrameView,
     lighting: &LightingBindings,
+    shadow_layers: &[i32],
 ) -> Result<gpu_data::FrameUniforms, RenderError> {
     let d = &scene.desc;
     if d.lights.len() > MAX_LIGHTS {
         return Err(RenderError::TooManyLights(d.lights.len()));
     }
     let mut lights = [<gpu_data::Light as bytemuck::Zeroable>::zeroed(); MAX_LIGHTS];
-    for (dst, l) in lights.iter_mut().zip(&d.lights) {
+    for (i, (dst, l)) in lights.iter_mut().zip(&d.lights).enumerate() {
         *dst = gpu_light(l);
+        dst.shadow_layer = shadow_layers.get(i).copied().unwrap_or(-1);
     }
     Ok(gpu_data::FrameUniforms {
         clip_from_world: view.clip_from_world.to_cols_array_2d(),

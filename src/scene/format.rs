@@ -266,6 +266,10 @@ pub struct LightDesc {
     /// Point and spot: radiant intensity, W/sr (on the axis for a spot); irradiance falls off as
     /// intensity / d². Directional: irradiance, W/m², on a surface facing the light (default: 10).
     pub intensity: f32,
+    /// Cast shadows (default: false): a point light (and a spot wider than 60°) through six
+    /// faces of a cube, a spot through one perspective map, the sun through one orthographic map
+    /// fitted to the casters. `[render.shadows]` sets how.
+    pub shadows: bool,
     /// Point and spot: world-space position, metres (default: origin).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub position: Option<[f32; 3]>,
@@ -305,6 +309,7 @@ impl Default for LightDesc {
             kind: LightKind::Point,
             color: [1.0; 3],
             intensity: 10.0,
+            shadows: false,
             position: None,
             range: None,
             range_window: None,
@@ -353,6 +358,7 @@ impl LightDesc {
             kind: _,
             color: _,
             intensity: _,
+            shadows: _,
             position,
             range,
             range_window,

@@ -7,6 +7,7 @@
 pub mod bloom;
 pub mod debug_view;
 pub mod lighting;
+pub mod shadows;
 pub mod shafts;
 pub mod tonemap;
 pub mod user_pass;
@@ -16,6 +17,7 @@ use serde::{Deserialize, Serialize};
 pub use bloom::{BloomMethod, BloomSettings};
 pub use debug_view::{DebugEncoding, DebugView};
 pub use lighting::{BrdfModel, F16_MAX, HdrFormat, IrradianceMethod, MipFilter};
+pub use shadows::{ShadowFilter, ShadowSettings};
 pub use shafts::ShaftsSettings;
 pub use tonemap::Tonemapper;
 pub use user_pass::{ParamValue, PassStage, UserPassDesc};
@@ -109,6 +111,8 @@ pub struct RenderSettings {
     /// writes its values into the lighting target; bloom, sun shafts, user passes and the
     /// background do not run, so what is shown is the lighting pass's own output.
     pub debug_view: DebugView,
+    /// `[render.shadows]`: how the maps of the lights with `shadows = true` are made and read.
+    pub shadows: ShadowSettings,
 }
 
 impl RenderSettings {
@@ -129,6 +133,7 @@ impl RenderSettings {
         multiscatter: true,
         time: 0.0,
         debug_view: DebugView::Off,
+        shadows: ShadowSettings::DEFAULT,
     };
 
     /// Every problem as (key, message), keys relative to `[render]`.
@@ -150,8 +155,9 @@ impl RenderSettings {
             multiscatter: _,
             time,
             debug_view: _,
+            shadows,
         } = self;
-        let mut out = Vec::new();
+        let mut out: Vec<Problem> = shadows.problems().into_iter().map(|(k, m)| (format!("shadows.{k}"), m)).collect();
         for (name, v) in [("width", width), ("height", height)] {
             if !(1..=16384).contains(v) {
                 out.push((name.into(), format!("must be in [1, 16384] pixels, got {v}")));

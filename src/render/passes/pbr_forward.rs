@@ -80,6 +80,8 @@ pub struct VariantKey {
     pub culling: Culling,
     /// How the environment lights the scene (group 2's layout and the ENVIRONMENT defines).
     pub environment: EnvironmentLighting,
+    /// Group 2 binds the shadow maps (the SHADOWS define).
+    pub shadows: bool,
     /// `render.multiscatter` (the MULTISCATTER override constant).
     pub multiscatter: bool,
     /// The material's user shader: the USER_MATERIAL define, the user's file in place of
@@ -118,6 +120,9 @@ impl VariantKey {
             AlphaMode::Blend => defines.push("ALPHA_BLEND"),
         }
         defines.extend(self.environment.defines());
+        if self.shadows {
+            defines.push("SHADOWS");
+        }
         if let Some(u) = self.user_material {
             defines.push(crate::shaders::user::MATERIAL_DEFINE);
             if u.shade {
@@ -409,6 +414,7 @@ impl FramePass for PbrForwardPass {
                 alpha: item.alpha,
                 culling: item.culling,
                 environment: frame.lighting.lighting,
+                shadows: frame.lighting.shadows,
                 // The seed's lobe is not normalised, so its "albedo" is no energy to restore.
                 multiscatter: render.multiscatter && render.brdf != BrdfModel::Seed,
                 user_material: item.user_material.as_ref().map(|(s, p)| UserMaterialKey {

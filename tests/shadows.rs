@@ -1,0 +1,182 @@
+//! Shadow maps on the GPU against the f64 ray tracer's shadow rays, their reuse across frames,
+//! and a scene without shadows paying nothing for them.
+
+mod support;
+
+use kiln::image_f32::ImageF32;
+use kiln::reference::render::{self as rr, PixelCoverage};
+
+/// A unit-radius sphere's half (0.5) floating 0.3 m over a 6 m floor, under one shadowing light.
+fn sphere_over_plane(light: &str, filter: &str, map_size: u32) -> String {
+    format!(
+        "[camera]\nposition = [0.0, 4.0, 4.5]\ntarget = [0.0, 0.0, 0.0]\nfov_y_deg = 40.0\n\
+         [[lights]]\n{light}\nshadows = true\n\
+         [[objects]]\nmesh = \"sphere\"\ntranslation = [0.0, 0.8, 0.0]\nscale = 0.5\n\
+         material = {{ albedo = [0.8, 0.8, 0.8], roughness = 0.6 }}\n\
+         [[objects]]\nmesh = \"plane\"\nscale = 3.0\nmaterial = {{ albedo = [0.7, 0.7, 0.7], roughness = 0.8 }}\n\
+         [render.shadows]\nfilter = \"{filter}\"\nmap_size = {map_size}\n"
+    )
+}
+
+/// Whether each pixel of `img` is in shadow: darker than half of the unshadowed reference.
+fn shadowed(img: &ImageF32, unshadowed: &ImageF32) -> Vec<bool> {
+    img.texels.iter().zip(&unshadowed.texels).map(|(a, b)| a[0] < 0.5 * b[0]).collect()
+}
+
+/// Parts of a GPU shadow against the traced one on the floor's interior pixels.
+struct Agreement {
+    floor_pixels: usize,
+    agree: usize,
+    /// Mismatched pixels with no pixel of the other class within `radius` in the reference: a
+    /// mismatch away from the shadow's edge.
+    far_from_edge: usize,
+    /// Reference-umbra pixels away from the edge: the largest GPU radiance there, relative to
+    /// the unshadowed radiance.
+    worst_umbra: f64,
+    umbra_pixels: usize,
+}
+
+fn agreement(scene_text: &str, w: u32, h: u32, radius: i32) -> Agreement {
+    let scene = support::single_scattering_scene(scene_text);
+    let unlit_scene = support::single_scattering_scene(&scene_text.replace("shadows = true", "shadows = false"));
+    let mut r = support::renderer();
+    let (gpu, _, report) = support::render(&mut r, &scene, w, h);
+    assert!(report.shadows.is_some(), "the light casts");
+    let traced = rr::render(&scene, w, h, 1).unwrap();
+    let unshadowed = rr::render(&unlit_scene, w, h, 1).unwrap();
+    let cov = rr::coverage(&scene, w, h).unwrap();
+    // The floor's interior where the light is more than 2% of its brightest there: outside a
+    // spot's cone "shadowed" means nothing, and f16 rounding of nearly nothing decides it.
+    let floor_max = unshadowed
+        .texels
+        .iter()
+        .zip(&cov)
+        .filter(|(_, c)| matches!(c, PixelCoverage::Interior(id) if id.primitive == 1))
+        .map(|(t, _)| t[0])
+        .fold(0.0f32, f32::max);
+    let floor: Vec<bool> = cov
+        .iter()
+        .zip(&unshadowed.texels)
+        .map(|(c, u)| matches!(c, PixelCoverage::Interior(id) if id.primitive == 1) && u[0] > 0.02 * floor_max)
+        .collect();
+    let (reference, ours) = (shadowed(&traced, &unshadowed), shadowed(&gpu, &unshadowed));
+    let at = |x: i32, y: i32| (y * w as i32 + x) as usize;
+    let near_edge = |x: i32, y: i32| {
+        let me = reference[at(x, y)];
+        (-radius..=radius).any(|dy| {
+            (-radius..=radius).any(|dx| {
+                let (u, v) = (x + dx, y + dy);
+                u >= 0 && v >= 0 && u < w as i32 && v < h as i32 && reference[at(u, v)] != me
+            })
+        })
+    };
+    let mut a = Agreement { floor_pixels: 0, agree: 0, far_from_edge: 0, worst_umbra: 0.0, umbra_pixels: 0 };
+    for y in 0..h as i32 {
+        for x in 0..w as i32 {
+            let i = at(x, y);
+            if !floor[i] {
+                continue;
+            }
+            a.floor_pixels += 1;
+            if reference[i] == ours[i] {
+                a.agree += 1;
+            } else if !near_edge(x, y) {
+                a.far_from_edge += 1;
+            }
+            if reference[i] && !near_edge(x, y) {
+                a.umbra_pixels += 1;
+                a.worst_umbra = a.worst_umbra.max(gpu.texels[i][0] as f64 / unshadowed.texels[i][0] as f64);
+            }
+        }
+    }
+    eprintln!(
+        "{} floor px: {:.3}% agree, {} mismatches away from the edge, umbra {} px at most {:.2e} of unshadowed",
+        a.floor_pixels,
+        100.0 * a.agree as f64 / a.floor_pixels as f64,
+        a.far_from_edge,
+        a.umbra_pixels,
+        a.worst_umbra
+    );
+    a
+}
+
+#[test]
+fn a_point_lights_hard_shadow_of_a_sphere_matches_the_traced_one() {
+    // At 1024² a cube face's texel is 2·1.008·d/1024 ≈ 7 mm at the floor, under a third of a
+    // pixel here (≈ 3 cm): 2 texels of the edge lie within the pixel next to it.
+    // The light is drawn as an emitter sphere too: it casts nothing, in the maps and in the
+    // reference alike (else it would shadow everything around it).
+    let text = sphere_over_plane("position = [0.8, 3.0, 0.6]\nintensity = 20.0\nemitter = true", "hard", 1024);
+    let a = agreement(&text, 160, 120, 1);
+    assert!(a.floor_pixels > 8000 && a.umbra_pixels > 150, "{} floor px, {} umbra px", a.floor_pixels, a.umbra_pixels);
+    assert!(a.agree as f64 >= 0.99 * a.floor_pixels as f64, "{} of {} agree", a.agree, a.floor_pixels);
+    assert_eq!(a.far_from_edge, 0, "every mismatch lies at the shadow's edge");
+    assert!(a.worst_umbra <= 0.01, "umbra at {:.3e} of the unshadowed radiance", a.worst_umbra);
+}
+
+#[test]
+fn spot_and_sun_hard_shadows_match_the_traced_ones() {
+    for light in [
+        "kind = \"spot\"\nposition = [-0.8, 3.0, 0.5]\ndirection = [0.3, -1.0, -0.2]\nouter_cone_deg = 40.0\nintensity = 20.0",
+        "kind = \"directional\"\ndirection = [0.5, -1.0, -0.3]\nintensity = 2.0",
+    ] {
+        let a = agreement(&sphere_over_plane(light, "hard", 2048), 160, 120, 1);
+        assert!(a.umbra_pixels > 100, "{light}: {} umbra px", a.umbra_pixels);
+        assert!(a.agree as f64 >= 0.99 * a.floor_pixels as f64, "{light}: {} of {} agree", a.agree, a.floor_pixels);
+        assert_eq!(a.far_from_edge, 0, "{light}: a mismatch away from the edge");
+        assert!(a.worst_umbra <= 0.01, "{light}: umbra at {:.3e}", a.worst_umbra);
+    }
+}
+
+#[test]
+fn without_a_shadowing_light_nothing_of_shadows_is_made() {
+    let mut r = support::renderer();
+    let scene =
+        support::scene(&sphere_over_plane("position = [0.8, 3.0, 0.6]", "pcss", 2048).replace("shadows = true", ""));
+    let (_, _, report) = support::render(&mut r, &scene, 64, 48);
+    assert_eq!(report.shadow_map_bytes, 0);
+    assert!(report.shadows.is_none());
+    let json = serde_json::to_value(&report).unwrap();
+    assert!(json["shadows"].is_null() && json["shadow_map_bytes"] == 0, "{}", json["shadows"]);
+    // With one, the maps are counted and listed.
+    let (_, _, report) =
+        support::render(&mut r, &support::scene(&sphere_over_plane("position = [0.8, 3.0, 0.6]", "pcss", 256)), 64, 48);
+    let shadows = report.shadows.as_ref().unwrap();
+    assert_eq!(shadows.maps.len(), 1);
+    // Six faces of 256² Depth32 texels (seven layers on GL, which cannot view six as an array).
+    assert!(shadows.layers == 6 || shadows.layers == 7, "{} layers", shadows.layers);
+    assert_eq!(report.shadow_map_bytes, shadows.layers as u64 * 256 * 256 * 4);
+}
+
+fn states(report: &kiln::render::FrameReport) -> Vec<String> {
+    report.shadows.as_ref().unwrap().maps.iter().map(|m| m.state.clone()).collect()
+}
+
+#[test]
+fn orbiting_reuses_every_map_and_moving_a_caster_or_a_light_renders_what_it_changed() {
+    let mut r = support::renderer();
+    let base = "[[lights]]\nposition = [0.8, 3.0, 0.6]\nshadows = true\n\
+                [[lights]]\nkind = \"directional\"\ndirection = [0.5, -1.0, -0.3]\nshadows = true\n\
+                [[objects]]\nmesh = \"sphere\"\ntranslation = [0.0, 0.8, 0.0]\nscale = 0.5\n\
+                [[objects]]\nmesh = \"plane\"\nscale = 3.0\n[render.shadows]\nmap_size = 256\n";
+    let frame = |r: &mut kiln::render::Renderer, extra: &[&str]| {
+        support::render(r, &support::scene_with(base, extra), 48, 32).2
+    };
+    assert_eq!(states(&frame(&mut r, &[])), ["rendered", "rendered"]);
+    for k in 0..10 {
+        let eye =
+            format!("camera.position=[{:.3}, 2.0, {:.3}]", 4.0 * (k as f32 * 0.6).cos(), 4.0 * (k as f32 * 0.6).sin());
+        let report = frame(&mut r, &[&eye]);
+        assert_eq!(states(&report), ["reused", "reused"], "orbit frame {k}");
+        assert_eq!(report.shadows.unwrap().render_ms, 0.0);
+    }
+    // The filter changes how a map is read, not what it holds.
+    assert_eq!(states(&frame(&mut r, &["render.shadows.filter=\"hard\""])), ["reused", "reused"]);
+    // A caster moved: every light that sees it renders again.
+    assert_eq!(states(&frame(&mut r, &["objects[0].translation=[0.2, 0.8, 0.0]"])), ["rendered", "rendered"]);
+    // The point light moved: only its maps.
+    assert_eq!(
+        states(&frame(&mut r, &["objects[0].translation=[0.2, 0.8, 0.0]", "lights[0].position=[1.0, 3.0, 0.6]"])),
+        ["rendered", "reused"]
+    );
+}
