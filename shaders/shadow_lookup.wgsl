@@ -8,7 +8,9 @@
 // The receiver is moved before it is compared, both offsets in texels of the map at the receiver
 // so that one setting holds at every map size: along the geometric normal by
 // normal_bias·texel·sin θ, and toward the light by depth_bias·texel·min(tan θ, 10), θ the angle
-// between the normal and the light (docs/lights_and_shadows.md).
+// between the normal and the light (docs/lights_and_shadows.md). A kernel of radius r texels
+// compares r·texel·min(tan θ, 10) nearer the light still: its outer taps see the receiver's own
+// plane that much nearer.
 //   hard: one comparison at the texel, bilinearly weighted by the comparison sampler.
 //   pcf:  pcf_taps comparisons on a Vogel disc of pcf_radius texels, turned per pixel by
 //         interleaved gradient noise.
@@ -25,7 +27,7 @@ const SHADOW_FILTER_HARD: u32 = 0u;
 const SHADOW_FILTER_PCF: u32 = 1u;
 const SHADOW_FILTER_PCSS: u32 = 2u;
 // The widest filter, in texels: what bounds a PCSS kernel, and its blocker search.
-const MAX_SHADOW_FILTER_TEXELS: f32 = 32.0;
+const MAX_SHADOW_FILTER_TEXELS: f32 = 64.0;
 const GOLDEN_ANGLE: f32 = 2.39996323;
 
 // One layer of the shadow maps. Keep in sync with `ShadowLayer` in src/render/shadows.rs.
@@ -76,9 +78,18 @@ fn shadow_depth(layer: ShadowLayer, world: vec3f) -> f32 {
     return select(dot(to_point, layer.axis.xyz), length(to_point), layer.origin.w > 0.5);
 }
 
-// A texel's world size at `depth` metres from the light.
-fn shadow_texel(layer: ShadowLayer, depth: f32) -> f32 {
-    return select(layer.texel.x, layer.texel.x * depth, layer.origin.w > 0.5);
+// A texel's world size at `world`, across the ray from the light. A perspective layer's texels
+// are even in the tangent of the angle α off its axis, so one subtends texel.x·cos²α radians
+// along the direction away from the axis (cos α across it; the larger, cos²α, is taken, so that
+// a kernel in texels is never wider than asked), times the distance.
+fn shadow_texel(layer: ShadowLayer, world: vec3f) -> f32 {
+    if layer.origin.w < 0.5 {
+        return layer.texel.x;
+    }
+    let to_point = world - layer.origin.xyz;
+    let d = length(to_point);
+    let cos_axis = dot(to_point, layer.axis.xyz) / max(d, 1e-20);
+    return layer.texel.x * d * cos_axis * cos_axis;
 }
 
 // Interleaved gradient noise (Jimenez 2014): a stable per-pixel angle in [0, 2π).
@@ -122,7 +133,7 @@ fn shadow_visibility(light: Light, position: vec3f, n_geometry: vec3f, pixel: ve
     }
     let layer = shadows.layers[index];
     let sin_theta = sqrt(max(1.0 - cos_theta * cos_theta, 0.0));
-    let texel = shadow_texel(layer, shadow_depth(layer, position));
+    let texel = shadow_texel(layer, position);
     let moved = position + n_geometry * (shadows.normal_bias * texel * sin_theta)
         + inc.l * (shadows.depth_bias * texel * min(sin_theta / cos_theta, 10.0));
     let clip = layer.clip_from_world * vec4f(moved, 1.0);
@@ -137,13 +148,18 @@ fn shadow_visibility(light: Light, position: vec3f, n_geometry: vec3f, pixel: ve
     let uv = vec2f(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5);
     let range = layer.axis.w;
     let depth = shadow_depth(layer, moved);
+    // A tap r texels from the receiver's own texel sees the receiver's plane up to
+    // r·texel·tan θ nearer the light: each kernel compares against the receiver moved that much
+    // further toward the light, so that a wide kernel does not shadow the surface it lies on.
+    let slope = min(sin_theta / cos_theta, 10.0);
     let reference = clamp(depth / range, 0.0, 1.0);
     let rotation = shadow_rotation(pixel);
     if shadows.filter_kind == SHADOW_FILTER_HARD {
         return textureSampleCompareLevel(shadow_maps, shadow_sampler, uv, index, reference);
     }
     if shadows.filter_kind == SHADOW_FILTER_PCF {
-        return pcf(uv, index, reference, shadows.pcf_radius, shadows.pcf_taps, rotation);
+        let r = shadows.pcf_radius;
+        return pcf(uv, index, clamp((depth - r * texel * slope) / range, 0.0, 1.0), r, shadows.pcf_taps, rotation);
     }
     // PCSS. The blocker search covers where a blocker could hide part of the light: within
     // light_size·(d − near)/near of the receiver's texel for a point or spot light (a blocker
@@ -154,13 +170,14 @@ fn shadow_visibility(light: Light, position: vec3f, n_geometry: vec3f, pixel: ve
     let search = clamp(search_world / texel, 1.0, MAX_SHADOW_FILTER_TEXELS);
     let size = i32(shadows.map_size);
     let taps = max(shadows.blocker_taps, 1u);
+    let search_reference = clamp((depth - search * texel * slope) / range, 0.0, 1.0);
     var blockers = 0.0;
     var count = 0.0;
     for (var k = 0u; k < taps; k++) {
         let at = uv * shadows.map_size + vogel(k, taps, rotation) * search;
         let texel_at = clamp(vec2i(floor(at)), vec2i(0), vec2i(size - 1));
         let d = textureLoad(shadow_depths, texel_at, index, 0).r;
-        if d < reference {
+        if d < search_reference {
             blockers += d;
             count += 1.0;
         }
@@ -172,5 +189,5 @@ fn shadow_visibility(light: Light, position: vec3f, n_geometry: vec3f, pixel: ve
     let penumbra_world =
         select((depth - blocker) * light.light_size, light.light_size * (depth - blocker) / blocker, perspective);
     let radius = clamp(penumbra_world / texel, 1.0, MAX_SHADOW_FILTER_TEXELS);
-    return pcf(uv, index, reference, radius, shadows.pcf_taps, rotation);
+    return pcf(uv, index, clamp((depth - radius * texel * slope) / range, 0.0, 1.0), radius, shadows.pcf_taps, rotation);
 }

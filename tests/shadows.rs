@@ -180,3 +180,112 @@ fn orbiting_reuses_every_map_and_moving_a_caster_or_a_light_renders_what_it_chan
         ["rendered", "reused"]
     );
 }
+
+/// The fraction of a disc of unit radius beyond a line at `u` radii from its centre:
+/// (acos u − u√(1 − u²))/π, 1 for u ≤ −1 and 0 for u ≥ 1.
+fn disc_beyond(u: f64) -> f64 {
+    let u = u.clamp(-1.0, 1.0);
+    (u.acos() - u * (1.0 - u * u).sqrt()) / std::f64::consts::PI
+}
+
+#[test]
+fn the_traced_soft_shadow_of_a_straight_edge_is_the_closed_form_penumbra() {
+    // A light of radius R at height H, over a thin sheet at height h covering x < 0: by similar
+    // triangles a floor point at x sees the edge cut the light's disc at x·(H/h − 1) from its
+    // centre, so the light's blocked fraction is disc_beyond(x·(H/h − 1)/R) and the penumbra's
+    // full width is 2R·h/(H − h); its 10–90% width is 0.687 of that.
+    let (r, big_h, h) = (0.2f64, 2.0f64, 1.0f64);
+    let text = format!(
+        "[[lights]]\nposition = [0.0, {big_h}, 0.0]\nemitter_radius = {r}\nshadows = true\n\
+         [[objects]]\nmesh = \"cube\"\ntranslation = [-1.0, {h}, 0.0]\nscale = [1.0, 0.001, 1.0]\n\
+         [[objects]]\nmesh = \"plane\"\nscale = 3.0\n[render.shadows]\nfilter = \"pcss\"\n"
+    );
+    let scene = support::scene(&text);
+    let rs = rr::ReferenceScene::new(&scene, 8, 8).unwrap().with_shadow_samples(4096);
+    let mut worst = 0.0f64;
+    for k in -20..=20 {
+        let x = k as f64 * 0.01;
+        let (v, err) = rs.light_visibility(0, glam::DVec3::new(x, 0.0, 0.0), glam::DVec3::Y, k as u32);
+        let expected = 1.0 - disc_beyond(x * (big_h / h - 1.0) / r);
+        // The cone of directions a sphere subtends is a disc to O((R/H)²) = 1%.
+        assert!((v - expected).abs() <= 0.015 + 3.0 * err, "x = {x}: {v} ± {err} vs {expected}");
+        worst = worst.max((v - expected).abs());
+    }
+    eprintln!("straight-edge penumbra: worst |Δ| {worst:.2e} over 41 points");
+    // Well inside the umbra and well outside the penumbra, exactly 0 and 1.
+    assert_eq!(rs.light_visibility(0, glam::DVec3::new(-0.5, 0.0, 0.0), glam::DVec3::Y, 1).0, 0.0);
+    assert_eq!(rs.light_visibility(0, glam::DVec3::new(0.5, 0.0, 0.0), glam::DVec3::Y, 1).0, 1.0);
+}
+
+/// The 10–90% width, in pixels, of the rising edge of `profile` (visibility from 0 to 1, left to
+/// right), found by linear interpolation between samples.
+fn rise_width(profile: &[f64]) -> f64 {
+    let crossing = |level: f64| {
+        let i = profile.iter().position(|&v| v >= level).expect("the profile reaches the level");
+        assert!(i > 0, "the profile starts above {level}");
+        let (a, b) = (profile[i - 1], profile[i]);
+        (i - 1) as f64 + (level - a) / (b - a)
+    };
+    crossing(0.9) - crossing(0.1)
+}
+
+#[test]
+fn pcss_follows_the_lights_size_to_the_traced_penumbra_within_a_fifth() {
+    // A square sheet (0.6 m) beside a point light of radius 0.15 m, seen from straight above, at
+    // two heights: across the shadow of the sheet's right edge the penumbra's full width
+    // 2R·h/(H − h) is 0.15 m and 0.45 m. The GPU's visibility is its shadowed over its unshadowed
+    // radiance, averaged over 31 rows (the filters' per-pixel rotation is noise); the traced one
+    // is the f64 soft shadow at the same floor points, 4096 rays each.
+    let (w, h) = (480u32, 240u32);
+    let (fov_deg, eye_height) = (50.0f64, 4.0f64);
+    for height in [1.0f32, 1.8] {
+        let text = format!(
+            "[camera]\nposition = [0.0, {eye_height}, 0.0]\ntarget = [0.0, 0.0, 0.0]\nup = [0.0, 0.0, -1.0]\n\
+             fov_y_deg = {fov_deg}\nfar = 20.0\n\
+             [[lights]]\nposition = [-0.8, 3.0, 0.0]\nintensity = 20.0\nemitter_radius = 0.15\nshadows = true\n\
+             [[objects]]\nmesh = \"cube\"\ntranslation = [0.0, {height}, 0.0]\nscale = [0.3, 0.002, 0.3]\n\
+             [[objects]]\nmesh = \"plane\"\nscale = 3.0\n\
+             [render.shadows]\nfilter = \"pcss\"\nmap_size = 1024\npcf_taps = 64\nblocker_taps = 32\n"
+        );
+        let scene = support::single_scattering_scene(&text);
+        let unlit = support::single_scattering_scene(&text.replace("shadows = true", "shadows = false"));
+        let mut r = support::renderer();
+        let (gpu, _, _) = support::render(&mut r, &scene, w, h);
+        let (lit, _, _) = support::render(&mut r, &unlit, w, h);
+        // The floor point under each pixel column of the middle row: the camera looks straight
+        // down with −Z up, so screen x is world x.
+        let half_width = eye_height * (fov_deg.to_radians() / 2.0).tan() * w as f64 / h as f64;
+        let world_x = |px: u32| ((px as f64 + 0.5) / w as f64 * 2.0 - 1.0) * half_width;
+        // From beyond the sheet's own image (its edge at x = 0.3 seen from 4 m) to the floor's.
+        let columns: Vec<u32> = (0..w)
+            .filter(|&px| world_x(px) > 0.3 * eye_height / (eye_height - height as f64) + 0.05 && world_x(px) < 2.9)
+            .collect();
+        let ours: Vec<f64> = columns
+            .iter()
+            .map(|&x| {
+                let rows = h / 2 - 15..=h / 2 + 15;
+                let n = rows.clone().count() as f64;
+                rows.map(|y| {
+                    let i = (y * w + x) as usize;
+                    (gpu.texels[i][0] / lit.texels[i][0]) as f64
+                })
+                .sum::<f64>()
+                    / n
+            })
+            .collect();
+        let rs = rr::ReferenceScene::new(&scene, w, h).unwrap().with_shadow_samples(4096);
+        let traced: Vec<f64> = columns
+            .iter()
+            .map(|&x| rs.light_visibility(0, glam::DVec3::new(world_x(x), 0.0, 0.0), glam::DVec3::Y, x).0)
+            .collect();
+        // From the middle of the umbra on: where the traced shadow is darkest.
+        let start = (0..traced.len()).min_by(|&a, &b| traced[a].total_cmp(&traced[b])).unwrap();
+        assert_eq!(traced[start], 0.0, "sheet at {height} m: the profile crosses the umbra");
+        let (ours, reference) = (rise_width(&ours[start..]), rise_width(&traced[start..]));
+        let ratio = ours / reference;
+        eprintln!(
+            "sheet at {height} m: 10–90% width {ours:.2} px on the GPU, {reference:.2} px traced: ratio {ratio:.3}"
+        );
+        assert!((0.8..=1.2).contains(&ratio), "sheet at {height} m: penumbra {ours:.2} px vs {reference:.2} px");
+    }
+}

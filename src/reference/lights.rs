@@ -25,6 +25,9 @@ pub struct Light {
     pub outer_cone: f64,
     /// It casts shadows (the ray tracer then casts a shadow ray toward it).
     pub shadows: bool,
+    /// Its size for soft shadows: the emitter radius, metres (point, spot), or half the angular
+    /// diameter, radians (directional).
+    pub size: f64,
 }
 
 impl Light {
@@ -39,6 +42,10 @@ impl Light {
             inner_cone: (l.inner_cone_deg() as f64).to_radians(),
             outer_cone: (l.outer_cone_deg() as f64).to_radians(),
             shadows: l.shadows,
+            size: match l.kind {
+                LightKind::Directional => (l.angular_diameter_deg() as f64).to_radians() * 0.5,
+                _ => l.emitter_radius() as f64,
+            },
         }
     }
 
@@ -54,6 +61,7 @@ impl Light {
             inner_cone: 0.0,
             outer_cone: 0.0,
             shadows: false,
+            size: 0.0,
         }
     }
 }

@@ -101,6 +101,20 @@ struct Hit {
 /// disc itself casts nothing).
 const SUN_RAY_LENGTH: f64 = 1e4;
 
+/// Shadow rays per shading point toward a soft-shadowing light.
+pub const DEFAULT_SHADOW_SAMPLES: u32 = 256;
+
+/// A hash of `seed` in [0, 1).
+fn hash01(seed: u32) -> f64 {
+    let mut x = seed.wrapping_mul(0x9e37_79b9) ^ 0x85eb_ca6b;
+    x ^= x >> 16;
+    x = x.wrapping_mul(0x7feb_352d);
+    x ^= x >> 15;
+    x = x.wrapping_mul(0x846c_a68b);
+    x ^= x >> 16;
+    x as f64 / 4_294_967_296.0
+}
+
 /// One traced ray.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample {
@@ -129,6 +143,12 @@ pub struct ReferenceScene {
     model: BrdfModel,
     width: f64,
     height: f64,
+    /// Soft shadows (`render.shadows.filter = "pcss"`): each shadowing light's visibility is the
+    /// fraction of its emitter sphere, or of the sun's disc, that the point sees, by Monte Carlo
+    /// over `shadow_samples` directions. Otherwise one ray to the light's centre: a hard shadow,
+    /// as the hard and PCF filters treat the light as a point.
+    soft_shadows: bool,
+    shadow_samples: u32,
 }
 
 fn dvec3(a: [f32; 3]) -> DVec3 {
@@ -249,6 +269,8 @@ impl ReferenceScene {
             environment,
             environment_samples: DEFAULT_SAMPLES,
             split_sum: None,
+            soft_shadows: d.render.shadows.filter == crate::settings::ShadowFilter::Pcss,
+            shadow_samples: DEFAULT_SHADOW_SAMPLES,
             model: scene.brdf(),
             width: width as f64,
             height: height as f64,
@@ -299,21 +321,73 @@ impl ReferenceScene {
         })
     }
 
-    /// How much of `light` reaches `position` (geometric normal `n`) past the casters: 1 or 0,
-    /// a hard shadow, for a light with `shadows`; 1 for one without.
-    fn visibility(&self, light: &Light, position: DVec3, n: DVec3, incident: &lights::Incident) -> f64 {
+    /// Shadow rays per shading point and soft-shadowing light (split into two halves for the
+    /// error estimate).
+    pub fn with_shadow_samples(mut self, samples: u32) -> Self {
+        self.shadow_samples = samples.max(2);
+        self
+    }
+
+    /// How much of light `index` reaches `position` (unit normal `n`) past the casters, and the
+    /// estimate's standard error (0 for a hard shadow): see [`Self::visibility`].
+    pub fn light_visibility(&self, index: usize, position: DVec3, n: DVec3, seed: u32) -> (f64, f64) {
+        let light = &self.lights[index];
+        self.visibility(light, position, n, &lights::incident(light, position), seed)
+    }
+
+    /// How much of `light` reaches `position` (geometric normal `n`) past the casters, with the
+    /// standard error of the estimate. 1 for a light without shadows. A hard shadow is one ray to
+    /// the light's centre (or along the sun's direction): 1 or 0. A soft one (see
+    /// `soft_shadows`) is the fraction of `shadow_samples` directions, uniform in the cone the
+    /// emitter sphere or the sun's disc subtends, that reach it, each half of the samples an
+    /// independent estimate whose difference gives the error. Directions below the surface's
+    /// horizon count as blocked: the surface hides that part of the light.
+    fn visibility(
+        &self,
+        light: &Light,
+        position: DVec3,
+        n: DVec3,
+        incident: &lights::Incident,
+        seed: u32,
+    ) -> (f64, f64) {
         if !light.shadows || incident.l == DVec3::ZERO || n.dot(incident.l) <= 0.0 {
-            return 1.0;
+            return (1.0, 0.0);
         }
-        // Off the surface by a hair, toward the light's side; the segment stops short of a point
-        // light (whose own emitter casts nothing anyway), and reaches far past every caster
-        // toward the sun.
+        // Off the surface by a hair, toward the light's side.
         let origin = position + n * (1e-9 * (1.0 + position.length()));
-        let (dir, t_max) = match light.kind {
-            crate::scene::LightKind::Directional => (incident.l * SUN_RAY_LENGTH, 1.0),
-            _ => (light.position - origin, 1.0 - 1e-9),
+        let sun = light.kind == crate::scene::LightKind::Directional;
+        let (axis, distance) = if sun {
+            (incident.l, SUN_RAY_LENGTH)
+        } else {
+            let to_light = light.position - origin;
+            (to_light.normalize(), to_light.length())
         };
-        if self.occluded(origin, dir, t_max) { 0.0 } else { 1.0 }
+        // A segment stops short of the light's centre (its own emitter casts nothing anyway).
+        let blocked = |dir: DVec3| self.occluded(origin, dir * distance, 1.0 - 1e-9);
+        let sin_max = if sun { light.size.sin() } else { (light.size / distance).min(1.0) };
+        if !self.soft_shadows || !(sin_max > 0.0) {
+            return (if blocked(axis) { 0.0 } else { 1.0 }, 0.0);
+        }
+        let cos_max = (1.0 - sin_max * sin_max).max(0.0).sqrt();
+        let (t, b) = axis.any_orthonormal_pair();
+        let n_samples = self.shadow_samples.max(2) as usize;
+        let mut lit = [0usize; 2];
+        // R2 (Roberts 2018), turned per point by `seed`: stratified in both dimensions.
+        let (g1, g2) = (0.754_877_666_246_692_7, 0.569_840_290_998_053_3);
+        let (r1, r2) = (hash01(seed), hash01(seed ^ 0x68e3_1da4));
+        for k in 0..n_samples {
+            let u = (r1 + g1 * k as f64).fract();
+            let v = (r2 + g2 * k as f64).fract();
+            let cos_t = 1.0 - u * (1.0 - cos_max);
+            let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
+            let phi = 2.0 * std::f64::consts::PI * v;
+            let dir = t * (sin_t * phi.cos()) + b * (sin_t * phi.sin()) + axis * cos_t;
+            if dir.dot(n) > 0.0 && !blocked(dir) {
+                lit[k % 2] += 1;
+            }
+        }
+        let halves = [lit[0] as f64 / n_samples.div_ceil(2) as f64, lit[1] as f64 / (n_samples / 2) as f64];
+        ((halves[0] + halves[1]) * 0.5, (halves[0] - halves[1]).abs() * 0.5)
     }
 
     /// Traces the ray through pixel coordinates (`px`, `py`).
@@ -345,11 +419,16 @@ impl ReferenceScene {
             }
             None => DVec3::ONE,
         };
-        for l in &self.lights {
+        let seed = ((py * 4096.0) as u32).wrapping_mul(0x9e37_79b1) ^ ((px * 4096.0) as u32).wrapping_mul(0x85eb_ca77);
+        let mut shadow_error = DVec3::ZERO;
+        for (i, l) in self.lights.iter().enumerate() {
             let incident = lights::incident(l, position);
-            let visibility = self.visibility(l, position, n, &incident);
+            let (visibility, error) =
+                self.visibility(l, position, n, &incident, seed ^ (i as u32).wrapping_mul(0x27d4_eb2d));
             let lobes = brdf::light_lobes(self.model, n, v, prim.surface, &incident);
-            radiance += (lobes.specular * compensation + lobes.diffuse) * visibility;
+            let lit = lobes.specular * compensation + lobes.diffuse;
+            radiance += lit * visibility;
+            shadow_error += (lit * error) * (lit * error);
         }
         let mut error = DVec3::ZERO;
         if let Some(env) = &self.environment {
@@ -365,6 +444,8 @@ impl ReferenceScene {
             radiance += e.value;
             error = e.error;
         }
+        // Independent estimates: their errors add in quadrature.
+        let error = (error * error + shadow_error).map(f64::sqrt);
         (Sample { radiance, hit: Some(hit.id) }, error)
     }
 
