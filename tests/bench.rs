@@ -33,8 +33,20 @@ fn quick_bench_writes_a_report_with_finite_errors_and_a_plot() {
         "irradiance",
         "dfg_size",
         "multiscatter",
+        "shadow_map_size",
+        "shadow_filter",
+        "shadow_pcf_taps",
+        "shadow_depth_bias",
+        "shadow_normal_bias",
     ] {
         assert!(rows.iter().any(|r| r["knob"] == knob), "no {knob} row");
+    }
+    // Shadow rows carry their error in parts, each a fraction.
+    for r in rows.iter().filter(|r| r["knob"].as_str().unwrap().starts_with("shadow_")) {
+        for key in ["shadow_acne", "shadow_leaks"] {
+            let v = r[key].as_f64().unwrap_or(f64::NAN);
+            assert!((0.0..=1.0).contains(&v), "{key} of {r}");
+        }
     }
     for r in rows {
         for key in ["median_ms", "p90_ms", "rel_rmse", "max_abs_error"] {
@@ -44,7 +56,14 @@ fn quick_bench_writes_a_report_with_finite_errors_and_a_plot() {
         // The environment rows are compared at the pixel centres only (the integral is costly),
         // and carry the bake's time.
         let environment = r["scene"] == "environment";
-        if environment {
+        let shadow = r["knob"].as_str().unwrap().starts_with("shadow_");
+        if shadow {
+            // Compared at the pixel centres with the traced soft shadows, with the maps' time.
+            for key in ["energy_ratio", "prefilter_ms"] {
+                let v = r[key].as_f64().unwrap_or(f64::NAN);
+                assert!(v.is_finite() && v >= 0.0, "{key} of {r}");
+            }
+        } else if environment {
             for key in ["flip_mean", "energy_ratio", "prefilter_ms", "rel_rmse_discretisation"] {
                 let v = r[key].as_f64().unwrap_or(f64::NAN);
                 assert!(v.is_finite() && v > 0.0, "{key} of {r}");

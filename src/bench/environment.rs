@@ -136,6 +136,8 @@ pub fn run(
             target_bytes: frame.report.targets.iter().map(|t| t.bytes).sum(),
             prefilter_ms,
             rel_rmse_discretisation: Some(split.rel_rmse),
+            shadow_acne: None,
+            shadow_leaks: None,
             pareto: false,
         });
     }

@@ -114,7 +114,9 @@ fn scene_cases(hard: &Scene, w: u32, h: u32) -> anyhow::Result<Vec<Case>> {
 
 /// The hard scene's objects under one light at the edge of what a kind takes: spot cones of
 /// 0.1° (which KHR's 1e-4 floor on cos θi − cos θo keeps from ever reaching full intensity) and
-/// 90°, a hard-edged cone (inner = outer), and a sun straight down and exactly at the horizon.
+/// 90°, a hard-edged cone (inner = outer), and a sun straight down and exactly at the horizon;
+/// then shadow maps at theirs: a sun 5° above the horizon, one straight down, a point light
+/// inside the sphere and one on the floor, a 0.1° spot, and a map of one texel.
 fn light_cases(hard: &Scene) -> anyhow::Result<Vec<Case>> {
     use crate::scene::LightDesc;
     let lit = |light: LightDesc| -> anyhow::Result<Scene> {
@@ -132,12 +134,24 @@ fn light_cases(hard: &Scene) -> anyhow::Result<Vec<Case>> {
         ..LightDesc::spot([0.3, 2.0, 0.5], [0.0, -1.0, 0.0])
     };
     let sun = |direction: [f32; 3]| LightDesc { intensity: 3.0, ..LightDesc::directional(direction) };
+    let shadowing = |light: LightDesc| LightDesc { shadows: true, ..light };
+    // 5° above the horizon: the slope term of the bias at its cap, where acne starts.
+    let (s5, c5) = 5f32.to_radians().sin_cos();
+    let grazing = [c5, -s5, 0.0];
+    let mut one_texel = lit(shadowing(sun([0.3, -1.0, 0.2])))?;
+    one_texel.desc.render.shadows.map_size = 1;
     Ok(vec![
         ("spot light, a 0.1° cone", lit(spot(0.0, 0.1))?, vec![]),
         ("spot light, a 90° cone", lit(spot(0.0, 90.0))?, vec![]),
         ("spot light, inner = outer (a hard edge)", lit(spot(20.0, 20.0))?, vec![]),
         ("sun straight down", lit(sun([0.0, -1.0, 0.0]))?, vec![]),
         ("sun exactly at the horizon", lit(sun([1.0, 0.0, 0.0]))?, vec![]),
+        ("shadowing sun 5° above the horizon (acne)", lit(shadowing(sun(grazing)))?, vec![]),
+        ("shadowing sun straight down", lit(shadowing(sun([0.0, -1.0, 0.0])))?, vec![]),
+        ("shadowing point light inside the sphere", lit(shadowing(LightDesc::point([0.0, 0.0, 0.0])))?, vec![]),
+        ("shadowing point light exactly on the floor", lit(shadowing(LightDesc::point([1.2, -1.0, 0.0])))?, vec![]),
+        ("shadowing spot light, a 0.1° cone", lit(shadowing(spot(0.0, 0.1)))?, vec![]),
+        ("shadowing sun, a 1×1 shadow map", one_texel, vec![]),
     ])
 }
 

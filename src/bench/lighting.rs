@@ -178,6 +178,8 @@ pub fn run(
                     target_bytes: frame.report.targets.iter().map(|t| t.bytes).sum(),
                     prefilter_ms: None,
                     rel_rmse_discretisation: None,
+                    shadow_acne: None,
+                    shadow_leaks: None,
                     pareto: false,
                 });
             }

@@ -25,6 +25,7 @@ mod hard_cases;
 mod lighting;
 mod plot;
 mod post;
+mod shadows;
 pub mod soak;
 mod textures;
 
@@ -201,6 +202,13 @@ pub struct BenchRow {
     /// cube, levels, samples, SH or table): the discretisation's share of `rel_rmse`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rel_rmse_discretisation: Option<f64>,
+    /// Shadow rows: the fraction of the pixels the reference lights that the map shadows (acne).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shadow_acne: Option<f64>,
+    /// Shadow rows: the fraction of the pixels the reference shadows that the map lights (leaks,
+    /// peter-panning).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shadow_leaks: Option<f64>,
     /// On the Pareto front of its knob and scene: no other setting there is both faster (median)
     /// and closer (rel. RMSE).
     pub pareto: bool,
@@ -378,6 +386,7 @@ pub fn run(args: &BenchConfig, shaders: ShaderLibrary) -> anyhow::Result<BenchRe
     rows.extend(lighting::run(&mut r, w, h, frames, quick, &progress)?);
     rows.extend(textures::run(&mut r, w, h, frames, &progress)?);
     rows.extend(environment::run(&mut r, w, h, frames, quick, &progress)?);
+    rows.extend(shadows::run(&mut r, w, h, frames, quick, &progress)?);
     progress.finish();
 
     mark_pareto_fronts(&mut rows);
@@ -409,7 +418,7 @@ fn progress_steps(quick: bool) -> usize {
     let lighting = lighting_scenes * (1 + lighting::KNOBS.len() + lighting::settings(quick).len());
     let textures = 2 + textures::settings().len();
     let environment = 2 + environment::settings(quick).len();
-    default_frame + bloom + shafts + lighting + textures + environment
+    default_frame + bloom + shafts + lighting + textures + environment + shadows::steps(quick)
 }
 
 /// report.json, report.md and the speed-against-error plot, in `args.out`.
@@ -497,6 +506,7 @@ pub fn markdown(r: &BenchReport) -> String {
          | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | :---: |\n",
     );
     let is_environment = |row: &BenchRow| environment::KNOBS.contains(&row.knob.as_str());
+    let is_shadow = |row: &BenchRow| row.shadow_acne.is_some();
     for row in r.rows.iter().filter(|row| row.flip_mean.is_some() && !is_environment(row)) {
         s.push_str(&format!(
             "| {} | {} | {} | {:.1} | {:.1} | {:.2e} | {:.3} | {:.4} | {:.2e} | {:.4} | {:.1} | {} |\n",
@@ -550,7 +560,7 @@ pub fn markdown(r: &BenchReport) -> String {
          | knob | setting | median ms | p90 ms | rel. RMSE | max abs error | reference | target MiB | front |\n\
          | --- | --- | ---: | ---: | ---: | ---: | --- | ---: | :---: |\n",
     );
-    for row in r.rows.iter().filter(|row| row.flip_mean.is_none()) {
+    for row in r.rows.iter().filter(|row| row.flip_mean.is_none() && !is_shadow(row)) {
         s.push_str(&format!(
             "| {} | {} | {:.1} | {:.1} | {:.4} | {:.3} | {} | {:.1} | {} |\n",
             row.pass,
@@ -564,6 +574,7 @@ pub fn markdown(r: &BenchReport) -> String {
             if row.pareto { "◆" } else { "" }
         ));
     }
+    s.push_str(&shadows::table(&r.rows));
     s
 }
 
@@ -589,6 +600,8 @@ mod tests {
             target_bytes: 0,
             prefilter_ms: None,
             rel_rmse_discretisation: None,
+            shadow_acne: None,
+            shadow_leaks: None,
             pareto: false,
         }
     }

@@ -124,6 +124,8 @@ pub(super) fn bloom_rows(
             target_bytes: post_bytes(&frame, "bloom_"),
             prefilter_ms: None,
             rel_rmse_discretisation: None,
+            shadow_acne: None,
+            shadow_leaks: None,
             pareto: false,
         });
     }
@@ -230,6 +232,8 @@ pub(super) fn shaft_rows(
             target_bytes: post_bytes(&frame, "shafts"),
             prefilter_ms: None,
             rel_rmse_discretisation: None,
+            shadow_acne: None,
+            shadow_leaks: None,
             pareto: false,
         });
     }

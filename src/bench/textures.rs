@@ -112,6 +112,8 @@ pub fn run(r: &mut Renderer, w: u32, h: u32, frames: u32, progress: &Progress) -
             target_bytes: frame.report.targets.iter().map(|t| t.bytes).sum(),
             prefilter_ms: None,
             rel_rmse_discretisation: None,
+            shadow_acne: None,
+            shadow_leaks: None,
             pareto: false,
         });
     }

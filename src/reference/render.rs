@@ -582,6 +582,12 @@ pub fn render_split_sum(
     Ok(render_rows(&rs, width, height, 1))
 }
 
+/// A prepared scene traced at one sample per pixel centre: the image (its error estimate is
+/// [`render_with_error`]'s).
+pub fn render_scene(rs: &ReferenceScene, width: u32, height: u32) -> ImageF32 {
+    render_rows(rs, width, height, 1).0
+}
+
 fn render_rows(rs: &ReferenceScene, width: u32, height: u32, supersamples: u32) -> (ImageF32, ImageF32) {
     let s = supersamples as usize;
     let inv = 1.0 / (s * s) as f64;

@@ -160,7 +160,7 @@ pub fn is_reserved_target(name: &str) -> bool {
 }
 
 /// Families of built-in targets, by prefix (`bloom_bright`, `shafts_occlusion`, …).
-pub const RESERVED_PREFIXES: &[&str] = &["bloom", "shafts", "environment", "dfg", "background"];
+pub const RESERVED_PREFIXES: &[&str] = &["bloom", "shafts", "environment", "dfg", "background", "shadow"];
 
 /// Target names of the built-in passes, which a user pass cannot take.
 pub const RESERVED_TARGETS: &[&str] =

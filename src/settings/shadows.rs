@@ -55,10 +55,12 @@ pub struct ShadowSettings {
     /// Radius of the PCF kernel, texels (default: 1.5). Valid range: [0, 32].
     pub pcf_radius: f32,
     /// How far the receiver moves toward the light before it is compared, in texels times the
-    /// slope min(tan θ, 10) (default: 1). Valid range: [0, 16].
-    pub depth_bias: f32,
-    /// How far the receiver moves along its normal, in texels times sin θ (default: 1).
+    /// slope min(tan θ, 10) (default: 2, on `kiln bench`'s front for both shadow scenes).
     /// Valid range: [0, 16].
+    pub depth_bias: f32,
+    /// How far the receiver moves along its normal, in texels times sin θ (default: 0: the
+    /// slope terms already keep acne away, and `kiln bench` measured any normal offset to lift a
+    /// grazing sun's shadow off its caster). Valid range: [0, 16].
     pub normal_bias: f32,
 }
 
@@ -69,8 +71,8 @@ impl ShadowSettings {
         pcf_taps: 16,
         blocker_taps: 16,
         pcf_radius: 1.5,
-        depth_bias: 1.0,
-        normal_bias: 1.0,
+        depth_bias: 2.0,
+        normal_bias: 0.0,
     };
 
     /// Every problem as (key, message), keys relative to `[render.shadows]`.
