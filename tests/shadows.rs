@@ -289,3 +289,25 @@ fn pcss_follows_the_lights_size_to_the_traced_penumbra_within_a_fifth() {
         assert!((0.8..=1.2).contains(&ratio), "sheet at {height} m: penumbra {ours:.2} px vs {reference:.2} px");
     }
 }
+
+#[test]
+fn a_light_given_back_the_layers_another_light_used_renders_them_again() {
+    let mut r = support::renderer();
+    let text = |first: bool| {
+        format!(
+            "[[lights]]\nposition = [0.8, 3.0, 0.6]\nshadows = {first}\n\
+             [[lights]]\nposition = [-0.8, 3.0, 0.6]\nshadows = {}\n\
+             [[objects]]\nmesh = \"sphere\"\ntranslation = [0.0, 0.8, 0.0]\nscale = 0.5\n\
+             [[objects]]\nmesh = \"plane\"\nscale = 3.0\n[render.shadows]\nmap_size = 64\n",
+            !first
+        )
+    };
+    let frame =
+        |r: &mut kiln::render::Renderer, first: bool| support::render(r, &support::scene(&text(first)), 32, 24).2;
+    assert_eq!(states(&frame(&mut r, true)), ["rendered"]);
+    // The second light takes the same six layers, then the first takes them back: its old
+    // depths were overwritten, so it renders, though nothing about it changed.
+    assert_eq!(states(&frame(&mut r, false)), ["rendered"]);
+    assert_eq!(states(&frame(&mut r, true)), ["rendered"]);
+    assert_eq!(states(&frame(&mut r, true)), ["reused"]);
+}

@@ -120,8 +120,10 @@ struct ShadowArray {
     texture: wgpu::Texture,
     binding: ShadowBinding,
     layer_views: Vec<wgpu::TextureView>,
-    /// What each shadowed light's layers were last rendered from, by light index.
-    rendered: HashMap<usize, u64>,
+    /// What the layers from each first layer on were last rendered from. Keyed by the layers,
+    /// not the light: another light given the same layers overwrites the entry, so a light that
+    /// gets them back renders again.
+    rendered: HashMap<u32, u64>,
 }
 
 /// Long-lived: the shadow array while a scene needs one, its pipelines and uniforms.
@@ -394,9 +396,9 @@ impl ShadowGpu {
             }
             let key = light_key(light, &views, caster_hash, &settings);
             let array = self.array.as_mut().expect("prepared with the plan");
-            let fresh = array.rendered.get(&shadowed.light) == Some(&key);
+            let fresh = array.rendered.get(&shadowed.first_layer) == Some(&key);
             if !fresh {
-                array.rendered.insert(shadowed.light, key);
+                array.rendered.insert(shadowed.first_layer, key);
                 dirty.push((*shadowed, views));
             }
             maps.push(ShadowMapReport {
