@@ -25,6 +25,7 @@ const DEBUG_VIEW_DIFFUSE_ONLY: u32 = 13u;
 const DEBUG_VIEW_SPECULAR_ONLY: u32 = 14u;
 const DEBUG_VIEW_ENVIRONMENT_DIFFUSE: u32 = 15u;
 const DEBUG_VIEW_ENVIRONMENT_SPECULAR: u32 = 16u;
+const DEBUG_VIEW_SHADOW_VISIBILITY: u32 = 17u;
 
 override DEBUG_VIEW_ID: u32 = DEBUG_VIEW_BASE_COLOR;
 
@@ -49,6 +50,8 @@ struct DebugInputs {
     environment_diffuse: vec3f,
     environment_specular: vec3f,
     exposure: f32,
+    // Σ V·w / Σ w over the shadowing lights, w their unshadowed luminance times max(n·l, 0).
+    shadow_visibility: f32,
 }
 
 fn stored_direction(d: vec3f) -> vec3f {
@@ -73,6 +76,7 @@ fn debug_value(d: DebugInputs) -> vec3f {
         case DEBUG_VIEW_SPECULAR_ONLY: { return d.specular * d.exposure; }
         case DEBUG_VIEW_ENVIRONMENT_DIFFUSE: { return d.environment_diffuse * d.exposure; }
         case DEBUG_VIEW_ENVIRONMENT_SPECULAR: { return d.environment_specular * d.exposure; }
+        case DEBUG_VIEW_SHADOW_VISIBILITY: { return vec3f(d.shadow_visibility); }
         default: { return vec3f(0.0); }
     }
 }

@@ -356,6 +356,21 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     // Pre-expose, then keep the stored value finite and within f16 whatever the inputs did.
     var exposed = finite_or3(radiance * frame.exposure, 0.0);
 #ifdef DEBUG_VIEW
+    // The shadowing lights' visibility, each weighted by the light it would send (its own loop,
+    // so that a user `shade` shows it too).
+    var shadow_weight = 0.0;
+    var shadow_passed = 0.0;
+    for (var i = 0u; i < min(frame.light_count, MAX_LIGHTS); i++) {
+        if frame.lights[i].shadow_layer < 0 {
+            continue;
+        }
+        let shadowed = incident(frame.lights[i], world_position);
+        let c = shadowed.irradiance;
+        let weight = (0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b) * max(dot(n_geometry, shadowed.l), 0.0);
+        shadow_weight += weight;
+        shadow_passed += weight * light_visibility(i, world_position, n_geometry);
+    }
+    let debug_shadow_visibility = select(1.0, shadow_passed / shadow_weight, shadow_weight > 0.0);
     // The tangent frame the normal map uses, from the geometric normal.
     let debug_frame = tangent_frame(n_geometry, in.world_tangent);
     let debug_tangent = debug_frame.t;
@@ -363,7 +378,8 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     exposed = finite_or3(debug_value(DebugInputs(s.albedo, s.perceptual_roughness, s.metallic, occlusion, emissive,
                                                  alpha, n_geometry, normal_sample, n, debug_tangent, debug_bitangent,
                                                  in.uv, debug_diffuse, debug_specular, debug_environment_diffuse,
-                                                 debug_environment_specular, frame.exposure)), 0.0);
+                                                 debug_environment_specular, frame.exposure,
+                                                 debug_shadow_visibility)), 0.0);
 #endif
     let stored = clamp(exposed, vec3f(0.0), vec3f(frame.output_max));
 #ifdef ALPHA_BLEND

@@ -217,16 +217,9 @@ fn the_traced_soft_shadow_of_a_straight_edge_is_the_closed_form_penumbra() {
     assert_eq!(rs.light_visibility(0, glam::DVec3::new(0.5, 0.0, 0.0), glam::DVec3::Y, 1).0, 1.0);
 }
 
-/// The 10–90% width, in pixels, of the rising edge of `profile` (visibility from 0 to 1, left to
-/// right), found by linear interpolation between samples.
+/// The 10–90% width, in pixels, of the rising edge of `profile` (`kiln bench`'s measure).
 fn rise_width(profile: &[f64]) -> f64 {
-    let crossing = |level: f64| {
-        let i = profile.iter().position(|&v| v >= level).expect("the profile reaches the level");
-        assert!(i > 0, "the profile starts above {level}");
-        let (a, b) = (profile[i - 1], profile[i]);
-        (i - 1) as f64 + (level - a) / (b - a)
-    };
-    crossing(0.9) - crossing(0.1)
+    kiln::bench::rise_width(profile).expect("the profile rises from below 0.1 to above 0.9")
 }
 
 #[test]
@@ -310,4 +303,168 @@ fn a_light_given_back_the_layers_another_light_used_renders_them_again() {
     assert_eq!(states(&frame(&mut r, false)), ["rendered"]);
     assert_eq!(states(&frame(&mut r, true)), ["rendered"]);
     assert_eq!(states(&frame(&mut r, true)), ["reused"]);
+}
+
+#[test]
+fn the_shadow_visibility_view_shows_the_traced_shadow_and_ignores_unshadowed_lights() {
+    let one = sphere_over_plane("position = [0.8, 3.0, 0.6]\nintensity = 20.0", "hard", 1024);
+    // A second light without shadows lights the floor too, but must not dilute the view.
+    let two = format!("{one}\n[[lights]]\nposition = [-2.0, 2.0, 1.0]\nintensity = 10.0\n");
+    let (w, h) = (160, 120);
+    let view = support::scene_with(&two, &["render.debug_view=shadow_visibility"]);
+    let mut r = support::renderer();
+    let (shown, _, _) = support::render(&mut r, &view, w, h);
+    let traced = rr::render(&support::single_scattering_scene(&one), w, h, 1).unwrap();
+    let unshadowed =
+        rr::render(&support::single_scattering_scene(&one.replace("shadows = true", "shadows = false")), w, h, 1)
+            .unwrap();
+    let reference = shadowed(&traced, &unshadowed);
+    let cov = rr::coverage(&view, w, h).unwrap();
+    let (mut floor, mut agree, mut dark, mut off_range) = (0, 0, 0, 0);
+    for (i, c) in cov.iter().enumerate() {
+        if !matches!(c, PixelCoverage::Interior(id) if id.primitive == 1) {
+            continue;
+        }
+        let v = shown.texels[i][0];
+        floor += 1;
+        off_range += usize::from(!(0.0..=1.0).contains(&v));
+        dark += usize::from(v < 0.5);
+        agree += usize::from((v < 0.5) == reference[i]);
+    }
+    eprintln!("{floor} floor px, {dark} shadowed, {agree} agree with the traced shadow");
+    assert_eq!(off_range, 0, "visibility lies in [0, 1]");
+    assert!(dark > 150, "the sphere's shadow shows: {dark} px");
+    assert!(agree as f64 >= 0.99 * floor as f64, "{agree} of {floor} agree");
+    // Without a shadowing light every covered pixel is fully visible.
+    let none = support::scene_with(&two.replace("shadows = true", ""), &["render.debug_view=shadow_visibility"]);
+    let (shown, _, _) = support::render(&mut r, &none, w, h);
+    let cov = rr::coverage(&none, w, h).unwrap();
+    for (i, c) in cov.iter().enumerate() {
+        if matches!(c, PixelCoverage::Interior(_)) {
+            assert_eq!(shown.texels[i][0], 1.0, "pixel {i} without a shadowing light");
+        }
+    }
+}
+
+#[test]
+fn every_shadow_layer_is_inspectable_and_holds_linear_depth() {
+    let text = "[[lights]]\nposition = [0.0, 3.0, 0.0]\nshadows = true\n\
+                [[lights]]\nkind = \"directional\"\ndirection = [0.0, -1.0, 0.0]\nshadows = true\n\
+                [[objects]]\nmesh = \"plane\"\nscale = 3.0\n\
+                [render.shadows]\nmap_size = 64\n";
+    let mut r = support::renderer();
+    let frame = r.render(&support::scene(text), 32, 32).unwrap();
+    let names: Vec<&str> = frame.shadow_maps.iter().map(|t| t.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "shadow_light0_+x",
+            "shadow_light0_-x",
+            "shadow_light0_+y",
+            "shadow_light0_-y",
+            "shadow_light0_+z",
+            "shadow_light0_-z",
+            "shadow_light1"
+        ]
+    );
+    // The point light 3 m over the floor looks straight down through its −y face: the floor's
+    // radial distance over the face's depth range, at the face's centre, is 3 m / range.
+    let down = r.read_target(frame.target("shadow_light0_-y").unwrap()).unwrap();
+    let centre = down.get(32, 32)[0];
+    let up = r.read_target(frame.target("shadow_light0_+y").unwrap()).unwrap();
+    assert!(up.texels.iter().all(|t| t[0] == 1.0), "nothing casts above the light: the far plane");
+    assert!(centre > 0.0 && centre < 1.0, "the floor lies within the range: {centre}");
+    // Depth is linear (radial distance), not a projection's z: its square grows linearly in
+    // the squared offset s from the face's centre, D² = C·(1 + k²·s), whatever the face's field.
+    let squared = |y: u32| {
+        let (ox, oy) = (32.5 - 32.0, y as f64 + 0.5 - 32.0);
+        (ox * ox + oy * oy, (down.get(32, y)[0] as f64).powi(2))
+    };
+    let ((s1, d1), (s2, d2), (s3, d3)) = (squared(32), squared(16), squared(4));
+    let (slope_near, slope_far) = ((d2 - d1) / (s2 - s1), (d3 - d1) / (s3 - s1));
+    assert!(slope_near > 0.0, "depth grows off the axis");
+    assert!(
+        (slope_near - slope_far).abs() < 2e-3 * slope_far,
+        "D² against s bends: slopes {slope_near:.6e} and {slope_far:.6e}"
+    );
+    // The sun's orthographic layer sees the flat floor at one depth everywhere.
+    let sun = r.read_target(frame.target("shadow_light1").unwrap()).unwrap();
+    let covered: Vec<f32> = sun.texels.iter().map(|t| t[0]).filter(|d| *d < 1.0).collect();
+    assert!(!covered.is_empty());
+    let (lo, hi) = covered.iter().fold((f32::MAX, f32::MIN), |(a, b), d| (a.min(*d), b.max(*d)));
+    assert!(hi - lo < 1e-5, "a flat floor under a vertical sun: depth {lo}..{hi}");
+    // `--buffers` writes every layer, as read back.
+    let dir = tempfile::tempdir().unwrap();
+    kiln::export::export_frame(&r, &support::scene(text), &frame, dir.path(), true).unwrap();
+    for name in names {
+        let written = kiln::export::read_exr(&dir.path().join("buffers").join(format!("{name}.exr"))).unwrap();
+        let read = r.read_target(frame.target(name).unwrap()).unwrap();
+        assert_eq!(written.texels, read.texels, "buffers/{name}.exr");
+    }
+}
+
+#[test]
+fn a_tessellated_sphere_casts_its_polygons_shadow_and_none_on_itself() {
+    // The built-in sphere casts from its mesh, whose equator is a regular n-gon inscribed in the
+    // exact circle: under a sun straight down it covers (n/2)·sin(2π/n)·R² of the sun's map, an
+    // equivalent radius of R·√(n·sin(2π/n)/2π), 1.3% short of R at 16 segments and 0.02% at 128.
+    // Counted in the map itself (the hard lookup reads it texel for texel), seen from above.
+    for segments in [16u32, 128] {
+        let text = format!(
+            "[camera]\nposition = [0.0, 4.0, 0.0]\ntarget = [0.0, 0.0, 0.0]\nup = [0.0, 0.0, -1.0]\nfov_y_deg = 24.0\n\
+             [[lights]]\nkind = \"directional\"\ndirection = [0.0, -1.0, 0.0]\nshadows = true\n\
+             [[objects]]\nmesh = \"sphere\"\ntranslation = [0.0, 0.8, 0.0]\nscale = 0.5\n\
+             [[objects]]\nmesh = \"plane\"\nscale = 1.0\n\
+             [render]\nsphere_segments = {segments}\ndebug_view = \"shadow_visibility\"\n\
+             [render.shadows]\nfilter = \"hard\"\nmap_size = 2048\n"
+        );
+        let scene = support::scene(&text);
+        let mut r = support::renderer();
+        let (w, h) = (160u32, 160u32);
+        let frame = r.render(&scene, w, h).unwrap();
+        let texel_m = frame.report.shadows.as_ref().unwrap().maps[0].texel_m as f64;
+        let map = r.read_target(frame.target("shadow_light0").unwrap()).unwrap();
+        // The sphere (y 0.3 to 1.3 m) lies nearer the sun than 0.9 of the depth range; the floor
+        // (y = 0) at its far end, and beyond the floor the map is clear (1).
+        let covered = map.texels.iter().filter(|t| t[0] < 0.9).count();
+        let radius = (covered as f64 * texel_m * texel_m / std::f64::consts::PI).sqrt();
+        let n = segments as f64;
+        let polygon = 0.5 * (n * (std::f64::consts::TAU / n).sin() / std::f64::consts::TAU).sqrt();
+        eprintln!(
+            "{segments} segments: the map's shadow radius {radius:.5} m, the n-gon's {polygon:.5} m, exact 0.5 m"
+        );
+        // A texel is 1.0 mm here: the digitised disc's radius is good to a fraction of that.
+        assert!((radius - polygon).abs() < 0.5e-3, "{segments} segments: {radius} m vs the n-gon's {polygon} m");
+        // The analytic sphere the lighting pass shades lies outside its inscribed mesh, so no
+        // point of it that faces the sun is behind the mesh: nothing shadows it.
+        let shown = r.read_target(frame.target("scene_hdr").unwrap()).unwrap();
+        let cov = rr::coverage(&scene, w, h).unwrap();
+        let sphere: Vec<f32> = cov
+            .iter()
+            .zip(&shown.texels)
+            .filter(|(c, _)| matches!(c, PixelCoverage::Interior(id) if id.primitive == 0))
+            .map(|(_, t)| t[0])
+            .collect();
+        assert!(sphere.len() > 2000, "{} sphere px", sphere.len());
+        assert!(sphere.iter().all(|v| *v == 1.0), "{segments} segments: the sphere shadows itself");
+    }
+}
+
+#[test]
+fn the_inspector_shows_a_shadow_layer_as_its_depth() {
+    use kiln::render::tools::inspect::{Channel, InspectSettings};
+    let text = "[[lights]]\nposition = [0.0, 3.0, 0.0]\nshadows = true\n\
+                [[objects]]\nmesh = \"plane\"\nscale = 3.0\n[render.shadows]\nmap_size = 64\n";
+    let mut r = support::renderer();
+    let frame = r.render(&support::scene(text), 32, 32).unwrap();
+    let target = frame.target("shadow_light0_-y").unwrap();
+    let depth = r.read_target(target).unwrap();
+    // Shown as the value over [0, 1], red alone: the picture is the depth to 8 bits.
+    let settings =
+        InspectSettings { channel: Channel::R, min: 0.0, max: 1.0, srgb_encode: false, ..Default::default() };
+    let shown = r.inspected_image(target, &settings).unwrap();
+    assert_eq!((shown.width, shown.height), (64, 64));
+    let worst = depth.texels.iter().zip(&shown.texels).map(|(d, s)| (d[0] - s[0]).abs()).fold(0.0f32, f32::max);
+    assert!(worst <= 1.0 / 255.0, "the inspector's picture is off its depth by {worst}");
+    assert!(depth.texels.iter().any(|t| t[0] < 0.9), "the floor shows in the face looking down");
 }

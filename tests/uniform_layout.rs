@@ -302,6 +302,14 @@ fn vertex_layout_matches_the_pipeline() {
 }
 
 #[test]
+fn depth_layer_uniforms_match_wgsl() {
+    use kiln::render::tools::depth_layer::DepthLayerUniforms;
+    let t = wgsl_layout("depth_layer.wgsl", "DepthLayerUniforms");
+    assert_eq!(t.0 as usize, size_of::<DepthLayerUniforms>());
+    assert_eq!(offset(&t, "layer"), offset_of!(DepthLayerUniforms, layer));
+}
+
+#[test]
 fn inspect_uniforms_match_wgsl() {
     use kiln::render::tools::inspect::gpu_data::InspectUniforms;
     let t = wgsl_layout("inspect.wgsl", "InspectUniforms");

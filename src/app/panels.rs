@@ -303,10 +303,8 @@ impl Workbench {
             .frame
             .as_ref()
             .map(|f| {
-                // The frame's targets, then the baked environment's faces and levels.
-                f.targets
-                    .iter()
-                    .chain(&f.environment)
+                // The frame's targets, the baked environment's faces and levels, the shadow maps.
+                f.inspectable()
                     .filter(|t| t.readable)
                     .map(|t| {
                         let tex = &t.texture;

@@ -138,6 +138,8 @@ pub fn run(
             rel_rmse_discretisation: Some(split.rel_rmse),
             shadow_acne: None,
             shadow_leaks: None,
+            shadow_contact_gap_texels: None,
+            shadow_penumbra_ratio: None,
             pareto: false,
         });
     }

@@ -30,6 +30,7 @@ pub mod soak;
 mod textures;
 
 pub use hard_cases::{HardCase, run_hard_cases};
+pub use shadows::rise_width;
 
 use crate::image_f32::ImageF32;
 use crate::reference::post::upsample;
@@ -209,6 +210,13 @@ pub struct BenchRow {
     /// peter-panning).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shadow_leaks: Option<f64>,
+    /// `contact_probe` rows: how far past a resting cube's face the map's shadow starts, in
+    /// texels of the sun's map, less where the tracer's starts (peter-panning; 0 is exact).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shadow_contact_gap_texels: Option<f64>,
+    /// `penumbra_probe` rows: the penumbra's 10–90% width over the tracer's (1 is exact).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shadow_penumbra_ratio: Option<f64>,
     /// On the Pareto front of its knob and scene: no other setting there is both faster (median)
     /// and closer (rel. RMSE).
     pub pareto: bool,
@@ -602,6 +610,8 @@ mod tests {
             rel_rmse_discretisation: None,
             shadow_acne: None,
             shadow_leaks: None,
+            shadow_contact_gap_texels: None,
+            shadow_penumbra_ratio: None,
             pareto: false,
         }
     }

@@ -126,6 +126,8 @@ pub(super) fn bloom_rows(
             rel_rmse_discretisation: None,
             shadow_acne: None,
             shadow_leaks: None,
+            shadow_contact_gap_texels: None,
+            shadow_penumbra_ratio: None,
             pareto: false,
         });
     }
@@ -234,6 +236,8 @@ pub(super) fn shaft_rows(
             rel_rmse_discretisation: None,
             shadow_acne: None,
             shadow_leaks: None,
+            shadow_contact_gap_texels: None,
+            shadow_penumbra_ratio: None,
             pareto: false,
         });
     }

@@ -114,6 +114,8 @@ pub fn run(r: &mut Renderer, w: u32, h: u32, frames: u32, progress: &Progress) -
             rel_rmse_discretisation: None,
             shadow_acne: None,
             shadow_leaks: None,
+            shadow_contact_gap_texels: None,
+            shadow_penumbra_ratio: None,
             pareto: false,
         });
     }

@@ -2,7 +2,7 @@
 //!
 //! `final.png` (8-bit sRGB, display-referred), `final.exr` (linear, after exposure, before tone
 //! mapping), `scene.exr` (linear radiance in scene units, alpha = coverage), optionally every
-//! target as `buffers/<name>.exr`, plus `settings.toml` (the resolved scene, which renders the same
+//! target, the baked environment and the shadow maps as `buffers/<name>.exr`, plus `settings.toml` (the resolved scene, which renders the same
 //! image again) and `report.json`. The workbench's export uses this same code.
 
 pub mod model;
@@ -142,7 +142,11 @@ pub fn export_frame_with_progress(
     }
     std::fs::create_dir_all(dir).map_err(|e| write_err(dir, e))?;
     // The environment's baked maps and the DFG table: long-lived, so no frame targets.
-    let baked = if all_buffers { renderer.read_environment().map_err(RenderError::from)? } else { Vec::new() };
+    // With them, the shadow maps' layers: linear depth in [0, 1] over each layer's range, in red.
+    let mut baked = if all_buffers { renderer.read_environment().map_err(RenderError::from)? } else { Vec::new() };
+    for t in frame.shadow_maps.iter().filter(|_| all_buffers) {
+        baked.push((t.name.clone(), renderer.read_target(t).map_err(RenderError::from)?));
+    }
     let total = bundle_file_count(frame, all_buffers) + baked.len();
     let mut files = Vec::new();
     let mut wrote = |files: &mut Vec<PathBuf>, path: PathBuf| {

@@ -55,9 +55,21 @@ impl crate::render::Renderer {
         Frame {
             targets: frame_targets,
             environment: self.environment_targets(),
+            shadow_maps: Vec::new(),
             report,
             exposure: scene.desc.post.exposure_multiplier(),
             display_hdr: plan.display_hdr.clone(),
         }
+    }
+
+    /// The shadow maps' layers as inspectable entries (empty without a shadowing light).
+    pub(super) fn shadow_targets(&self, plan: Option<&crate::render::shadow_plan::ShadowPlan>) -> Vec<FrameTarget> {
+        let (Some(plan), Some((_, texture))) = (plan, self.shadows.textures().into_iter().next()) else {
+            return Vec::new();
+        };
+        crate::render::shadows::ShadowGpu::layer_names(plan)
+            .into_iter()
+            .map(|(name, layer)| FrameTarget { name, texture: texture.clone(), readable: true, layer, mip: 0 })
+            .collect()
     }
 }

@@ -96,6 +96,8 @@ pub struct Renderer {
     inspect: InspectPass,
     /// Not part of the frame: the bench's bandwidth floor, built on first use.
     copy: Option<CopyPass>,
+    /// Built the first time a shadow map is read back or inspected.
+    depth_layer: std::sync::OnceLock<tools::depth_layer::DepthLayerTool>,
     /// Applied to `scene_hdr` after the lighting pass of the next frame.
     lighting_override: LightingOverride,
     /// Every pipeline of the passes and tools, rebuilt when their shaders change.
@@ -147,6 +149,7 @@ impl Renderer {
             timestamps,
             inspect,
             copy: None,
+            depth_layer: std::sync::OnceLock::new(),
             lighting_override: LightingOverride::default(),
             pipelines,
         })
@@ -344,8 +347,9 @@ impl Renderer {
         }
         let mut frame = self.frame(&plan, &targets, reports, scene);
         (frame.report.environment, frame.report.shadow_map_bytes) =
-            (lighting.report.clone(), shadow_plan.map_or(0, |p| p.bytes()));
+            (lighting.report.clone(), shadow_plan.as_ref().map_or(0, |p| p.bytes()));
         frame.report.shadows = shadows;
+        frame.shadow_maps = self.shadow_targets(shadow_plan.as_ref());
         Ok(frame)
     }
 }

@@ -9,6 +9,8 @@ pub enum ReadbackError {
     Format(wgpu::TextureFormat),
     #[error("mapping the readback buffer failed: {0}")]
     Map(String),
+    #[error("drawing a depth layer to read it back failed: {0}")]
+    DepthLayer(String),
 }
 
 fn texel_size(format: wgpu::TextureFormat) -> Result<u32, ReadbackError> {

@@ -126,6 +126,10 @@ pub struct Frame {
     /// (`environment_specular_l2_+x`) and the DFG table (`dfg`): for the inspector. Empty but
     /// for `dfg` without a map.
     pub environment: Vec<FrameTarget>,
+    /// The shadow maps, one entry per layer (`shadow_light0_+x` for a point light's faces,
+    /// `shadow_light1` for a spot or sun layer): linear depth in [0, 1] over each layer's range.
+    /// Empty without a shadowing light.
+    pub shadow_maps: Vec<FrameTarget>,
     pub report: FrameReport,
     /// Exposure multiplier (2^EV) that `scene_hdr` was scaled by.
     pub exposure: f32,
@@ -134,8 +138,15 @@ pub struct Frame {
 }
 
 impl Frame {
-    /// A target of the frame, or a face and level of the baked environment, by name.
+    /// A target of the frame, a face and level of the baked environment, or a shadow map's
+    /// layer, by name.
     pub fn target(&self, name: &str) -> Option<&FrameTarget> {
-        self.targets.iter().chain(&self.environment).find(|t| t.name == name)
+        self.inspectable().find(|t| t.name == name)
+    }
+
+    /// Everything the inspector and `--buffers` can show: the frame's targets, then the baked
+    /// environment, then the shadow maps.
+    pub fn inspectable(&self) -> impl Iterator<Item = &FrameTarget> {
+        self.targets.iter().chain(&self.environment).chain(&self.shadow_maps)
     }
 }

@@ -100,6 +100,12 @@ pub struct ShadowMapReport {
     pub layers: u32,
     /// `rendered` this frame, or `reused` from an earlier one.
     pub state: String,
+    /// A texel's world size in metres: at 1 m from the light for a perspective layer (it grows
+    /// with the distance), everywhere for the sun's orthographic one.
+    pub texel_m: f32,
+    /// The depth range in metres that the layers' [0, 1] stands for (`--buffers` writes depth
+    /// over it: times this is metres from the light, or along the sun's direction).
+    pub depth_range_m: f32,
 }
 
 /// The shadow maps of a frame, in `report.json`.
@@ -397,6 +403,7 @@ impl ShadowGpu {
             let key = light_key(light, &views, caster_hash, &settings);
             let array = self.array.as_mut().expect("prepared with the plan");
             let fresh = array.rendered.get(&shadowed.first_layer) == Some(&key);
+            let (texel_m, depth_range_m) = (views[0].texel[0], views[0].axis[3]);
             if !fresh {
                 array.rendered.insert(shadowed.first_layer, key);
                 dirty.push((*shadowed, views));
@@ -406,6 +413,8 @@ impl ShadowGpu {
                 kind: light.kind.name().to_string(),
                 layers: shadowed.layers,
                 state: if fresh { "reused" } else { "rendered" }.to_string(),
+                texel_m,
+                depth_range_m,
             });
         }
         let ShadowSettings { filter, map_size, pcf_taps, blocker_taps, pcf_radius, depth_bias, normal_bias } = settings;
@@ -506,6 +515,26 @@ impl ShadowGpu {
     /// The shadow array, for the inspector and `--buffers`: (name, texture).
     pub fn textures(&self) -> Vec<(&'static str, wgpu::Texture)> {
         self.array.iter().map(|a| ("shadow_maps", a.texture.clone())).collect()
+    }
+
+    /// The name and array layer of every layer `plan` uses, named by its light: `shadow_light<i>`
+    /// for a spot or sun layer, `shadow_light<i>_<face>` for the six faces of a point light or a
+    /// wide spot (+x, -x, +y, -y, +z, -z, as `CUBE_FACES` orders them). The layers hold linear
+    /// depth already (shadows.wgsl), so they are shown and written as stored.
+    pub fn layer_names(plan: &ShadowPlan) -> Vec<(String, u32)> {
+        const FACES: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
+        let mut out = Vec::new();
+        for light in &plan.lights {
+            for face in 0..light.layers {
+                let name = if light.layers == 1 {
+                    format!("shadow_light{}", light.light)
+                } else {
+                    format!("shadow_light{}_{}", light.light, FACES[face as usize])
+                };
+                out.push((name, light.first_layer + face));
+            }
+        }
+        out
     }
 }
 

@@ -43,6 +43,11 @@ pub enum DebugView {
     EnvironmentDiffuse,
     /// The environment map's specular light alone (after occlusion and intensity).
     EnvironmentSpecular,
+    /// How much of the shadowing lights' direct light reaches the surface past the casters:
+    /// Σ V·w / Σ w over the lights with `shadows = true`, each weighted by w = the luminance of
+    /// its unshadowed irradiance times max(n·l, 0) at the geometric normal. 1 (white) is fully
+    /// lit, 0 fully shadowed; 1 where no shadowing light faces the surface.
+    ShadowVisibility,
 }
 
 /// How a view's values are stored and shown.
@@ -59,7 +64,7 @@ pub enum DebugEncoding {
 }
 
 impl DebugView {
-    pub const ALL: [DebugView; 17] = [
+    pub const ALL: [DebugView; 18] = [
         DebugView::Off,
         DebugView::BaseColor,
         DebugView::Roughness,
@@ -77,6 +82,7 @@ impl DebugView {
         DebugView::SpecularOnly,
         DebugView::EnvironmentDiffuse,
         DebugView::EnvironmentSpecular,
+        DebugView::ShadowVisibility,
     ];
 
     /// `DEBUG_VIEW_<NAME>` in debug_view.wgsl, NAME the scene-format name in upper case
@@ -105,6 +111,7 @@ impl DebugView {
             DebugView::SpecularOnly => "specular_only",
             DebugView::EnvironmentDiffuse => "environment_diffuse",
             DebugView::EnvironmentSpecular => "environment_specular",
+            DebugView::ShadowVisibility => "shadow_visibility",
         }
     }
 
@@ -129,6 +136,9 @@ impl DebugView {
             }
             DebugView::NormalMap => "tangent-space sample as the map holds it (n·0.5 + 0.5), shown as stored",
             DebugView::Uv0 => "(u, v, 0), unexposed, shown clamped to [0, 1] as stored",
+            DebugView::ShadowVisibility => {
+                "the shadowing lights' visibility, weighted by their light (1 lit, 0 shadowed), shown as stored"
+            }
             v => match v.encoding() {
                 DebugEncoding::Radiance => "radiance, exposed and tone-mapped like the lit image",
                 DebugEncoding::LinearColor => "linear colour, unexposed, shown clamped and sRGB-encoded",

@@ -107,7 +107,7 @@ pub struct RenderSettings {
     /// Show one material input or one part of the lighting instead of the lit image (default:
     /// `off`). Valid: off, base_color, roughness, metallic, occlusion, emissive, alpha,
     /// normal_geometry, normal_map, normal_shading, tangent, bitangent, uv0, diffuse_only,
-    /// specular_only, environment_diffuse, environment_specular. A view other than `off`
+    /// specular_only, environment_diffuse, environment_specular, shadow_visibility. A view other than `off`
     /// writes its values into the lighting target; bloom, sun shafts, user passes and the
     /// background do not run, so what is shown is the lighting pass's own output.
     pub debug_view: DebugView,

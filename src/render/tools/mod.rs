@@ -1,8 +1,10 @@
 //! GPU tools of the renderer that are no passes of the frame: the inspector's view of a target
-//! (`inspect.rs` with `shaders/inspect.wgsl`), and the plain copy `kiln bench` measures the
-//! bandwidth floor with (`copy.rs`). They record on demand, outside the frame plan.
+//! (`inspect.rs` with `shaders/inspect.wgsl`), the plain copy `kiln bench` measures the
+//! bandwidth floor with (`copy.rs`), and a shadow map's layer as a colour image
+//! (`depth_layer.rs`). They record on demand, outside the frame plan.
 
 pub mod copy;
+pub mod depth_layer;
 pub mod inspect;
 
 use crate::image_f32::ImageF32;
@@ -10,14 +12,30 @@ use crate::render::readback::{self, ReadbackError};
 use crate::render::report::FrameTarget;
 use crate::render::{RenderError, Renderer};
 use copy::CopyPass;
+use depth_layer::DepthLayerTool;
 use inspect::InspectSettings;
 
 /// What the tools and the readback do with the renderer's targets: the inspector's view, the
 /// bandwidth floor, and the baked environment read back.
 impl Renderer {
-    /// Reads back a target of the last frame as f32 RGBA.
+    /// Reads back a target of the last frame as f32 RGBA. A shadow map's layer (depth) comes
+    /// back exactly, in red, through the depth-layer tool.
     pub fn read_target(&self, target: &FrameTarget) -> Result<ImageF32, ReadbackError> {
+        if target.texture.format().is_depth_stencil_format() {
+            let packed = self.depth_layer()?.draw(&self.ctx, &target.texture, target.layer, true);
+            return Ok(depth_layer::unpack(&readback::read_texture(&self.ctx, &packed)?));
+        }
         readback::read_texture_level(&self.ctx, &target.texture, target.layer, target.mip)
+    }
+
+    /// The depth-layer tool, built the first time a shadow map is read or shown.
+    fn depth_layer(&self) -> Result<&DepthLayerTool, ReadbackError> {
+        if let Some(tool) = self.depth_layer.get() {
+            return Ok(tool);
+        }
+        let tool =
+            DepthLayerTool::new(&self.ctx, &self.shaders).map_err(|e| ReadbackError::DepthLayer(e.to_string()))?;
+        Ok(self.depth_layer.get_or_init(|| tool))
     }
 
     /// Draws the inspector's view of `target` (Rgba8Unorm, the target's size); see
@@ -27,8 +45,15 @@ impl Renderer {
             return Err(RenderError::NotInspectable(target.name.clone()));
         }
         let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let texture =
-            self.inspect.run(&self.ctx, &self.pipelines, &target.texture, target.layer, target.mip, settings)?;
+        // A shadow map's layer is shown from its picture in a float texture.
+        let (source, layer) = if target.texture.format().is_depth_stencil_format() {
+            let tool =
+                self.depth_layer().map_err(|e| RenderError::Gpu { stage: "inspecting", message: e.to_string() })?;
+            (tool.draw(&self.ctx, &target.texture, target.layer, false), 0)
+        } else {
+            (target.texture.clone(), target.layer)
+        };
+        let texture = self.inspect.run(&self.ctx, &self.pipelines, &source, layer, target.mip, settings)?;
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Gpu { stage: "inspecting", message: e.to_string() });
         }
