@@ -468,3 +468,23 @@ fn the_inspector_shows_a_shadow_layer_as_its_depth() {
     assert!(worst <= 1.0 / 255.0, "the inspector's picture is off its depth by {worst}");
     assert!(depth.texels.iter().any(|t| t[0] < 0.9), "the floor shows in the face looking down");
 }
+
+#[test]
+fn a_renderer_switches_between_shadowed_and_unshadowed_scenes_under_a_map() {
+    // Group 2's layout has the shadow bindings or not, and the background pass binds it too:
+    // each layout gets its own pipeline, in either order.
+    let mut r = support::renderer();
+    let text = |shadows: bool| {
+        format!(
+            "[environment]\nmap = \"builtin:environments/studio.exr\"\nbackground = \"map\"\n\
+             [[lights]]\nposition = [0.8, 3.0, 0.6]\nshadows = {shadows}\n\
+             [[objects]]\nmesh = \"sphere\"\ntranslation = [0.0, 0.8, 0.0]\nscale = 0.5\n\
+             [[objects]]\nmesh = \"plane\"\nscale = 3.0\n[render.shadows]\nmap_size = 64\n"
+        )
+    };
+    for shadows in [true, false, true] {
+        let (_, _, report) = support::render(&mut r, &support::scene(&text(shadows)), 32, 24);
+        assert_eq!(report.shadows.is_some(), shadows);
+        assert!(report.passes.iter().any(|p| p.name == "background" && p.enabled), "the map background draws");
+    }
+}

@@ -51,8 +51,10 @@ pub struct BackgroundKey {
     pub blurred: bool,
     pub msaa: u32,
     pub hdr_format: HdrFormat,
-    /// Group 1's layout is the lighting pass's group 2 of this mode.
+    /// Group 1's layout is the lighting pass's group 2 of this mode, with or without the
+    /// shadow maps' bindings: the layout differs, so the pipeline does too.
     pub lighting: EnvironmentLighting,
+    pub shadows: bool,
 }
 
 pub struct BackgroundPass {
@@ -77,6 +79,7 @@ impl BackgroundPass {
             msaa: desc.render.msaa,
             hdr_format: desc.render.hdr_format,
             lighting: frame.lighting.lighting,
+            shadows: frame.lighting.shadows,
         }
     }
 }
