@@ -26,6 +26,9 @@ override BRDF_MODEL: u32 = 0u;
 // render.multiscatter: scale the specular lobe by 1 + F0·(1/E − 1), E = A + B of the DFG table
 // (Fdez-Agüera 2019; Filament's energyCompensation), for point lights and the environment.
 override MULTISCATTER: bool = true;
+// render.split_sum_dominant_direction: read the prefiltered specular along the lobe's dominant
+// direction (Lagarde & de Rousiers 2014, §4.9.3), not the mirror direction.
+override DOMINANT_DIRECTION: bool = false;
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
 @group(1) @binding(0) var<uniform> object: ObjectUniforms;
@@ -175,6 +178,16 @@ fn sphere_point(world_position: vec3f, world_normal: vec3f) -> ShadingPoint {
 
 // (A, B, C) at (NoV, perceptual roughness): the specular albedo is F0·A + B, and C the
 // diffuse lobe's Fresnel loss (environment.wgsl, fs_dfg). Texel centres sit on the end points.
+// The direction a GGX lobe about the reflection `r` at normal `n` draws most of its light from
+// (Lagarde & de Rousiers 2014, "Moving Frostbite to PBR", §4.9.3, listing 22): r pulled toward n
+// as α = roughness² grows, lerp(n, r, (1 − α)·(√(1 − α) + α)). The f64 mirror is
+// `specular_dominant_direction` in src/reference/environment.rs.
+fn specular_dominant_direction(n: vec3f, r: vec3f, perceptual_roughness: f32) -> vec3f {
+    let a = clamp(perceptual_roughness * perceptual_roughness, 0.0, 1.0);
+    let toward_r = (1.0 - a) * (sqrt(1.0 - a) + a);
+    return normalize(mix(n, r, toward_r));
+}
+
 fn dfg_lookup(n_dot_v: f32, perceptual_roughness: f32) -> vec3f {
     let size = frame.dfg_size;
     let uv = (vec2f(n_dot_v, perceptual_roughness) * (size - 1.0) + 0.5) / size;
@@ -324,7 +337,10 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     // The split sum (Karis 2013): prefiltered radiance along the reflection × the specular
     // albedo; irradiance × the diffuse lobe's albedo, (1 − metallic)·albedo·(1 − F0 − (1 − F0)·C).
     // Roughness 0 reads level 0, the map itself.
-    let r = 2.0 * dot(n, v) * n - v;
+    var r = 2.0 * dot(n, v) * n - v;
+    if DOMINANT_DIRECTION {
+        r = specular_dominant_direction(n, r, s.perceptual_roughness);
+    }
     let lod = clamp(finite_or(surface.perceptual_roughness, 1.0), 0.0, 1.0) * frame.specular_max_lod;
     let prefiltered = textureSampleLevel(environment_specular, environment_sampler, map_from_world(frame.environment_rotation, r), lod).rgb;
     let env_specular = prefiltered * (f0 * dfg.x + vec3f(dfg.y)) * compensation;

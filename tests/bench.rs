@@ -33,6 +33,7 @@ fn quick_bench_writes_a_report_with_finite_errors_and_a_plot() {
         "irradiance",
         "dfg_size",
         "multiscatter",
+        "dominant_direction",
         "shadow_map_size",
         "shadow_filter",
         "shadow_pcf_taps",

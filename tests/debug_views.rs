@@ -238,6 +238,7 @@ fn with_the_view_off_nothing_of_it_is_composed() {
         environment: EnvironmentLighting::Convolution,
         shadows: true,
         multiscatter: true,
+        dominant_direction: false,
         user_material: None,
         debug_view,
     };

@@ -462,3 +462,50 @@ fn the_split_sum_carries_the_rough_spheres_error_and_the_gpu_follows_it() {
     // The rough metal: the GPU is much nearer the split sum than the integral.
     assert!(against_split[1].0 < 0.5 * against_exact[1].0, "{against_split:?} {against_exact:?}");
 }
+
+#[test]
+fn with_either_lookup_the_gpu_follows_its_own_f64_split_sum() {
+    // `render.split_sum_dominant_direction` moves where the prefiltered radiance is read, the
+    // reflection pulled toward the normal as the lobe widens. The GPU reads its cube there, so
+    // against the f64 split sum of the same lookup it keeps the discretisation's error alone,
+    // and it moves as the f64 split sum moves.
+    use kiln::reference::render as rr;
+    let (w, h) = (144, 48);
+    let mut r = support::renderer();
+    let off = support::scene(PARK_SPHERES);
+    assert!(!off.desc.render.split_sum_dominant_direction, "off by default");
+    let on = support::scene_with(PARK_SPHERES, &["render.split_sum_dominant_direction=true"]);
+    let (exact, noise) = rr::render_with_error(&off, w, h, 1, 512).unwrap();
+    let (mut approximation, mut discretisation, mut splits, mut gpus) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for scene in [&off, &on] {
+        let (split, split_noise) = rr::render_split_sum(scene, w, h, 512).unwrap();
+        let (gpu, _, _) = support::render(&mut r, scene, w, h);
+        approximation.push(per_sphere(scene, &split, &exact, &noise));
+        discretisation.push(per_sphere(scene, &gpu, &split, &split_noise));
+        splits.push(split);
+        gpus.push(gpu);
+    }
+    for (i, name) in ["mirror", "rough metal", "rough dielectric"].iter().enumerate() {
+        eprintln!(
+            "{name}: split sum vs exact {:.3e} → {:.3e} (mirror → dominant lookup); GPU vs its split sum {:.3e} → {:.3e}",
+            approximation[0][i].0, approximation[1][i].0, discretisation[0][i].0, discretisation[1][i].0
+        );
+    }
+    // A mirror's lobe has next to no width (α = 0.045² at the roughness clamp moves the lookup by
+    // 0.1% of the angle from n to r): both lookups give the same error to 2%.
+    assert!((approximation[1][0].0 - approximation[0][0].0).abs() <= 2e-2 * approximation[0][0].0);
+    for i in [1, 2] {
+        // The lookup moves the rough spheres' f64 split sum by as much as the GPU's own
+        // discretisation error or more, and the GPU moves with it: against the split sum of its
+        // own lookup it stays within a quarter of the mirror lookup's discretisation error.
+        let moved = per_sphere(&off, &splits[1], &splits[0], &noise)[i].0;
+        let gpu_moved = per_sphere(&off, &gpus[1], &gpus[0], &noise)[i].0;
+        eprintln!("sphere {i}: the lookup moves the f64 split sum by {moved:.3e}, the GPU by {gpu_moved:.3e}");
+        assert!(gpu_moved > 0.5 * moved && gpu_moved < 2.0 * moved, "sphere {i}: {gpu_moved} vs {moved}");
+        assert!(discretisation[1][i].0 < 1.25 * discretisation[0][i].0, "sphere {i}: {discretisation:?}");
+    }
+    // The rough dielectric (0.8) under the park's sun: the dominant direction takes most of the
+    // split sum's own error away (13% to 2.4% when measured).
+    assert!(approximation[1][2].0 < 0.5 * approximation[0][2].0, "{approximation:?}");
+}

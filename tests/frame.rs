@@ -246,6 +246,7 @@ fn the_variant_key_alone_decides_what_the_shader_binds() {
                 environment: EnvironmentLighting::None,
                 shadows: false,
                 multiscatter: true,
+                dominant_direction: false,
                 user_material: None,
                 debug_view: kiln::settings::DebugView::Off,
             };
@@ -292,6 +293,7 @@ fn the_variant_key_alone_decides_what_the_shader_binds() {
             environment: lighting,
             shadows,
             multiscatter: true,
+            dominant_direction: false,
             user_material: None,
             debug_view: kiln::settings::DebugView::Off,
         };

@@ -205,6 +205,7 @@ pub fn lighting_ui(ui: &mut egui::Ui, render: &mut RenderSettings, environment: 
         irradiance,
         dfg_size,
         multiscatter,
+        split_sum_dominant_direction,
         // Shown with the user passes, the shaders that read it.
         time: _,
         // Its own section: debug_view_ui.
@@ -217,6 +218,13 @@ pub fn lighting_ui(ui: &mut egui::Ui, render: &mut RenderSettings, environment: 
         .checkbox(multiscatter, "multiple-scattering compensation")
         .on_hover_text(
             "scale the specular lobe by 1 + F0·(1/E − 1) so rough metals keep their energy (Fdez-Agüera 2019)",
+        )
+        .changed();
+    changed |= ui
+        .checkbox(split_sum_dominant_direction, "split sum: dominant direction")
+        .on_hover_text(
+            "read the environment's specular along the lobe's dominant direction, pulled toward the normal as \
+             roughness grows (Lagarde & de Rousiers 2014), not the mirror direction",
         )
         .changed();
     let mut msaa4 = *msaa == 4;

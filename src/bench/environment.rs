@@ -21,7 +21,8 @@ use crate::settings::{IrradianceMethod, RenderSettings};
 pub const SCENE: &str = "assets/scenes/bench_environment.toml";
 
 /// The environment knobs, in the order they are measured.
-pub const KNOBS: [&str; 5] = ["environment_size", "environment_samples", "irradiance", "dfg_size", "multiscatter"];
+pub const KNOBS: [&str; 6] =
+    ["environment_size", "environment_samples", "irradiance", "dfg_size", "multiscatter", "dominant_direction"];
 
 /// Samples per technique of the reference integral.
 pub fn reference_samples(quick: bool) -> u32 {
@@ -65,6 +66,13 @@ pub fn settings(quick: bool) -> Vec<Setting> {
             knob: "multiscatter",
             label: if on { "on" } else { "off" }.into(),
             apply: Box::new(move |r| r.multiscatter = on),
+        });
+    }
+    for on in [false, true] {
+        out.push(Setting {
+            knob: "dominant_direction",
+            label: if on { "dominant direction" } else { "mirror direction" }.into(),
+            apply: Box::new(move |r| r.split_sum_dominant_direction = on),
         });
     }
     out

@@ -27,10 +27,12 @@ mod plot;
 mod post;
 mod shadows;
 pub mod soak;
+mod split_sum;
 mod textures;
 
 pub use hard_cases::{HardCase, run_hard_cases};
 pub use shadows::rise_width;
+pub use split_sum::SplitSumErrorRow;
 
 use crate::image_f32::ImageF32;
 use crate::reference::post::upsample;
@@ -258,6 +260,10 @@ pub struct BenchReport {
     /// Every pass of the default scene's frame, after a warm-up.
     pub frame: Vec<PassTiming>,
     pub rows: Vec<BenchRow>,
+    /// The split sum's own error against the exact integral, per map, material, roughness and
+    /// view angle, with both lookups (`split_sum.rs`): f64 only, no GPU.
+    #[serde(default)]
+    pub split_sum: Vec<SplitSumErrorRow>,
     /// Wall time of the whole bench, seconds.
     pub wall_s: f64,
 }
@@ -395,6 +401,8 @@ pub fn run(args: &BenchConfig, shaders: ShaderLibrary) -> anyhow::Result<BenchRe
     rows.extend(textures::run(&mut r, w, h, frames, &progress)?);
     rows.extend(environment::run(&mut r, w, h, frames, quick, &progress)?);
     rows.extend(shadows::run(&mut r, w, h, frames, quick, &progress)?);
+    progress.step("the split sum's own error, in f64, on every bundled map");
+    let split_sum = split_sum::run(quick)?;
     progress.finish();
 
     mark_pareto_fronts(&mut rows);
@@ -407,6 +415,7 @@ pub fn run(args: &BenchConfig, shaders: ShaderLibrary) -> anyhow::Result<BenchRe
         timing,
         frame,
         rows,
+        split_sum,
         wall_s: started.elapsed().as_secs_f64(),
     };
     write_report(args, &report)?;
@@ -426,7 +435,8 @@ fn progress_steps(quick: bool) -> usize {
     let lighting = lighting_scenes * (1 + lighting::KNOBS.len() + lighting::settings(quick).len());
     let textures = 2 + textures::settings().len();
     let environment = 2 + environment::settings(quick).len();
-    default_frame + bloom + shafts + lighting + textures + environment + shadows::steps(quick)
+    let split_sum = 1;
+    default_frame + bloom + shafts + lighting + textures + environment + shadows::steps(quick) + split_sum
 }
 
 /// report.json, report.md and the speed-against-error plot, in `args.out`.
@@ -583,6 +593,7 @@ pub fn markdown(r: &BenchReport) -> String {
         ));
     }
     s.push_str(&shadows::table(&r.rows));
+    s.push_str(&split_sum::table(&r.split_sum));
     s
 }
 

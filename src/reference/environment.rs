@@ -369,6 +369,31 @@ fn mis_integral(
     Estimate { value: (halves[0] + halves[1]) * 0.5, error: (halves[0] - halves[1]).abs() * 0.5 }
 }
 
+/// Where the split sum reads the prefiltered radiance (`render.split_sum_dominant_direction`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SplitSumLookup {
+    /// Along the mirror direction r, as the split sum's n = v = r assumes (Karis 2013).
+    Mirror,
+    /// Along the lobe's dominant direction, r pulled toward n as roughness grows.
+    DominantDirection,
+}
+
+impl SplitSumLookup {
+    pub fn of(dominant_direction: bool) -> Self {
+        if dominant_direction { SplitSumLookup::DominantDirection } else { SplitSumLookup::Mirror }
+    }
+}
+
+/// The direction a GGX lobe about the reflection `r` at normal `n` draws most of its light from
+/// (Lagarde & de Rousiers 2014, "Moving Frostbite to PBR", §4.9.3, listing 22): r pulled toward n
+/// as α = roughness² grows, lerp(n, r, (1 − α)·(√(1 − α) + α)), normalised. The lighting pass's
+/// is `specular_dominant_direction` in pbr_forward.wgsl.
+pub fn specular_dominant_direction(n: DVec3, r: DVec3, perceptual_roughness: f64) -> DVec3 {
+    let a = (perceptual_roughness * perceptual_roughness).clamp(0.0, 1.0);
+    let toward_r = (1.0 - a) * ((1.0 - a).sqrt() + a);
+    n.lerp(r, toward_r).normalize()
+}
+
 /// What the lighting pass's split sum computes, in f64 and without its discretisation (no
 /// cube, no mip levels, no sample count, no SH, no table; the model enters through `tables`): the prefiltered radiance along the
 /// reflection (∫ L·D·NoL / ∫ D·NoL with n = v = r, Karis 2013) times F0·A + B, plus the
@@ -383,12 +408,17 @@ pub fn split_sum_radiance(
     surface: Surface,
     tables: &SplitSumTables,
     compensation: DVec3,
+    lookup: SplitSumLookup,
     samples: u32,
     seed: u32,
 ) -> Estimate {
     let s = brdf::sanitize_surface(surface);
     let n_dot_v = n.dot(v).abs().clamp(brdf::MIN_N_DOT_V, 1.0);
-    let r_dir = (2.0 * n.dot(v) * n - v).normalize();
+    let mirror = (2.0 * n.dot(v) * n - v).normalize();
+    let r_dir = match lookup {
+        SplitSumLookup::Mirror => mirror,
+        SplitSumLookup::DominantDirection => specular_dominant_direction(n, mirror, s.perceptual_roughness),
+    };
     let f0 = DVec3::splat(0.04).lerp(s.albedo, s.metallic);
     let (a, b, c) = tables.at(n_dot_v);
     // Prefiltered radiance: the lobe of GGX half vectors about r (α = r², as the bake), l their
@@ -500,6 +530,23 @@ mod tests {
     }
 
     #[test]
+    fn the_dominant_direction_is_the_reflection_when_smooth_and_the_normal_when_fully_rough() {
+        let n = DVec3::Z;
+        let r = DVec3::new(0.6, 0.0, 0.8);
+        assert!((specular_dominant_direction(n, r, 0.0) - r).length() < 1e-12);
+        assert!((specular_dominant_direction(n, r, 1.0) - n).length() < 1e-12);
+        // In between it lies in the plane of n and r, between them, turning toward n as the lobe widens.
+        let mut last = 0.0;
+        for roughness in [0.1, 0.3, 0.5, 0.8] {
+            let d = specular_dominant_direction(n, r, roughness);
+            assert!((d.length() - 1.0).abs() < 1e-12 && d.y == 0.0);
+            let toward_n = d.angle_between(r);
+            assert!(toward_n > last && d.angle_between(n) < r.angle_between(n), "roughness {roughness}");
+            last = toward_n;
+        }
+    }
+
+    #[test]
     fn the_split_sum_is_exact_in_a_white_furnace_and_for_a_mirror() {
         // A constant map makes the prefilter exact: the split sum is then the directional
         // albedo, as the exact integral is.
@@ -508,10 +555,13 @@ mod tests {
             let surface = Surface::new(DVec3::new(0.9, 0.6, 0.3), roughness, metallic);
             let tables = SplitSumTables::new(BrdfModel::Standard, roughness);
             let v = brdf::view_at(mu);
-            let split = split_sum_radiance(&light, DVec3::Z, v, surface, &tables, DVec3::ONE, 2048, 5);
             let expected = brdf::directional_albedo(BrdfModel::Standard, surface, mu, AlbedoGrid::COARSE);
-            let err = ((split.value - expected) / expected).abs().max_element();
-            assert!(err < 2e-3, "r {roughness} m {metallic}: {} vs {expected} ({err:e})", split.value);
+            // Either lookup: a constant map is the same in every direction.
+            for lookup in [SplitSumLookup::Mirror, SplitSumLookup::DominantDirection] {
+                let split = split_sum_radiance(&light, DVec3::Z, v, surface, &tables, DVec3::ONE, lookup, 2048, 5);
+                let err = ((split.value - expected) / expected).abs().max_element();
+                assert!(err < 2e-3, "r {roughness} m {metallic} {lookup:?}: {} vs {expected} ({err:e})", split.value);
+            }
         }
         // A mirror sees one direction, so the prefilter is the radiance there and the split sum
         // is exact up to the lobe's width at the roughness clamp (α = 0.045²) on a map whose
@@ -528,7 +578,8 @@ mod tests {
         for (n, v) in
             [(DVec3::Z, DVec3::new(0.3, 0.1, 1.0).normalize()), (DVec3::X, DVec3::new(1.0, 0.5, -0.2).normalize())]
         {
-            let split = split_sum_radiance(&light, n, v, mirror, &tables, DVec3::ONE, 1024, 9).value;
+            let split =
+                split_sum_radiance(&light, n, v, mirror, &tables, DVec3::ONE, SplitSumLookup::Mirror, 1024, 9).value;
             let exact = reflected_radiance(&light, BrdfModel::Standard, n, v, mirror, DVec3::ONE, 1024, 9).value;
             let err = ((split - exact) / exact).abs().max_element();
             assert!(err < 1e-2, "{split} vs {exact} ({err:e})");

@@ -33,7 +33,8 @@ use crate::image_f32::ImageF32;
 use crate::material::MapSlot;
 use crate::reference::brdf::{self, Surface};
 use crate::reference::environment::{
-    DEFAULT_SAMPLES, EnvironmentLight, SingleScatterAlbedo, SplitSumTables, reflected_radiance, split_sum_radiance,
+    DEFAULT_SAMPLES, EnvironmentLight, SingleScatterAlbedo, SplitSumLookup, SplitSumTables, reflected_radiance,
+    split_sum_radiance,
 };
 use crate::reference::lights::{self, Light};
 use crate::scene::{BuiltinMesh, MeshRef, Scene};
@@ -140,6 +141,8 @@ pub struct ReferenceScene {
     /// With `Some`, the environment is lit by the f64 split sum (tables per primitive), not
     /// integrated exactly.
     split_sum: Option<Vec<SplitSumTables>>,
+    /// Where the split sum reads the prefiltered radiance (`render.split_sum_dominant_direction`).
+    split_sum_lookup: SplitSumLookup,
     model: BrdfModel,
     width: f64,
     height: f64,
@@ -269,6 +272,7 @@ impl ReferenceScene {
             environment,
             environment_samples: DEFAULT_SAMPLES,
             split_sum: None,
+            split_sum_lookup: SplitSumLookup::of(d.render.split_sum_dominant_direction),
             soft_shadows: d.render.shadows.filter == crate::settings::ShadowFilter::Pcss,
             shadow_samples: DEFAULT_SHADOW_SAMPLES,
             model: scene.brdf(),
@@ -438,7 +442,9 @@ impl ReferenceScene {
             let e = match &self.split_sum {
                 None => reflected_radiance(env, self.model, n, v, prim.surface, compensation, samples, seed),
                 Some(tables) => {
-                    split_sum_radiance(env, n, v, prim.surface, &tables[hit.id.primitive], compensation, samples, seed)
+                    let tables = &tables[hit.id.primitive];
+                    let lookup = self.split_sum_lookup;
+                    split_sum_radiance(env, n, v, prim.surface, tables, compensation, lookup, samples, seed)
                 }
             };
             radiance += e.value;

@@ -100,6 +100,14 @@ pub struct RenderSettings {
     /// single-scattering albedo (Fdez-Agüera 2019; Filament's `energyCompensation`). Not applied
     /// to `brdf = "seed"`, whose lobe is not normalised.
     pub multiscatter: bool,
+    /// Look the environment's prefiltered specular up along the lobe's dominant direction, the
+    /// reflection pulled toward the normal as roughness grows (Lagarde & de Rousiers 2014,
+    /// "Moving Frostbite to PBR", §4.9.3: lerp(n, r, (1 − α)·(√(1 − α) + α)), α = roughness²),
+    /// instead of the mirror direction the split sum assumes (default: false). `kiln bench`
+    /// measures both against the exact integral per map, material, roughness and view angle:
+    /// the dominant direction helps rough lobes at grazing views and costs accuracy near normal
+    /// incidence, so it is not the default.
+    pub split_sum_dominant_direction: bool,
     /// Time in seconds that user shaders see (`frame.time`, `in.time`) (default: 0). The
     /// workbench's continuous mode advances it; a render bundle records it, so an animated
     /// shader reproduces. Valid range: [0, 1e6].
@@ -131,6 +139,7 @@ impl RenderSettings {
         irradiance: IrradianceMethod::Sh,
         dfg_size: 64,
         multiscatter: true,
+        split_sum_dominant_direction: false,
         time: 0.0,
         debug_view: DebugView::Off,
         shadows: ShadowSettings::DEFAULT,
@@ -153,6 +162,7 @@ impl RenderSettings {
             irradiance: _,
             dfg_size,
             multiscatter: _,
+            split_sum_dominant_direction: _,
             time,
             debug_view: _,
             shadows,

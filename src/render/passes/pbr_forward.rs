@@ -84,6 +84,8 @@ pub struct VariantKey {
     pub shadows: bool,
     /// `render.multiscatter` (the MULTISCATTER override constant).
     pub multiscatter: bool,
+    /// `render.split_sum_dominant_direction` (the DOMINANT_DIRECTION override constant).
+    pub dominant_direction: bool,
     /// The material's user shader: the USER_MATERIAL define, the user's file in place of
     /// user_material_slot.wgsl.
     pub user_material: Option<UserMaterialKey>,
@@ -137,8 +139,11 @@ impl VariantKey {
 
     /// Values of the `override` constants the variant's module declares.
     pub fn constants(&self) -> Vec<(&'static str, f64)> {
-        let mut constants =
-            vec![("BRDF_MODEL", self.brdf.shader_id() as f64), ("MULTISCATTER", self.multiscatter as u32 as f64)];
+        let mut constants = vec![
+            ("BRDF_MODEL", self.brdf.shader_id() as f64),
+            ("MULTISCATTER", self.multiscatter as u32 as f64),
+            ("DOMINANT_DIRECTION", self.dominant_direction as u32 as f64),
+        ];
         if self.debug_view.is_on() {
             constants.push(("DEBUG_VIEW_ID", self.debug_view.shader_id() as f64));
         }
@@ -417,6 +422,7 @@ impl FramePass for PbrForwardPass {
                 shadows: frame.lighting.shadows,
                 // The seed's lobe is not normalised, so its "albedo" is no energy to restore.
                 multiscatter: render.multiscatter && render.brdf != BrdfModel::Seed,
+                dominant_direction: render.split_sum_dominant_direction,
                 user_material: item.user_material.as_ref().map(|(s, p)| UserMaterialKey {
                     hash: s.hash,
                     params: p.is_some(),
