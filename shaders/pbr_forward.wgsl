@@ -19,6 +19,7 @@
 #endif
 #ifdef DEBUG_VIEW
 #import "debug_view.wgsl"
+#import "color.wgsl"
 #endif
 
 // The BRDF model; the renderer specialises the pipeline with it (see BrdfModel).
@@ -381,8 +382,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
             continue;
         }
         let shadowed = incident(frame.lights[i], world_position);
-        let c = shadowed.irradiance;
-        let weight = (0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b) * max(dot(n_geometry, shadowed.l), 0.0);
+        let weight = luminance_rec709(shadowed.irradiance) * max(dot(n_geometry, shadowed.l), 0.0);
         shadow_weight += weight;
         shadow_passed += weight * light_visibility(i, world_position, n_geometry);
     }

@@ -17,7 +17,7 @@ use crate::assets::AssetPath;
 use crate::environment::EnvironmentMap;
 use crate::reference::brdf::Surface;
 use crate::reference::environment::{
-    EnvironmentLight, SplitSumLookup, SplitSumTables, reflected_radiance, split_sum_radiance,
+    EnvironmentLight, SplitSumLookup, SplitSumTables, luminance, reflected_radiance, split_sum_radiance,
 };
 use crate::settings::BrdfModel;
 
@@ -41,10 +41,6 @@ pub struct SplitSumErrorRow {
     /// The exact integral's own relative error (its two halves), the floor under both.
     pub reference_rel_error: f64,
     pub points: usize,
-}
-
-fn luminance(c: DVec3) -> f64 {
-    c.dot(DVec3::new(0.2126, 0.7152, 0.0722))
 }
 
 /// `count` unit vectors spread evenly over the sphere.

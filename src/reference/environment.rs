@@ -32,7 +32,7 @@ use crate::settings::BrdfModel;
 pub const DEFAULT_SAMPLES: u32 = 1024;
 
 /// Rec. 709 luminance.
-fn luminance(c: DVec3) -> f64 {
+pub(crate) fn luminance(c: DVec3) -> f64 {
     0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
 }
 

@@ -5,6 +5,10 @@
 use crate::render::context::GpuContext;
 
 /// A uniform buffer binding.
+/// The faces of a cube map, in the order of its array layers (+X, −X, +Y, −Y, +Z, −Z), as the
+/// inspector and `--buffers` name them.
+pub const CUBE_FACE_NAMES: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
+
 pub fn uniform_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,

@@ -9,8 +9,8 @@ pub enum ReadbackError {
     Format(wgpu::TextureFormat),
     #[error("mapping the readback buffer failed: {0}")]
     Map(String),
-    #[error("drawing a depth layer to read it back failed: {0}")]
-    DepthLayer(String),
+    #[error("building the depth-layer tool that reads shadow maps: {0}")]
+    DepthLayer(#[source] crate::shaders::ShaderError),
 }
 
 fn texel_size(format: wgpu::TextureFormat) -> Result<u32, ReadbackError> {

@@ -522,14 +522,13 @@ impl ShadowGpu {
     /// wide spot (+x, -x, +y, -y, +z, -z, as `CUBE_FACES` orders them). The layers hold linear
     /// depth already (shadows.wgsl), so they are shown and written as stored.
     pub fn layer_names(plan: &ShadowPlan) -> Vec<(String, u32)> {
-        const FACES: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
         let mut out = Vec::new();
         for light in &plan.lights {
             for face in 0..light.layers {
                 let name = if light.layers == 1 {
                     format!("shadow_light{}", light.light)
                 } else {
-                    format!("shadow_light{}_{}", light.light, FACES[face as usize])
+                    format!("shadow_light{}_{}", light.light, crate::render::gpu_util::CUBE_FACE_NAMES[face as usize])
                 };
                 out.push((name, light.first_layer + face));
             }

@@ -33,8 +33,7 @@ impl Renderer {
         if let Some(tool) = self.depth_layer.get() {
             return Ok(tool);
         }
-        let tool =
-            DepthLayerTool::new(&self.ctx, &self.shaders).map_err(|e| ReadbackError::DepthLayer(e.to_string()))?;
+        let tool = DepthLayerTool::new(&self.ctx, &self.shaders).map_err(ReadbackError::DepthLayer)?;
         Ok(self.depth_layer.get_or_init(|| tool))
     }
 
@@ -47,8 +46,7 @@ impl Renderer {
         let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
         // A shadow map's layer is shown from its picture in a float texture.
         let (source, layer) = if target.texture.format().is_depth_stencil_format() {
-            let tool =
-                self.depth_layer().map_err(|e| RenderError::Gpu { stage: "inspecting", message: e.to_string() })?;
+            let tool = self.depth_layer()?;
             (tool.draw(&self.ctx, &target.texture, target.layer, false), 0)
         } else {
             (target.texture.clone(), target.layer)
@@ -104,7 +102,6 @@ impl Renderer {
     /// The baked environment as inspectable entries: each face and level of each cube, and the
     /// DFG table (see [`Frame::environment`]).
     pub(crate) fn environment_targets(&self) -> Vec<FrameTarget> {
-        const FACES: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
         let mut out = Vec::new();
         for (name, texture) in self.environment.baked_textures() {
             if texture.depth_or_array_layers() == 1 {
@@ -114,7 +111,7 @@ impl Renderer {
             // The source's levels above 0 are box filters of it.
             let levels = if name == "environment_source" { 1 } else { texture.mip_level_count() };
             for mip in 0..levels {
-                for (layer, face) in FACES.iter().enumerate() {
+                for (layer, face) in crate::render::gpu_util::CUBE_FACE_NAMES.iter().enumerate() {
                     out.push(FrameTarget {
                         name: format!("{name}_l{mip}_{face}"),
                         texture: texture.clone(),
